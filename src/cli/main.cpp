@@ -1,0 +1,47 @@
+// ratbody: the command-line tool. Subcommands live in src/cli/cmd_*.cpp and register themselves.
+#include <cstdio>
+#include <exception>
+#include <string>
+#include <vector>
+
+#include "cli/args.hpp"
+#include "cli/command.hpp"
+#include "ratbody/error.hpp"
+
+namespace ratbody::cli {
+std::map<std::string, Command>& commands() {
+  static std::map<std::string, Command> table;
+  return table;
+}
+}  // namespace ratbody::cli
+
+static void usage() {
+  std::printf("usage: ratbody COMMAND [options]   (ratbody COMMAND --help for its options)\n\ncommands:\n");
+  for (const auto& [name, cmd] : ratbody::cli::commands()) std::printf("  %-12s %s\n", name.c_str(), cmd.summary.c_str());
+}
+
+int main(int argc, char** argv) {
+  using namespace ratbody::cli;
+  if (argc < 2 || std::string(argv[1]) == "--help" || std::string(argv[1]) == "-h") {
+    usage();
+    return argc < 2 ? kExitBadInput : kExitOk;
+  }
+  auto it = commands().find(argv[1]);
+  if (it == commands().end()) {
+    std::fprintf(stderr, "ratbody: unknown command '%s'\n", argv[1]);
+    usage();
+    return kExitBadInput;
+  }
+  try {
+    return it->second.run(std::vector<std::string>(argv + 2, argv + argc));
+  } catch (const BadInput& e) {
+    std::fprintf(stderr, "ratbody %s: %s\n", argv[1], e.what());
+    return kExitBadInput;
+  } catch (const ratbody::InputError& e) {
+    std::fprintf(stderr, "ratbody %s: %s\n", argv[1], e.what());
+    return kExitBadInput;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "ratbody %s: internal error: %s\n", argv[1], e.what());
+    return kExitInternal;
+  }
+}
