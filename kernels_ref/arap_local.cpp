@@ -1,0 +1,34 @@
+#include "kernels_ref/arap_local.hpp"
+
+#include <cstddef>
+
+#include "kernels_ref/polar3.hpp"
+
+namespace ratbody::ref {
+
+template <class T>
+void arap_local(const ArapTopology<T>& topo, int B, const T* U, T* R) {
+  for (int b = 0; b < B; ++b) {
+    const T* u = U + static_cast<std::size_t>(b) * topo.n * 3;
+    for (int k = 0; k < topo.n; ++k) {
+      T C[9] = {0, 0, 0, 0, 0, 0, 0, 0, 0};
+      for (int a = topo.vf_offset[k]; a < topo.vf_offset[k + 1]; ++a) {
+        const int f = topo.vf_face[a];
+        for (int c = 0; c < 3; ++c) {
+          const int i = topo.F[3 * f + (c + 1) % 3], j = topo.F[3 * f + (c + 2) % 3];
+          const T w = topo.w[3 * f + c];
+          const T* e = topo.rest_edge + 9 * f + 3 * c;
+          const T d[3] = {u[3 * i] - u[3 * j], u[3 * i + 1] - u[3 * j + 1], u[3 * i + 2] - u[3 * j + 2]};
+          for (int r = 0; r < 3; ++r)
+            for (int s = 0; s < 3; ++s) C[3 * r + s] += w * d[r] * e[s];
+        }
+      }
+      polar3(C, R + (static_cast<std::size_t>(b) * topo.n + k) * 9);
+    }
+  }
+}
+
+template void arap_local<float>(const ArapTopology<float>&, int, const float*, float*);
+template void arap_local<double>(const ArapTopology<double>&, int, const double*, double*);
+
+}  // namespace ratbody::ref

@@ -1,0 +1,38 @@
+#include "kernels_ref/arap_rhs.hpp"
+
+#include <cstddef>
+
+namespace ratbody::ref {
+
+template <class T>
+void arap_rhs(const ArapTopology<T>& topo, int B, const T* R, T* rhs) {
+  for (int b = 0; b < B; ++b) {
+    const T* rot = R + static_cast<std::size_t>(b) * topo.n * 9;
+    for (int k = 0; k < topo.n; ++k) {
+      T acc[3] = {0, 0, 0};
+      for (int a = topo.vf_offset[k]; a < topo.vf_offset[k + 1]; ++a) {
+        const int f = topo.vf_face[a];
+        T Rsum[9];
+        for (int q = 0; q < 9; ++q)
+          Rsum[q] = rot[9 * topo.F[3 * f] + q] + rot[9 * topo.F[3 * f + 1] + q] + rot[9 * topo.F[3 * f + 2] + q];
+        for (int c = 0; c < 3; ++c) {
+          const int i = topo.F[3 * f + (c + 1) % 3], j = topo.F[3 * f + (c + 2) % 3];
+          if (i != k && j != k) continue;  // the edge opposite k's own corner
+          const T sign = i == k ? T(1) : T(-1);
+          const T w = sign * topo.w[3 * f + c];
+          const T* e = topo.rest_edge + 9 * f + 3 * c;
+          for (int r = 0; r < 3; ++r) acc[r] += w * (Rsum[3 * r] * e[0] + Rsum[3 * r + 1] * e[1] + Rsum[3 * r + 2] * e[2]);
+        }
+      }
+      T* out = rhs + (static_cast<std::size_t>(b) * topo.n + k) * 3;
+      out[0] = acc[0];
+      out[1] = acc[1];
+      out[2] = acc[2];
+    }
+  }
+}
+
+template void arap_rhs<float>(const ArapTopology<float>&, int, const float*, float*);
+template void arap_rhs<double>(const ArapTopology<double>&, int, const double*, double*);
+
+}  // namespace ratbody::ref

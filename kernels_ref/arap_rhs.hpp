@@ -1,0 +1,17 @@
+// The right-hand side of the ARAP global step (CPU reference), batched over B frames.
+//
+// With R fixed, ∂E/∂u = 0 for the energy in kernels_ref/arap_local.hpp gives  K u = b,  K = −L (cotmatrix),
+//   b_i = Σ_{f∋i} Σ_{c: i ∈ edge c of f} ± w_fc (R_f0 + R_f1 + R_f2) (v_i' − v_j'),
+// the sign + when i is the edge's first end i' = F[f][(c+1)%3], − when it is the second j' = F[f][(c+2)%3],
+// R_f0..2 the rotations of the face's corners. A gather per vertex over its incident faces.
+#pragma once
+
+#include "kernels_ref/arap_local.hpp"
+
+namespace ratbody::ref {
+
+// R: B×n×9 rotations; rhs: B×n×3 output.
+template <class T>
+void arap_rhs(const ArapTopology<T>& topo, int B, const T* R, T* rhs);
+
+}  // namespace ratbody::ref

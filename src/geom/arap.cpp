@@ -1,0 +1,217 @@
+// ARAP precomputation (the CHOLMOD factor, the Schur complement of the hard constraints) and the batched
+// local/global iteration. The local step and the right-hand side are the kernels_ref functions.
+#include <Eigen/Geometry>
+
+#include "ratbody/geom/arap.hpp"
+
+#include <Eigen/CholmodSupport>
+#include <Eigen/Dense>
+#include <Eigen/Sparse>
+#include <cmath>
+#include <string>
+
+#include "kernels_ref/arap_local.hpp"
+#include "kernels_ref/arap_rhs.hpp"
+#include "ratbody/error.hpp"
+#include "ratbody/geom/cotmatrix.hpp"
+
+namespace ratbody::geom {
+namespace {
+
+using SpMat = Eigen::SparseMatrix<double>;
+
+// Rows of the barycentric evaluation operator: (P u)_r = Σ_a β_a u_{F(face_r, a)}.
+SpMat barycentric_rows(const Mesh& mesh, const std::vector<SurfacePoint>& points) {
+  std::vector<Eigen::Triplet<double>> t;
+  for (size_t r = 0; r < points.size(); ++r)
+    for (int a = 0; a < 3; ++a) t.emplace_back(static_cast<int>(r), mesh.F(points[r].face, a), points[r].bary(a));
+  SpMat P(static_cast<Eigen::Index>(points.size()), mesh.num_vertices());
+  P.setFromTriplets(t.begin(), t.end());
+  return P;
+}
+
+void check_points(const Mesh& mesh, const std::vector<SurfacePoint>& points, const char* kind) {
+  for (size_t r = 0; r < points.size(); ++r) {
+    const auto& p = points[r];
+    const std::string what = std::string("ARAP ") + kind + " constraint " + std::to_string(r);
+    if (p.face < 0 || p.face >= mesh.num_faces()) throw InputError(what + ": face " + std::to_string(p.face) + " out of range");
+    if (!p.bary.allFinite() || std::abs(p.bary.sum() - 1.0) > 1e-6 || (p.bary.array() < -1e-9).any())
+      throw InputError(what + ": barycentric coordinates must be >= 0 and sum to 1");
+  }
+}
+
+}  // namespace
+
+struct Arap::Impl {
+  Mesh rest;
+  ArapConstraints constraints;
+  // Flat topology for the kernels (see kernels_ref/arap_local.hpp).
+  std::vector<int> F, vf_offset, vf_face;
+  std::vector<double> w, rest_edge;
+  ref::ArapTopology<double> topo;
+  // Global step.
+  SpMat C, D;                      // hard rows (h×n), soft rows (s×n)
+  Eigen::VectorXd soft_w;          // s
+  Eigen::CholmodDecomposition<SpMat, Eigen::Lower> A_factor;  // A = K + DᵀWD + CᵀC
+  Eigen::MatrixXd W_h;             // A⁻¹ Cᵀ (n×h)
+  Eigen::LLT<Eigen::MatrixXd> S_factor;  // S = C A⁻¹ Cᵀ
+
+  // u for all frames at once: R (B×n×9) → n×3B, column 3b+d is coordinate d of frame b.
+  Eigen::MatrixXd global_step(int B, const std::vector<double>& R, const std::vector<ArapFrame>& frames) const {
+    const int n = rest.num_vertices();
+    std::vector<double> b(static_cast<size_t>(B) * n * 3);
+    ref::arap_rhs(topo, B, R.data(), b.data());
+    Eigen::MatrixXd rhs(n, 3 * B);
+    for (int f = 0; f < B; ++f)
+      for (int i = 0; i < n; ++i)
+        for (int d = 0; d < 3; ++d) rhs(i, 3 * f + d) = b[(static_cast<size_t>(f) * n + i) * 3 + d];
+    if (D.rows() > 0) {
+      Eigen::MatrixXd Ts(D.rows(), 3 * B);
+      for (int f = 0; f < B; ++f) Ts.middleCols(3 * f, 3) = soft_w.asDiagonal() * frames[f].soft_targets;
+      rhs += D.transpose() * Ts;
+    }
+    Eigen::MatrixXd Y = A_factor.solve(rhs);
+    if (C.rows() > 0) {
+      Eigen::MatrixXd Th(C.rows(), 3 * B);
+      for (int f = 0; f < B; ++f) Th.middleCols(3 * f, 3) = frames[f].hard_targets;
+      const Eigen::MatrixXd mu = S_factor.solve(Th - C * Y);
+      Y += W_h * mu;
+    }
+    return Y;
+  }
+};
+
+Arap::Arap(const Mesh& rest, const ArapConstraints& constraints) : impl_(std::make_unique<Impl>()) {
+  validate_mesh(rest, "ARAP mesh");
+  check_points(rest, constraints.hard, "hard");
+  check_points(rest, constraints.soft, "soft");
+  if (constraints.soft_weights.size() != constraints.soft.size())
+    throw InputError("ARAP: " + std::to_string(constraints.soft.size()) + " soft constraints but " +
+                     std::to_string(constraints.soft_weights.size()) + " weights");
+  for (size_t s = 0; s < constraints.soft_weights.size(); ++s)
+    if (!(constraints.soft_weights[s] >= 0.0) || !std::isfinite(constraints.soft_weights[s]))
+      throw InputError("ARAP soft constraint " + std::to_string(s) + ": weight must be finite and >= 0");
+  Impl& I = *impl_;
+  I.rest = rest;
+  I.constraints = constraints;
+  const int n = rest.num_vertices(), m = rest.num_faces();
+
+  // Topology, weights and rest edges in the kernels' flat layout.
+  const Eigen::MatrixXd half_cot = cotangent_half_weights(rest);
+  I.F.resize(3 * m);
+  I.w.resize(3 * m);
+  I.rest_edge.resize(9 * m);
+  std::vector<int> count(n, 0);
+  for (int f = 0; f < m; ++f)
+    for (int c = 0; c < 3; ++c) {
+      I.F[3 * f + c] = rest.F(f, c);
+      I.w[3 * f + c] = half_cot(f, c) / 3.0;
+      const int i = rest.F(f, (c + 1) % 3), j = rest.F(f, (c + 2) % 3);
+      for (int d = 0; d < 3; ++d) I.rest_edge[9 * f + 3 * c + d] = rest.V(i, d) - rest.V(j, d);
+      ++count[rest.F(f, c)];
+    }
+  I.vf_offset.assign(n + 1, 0);
+  for (int k = 0; k < n; ++k) I.vf_offset[k + 1] = I.vf_offset[k] + count[k];
+  I.vf_face.resize(I.vf_offset[n]);
+  std::vector<int> fill(I.vf_offset.begin(), I.vf_offset.end() - 1);
+  for (int f = 0; f < m; ++f)
+    for (int c = 0; c < 3; ++c) I.vf_face[fill[rest.F(f, c)]++] = f;  // ascending face order per vertex
+  I.topo = {n, m, I.F.data(), I.w.data(), I.rest_edge.data(), I.vf_offset.data(), I.vf_face.data()};
+
+  // A = −L + DᵀWD + CᵀC, factorised once.
+  I.C = barycentric_rows(rest, constraints.hard);
+  I.D = barycentric_rows(rest, constraints.soft);
+  I.soft_w = Eigen::Map<const Eigen::VectorXd>(constraints.soft_weights.data(), static_cast<Eigen::Index>(constraints.soft_weights.size()));
+  SpMat A = -cotmatrix(rest);
+  if (I.D.rows() > 0) A += SpMat(I.D.transpose() * I.soft_w.asDiagonal() * I.D);
+  if (I.C.rows() > 0) A += SpMat(I.C.transpose() * I.C);
+  I.A_factor.setMode(Eigen::CholmodSupernodalLLt);
+  I.A_factor.compute(A);
+  if (I.A_factor.info() != Eigen::Success)
+    throw InputError("ARAP: the constraints do not fix every connected component (need a hard constraint, or a soft "
+                     "one with weight > 0, on each)");
+  if (I.C.rows() > 0) {
+    I.W_h = I.A_factor.solve(Eigen::MatrixXd(I.C.transpose()));
+    const Eigen::MatrixXd S = I.C * I.W_h;
+    I.S_factor.compute(0.5 * (S + S.transpose()));
+    // Independent rows give S's eigenvalues in (0, 1]; a near-zero pivot means repeated/dependent constraints.
+    const Eigen::MatrixXd Lf = I.S_factor.matrixL();
+    if (I.S_factor.info() != Eigen::Success || Lf.diagonal().minCoeff() < 1e-7)
+      throw InputError("ARAP: the hard constraints are linearly dependent (two at the same surface point?)");
+  }
+}
+
+Arap::~Arap() = default;
+Arap::Arap(Arap&&) noexcept = default;
+Arap& Arap::operator=(Arap&&) noexcept = default;
+const Mesh& Arap::rest() const { return impl_->rest; }
+const ArapConstraints& Arap::constraints() const { return impl_->constraints; }
+
+std::vector<Eigen::MatrixXd> Arap::solve(const std::vector<ArapFrame>& frames, int iterations,
+                                         const std::vector<Eigen::MatrixXd>& init) const {
+  const Impl& I = *impl_;
+  const int n = I.rest.num_vertices(), B = static_cast<int>(frames.size());
+  const Eigen::Index h = I.C.rows(), s = I.D.rows();
+  if (iterations < 0) throw InputError("ARAP: iterations must be >= 0");
+  if (!init.empty() && static_cast<int>(init.size()) != B)
+    throw InputError("ARAP: " + std::to_string(init.size()) + " initial poses for " + std::to_string(B) + " frames");
+  for (int f = 0; f < B; ++f) {
+    if (frames[f].hard_targets.rows() != h || (h > 0 && frames[f].hard_targets.cols() != 3) ||
+        frames[f].soft_targets.rows() != s || (s > 0 && frames[f].soft_targets.cols() != 3))
+      throw InputError("ARAP frame " + std::to_string(f) + ": expected " + std::to_string(h) + "×3 hard and " +
+                       std::to_string(s) + "×3 soft targets");
+    if (!frames[f].hard_targets.allFinite() || !frames[f].soft_targets.allFinite())
+      throw InputError("ARAP frame " + std::to_string(f) + ": targets must be finite");
+    if (!init.empty() && (init[f].rows() != n || init[f].cols() != 3))
+      throw InputError("ARAP frame " + std::to_string(f) + ": initial pose must be " + std::to_string(n) + "×3");
+  }
+  // Frame-major flat positions U (B×n×3), the kernels' layout.
+  std::vector<double> U(static_cast<size_t>(B) * n * 3), R(static_cast<size_t>(B) * n * 9);
+  for (int f = 0; f < B; ++f) {
+    const Eigen::MatrixXd& P = init.empty() ? I.rest.V : init[f];
+    for (int i = 0; i < n; ++i)
+      for (int d = 0; d < 3; ++d) U[(static_cast<size_t>(f) * n + i) * 3 + d] = P(i, d);
+  }
+  for (int it = 0; it < iterations; ++it) {
+    ref::arap_local(I.topo, B, U.data(), R.data());
+    const Eigen::MatrixXd Y = I.global_step(B, R, frames);
+    for (int f = 0; f < B; ++f)
+      for (int i = 0; i < n; ++i)
+        for (int d = 0; d < 3; ++d) U[(static_cast<size_t>(f) * n + i) * 3 + d] = Y(i, 3 * f + d);
+  }
+  std::vector<Eigen::MatrixXd> out(B, Eigen::MatrixXd(n, 3));
+  for (int f = 0; f < B; ++f)
+    for (int i = 0; i < n; ++i)
+      for (int d = 0; d < 3; ++d) out[f](i, d) = U[(static_cast<size_t>(f) * n + i) * 3 + d];
+  return out;
+}
+
+Eigen::MatrixXd Arap::solve(const ArapFrame& frame, int iterations, const Eigen::MatrixXd& init) const {
+  std::vector<Eigen::MatrixXd> inits;
+  if (init.size() > 0) inits.push_back(init);
+  return solve(std::vector<ArapFrame>{frame}, iterations, inits).front();
+}
+
+double Arap::energy(const Eigen::MatrixXd& U, const ArapFrame& frame) const {
+  const Impl& I = *impl_;
+  const int n = I.rest.num_vertices();
+  std::vector<double> u(static_cast<size_t>(n) * 3), R(static_cast<size_t>(n) * 9);
+  for (int i = 0; i < n; ++i)
+    for (int d = 0; d < 3; ++d) u[3 * i + d] = U(i, d);
+  ref::arap_local(I.topo, 1, u.data(), R.data());
+  double E = 0.0;
+  for (int f = 0; f < I.topo.m; ++f)
+    for (int c = 0; c < 3; ++c) {
+      const int i = I.F[3 * f + (c + 1) % 3], j = I.F[3 * f + (c + 2) % 3];
+      const Eigen::Vector3d e = Eigen::Map<const Eigen::Vector3d>(&I.rest_edge[9 * f + 3 * c]);
+      const Eigen::Vector3d d = U.row(i).transpose() - U.row(j).transpose();
+      for (int a = 0; a < 3; ++a) {
+        const Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>> Rk(&R[9 * I.F[3 * f + a]]);
+        E += I.w[3 * f + c] * (d - Rk * e).squaredNorm();
+      }
+    }
+  if (I.D.rows() > 0) E += I.soft_w.dot((I.D * U - frame.soft_targets).rowwise().squaredNorm());
+  return E;
+}
+
+}  // namespace ratbody::geom

@@ -1,0 +1,50 @@
+#include <cmath>
+#include <map>
+#include <vector>
+
+#include "ratbody/error.hpp"
+#include "ratbody/geom/primitives.hpp"
+
+namespace ratbody::geom {
+
+Mesh icosphere(int subdivisions, double radius) {
+  if (subdivisions < 0 || subdivisions > 8) throw InputError("icosphere: subdivisions must be in [0, 8]");
+  const double t = (1.0 + std::sqrt(5.0)) / 2.0;
+  std::vector<Eigen::Vector3d> v = {{-1, t, 0}, {1, t, 0}, {-1, -t, 0}, {1, -t, 0}, {0, -1, t}, {0, 1, t},
+                                    {0, -1, -t}, {0, 1, -t}, {t, 0, -1}, {t, 0, 1}, {-t, 0, -1}, {-t, 0, 1}};
+  for (auto& p : v) p.normalize();
+  std::vector<Eigen::Vector3i> f = {{0, 11, 5}, {0, 5, 1},  {0, 1, 7},   {0, 7, 10}, {0, 10, 11},
+                                    {1, 5, 9},  {5, 11, 4}, {11, 10, 2}, {10, 7, 6}, {7, 1, 8},
+                                    {3, 9, 4},  {3, 4, 2},  {3, 2, 6},   {3, 6, 8},  {3, 8, 9},
+                                    {4, 9, 5},  {2, 4, 11}, {6, 2, 10},  {8, 6, 7},  {9, 8, 1}};
+  for (int s = 0; s < subdivisions; ++s) {
+    std::map<std::pair<int, int>, int> midpoint;
+    auto mid = [&](int a, int b) {
+      auto key = std::minmax(a, b);
+      auto it = midpoint.find(key);
+      if (it != midpoint.end()) return it->second;
+      v.push_back((v[a] + v[b]).normalized());
+      const int id = static_cast<int>(v.size()) - 1;
+      midpoint.emplace(key, id);
+      return id;
+    };
+    std::vector<Eigen::Vector3i> g;
+    g.reserve(f.size() * 4);
+    for (const auto& tri : f) {
+      const int a = mid(tri(0), tri(1)), b = mid(tri(1), tri(2)), c = mid(tri(2), tri(0));
+      g.push_back({tri(0), a, c});
+      g.push_back({tri(1), b, a});
+      g.push_back({tri(2), c, b});
+      g.push_back({a, b, c});
+    }
+    f.swap(g);
+  }
+  Mesh mesh;
+  mesh.V.resize(static_cast<Eigen::Index>(v.size()), 3);
+  mesh.F.resize(static_cast<Eigen::Index>(f.size()), 3);
+  for (size_t i = 0; i < v.size(); ++i) mesh.V.row(i) = radius * v[i].transpose();
+  for (size_t i = 0; i < f.size(); ++i) mesh.F.row(i) = f[i].transpose();
+  return mesh;
+}
+
+}  // namespace ratbody::geom
