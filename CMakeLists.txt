@@ -26,7 +26,7 @@ ratbody_embed_shaders(RATBODY_SHADER_SOURCES)
 add_library(ratbody SHARED)
 add_library(ratbody::ratbody ALIAS ratbody)
 set_target_properties(ratbody PROPERTIES VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR})
-target_compile_options(ratbody PRIVATE -Wall -Wextra)
+target_compile_options(ratbody PRIVATE -Wall -Wextra -Wno-missing-field-initializers)
 target_include_directories(ratbody
   PUBLIC  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>
   PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src ${CMAKE_CURRENT_SOURCE_DIR})

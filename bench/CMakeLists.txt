@@ -1,0 +1,7 @@
+find_package(benchmark REQUIRED)
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(OPENBLAS REQUIRED IMPORTED_TARGET openblas)
+file(GLOB bench_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/bench_*.cpp)
+add_executable(ratbody_bench ${bench_sources})
+target_include_directories(ratbody_bench PRIVATE ${CMAKE_SOURCE_DIR}/src ${CMAKE_SOURCE_DIR})
+target_link_libraries(ratbody_bench PRIVATE ratbody benchmark::benchmark benchmark::benchmark_main PkgConfig::OPENBLAS)

@@ -1,0 +1,87 @@
+// Two backends, one interface. Numerical code is written once against Backend; the caller picks `vk`
+// (the GLSL kernels) or `ref` (the plain CPU references in kernels_ref/), never a kernel.
+//
+//   auto be = ratbody::make_backend("vk");           // or "ref"
+//   Tensor a = be->tensor(host_a), b = be->tensor(host_b), c = be->tensor(m * n);
+//   be->gemm({.M = m, .N = n, .K = k}, a, b, c);
+//   be->read(c, host_c);                             // waits for the work
+#pragma once
+#include <cstddef>
+#include <cstdint>
+#include <memory>
+#include <span>
+#include <string>
+#include <vector>
+
+#include "ratbody/ops.hpp"
+
+namespace ratbody {
+
+namespace gpu {
+class Context;
+}
+
+class Backend;
+
+namespace detail {
+struct Storage {
+  virtual ~Storage() = default;
+  size_t size = 0;  // float32 elements
+};
+}  // namespace detail
+
+// A float32 array owned by a backend, or a contiguous view (slice) of one. Cheap to copy (shared).
+class Tensor {
+ public:
+  Tensor() = default;
+  size_t size() const { return size_; }
+  size_t offset() const { return offset_; }  // in elements, into the storage
+  bool empty() const { return size_ == 0; }
+  explicit operator bool() const { return storage_ != nullptr; }
+  Tensor slice(size_t offset, size_t count) const;
+  detail::Storage* storage() const { return storage_.get(); }
+  const std::shared_ptr<detail::Storage>& shared_storage() const { return storage_; }
+  const Backend* backend() const { return backend_; }
+
+ private:
+  friend class Backend;
+  std::shared_ptr<detail::Storage> storage_;
+  const Backend* backend_ = nullptr;
+  size_t offset_ = 0, size_ = 0;
+};
+
+class Backend {
+ public:
+  virtual ~Backend() = default;
+  virtual std::string name() const = 0;  // "ref" or "vk"
+
+  Tensor tensor(size_t n);                        // uninitialised contents
+  Tensor tensor(std::span<const float> values);   // a copy of `values`
+
+  virtual void write(Tensor& t, std::span<const float> values) = 0;  // values.size() == t.size()
+  virtual void read(const Tensor& t, std::span<float> values) = 0;   // waits for pending work
+  std::vector<float> read(const Tensor& t);
+  virtual void fill(Tensor& t, float value) = 0;
+  virtual void copy(const Tensor& src, Tensor& dst) = 0;
+
+  // C = alpha * op(A) * op(B) + beta * C (+ bias row), batched. beta == 0 never reads C.
+  virtual void gemm(const GemmOp& op, const Tensor& a, const Tensor& b, Tensor& c, const Tensor* bias = nullptr) = 0;
+  // y = f(a[, b]) element by element; see EwOp. y may alias a or b.
+  virtual void elementwise(EwOp op, const Tensor& a, const Tensor* b, Tensor& y, float alpha = 1.0f) = 0;
+  // Sums of a row-major rows x cols matrix over one axis, in a fixed order (reproducible).
+  virtual void reduce_sum(ReduceAxis axis, uint32_t rows, uint32_t cols, const Tensor& x, Tensor& y) = 0;
+
+  // Wait until all submitted work is done.
+  virtual void finish() = 0;
+
+ protected:
+  virtual std::shared_ptr<detail::Storage> allocate(size_t n) = 0;
+  void check_owned(const Tensor& t, const char* what) const;
+};
+
+// "ref" or "vk" (the vk backend makes its own context unless one is given).
+std::unique_ptr<Backend> make_backend(const std::string& name, std::shared_ptr<gpu::Context> context = nullptr);
+std::unique_ptr<Backend> make_ref_backend();
+std::unique_ptr<Backend> make_vk_backend(std::shared_ptr<gpu::Context> context = nullptr);
+
+}  // namespace ratbody

@@ -1,0 +1,114 @@
+#include "ratbody/check.hpp"
+
+#include <cmath>
+#include <limits>
+#include <random>
+
+#include "ratbody/gpu/context.hpp"
+
+namespace ratbody {
+
+double normalised_error(std::span<const float> a, std::span<const float> b) {
+  if (a.size() != b.size()) return std::numeric_limits<double>::infinity();
+  double num = 0, den = 0;
+  for (size_t i = 0; i < a.size(); ++i) {
+    if (std::isnan(a[i]) || std::isnan(b[i])) return std::numeric_limits<double>::infinity();
+    const double d = double(a[i]) - double(b[i]);
+    num += d * d;
+    den += double(b[i]) * b[i];
+  }
+  if (den == 0) return num == 0 ? 0 : std::numeric_limits<double>::infinity();
+  return num / den;
+}
+
+std::vector<float> random_vector(size_t n, uint64_t seed, float lo, float hi) {
+  std::mt19937_64 rng(seed);
+  std::uniform_real_distribution<float> u(lo, hi);
+  std::vector<float> v(n);
+  for (auto& x : v) x = u(rng);
+  return v;
+}
+
+std::vector<float> run_case(Backend& be, const KernelCase& kc) {
+  std::vector<Tensor> in;
+  for (const auto& v : kc.inputs) in.push_back(be.tensor(v));
+  Tensor out = be.tensor(kc.output_size);
+  if (kc.output_init.empty())
+    be.fill(out, std::numeric_limits<float>::quiet_NaN());  // anything left unwritten shows up as NaN
+  else
+    be.write(out, kc.output_init);
+  kc.run(be, in, out);
+  return be.read(out);
+}
+
+std::vector<NamedCase> standard_cases(uint64_t seed) {
+  std::vector<NamedCase> cases;
+  // GEMM: a tile-multiple shape, odd shapes, both transposes, a batch with beta and bias.
+  struct G {
+    uint32_t M, N, K, batch;
+    bool ta, tb, bias;
+    float beta;
+  };
+  const G gemms[] = {{64, 64, 32, 1, false, false, false, 0.0f},
+                     {37, 53, 19, 1, false, false, true, 0.0f},
+                     {33, 17, 65, 3, true, false, false, 0.5f},
+                     {9, 130, 7, 2, false, true, true, -1.0f},
+                     {5, 3, 11, 1, true, true, false, 0.0f}};
+  for (const G& g : gemms) {
+    GemmOp op{.M = g.M, .N = g.N, .K = g.K, .trans_a = g.ta, .trans_b = g.tb, .alpha = 0.75f, .beta = g.beta, .batch = g.batch};
+    GemmOp r = op.resolved();
+    KernelCase kc;
+    kc.inputs = {random_vector(r.extent_a(), seed + 1), random_vector(r.extent_b(), seed + 2),
+                 random_vector(g.N, seed + 3)};
+    kc.output_size = r.extent_c();
+    if (g.beta != 0.0f) kc.output_init = random_vector(r.extent_c(), seed + 4);
+    bool bias = g.bias;
+    kc.run = [op, bias](Backend& be, std::vector<Tensor>& in, Tensor& out) {
+      be.gemm(op, in[0], in[1], out, bias ? &in[2] : nullptr);
+    };
+    std::string shape = std::to_string(g.M) + "x" + std::to_string(g.N) + "x" + std::to_string(g.K) +
+                        (g.batch > 1 ? " b" + std::to_string(g.batch) : "") + (g.ta ? " At" : "") +
+                        (g.tb ? " Bt" : "") + (g.bias ? " +bias" : "") + (g.beta != 0 ? " beta" : "");
+    cases.push_back({"gemm", shape, 1e-10, std::move(kc)});
+  }
+  // Element-wise: every op at a length that is not a multiple of the workgroup.
+  for (EwOp op : {EwOp::add, EwOp::mul, EwOp::scale, EwOp::relu, EwOp::relu_bwd, EwOp::gelu, EwOp::gelu_bwd}) {
+    KernelCase kc;
+    const size_t n = 1000 + 3;
+    kc.inputs = {random_vector(n, seed + 10, -4.0f, 4.0f), random_vector(n, seed + 11)};
+    kc.output_size = n;
+    kc.run = [op](Backend& be, std::vector<Tensor>& in, Tensor& out) {
+      be.elementwise(op, in[0], is_binary(op) ? &in[1] : nullptr, out, 0.5f);
+    };
+    cases.push_back({"elementwise", to_string(op) + " n=1003", 1e-10, std::move(kc)});
+  }
+  // Reductions: a shape with one chunk and one with several (two passes).
+  for (auto [rows, cols] : {std::pair<uint32_t, uint32_t>{7, 5}, {1000, 37}, {3, 1000}}) {
+    for (ReduceAxis axis : {ReduceAxis::rows, ReduceAxis::cols}) {
+      KernelCase kc;
+      kc.inputs = {random_vector(size_t(rows) * cols, seed + 20)};
+      kc.output_size = axis == ReduceAxis::rows ? cols : rows;
+      kc.run = [axis, rows, cols](Backend& be, std::vector<Tensor>& in, Tensor& out) {
+        be.reduce_sum(axis, rows, cols, in[0], out);
+      };
+      cases.push_back({axis == ReduceAxis::rows ? "reduce_rows" : "reduce_cols",
+                       std::to_string(rows) + "x" + std::to_string(cols), 1e-10, std::move(kc)});
+    }
+  }
+  return cases;
+}
+
+std::vector<SelfCheckRow> selfcheck(std::shared_ptr<gpu::Context> context, uint64_t seed) {
+  auto vk = make_vk_backend(std::move(context));
+  auto ref = make_ref_backend();
+  std::vector<SelfCheckRow> rows;
+  for (auto& c : standard_cases(seed)) {
+    auto want = run_case(*ref, c.kc);
+    auto got = run_case(*vk, c.kc);
+    double err = normalised_error(got, want);
+    rows.push_back({c.kernel, c.shape, err, c.tolerance, err <= c.tolerance});
+  }
+  return rows;
+}
+
+}  // namespace ratbody

@@ -1,0 +1,89 @@
+// The `ref` backend: host memory and the plain references of kernels_ref/.
+#include <algorithm>
+#include <cstring>
+
+#include "backend/checks.hpp"
+#include "kernels_ref/elementwise.hpp"
+#include "kernels_ref/gemm.hpp"
+#include "kernels_ref/reduce.hpp"
+#include "ratbody/backend.hpp"
+
+namespace ratbody {
+namespace {
+
+struct HostStorage : detail::Storage {
+  std::vector<float> data;
+};
+
+class RefBackend final : public Backend {
+ public:
+  std::string name() const override { return "ref"; }
+
+  void write(Tensor& t, std::span<const float> v) override {
+    check_owned(t, "write");
+    if (v.size() != t.size()) throw std::invalid_argument("write: size mismatch");
+    std::copy(v.begin(), v.end(), span(t).begin());
+  }
+  void read(const Tensor& t, std::span<float> v) override {
+    check_owned(t, "read");
+    if (v.size() != t.size()) throw std::invalid_argument("read: size mismatch");
+    auto s = span(t);
+    std::copy(s.begin(), s.end(), v.begin());
+  }
+  void fill(Tensor& t, float value) override {
+    check_owned(t, "fill");
+    auto s = span(t);
+    std::fill(s.begin(), s.end(), value);
+  }
+  void copy(const Tensor& src, Tensor& dst) override {
+    check_owned(src, "copy");
+    check_owned(dst, "copy");
+    if (src.size() != dst.size()) throw std::invalid_argument("copy: size mismatch");
+    std::memmove(span(dst).data(), span(src).data(), src.size() * sizeof(float));
+  }
+  void gemm(const GemmOp& op, const Tensor& a, const Tensor& b, Tensor& c, const Tensor* bias) override {
+    check_owned(a, "gemm A");
+    check_owned(b, "gemm B");
+    check_owned(c, "gemm C");
+    if (bias) check_owned(*bias, "gemm bias");
+    GemmOp r = op.resolved();
+    detail::check_gemm(r, a, b, c, bias);
+    ref::gemm(r, span(a), span(b), span(c), bias ? span(*bias) : std::span<float>{});
+  }
+  void elementwise(EwOp op, const Tensor& a, const Tensor* b, Tensor& y, float alpha) override {
+    check_owned(a, "elementwise a");
+    check_owned(y, "elementwise y");
+    if (b) check_owned(*b, "elementwise b");
+    detail::check_elementwise(op, a, b, y);
+    ref::elementwise(op, span(a), b ? span(*b) : std::span<float>{}, span(y), alpha);
+  }
+  void reduce_sum(ReduceAxis axis, uint32_t rows, uint32_t cols, const Tensor& x, Tensor& y) override {
+    check_owned(x, "reduce_sum x");
+    check_owned(y, "reduce_sum y");
+    detail::check_reduce(axis, rows, cols, x, y);
+    if (axis == ReduceAxis::rows)
+      ref::reduce_rows(rows, cols, span(x), span(y));
+    else
+      ref::reduce_cols(rows, cols, span(x), span(y));
+  }
+  void finish() override {}
+
+ protected:
+  std::shared_ptr<detail::Storage> allocate(size_t n) override {
+    auto s = std::make_shared<HostStorage>();
+    s->data.resize(n);
+    return s;
+  }
+
+ private:
+  static std::span<float> span(const Tensor& t) {
+    auto* s = static_cast<HostStorage*>(t.storage());
+    return std::span<float>(s->data.data() + t.offset(), t.size());
+  }
+};
+
+}  // namespace
+
+std::unique_ptr<Backend> make_ref_backend() { return std::make_unique<RefBackend>(); }
+
+}  // namespace ratbody

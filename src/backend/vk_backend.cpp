@@ -1,0 +1,241 @@
+// The `vk` backend: tensors in Vulkan buffers, operations recorded as kernel dispatches and submitted
+// when a result is read (or finish() is called).
+#include <algorithm>
+#include <cstring>
+
+#include "backend/checks.hpp"
+#include "gpu/buffer.hpp"
+#include "gpu/pipeline.hpp"
+#include "gpu/recorder.hpp"
+#include "ratbody/backend.hpp"
+#include "ratbody/gpu/context.hpp"
+
+namespace ratbody {
+namespace {
+
+using gpu::Buffer;
+
+struct DeviceStorage : detail::Storage {
+  std::shared_ptr<Buffer> buffer;
+};
+
+// GEMM tiles by device kind: chosen by measurement (bench/RESULTS.md).
+struct GemmTile {
+  uint32_t lx, tm, tn;
+};
+GemmTile gemm_tile(const gpu::DeviceInfo& info) {
+  if (info.type == "cpu") return {8, 8, 2};
+  return {64, 4, 4};
+}
+
+uint32_t ceil_div(uint64_t a, uint64_t b) { return static_cast<uint32_t>((a + b - 1) / b); }
+
+uint32_t u32(uint64_t v, const char* what) {
+  if (v > 0xffffffffull) throw std::invalid_argument(std::string(what) + " exceeds 32-bit indexing");
+  return static_cast<uint32_t>(v);
+}
+
+class VkBackend final : public Backend {
+ public:
+  explicit VkBackend(std::shared_ptr<gpu::Context> ctx)
+      : ctx_(ctx ? std::move(ctx) : std::make_shared<gpu::Context>()), dev_(ctx_->impl()), rec_(dev_) {
+    tile_ = gemm_tile(dev_.info);
+    group_ = std::min<uint32_t>(64, dev_.info.max_workgroup_invocations);
+  }
+  ~VkBackend() override {
+    try {
+      rec_.submit_and_wait();
+    } catch (...) {
+    }
+  }
+
+  std::string name() const override { return "vk"; }
+
+  void write(Tensor& t, std::span<const float> v) override {
+    check_owned(t, "write");
+    if (v.size() != t.size()) throw std::invalid_argument("write: size mismatch");
+    auto& buf = buffer(t);
+    rec_.submit_and_wait();  // earlier work may still read this buffer
+    if (buf->host_visible()) {
+      std::memcpy(static_cast<float*>(buf->mapped()) + t.offset(), v.data(), v.size_bytes());
+      return;
+    }
+    auto staging = std::make_shared<Buffer>(dev_, v.size_bytes(), true);
+    std::memcpy(staging->mapped(), v.data(), v.size_bytes());
+    rec_.copy(staging, 0, buf, t.offset() * 4, v.size_bytes());
+    rec_.submit_and_wait();
+  }
+
+  void read(const Tensor& t, std::span<float> v) override {
+    check_owned(t, "read");
+    if (v.size() != t.size()) throw std::invalid_argument("read: size mismatch");
+    auto& buf = buffer(t);
+    if (buf->host_visible()) {
+      rec_.submit_and_wait();
+      std::memcpy(v.data(), static_cast<const float*>(buf->mapped()) + t.offset(), v.size_bytes());
+      return;
+    }
+    auto staging = std::make_shared<Buffer>(dev_, v.size_bytes(), true);
+    rec_.copy(buf, t.offset() * 4, staging, 0, v.size_bytes());
+    rec_.submit_and_wait();
+    std::memcpy(v.data(), staging->mapped(), v.size_bytes());
+  }
+
+  void fill(Tensor& t, float value) override {
+    check_owned(t, "fill");
+    rec_.fill(buffer(t), t.offset() * 4, t.size() * 4, gpu::spec_word(value));
+  }
+
+  void copy(const Tensor& src, Tensor& dst) override {
+    check_owned(src, "copy");
+    check_owned(dst, "copy");
+    if (src.size() != dst.size()) throw std::invalid_argument("copy: size mismatch");
+    rec_.copy(buffer(src), src.offset() * 4, buffer(dst), dst.offset() * 4, src.size() * 4);
+  }
+
+  void gemm(const GemmOp& op, const Tensor& a, const Tensor& b, Tensor& c, const Tensor* bias) override {
+    check_owned(a, "gemm A");
+    check_owned(b, "gemm B");
+    check_owned(c, "gemm C");
+    if (bias) check_owned(*bias, "gemm bias");
+    const GemmOp r = op.resolved();
+    detail::check_gemm(r, a, b, c, bias);
+    if (r.M == 0 || r.N == 0) return;
+    const uint32_t spec[] = {tile_.lx, tile_.tm, tile_.tn, r.trans_a, r.trans_b};
+    auto& pipe = gpu::pipeline(dev_, "gemm", spec);
+    struct {
+      uint32_t M, N, K, lda, ldb, ldc, off_a, off_b, off_c, off_bias, stride_a, stride_b, stride_c;
+      float alpha, beta;
+      uint32_t flags, row0;
+    } push{};
+    push.M = r.M, push.N = r.N, push.K = r.K, push.lda = r.lda, push.ldb = r.ldb, push.ldc = r.ldc;
+    push.stride_a = u32(r.stride_a, "gemm stride_a");
+    push.stride_b = u32(r.stride_b, "gemm stride_b");
+    push.stride_c = u32(r.stride_c, "gemm stride_c");
+    push.alpha = r.alpha, push.beta = r.beta;
+    push.flags = (bias ? 1u : 0u) | (r.beta != 0.0f ? 2u : 0u);
+    push.off_bias = bias ? u32(bias->offset(), "gemm bias offset") : 0;
+    const std::shared_ptr<Buffer> bindings[] = {buffer(a), buffer(b), buffer(c), bias ? buffer(*bias) : nullptr};
+
+    const auto& maxc = dev_.info.max_workgroup_count;
+    const uint32_t gx = ceil_div(r.N, uint64_t(tile_.lx) * tile_.tn);
+    const uint32_t rows_per_dispatch = std::min<uint64_t>(maxc[1], 65535) * tile_.tm;
+    const uint32_t batch_per_dispatch = std::min<uint32_t>(maxc[2], 65535);
+    // Split over batch and rows so that no dispatch exceeds the workgroup-count limits.
+    for (uint32_t s0 = 0; s0 < r.batch; s0 += batch_per_dispatch) {
+      const uint32_t nb = std::min(batch_per_dispatch, r.batch - s0);
+      push.off_a = u32(a.offset() + uint64_t(s0) * r.stride_a, "gemm A offset");
+      push.off_b = u32(b.offset() + uint64_t(s0) * r.stride_b, "gemm B offset");
+      push.off_c = u32(c.offset() + uint64_t(s0) * r.stride_c, "gemm C offset");
+      for (uint32_t m0 = 0; m0 < r.M; m0 += rows_per_dispatch) {
+        push.row0 = m0;
+        const uint32_t gy = ceil_div(std::min(rows_per_dispatch, r.M - m0), tile_.tm);
+        rec_.dispatch(pipe, bindings, &push, sizeof push, gx, gy, nb);
+      }
+    }
+  }
+
+  void elementwise(EwOp op, const Tensor& a, const Tensor* b, Tensor& y, float alpha) override {
+    check_owned(a, "elementwise a");
+    check_owned(y, "elementwise y");
+    if (b) check_owned(*b, "elementwise b");
+    detail::check_elementwise(op, a, b, y);
+    const uint32_t spec[] = {group_, static_cast<uint32_t>(op)};
+    auto& pipe = gpu::pipeline(dev_, "elementwise", spec);
+    struct {
+      uint32_t n, off_a, off_b, off_y;
+      float alpha;
+      uint32_t base;
+    } push{u32(y.size(), "elementwise size"), u32(a.offset(), "offset"), b ? u32(b->offset(), "offset") : 0,
+           u32(y.offset(), "offset"), alpha, 0};
+    const std::shared_ptr<Buffer> bindings[] = {buffer(a), b ? buffer(*b) : nullptr, buffer(y)};
+    const uint64_t per_dispatch = uint64_t(std::min<uint32_t>(dev_.info.max_workgroup_count[0], 65535)) * group_;
+    for (uint64_t base = 0; base < y.size(); base += per_dispatch) {
+      push.base = static_cast<uint32_t>(base);
+      rec_.dispatch(pipe, bindings, &push, sizeof push, ceil_div(std::min<uint64_t>(per_dispatch, y.size() - base), group_));
+    }
+  }
+
+  void reduce_sum(ReduceAxis axis, uint32_t rows, uint32_t cols, const Tensor& x, Tensor& y) override {
+    check_owned(x, "reduce_sum x");
+    check_owned(y, "reduce_sum y");
+    detail::check_reduce(axis, rows, cols, x, y);
+    if (rows == 0 || cols == 0) {
+      if (axis == ReduceAxis::rows ? cols : rows) {
+        Tensor out = y.slice(0, axis == ReduceAxis::rows ? cols : rows);
+        fill(out, 0.0f);
+      }
+      return;
+    }
+    if (axis == ReduceAxis::rows)
+      reduce_rows(rows, cols, buffer(x), x.offset(), buffer(y), y.offset());
+    else
+      reduce_cols(rows, cols, x, y);
+  }
+
+  void finish() override { rec_.submit_and_wait(); }
+
+ protected:
+  std::shared_ptr<detail::Storage> allocate(size_t n) override {
+    auto s = std::make_shared<DeviceStorage>();
+    s->buffer = std::make_shared<Buffer>(dev_, n * sizeof(float));
+    return s;
+  }
+
+ private:
+  static const std::shared_ptr<Buffer>& buffer(const Tensor& t) {
+    return static_cast<DeviceStorage*>(t.storage())->buffer;
+  }
+
+  // The chunk of rows summed by one invocation: a function of the shape only (reproducibility).
+  static uint32_t row_chunk(uint32_t rows) { return std::max<uint32_t>(64, ceil_div(rows, 65535)); }
+
+  void reduce_rows(uint32_t rows, uint32_t cols, const std::shared_ptr<Buffer>& x, size_t off_x,
+                   const std::shared_ptr<Buffer>& y, size_t off_y) {
+    const uint32_t spec[] = {group_};
+    auto& pipe = gpu::pipeline(dev_, "reduce_rows", spec);
+    const uint32_t chunk = row_chunk(rows), nchunks = ceil_div(rows, chunk);
+    struct {
+      uint32_t rows, cols, off_x, off_y, chunk;
+    } push{rows, cols, u32(off_x, "offset"), u32(off_y, "offset"), chunk};
+    if (nchunks == 1) {
+      const std::shared_ptr<Buffer> bindings[] = {x, y};
+      rec_.dispatch(pipe, bindings, &push, sizeof push, ceil_div(cols, group_), 1);
+      return;
+    }
+    auto partial = std::make_shared<Buffer>(dev_, uint64_t(nchunks) * cols * sizeof(float));
+    push.off_y = 0;
+    const std::shared_ptr<Buffer> pass1[] = {x, partial};
+    rec_.dispatch(pipe, pass1, &push, sizeof push, ceil_div(cols, group_), nchunks);
+    reduce_rows(nchunks, cols, partial, 0, y, off_y);
+  }
+
+  void reduce_cols(uint32_t rows, uint32_t cols, const Tensor& x, Tensor& y) {
+    const uint32_t spec[] = {group_};
+    auto& pipe = gpu::pipeline(dev_, "reduce_cols", spec);
+    const uint32_t gx = std::min<uint32_t>(rows, 65535);
+    struct {
+      uint32_t rows, cols, off_x, off_y, row0;
+    } push{rows, cols, u32(x.offset(), "offset"), u32(y.offset(), "offset"), 0};
+    const std::shared_ptr<Buffer> bindings[] = {buffer(x), buffer(y)};
+    const uint64_t per_dispatch = uint64_t(gx) * 65535;
+    for (uint64_t r0 = 0; r0 < rows; r0 += per_dispatch) {
+      push.row0 = static_cast<uint32_t>(r0);
+      rec_.dispatch(pipe, bindings, &push, sizeof push, gx, ceil_div(std::min<uint64_t>(per_dispatch, rows - r0), gx));
+    }
+  }
+
+  std::shared_ptr<gpu::Context> ctx_;
+  gpu::detail::Device& dev_;
+  gpu::Recorder rec_;
+  GemmTile tile_;
+  uint32_t group_;
+};
+
+}  // namespace
+
+std::unique_ptr<Backend> make_vk_backend(std::shared_ptr<gpu::Context> context) {
+  return std::make_unique<VkBackend>(std::move(context));
+}
+
+}  // namespace ratbody

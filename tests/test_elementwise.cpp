@@ -1,0 +1,69 @@
+// shaders/elementwise.comp against kernels_ref/elementwise.cpp, and the backward ops against finite
+// differences of the forward ones.
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "kernels_ref/elementwise.hpp"
+#include "support/kernel_harness.hpp"
+
+using namespace ratbody;
+
+namespace {
+KernelCase ew_case(EwOp op, size_t n, uint64_t seed, float alpha) {
+  KernelCase kc;
+  kc.inputs = {random_vector(n, seed, -5.0f, 5.0f), random_vector(n, seed + 1)};
+  kc.output_size = n;
+  kc.run = [op, alpha](Backend& be, std::vector<Tensor>& in, Tensor& y) {
+    be.elementwise(op, in[0], is_binary(op) ? &in[1] : nullptr, y, alpha);
+  };
+  return kc;
+}
+}  // namespace
+
+TEST(elementwise, every_op_matches_reference_at_three_sizes) {
+  for (EwOp op : {EwOp::add, EwOp::mul, EwOp::scale, EwOp::relu, EwOp::relu_bwd, EwOp::gelu, EwOp::gelu_bwd})
+    for (size_t n : {size_t(7), size_t(63), size_t(4099), size_t(100000)})
+      ratbody::test::expect_matches_reference(ew_case(op, n, n * 7 + uint64_t(op), -1.5f), 1e-10,
+                                              to_string(op) + " n=" + std::to_string(n));
+}
+
+TEST(elementwise, in_place_is_allowed) {
+  for (auto& be : ratbody::test::both_backends()) {
+    auto x = random_vector(1000, 3);
+    Tensor t = be->tensor(x);
+    be->elementwise(EwOp::scale, t, nullptr, t, 2.0f);
+    auto y = be->read(t);
+    for (size_t i = 0; i < x.size(); ++i) ASSERT_FLOAT_EQ(y[i], 2.0f * x[i]) << be->name();
+  }
+}
+
+TEST(elementwise, gelu_backward_matches_finite_differences) {
+  // Central differences in double on the reference's scalar functions.
+  for (double x = -6.0; x <= 6.0; x += 0.37) {
+    const double h = 1e-5;
+    const double fd = (ref::gelu(x + h) - ref::gelu(x - h)) / (2 * h);
+    EXPECT_NEAR(ref::gelu_grad(x), fd, 1e-8) << "x = " << x;
+  }
+}
+
+TEST(elementwise, relu_backward_matches_finite_differences) {
+  auto be = ratbody::test::ref_backend();
+  auto x = random_vector(257, 5, -3.0f, 3.0f), dy = random_vector(257, 6);
+  Tensor tx = be->tensor(x), tdy = be->tensor(dy), g = be->tensor(x.size());
+  be->elementwise(EwOp::relu_bwd, tx, &tdy, g);
+  auto grad = be->read(g);
+  for (size_t i = 0; i < x.size(); ++i) {
+    if (std::abs(x[i]) < 1e-3) continue;  // the kink
+    const double h = 1e-4;
+    const double fd = (std::max(x[i] + h, 0.0) - std::max(x[i] - h, 0.0)) / (2 * h) * dy[i];
+    EXPECT_NEAR(grad[i], fd, 1e-6);
+  }
+}
+
+TEST(elementwise, size_mismatch_is_a_clear_error) {
+  auto be = ratbody::test::vk_backend();
+  Tensor a = be->tensor(10), b = be->tensor(9), y = be->tensor(10);
+  EXPECT_THROW(be->elementwise(EwOp::add, a, &b, y), std::invalid_argument);
+  EXPECT_THROW(be->elementwise(EwOp::mul, a, nullptr, y), std::invalid_argument);
+}

@@ -1,0 +1,107 @@
+// shaders/gemm.comp against kernels_ref/gemm.cpp.
+#include <gtest/gtest.h>
+
+#include <cstring>
+
+#include "support/kernel_harness.hpp"
+
+using namespace ratbody;
+using ratbody::test::expect_matches_reference;
+
+namespace {
+
+struct Shape {
+  uint32_t M, N, K, batch;
+  bool ta, tb, bias;
+  float alpha, beta;
+};
+
+KernelCase gemm_case(const Shape& s, uint64_t seed) {
+  GemmOp op{.M = s.M, .N = s.N, .K = s.K, .trans_a = s.ta, .trans_b = s.tb, .alpha = s.alpha, .beta = s.beta, .batch = s.batch};
+  GemmOp r = op.resolved();
+  KernelCase kc;
+  kc.inputs = {random_vector(r.extent_a(), seed), random_vector(r.extent_b(), seed + 1), random_vector(s.N, seed + 2)};
+  kc.output_size = r.extent_c();
+  if (s.beta != 0) kc.output_init = random_vector(r.extent_c(), seed + 3);
+  bool bias = s.bias;
+  kc.run = [op, bias](Backend& be, std::vector<Tensor>& in, Tensor& c) { be.gemm(op, in[0], in[1], c, bias ? &in[2] : nullptr); };
+  return kc;
+}
+
+std::string label(const Shape& s) {
+  return std::to_string(s.M) + "x" + std::to_string(s.N) + "x" + std::to_string(s.K) + " batch " +
+         std::to_string(s.batch) + (s.ta ? " At" : "") + (s.tb ? " Bt" : "") + (s.bias ? " bias" : "");
+}
+
+}  // namespace
+
+TEST(gemm, matches_reference_on_many_shapes) {
+  const Shape shapes[] = {
+      {128, 128, 64, 1, false, false, false, 1, 0},   // tile multiples
+      {1, 1, 1, 1, false, false, false, 1, 0},        // the smallest
+      {37, 53, 19, 1, false, false, true, 0.5f, 0},   // nothing a multiple of a tile
+      {65, 130, 129, 2, true, false, false, 1, 0.25f},
+      {17, 9, 300, 3, false, true, true, -2, 1},
+      {100, 7, 5, 1, true, true, false, 1, 0},
+      {300, 128, 128, 4, false, false, true, 1, 0},   // the model's linear layers at a small batch
+  };
+  uint64_t seed = 100;
+  for (const Shape& s : shapes) expect_matches_reference(gemm_case(s, seed += 10), 1e-10, label(s));
+}
+
+TEST(gemm, beta_zero_never_reads_c) {
+  // C starts as NaN (run_case poisons it); beta == 0 must not let it through.
+  Shape s{20, 30, 10, 1, false, false, false, 1, 0};
+  auto out = expect_matches_reference(gemm_case(s, 7), 1e-10, "beta 0");
+  for (float v : out) ASSERT_FALSE(std::isnan(v));
+}
+
+TEST(gemm, bitwise_reproducible_across_runs) {
+  Shape s{4096, 128, 128, 1, false, false, true, 1, 0};
+  KernelCase kc = gemm_case(s, 11);
+  std::vector<float> first;
+  for (int run = 0; run < 3; ++run) {
+    auto vk = ratbody::test::vk_backend();
+    auto out = run_case(*vk, kc);
+    if (run == 0)
+      first = out;
+    else
+      ASSERT_EQ(0, std::memcmp(first.data(), out.data(), out.size() * sizeof(float))) << "run " << run;
+  }
+}
+
+TEST(gemm, slices_use_offsets) {
+  // Operands that start inside larger tensors.
+  auto vk = ratbody::test::vk_backend();
+  auto ref = ratbody::test::ref_backend();
+  GemmOp op{.M = 13, .N = 11, .K = 7};
+  auto a = random_vector(200, 1), b = random_vector(200, 2);
+  std::vector<std::vector<float>> outs;
+  for (Backend* be : {vk.get(), ref.get()}) {
+    Tensor ta = be->tensor(a), tb = be->tensor(b), tc = be->tensor(400);
+    be->fill(tc, 0.0f);
+    Tensor c = tc.slice(17, 13 * 11);
+    be->gemm(op, ta.slice(5, 13 * 7), tb.slice(3, 7 * 11), c);
+    outs.push_back(be->read(tc));
+  }
+  EXPECT_LE(normalised_error(outs[0], outs[1]), 1e-10);
+  EXPECT_EQ(outs[0][16], 0.0f);           // before the slice: untouched
+  EXPECT_EQ(outs[0][17 + 13 * 11], 0.0f);  // after it: untouched
+}
+
+TEST(gemm, bad_shapes_are_clear_errors) {
+  for (auto& be : ratbody::test::both_backends()) {
+    Tensor a = be->tensor(10), b = be->tensor(10), c = be->tensor(10);
+    try {
+      be->gemm({.M = 4, .N = 4, .K = 4}, a, b, c);
+      FAIL() << "expected an error";
+    } catch (const std::invalid_argument& e) {
+      EXPECT_NE(std::string(e.what()).find("gemm: A holds 10 elements, needs 16"), std::string::npos) << e.what();
+    }
+    EXPECT_THROW(be->gemm({.M = 2, .N = 2, .K = 2, .lda = 1}, a, b, c), std::invalid_argument);
+  }
+  auto vk = ratbody::test::vk_backend();
+  auto ref = ratbody::test::ref_backend();
+  Tensor x = ref->tensor(16), y = vk->tensor(16), z = vk->tensor(16);
+  EXPECT_THROW(vk->gemm({.M = 4, .N = 4, .K = 4}, x, y, z), std::invalid_argument);  // a tensor of another backend
+}

@@ -1,0 +1,52 @@
+// shaders/reduce_rows.comp and shaders/reduce_cols.comp against kernels_ref/reduce.cpp.
+#include <gtest/gtest.h>
+
+#include <cstring>
+
+#include "support/kernel_harness.hpp"
+
+using namespace ratbody;
+
+namespace {
+KernelCase reduce_case(ReduceAxis axis, uint32_t rows, uint32_t cols, uint64_t seed) {
+  KernelCase kc;
+  kc.inputs = {random_vector(size_t(rows) * cols, seed)};
+  kc.output_size = axis == ReduceAxis::rows ? cols : rows;
+  kc.run = [=](Backend& be, std::vector<Tensor>& in, Tensor& y) { be.reduce_sum(axis, rows, cols, in[0], y); };
+  return kc;
+}
+const std::pair<uint32_t, uint32_t> kShapes[] = {{1, 1}, {5, 3}, {64, 128}, {1000, 37}, {300000, 3}, {3, 70001}};
+}  // namespace
+
+TEST(reduce_rows, matches_reference) {
+  for (auto [r, c] : kShapes)
+    ratbody::test::expect_matches_reference(reduce_case(ReduceAxis::rows, r, c, r + c), 1e-10,
+                                            "reduce_rows " + std::to_string(r) + "x" + std::to_string(c));
+}
+
+TEST(reduce_cols, matches_reference) {
+  for (auto [r, c] : kShapes)
+    ratbody::test::expect_matches_reference(reduce_case(ReduceAxis::cols, r, c, r * 3 + c), 1e-10,
+                                            "reduce_cols " + std::to_string(r) + "x" + std::to_string(c));
+}
+
+TEST(reduce_rows, bitwise_reproducible_across_runs) {
+  for (ReduceAxis axis : {ReduceAxis::rows, ReduceAxis::cols}) {
+    KernelCase kc = reduce_case(axis, 20000, 129, 9);
+    std::vector<float> first;
+    for (int run = 0; run < 3; ++run) {
+      auto vk = ratbody::test::vk_backend();
+      auto out = run_case(*vk, kc);
+      if (run == 0)
+        first = out;
+      else
+        ASSERT_EQ(0, std::memcmp(first.data(), out.data(), out.size() * 4)) << "axis " << int(axis) << " run " << run;
+    }
+  }
+}
+
+TEST(reduce_cols, too_small_output_is_a_clear_error) {
+  auto be = ratbody::test::vk_backend();
+  Tensor x = be->tensor(12), y = be->tensor(2);
+  EXPECT_THROW(be->reduce_sum(ReduceAxis::cols, 4, 3, x, y), std::invalid_argument);
+}
