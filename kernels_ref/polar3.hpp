@@ -5,11 +5,14 @@
 // direction is flipped), rank-deficient A (any completing rotation; A = 0 gives I) and badly scaled A.
 //
 // Method, written to port to GLSL line by line (fixed loop counts, selects instead of data-dependent branches):
-//   1. A ← A / max|a_ij|                       (scale invariance; avoids over/underflow of AᵀA)
-//   2. S = AᵀA, V = I; kPolarSweeps cyclic Jacobi sweeps over (0,1), (0,2), (1,2) → S ≈ Vᵀ diag(σ²) V
-//      (rotation angle from t = sgn θ / (|θ| + √(θ²+1)), θ = (S_qq − S_pp) / 2S_pq; skipped when S_pq ≈ 0)
-//   3. sort σ² descending by three compare-exchanges of V's columns, negating one column per swap (det V = +1)
-//   4. B = A V; QR of B by three Givens rotations (rows 0/1, 0/2 on column 0, rows 1/2 on column 1), each
+//   1. B = A / max|a_ij|, V = I                (scale invariance; no overflow or underflow)
+//   2. kPolarSweeps one-sided (Hestenes) Jacobi sweeps over column pairs (0,1), (0,2), (1,2): rotate columns
+//      p, q of B and V by the angle t = sgn ζ / (|ζ| + √(ζ²+1)), ζ = (‖b_q‖² − ‖b_p‖²) / 2 b_p·b_q (skipped when
+//      b_p·b_q ≈ 0) → B = A V with orthogonal columns, V ∈ SO(3). AᵀA is never formed, so small singular
+//      values keep their relative accuracy.
+//   3. sort B's columns by length, descending, by three compare-exchanges (negating one column per swap, of B
+//      and V alike, so det V stays +1)
+//   4. QR of B by three Givens rotations (rows 0/1, 0/2 on column 0, rows 1/2 on column 1), each
 //      c = a/r, s = b/r with r = √(a² + b²) and (c, s) = (1, 0) when r ≈ 0 → B = U T, U ∈ SO(3), T upper
 //      triangular with T_00, T_11 ≥ 0 and sgn T_22 = sgn det A  (McAdams et al. 2011, "Computing the SVD of
 //      3×3 matrices with minimal branching", without the quaternion approximations)
