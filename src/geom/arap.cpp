@@ -12,6 +12,7 @@
 
 #include "kernels_ref/arap_local.hpp"
 #include "kernels_ref/arap_rhs.hpp"
+#include "kernels_ref/arap_topology.hpp"
 #include "ratbody/error.hpp"
 #include "ratbody/geom/cotmatrix.hpp"
 
@@ -30,6 +31,27 @@ SpMat barycentric_rows(const Mesh& mesh, const std::vector<SurfacePoint>& points
   return P;
 }
 
+// Every connected component (faces sharing vertices) needs a hard constraint or a soft one of weight > 0,
+// or A = K + DᵀWD + CᵀC is singular (the component could translate freely).
+void check_components_fixed(const Mesh& mesh, const ArapConstraints& cons) {
+  std::vector<int> parent(mesh.num_vertices());
+  for (int i = 0; i < mesh.num_vertices(); ++i) parent[i] = i;
+  auto find = [&](int i) {
+    while (parent[i] != i) i = parent[i] = parent[parent[i]];
+    return i;
+  };
+  for (int f = 0; f < mesh.num_faces(); ++f)
+    for (int c = 1; c < 3; ++c) parent[find(mesh.F(f, c))] = find(mesh.F(f, 0));
+  std::vector<char> fixed(mesh.num_vertices(), 0);
+  for (const auto& p : cons.hard) fixed[find(mesh.F(p.face, 0))] = 1;
+  for (size_t s = 0; s < cons.soft.size(); ++s)
+    if (cons.soft_weights[s] > 0) fixed[find(mesh.F(cons.soft[s].face, 0))] = 1;
+  for (int f = 0; f < mesh.num_faces(); ++f)
+    if (!fixed[find(mesh.F(f, 0))])
+      throw InputError("ARAP: the connected component containing face " + std::to_string(f) +
+                       " has no hard constraint and no soft constraint of weight > 0 (it could move freely)");
+}
+
 void check_points(const Mesh& mesh, const std::vector<SurfacePoint>& points, const char* kind) {
   for (size_t r = 0; r < points.size(); ++r) {
     const auto& p = points[r];
@@ -46,8 +68,7 @@ struct Arap::Impl {
   Mesh rest;
   ArapConstraints constraints;
   // Flat topology for the kernels (see kernels_ref/arap_local.hpp).
-  std::vector<int> F, vf_offset, vf_face;
-  std::vector<double> w, rest_edge;
+  ref::ArapTopologyData<double> data;
   ref::ArapTopology<double> topo;
   // Global step.
   SpMat C, D;                      // hard rows (h×n), soft rows (s×n)
@@ -91,32 +112,16 @@ Arap::Arap(const Mesh& rest, const ArapConstraints& constraints) : impl_(std::ma
   for (size_t s = 0; s < constraints.soft_weights.size(); ++s)
     if (!(constraints.soft_weights[s] >= 0.0) || !std::isfinite(constraints.soft_weights[s]))
       throw InputError("ARAP soft constraint " + std::to_string(s) + ": weight must be finite and >= 0");
+  check_components_fixed(rest, constraints);
   Impl& I = *impl_;
   I.rest = rest;
   I.constraints = constraints;
-  const int n = rest.num_vertices(), m = rest.num_faces();
 
   // Topology, weights and rest edges in the kernels' flat layout.
-  const Eigen::MatrixXd half_cot = cotangent_half_weights(rest);
-  I.F.resize(3 * m);
-  I.w.resize(3 * m);
-  I.rest_edge.resize(9 * m);
-  std::vector<int> count(n, 0);
-  for (int f = 0; f < m; ++f)
-    for (int c = 0; c < 3; ++c) {
-      I.F[3 * f + c] = rest.F(f, c);
-      I.w[3 * f + c] = half_cot(f, c) / 3.0;
-      const int i = rest.F(f, (c + 1) % 3), j = rest.F(f, (c + 2) % 3);
-      for (int d = 0; d < 3; ++d) I.rest_edge[9 * f + 3 * c + d] = rest.V(i, d) - rest.V(j, d);
-      ++count[rest.F(f, c)];
-    }
-  I.vf_offset.assign(n + 1, 0);
-  for (int k = 0; k < n; ++k) I.vf_offset[k + 1] = I.vf_offset[k] + count[k];
-  I.vf_face.resize(I.vf_offset[n]);
-  std::vector<int> fill(I.vf_offset.begin(), I.vf_offset.end() - 1);
-  for (int f = 0; f < m; ++f)
-    for (int c = 0; c < 3; ++c) I.vf_face[fill[rest.F(f, c)]++] = f;  // ascending face order per vertex
-  I.topo = {n, m, I.F.data(), I.w.data(), I.rest_edge.data(), I.vf_offset.data(), I.vf_face.data()};
+  const Eigen::Matrix<double, Eigen::Dynamic, 3, Eigen::RowMajor> Vr = rest.V;
+  const Eigen::Matrix<int, Eigen::Dynamic, 3, Eigen::RowMajor> Fr = rest.F;
+  I.data = ref::arap_topology<double>(rest.num_vertices(), rest.num_faces(), Vr.data(), Fr.data());
+  I.topo = I.data.view();
 
   // A = −L + DᵀWD + CᵀC, factorised once.
   I.C = barycentric_rows(rest, constraints.hard);
@@ -202,12 +207,12 @@ double Arap::energy(const Eigen::MatrixXd& U, const ArapFrame& frame) const {
   double E = 0.0;
   for (int f = 0; f < I.topo.m; ++f)
     for (int c = 0; c < 3; ++c) {
-      const int i = I.F[3 * f + (c + 1) % 3], j = I.F[3 * f + (c + 2) % 3];
-      const Eigen::Vector3d e = Eigen::Map<const Eigen::Vector3d>(&I.rest_edge[9 * f + 3 * c]);
+      const int i = I.data.F[3 * f + (c + 1) % 3], j = I.data.F[3 * f + (c + 2) % 3];
+      const Eigen::Vector3d e = Eigen::Map<const Eigen::Vector3d>(&I.data.rest_edge[9 * f + 3 * c]);
       const Eigen::Vector3d d = U.row(i).transpose() - U.row(j).transpose();
       for (int a = 0; a < 3; ++a) {
-        const Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>> Rk(&R[9 * I.F[3 * f + a]]);
-        E += I.w[3 * f + c] * (d - Rk * e).squaredNorm();
+        const Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>> Rk(&R[9 * I.data.F[3 * f + a]]);
+        E += I.data.w[3 * f + c] * (d - Rk * e).squaredNorm();
       }
     }
   if (I.D.rows() > 0) E += I.soft_w.dot((I.D * U - frame.soft_targets).rowwise().squaredNorm());
