@@ -55,14 +55,21 @@ void BM_gemm_openblas(benchmark::State& state) {
 }
 
 // (M, K, N)
-void shapes(benchmark::internal::Benchmark* b) {
+void shapes_cpu(benchmark::internal::Benchmark* b) {
   b->ArgNames({"M", "K", "N"});
   b->Args({4096, 128, 128})->Args({4096, 128, 512})->Args({4096, 512, 128})->Args({1024, 1024, 1024});
-  b->Unit(benchmark::kMillisecond)->UseRealTime();
+  b->Unit(benchmark::kMillisecond);
+}
+void shapes(benchmark::internal::Benchmark* b) {
+  shapes_cpu(b);
+  b->UseRealTime();
 }
 
 }  // namespace
 
 BENCHMARK(BM_gemm_vk)->Apply(shapes);
+// The same, rated by the CPU time of all the process's threads (lavapipe's workers included): steadier
+// than wall time on a shared machine, and the figure to compare tiles by.
+BENCHMARK(BM_gemm_vk)->Name("BM_gemm_vk_cputime")->Apply(shapes_cpu)->MeasureProcessCPUTime();
 BENCHMARK(BM_gemm_ref)->Apply(shapes)->Iterations(1);
 BENCHMARK(BM_gemm_openblas)->Apply(shapes);

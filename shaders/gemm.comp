@@ -1,20 +1,25 @@
 #version 450
 // C[b] = alpha * op(A[b]) op(B[b]) + beta * C[b] (+ bias), float32, row-major. Reference: kernels_ref/gemm.cpp.
 //
-// Register blocking without shared memory. A workgroup owns TM rows and LX*TN columns of C; each
-// invocation keeps a TM x TN block of accumulators in registers. The rows depend only on the workgroup
-// id, so every load of A is the same address for all invocations: on lavapipe (SIMD across invocations)
-// it becomes one scalar load and a broadcast, on a GPU a broadcast from cache. Loads of B are
-// consecutive across invocations (coalesced). Each output is summed by one invocation in k order, so
-// results are bitwise reproducible.
+// Register blocking, no shared memory. A workgroup owns TM rows and LX*TN*4 columns of C; each
+// invocation keeps TM x TN vec4 accumulators (TM rows, 4*TN columns) in registers.
+//
+// Why vec4 loads: on lavapipe every storage-buffer load instruction becomes a loop over the SIMD lanes
+// with a bounds check per lane, whatever the address pattern, so the cost is per load *instruction*;
+// a vec4 load moves four values for about the price of one. The VEC4 path therefore loads 4 k-steps of
+// A and B per instruction, and does 16*TM*TN multiply-adds per 4*TN + TM loads. It needs K, the leading
+// dimensions, offsets and strides to be multiples of 4 (the host checks); otherwise the scalar path
+// runs. Edge tiles clamp their reads (the host pads every buffer by 16 bytes) and guard their stores.
+// Each output is summed by one invocation in k order: results are bitwise reproducible.
 layout(local_size_x_id = 0) in;
-layout(constant_id = 1) const uint TM = 8;        // rows per workgroup
-layout(constant_id = 2) const uint TN = 2;        // columns per invocation (strided by LX)
+layout(constant_id = 1) const uint TM = 8;        // rows per workgroup (a multiple of 4 for VEC4 with TRANS_A)
+layout(constant_id = 2) const uint TN = 1;        // groups of 4 columns per invocation, strided by LX
 layout(constant_id = 3) const bool TRANS_A = false;
 layout(constant_id = 4) const bool TRANS_B = false;
+layout(constant_id = 5) const bool VEC4 = false;
 
-layout(std430, binding = 0) readonly buffer BufA { float A[]; };
-layout(std430, binding = 1) readonly buffer BufB { float B[]; };
+layout(std430, binding = 0) readonly buffer BufA { vec4 A4[]; };
+layout(std430, binding = 1) readonly buffer BufB { vec4 B4[]; };
 layout(std430, binding = 2) buffer BufC { float C[]; };
 layout(std430, binding = 3) readonly buffer BufBias { float bias[]; };
 
@@ -27,44 +32,107 @@ layout(push_constant) uniform Params {
   uint row0;                           // first row of this dispatch (dispatches are split at 65535 groups)
 } p;
 
-void main() {
+float a_at(uint i) { return A4[i >> 2][i & 3u]; }
+float b_at(uint i) { return B4[i >> 2][i & 3u]; }
+
+// acc[i * TN + j][c] is C[m0 + i, 4 * (n4 + j * LX) + c]. (A global, not a parameter: arrays sized by
+// specialization constants are not passed to functions reliably by every compiler.)
+vec4 acc[TM * TN];
+
+void store(uint m0, uint n4, uint batch) {
   const uint LX = gl_WorkGroupSize.x;
-  const uint batch = gl_WorkGroupID.z;
-  const uint m0 = p.row0 + gl_WorkGroupID.y * TM;
-  const uint n0 = gl_WorkGroupID.x * LX * TN + gl_LocalInvocationID.x;
-  const uint a0 = p.off_a + batch * p.stride_a;
-  const uint b0 = p.off_b + batch * p.stride_b;
-
-  // Clamp the rows and columns read so that edge tiles load valid memory; the stores are guarded.
-  uint rows[TM];
-  for (uint i = 0; i < TM; ++i) rows[i] = min(m0 + i, p.M - 1);
-  uint cols[TN];
-  for (uint j = 0; j < TN; ++j) cols[j] = min(n0 + j * LX, p.N - 1);
-
-  float acc[TM * TN];
-  for (uint i = 0; i < TM * TN; ++i) acc[i] = 0.0;
-
-  for (uint k = 0; k < p.K; ++k) {
-    float av[TM];
-    for (uint i = 0; i < TM; ++i) av[i] = TRANS_A ? A[a0 + k * p.lda + rows[i]] : A[a0 + rows[i] * p.lda + k];
-    float bv[TN];
-    for (uint j = 0; j < TN; ++j) bv[j] = TRANS_B ? B[b0 + cols[j] * p.ldb + k] : B[b0 + k * p.ldb + cols[j]];
-    for (uint i = 0; i < TM; ++i)
-      for (uint j = 0; j < TN; ++j) acc[i * TN + j] = fma(av[i], bv[j], acc[i * TN + j]);
-  }
-
   const uint c0 = p.off_c + batch * p.stride_c;
   for (uint i = 0; i < TM; ++i) {
     const uint m = m0 + i;
     if (m >= p.M) break;
-    for (uint j = 0; j < TN; ++j) {
-      const uint n = n0 + j * LX;
-      if (n >= p.N) break;
-      float v = p.alpha * acc[i * TN + j];
-      const uint idx = c0 + m * p.ldc + n;
-      if ((p.flags & 2u) != 0u) v += p.beta * C[idx];  // beta == 0 never reads C
-      if ((p.flags & 1u) != 0u) v += bias[p.off_bias + n];
-      C[idx] = v;
+    for (uint j = 0; j < TN; ++j)
+      for (uint c = 0; c < 4; ++c) {
+        const uint n = 4 * (n4 + j * LX) + c;
+        if (n >= p.N) break;
+        float v = p.alpha * acc[i * TN + j][c];
+        const uint idx = c0 + m * p.ldc + n;
+        if ((p.flags & 2u) != 0u) v += p.beta * C[idx];  // beta == 0 never reads C
+        if ((p.flags & 1u) != 0u) v += bias[p.off_bias + n];
+        C[idx] = v;
+      }
+  }
+}
+
+void gemm_vec4(uint m0, uint n4, uint batch) {
+  const uint LX = gl_WorkGroupSize.x;
+  const uint a0 = (p.off_a + batch * p.stride_a) >> 2, b0 = (p.off_b + batch * p.stride_b) >> 2;
+  const uint lda4 = p.lda >> 2, ldb4 = p.ldb >> 2;
+  const uint last_m4 = (p.M - 1) >> 2, last_n4 = (p.N - 1) >> 2;
+
+  uint rows[TM];  // clamped rows (non-transposed A)
+  for (uint i = 0; i < TM; ++i) rows[i] = min(m0 + i, p.M - 1);
+  uint cols4[TN];  // clamped column groups (non-transposed B)
+  for (uint j = 0; j < TN; ++j) cols4[j] = min(n4 + j * LX, last_n4);
+  uint cols[TN * 4];  // clamped single columns (transposed B)
+  for (uint j = 0; j < TN; ++j)
+    for (uint c = 0; c < 4; ++c) cols[j * 4 + c] = min(4 * (n4 + j * LX) + c, p.N - 1);
+
+  for (uint i = 0; i < TM * TN; ++i) acc[i] = vec4(0.0);
+
+  for (uint k4 = 0; k4 < p.K / 4; ++k4) {
+    // a[i][kk] = op(A)[m0 + i, 4 k4 + kk]
+    vec4 a[TM];
+    if (!TRANS_A) {
+      for (uint i = 0; i < TM; ++i) a[i] = A4[a0 + rows[i] * lda4 + k4];
+    } else {
+      for (uint kk = 0; kk < 4; ++kk)
+        for (uint i4 = 0; i4 < TM / 4; ++i4) {
+          const vec4 v = A4[a0 + (4 * k4 + kk) * lda4 + min((m0 >> 2) + i4, last_m4)];
+          for (uint c = 0; c < 4; ++c) a[4 * i4 + c][kk] = v[c];
+        }
+    }
+    // bt[j * 4 + c][kk] = op(B)[4 k4 + kk, column c of group j]   (transposed B only)
+    vec4 bt[TN * 4];
+    if (TRANS_B)
+      for (uint q = 0; q < TN * 4; ++q) bt[q] = B4[b0 + cols[q] * ldb4 + k4];
+    for (uint kk = 0; kk < 4; ++kk) {
+      vec4 b[TN];
+      for (uint j = 0; j < TN; ++j)
+        b[j] = TRANS_B ? vec4(bt[j * 4][kk], bt[j * 4 + 1][kk], bt[j * 4 + 2][kk], bt[j * 4 + 3][kk])
+                       : B4[b0 + (4 * k4 + kk) * ldb4 + cols4[j]];
+      for (uint i = 0; i < TM; ++i)
+        for (uint j = 0; j < TN; ++j) acc[i * TN + j] = fma(vec4(a[i][kk]), b[j], acc[i * TN + j]);
     }
   }
+  store(m0, n4, batch);
+}
+
+void gemm_scalar(uint m0, uint n4, uint batch) {
+  const uint LX = gl_WorkGroupSize.x;
+  const uint a0 = p.off_a + batch * p.stride_a, b0 = p.off_b + batch * p.stride_b;
+  uint rows[TM];
+  for (uint i = 0; i < TM; ++i) rows[i] = min(m0 + i, p.M - 1);
+  uint cols[TN * 4];
+  for (uint j = 0; j < TN; ++j)
+    for (uint c = 0; c < 4; ++c) cols[j * 4 + c] = min(4 * (n4 + j * LX) + c, p.N - 1);
+
+  for (uint i = 0; i < TM * TN; ++i) acc[i] = vec4(0.0);
+  for (uint k = 0; k < p.K; ++k) {
+    float a[TM];
+    for (uint i = 0; i < TM; ++i) a[i] = TRANS_A ? a_at(a0 + k * p.lda + rows[i]) : a_at(a0 + rows[i] * p.lda + k);
+    for (uint j = 0; j < TN; ++j) {
+      vec4 b;
+      for (uint c = 0; c < 4; ++c) {
+        const uint n = cols[j * 4 + c];
+        b[c] = TRANS_B ? b_at(b0 + n * p.ldb + k) : b_at(b0 + k * p.ldb + n);
+      }
+      for (uint i = 0; i < TM; ++i) acc[i * TN + j] = fma(vec4(a[i]), b, acc[i * TN + j]);
+    }
+  }
+  store(m0, n4, batch);
+}
+
+void main() {
+  const uint batch = gl_WorkGroupID.z;
+  const uint m0 = p.row0 + gl_WorkGroupID.y * TM;  // the same for the whole workgroup
+  const uint n4 = gl_WorkGroupID.x * gl_WorkGroupSize.x * TN + gl_LocalInvocationID.x;
+  if (VEC4)
+    gemm_vec4(m0, n4, batch);
+  else
+    gemm_scalar(m0, n4, batch);
 }

@@ -44,6 +44,12 @@ TEST(gemm, matches_reference_on_many_shapes) {
       {17, 9, 300, 3, false, true, true, -2, 1},
       {100, 7, 5, 1, true, true, false, 1, 0},
       {300, 128, 128, 4, false, false, true, 1, 0},   // the model's linear layers at a small batch
+      // K a multiple of 4 (the vec4 path) with edge tiles in M and N, every transpose combination:
+      {37, 53, 20, 1, false, false, true, 1, 0},
+      {45, 61, 36, 2, true, false, false, 1, 0.5f},
+      {29, 14, 8, 3, false, true, true, 1.5f, 0},
+      {13, 6, 12, 1, true, true, false, 1, 0},
+      {70, 1, 4, 1, true, false, false, 1, 0},
   };
   uint64_t seed = 100;
   for (const Shape& s : shapes) expect_matches_reference(gemm_case(s, seed += 10), 1e-10, label(s));

@@ -1,6 +1,8 @@
 // The `vk` backend: tensors in Vulkan buffers, operations recorded as kernel dispatches and submitted
 // when a result is read (or finish() is called).
 #include <algorithm>
+#include <cstdio>
+#include <cstdlib>
 #include <cstring>
 
 #include "backend/checks.hpp"
@@ -8,6 +10,7 @@
 #include "gpu/pipeline.hpp"
 #include "gpu/recorder.hpp"
 #include "ratbody/backend.hpp"
+#include "ratbody/error.hpp"
 #include "ratbody/gpu/context.hpp"
 
 namespace ratbody {
@@ -23,8 +26,15 @@ struct DeviceStorage : detail::Storage {
 struct GemmTile {
   uint32_t lx, tm, tn;
 };
+// RATBODY_GEMM_TILE=LX,TM,TN overrides the choice (for tuning on a new device).
 GemmTile gemm_tile(const gpu::DeviceInfo& info) {
-  if (info.type == "cpu") return {8, 8, 2};
+  if (const char* env = std::getenv("RATBODY_GEMM_TILE")) {
+    GemmTile t{};
+    if (std::sscanf(env, "%u,%u,%u", &t.lx, &t.tm, &t.tn) == 3 && t.lx && t.tm && t.tn && t.lx <= info.max_workgroup_invocations)
+      return t;
+    throw InputError("RATBODY_GEMM_TILE must be LX,TM,TN (positive integers), got '" + std::string(env) + "'");
+  }
+  if (info.type == "cpu") return {8, 16, 2};  // lavapipe: measured best of LX 8-32, TM 4-32, TN 1-8 (bench/RESULTS.md)
   return {64, 4, 4};
 }
 
@@ -101,7 +111,7 @@ class VkBackend final : public Backend {
     const GemmOp r = op.resolved();
     detail::check_gemm(r, a, b, c, bias);
     if (r.M == 0 || r.N == 0) return;
-    const uint32_t spec[] = {tile_.lx, tile_.tm, tile_.tn, r.trans_a, r.trans_b};
+    const uint32_t spec[] = {tile_.lx, tile_.tm, tile_.tn, r.trans_a, r.trans_b, vec4_ok(r, a, b)};
     auto& pipe = gpu::pipeline(dev_, "gemm", spec);
     struct {
       uint32_t M, N, K, lda, ldb, ldc, off_a, off_b, off_c, off_bias, stride_a, stride_b, stride_c;
@@ -118,7 +128,7 @@ class VkBackend final : public Backend {
     const std::shared_ptr<Buffer> bindings[] = {buffer(a), buffer(b), buffer(c), bias ? buffer(*bias) : nullptr};
 
     const auto& maxc = dev_.info.max_workgroup_count;
-    const uint32_t gx = ceil_div(r.N, uint64_t(tile_.lx) * tile_.tn);
+    const uint32_t gx = ceil_div(r.N, uint64_t(tile_.lx) * tile_.tn * 4);
     const uint32_t rows_per_dispatch = std::min<uint64_t>(maxc[1], 65535) * tile_.tm;
     const uint32_t batch_per_dispatch = std::min<uint32_t>(maxc[2], 65535);
     // Split over batch and rows so that no dispatch exceeds the workgroup-count limits.
@@ -178,11 +188,19 @@ class VkBackend final : public Backend {
  protected:
   std::shared_ptr<detail::Storage> allocate(size_t n) override {
     auto s = std::make_shared<DeviceStorage>();
-    s->buffer = std::make_shared<Buffer>(dev_, n * sizeof(float));
+    // 16 bytes of padding: vec4 reads of an edge tile may pass the last element by up to 3 floats.
+    s->buffer = std::make_shared<Buffer>(dev_, n * sizeof(float) + 16);
     return s;
   }
 
  private:
+  // The vec4 path of gemm.comp reads A and B four floats at a time (see the shader).
+  bool vec4_ok(const GemmOp& r, const Tensor& a, const Tensor& b) const {
+    auto m4 = [](uint64_t v) { return v % 4 == 0; };
+    return m4(r.K) && m4(r.lda) && m4(r.ldb) && m4(a.offset()) && m4(b.offset()) && m4(r.stride_a) &&
+           m4(r.stride_b) && (!r.trans_a || tile_.tm % 4 == 0);
+  }
+
   static const std::shared_ptr<Buffer>& buffer(const Tensor& t) {
     return static_cast<DeviceStorage*>(t.storage())->buffer;
   }
