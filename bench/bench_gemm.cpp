@@ -6,6 +6,7 @@
 
 #include <memory>
 
+#include "bench/bench_context.hpp"
 #include "ratbody/backend.hpp"
 #include "ratbody/check.hpp"
 #include "ratbody/gpu/context.hpp"
@@ -14,18 +15,13 @@ using namespace ratbody;
 
 namespace {
 
-std::shared_ptr<gpu::Context> shared_context() {
-  static auto ctx = std::make_shared<gpu::Context>();
-  return ctx;
-}
-
 void set_rate(benchmark::State& state, double flops) {
   state.counters["GFLOP/s"] = benchmark::Counter(flops * 1e-9, benchmark::Counter::kIsIterationInvariantRate);
 }
 
 void gemm_backend(benchmark::State& state, const char* backend) {
   const uint32_t M = state.range(0), K = state.range(1), N = state.range(2);
-  auto be = make_backend(backend, std::string(backend) == "vk" ? shared_context() : nullptr);
+  auto be = bench::backend(backend);
   Tensor a = be->tensor(random_vector(size_t(M) * K, 1)), b = be->tensor(random_vector(size_t(K) * N, 2));
   Tensor c = be->tensor(size_t(M) * N);
   GemmOp op{.M = M, .N = N, .K = K};
@@ -36,7 +32,7 @@ void gemm_backend(benchmark::State& state, const char* backend) {
     be->finish();
   }
   set_rate(state, op.flops());
-  if (std::string(backend) == "vk") state.SetLabel(shared_context()->device().name);
+  if (std::string(backend) == "vk") state.SetLabel(bench::context()->device().name);
 }
 
 void BM_gemm_vk(benchmark::State& s) { gemm_backend(s, "vk"); }

@@ -1,4 +1,6 @@
 #version 450
+#extension GL_GOOGLE_include_directive : require
+#include "limits.glsl"
 // C[b] = alpha * op(A[b]) op(B[b]) + beta * C[b] (+ bias), float32, row-major. Reference: kernels_ref/gemm.cpp.
 //
 // Register blocking, no shared memory. A workgroup owns TM rows and LX*TN*4 columns of C; each
@@ -74,7 +76,7 @@ void gemm_vec4(uint m0, uint n4, uint batch) {
 
   for (uint i = 0; i < TM * TN; ++i) acc[i] = vec4(0.0);
 
-  for (uint k4 = 0; k4 < p.K / 4; ++k4) {
+  for (uint k4 = 0; k4 < p.K / 4; ++k4) {  // the host keeps K <= kMaxLoopIterations (limits.glsl)
     // a[i][kk] = op(A)[m0 + i, 4 k4 + kk]
     vec4 a[TM];
     if (!TRANS_A) {
@@ -112,7 +114,7 @@ void gemm_scalar(uint m0, uint n4, uint batch) {
     for (uint c = 0; c < 4; ++c) cols[j * 4 + c] = min(4 * (n4 + j * LX) + c, p.N - 1);
 
   for (uint i = 0; i < TM * TN; ++i) acc[i] = vec4(0.0);
-  for (uint k = 0; k < p.K; ++k) {
+  for (uint k = 0; k < p.K; ++k) {  // the host keeps K <= kMaxLoopIterations (limits.glsl)
     float a[TM];
     for (uint i = 0; i < TM; ++i) a[i] = TRANS_A ? a_at(a0 + k * p.lda + rows[i]) : a_at(a0 + rows[i] * p.lda + k);
     for (uint j = 0; j < TN; ++j) {

@@ -23,7 +23,7 @@ KernelCase ew_case(EwOp op, size_t n, uint64_t seed, float alpha) {
 
 TEST(elementwise, every_op_matches_reference_at_three_sizes) {
   for (EwOp op : {EwOp::add, EwOp::mul, EwOp::scale, EwOp::relu, EwOp::relu_bwd, EwOp::gelu, EwOp::gelu_bwd})
-    for (size_t n : {size_t(7), size_t(63), size_t(4099), size_t(100000)})
+    for (size_t n : {size_t(7), size_t(64), size_t(4099), size_t(100000)})  // 64, 100000: the vec4 path
       ratbody::test::expect_matches_reference(ew_case(op, n, n * 7 + uint64_t(op), -1.5f), 1e-10,
                                               to_string(op) + " n=" + std::to_string(n));
 }
@@ -66,4 +66,19 @@ TEST(elementwise, size_mismatch_is_a_clear_error) {
   Tensor a = be->tensor(10), b = be->tensor(9), y = be->tensor(10);
   EXPECT_THROW(be->elementwise(EwOp::add, a, &b, y), std::invalid_argument);
   EXPECT_THROW(be->elementwise(EwOp::mul, a, nullptr, y), std::invalid_argument);
+}
+
+TEST(elementwise, slices_at_unaligned_offsets) {
+  // Offsets that are and are not multiples of 4 select the vec4 and the scalar path.
+  for (size_t off : {size_t(0), size_t(1), size_t(4), size_t(6)}) {
+    std::vector<std::vector<float>> outs;
+    for (auto& be : ratbody::test::both_backends()) {
+      Tensor a = be->tensor(random_vector(300, 1, -3, 3)), b = be->tensor(random_vector(300, 2)), y = be->tensor(300);
+      be->fill(y, 0.0f);
+      Tensor ys = y.slice(off, 200), bs = b.slice(off, 200);
+      be->elementwise(EwOp::gelu_bwd, a.slice(off, 200), &bs, ys);
+      outs.push_back(be->read(y));
+    }
+    EXPECT_LE(normalised_error(outs[0], outs[1]), 1e-10) << "offset " << off;
+  }
 }

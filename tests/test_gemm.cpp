@@ -50,6 +50,9 @@ TEST(gemm, matches_reference_on_many_shapes) {
       {29, 14, 8, 3, false, true, true, 1.5f, 0},
       {13, 6, 12, 1, true, true, false, 1, 0},
       {70, 1, 4, 1, true, false, false, 1, 0},
+      // K beyond lavapipe's 65535-iteration loop limit (limits.glsl), on both paths:
+      {3, 5, 70004, 1, false, false, false, 1, 0},
+      {2, 3, 70001, 1, true, false, false, 1, 0},
   };
   uint64_t seed = 100;
   for (const Shape& s : shapes) expect_matches_reference(gemm_case(s, seed += 10), 1e-10, label(s));

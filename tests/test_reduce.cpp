@@ -15,7 +15,10 @@ KernelCase reduce_case(ReduceAxis axis, uint32_t rows, uint32_t cols, uint64_t s
   kc.run = [=](Backend& be, std::vector<Tensor>& in, Tensor& y) { be.reduce_sum(axis, rows, cols, in[0], y); };
   return kc;
 }
-const std::pair<uint32_t, uint32_t> kShapes[] = {{1, 1}, {5, 3}, {64, 128}, {1000, 37}, {300000, 3}, {3, 70001}};
+// Columns multiples of 4 take the vec4 path; 300000 rows need two passes of reduce_rows, rows of 70001
+// and 140000 columns two passes of reduce_cols (an invocation loops at most 32768 times: limits.glsl).
+const std::pair<uint32_t, uint32_t> kShapes[] = {{1, 1},     {5, 3},      {64, 128}, {1000, 37},
+                                                 {1000, 36}, {300000, 3}, {3, 70001}, {20000, 128}, {2, 140000}};
 }  // namespace
 
 TEST(reduce_rows, matches_reference) {
@@ -49,4 +52,19 @@ TEST(reduce_cols, too_small_output_is_a_clear_error) {
   auto be = ratbody::test::vk_backend();
   Tensor x = be->tensor(12), y = be->tensor(2);
   EXPECT_THROW(be->reduce_sum(ReduceAxis::cols, 4, 3, x, y), std::invalid_argument);
+}
+
+TEST(reduce_rows, slices_at_unaligned_offsets) {
+  for (size_t off : {size_t(0), size_t(3), size_t(8)}) {
+    std::vector<std::vector<float>> outs;
+    for (auto& be : ratbody::test::both_backends()) {
+      Tensor x = be->tensor(random_vector(40 * 16 + 8, 4)), y = be->tensor(40);
+      be->fill(y, 0.0f);
+      Tensor ys = y.slice(off % 4, 16), yc = y.slice(20, 16);
+      be->reduce_sum(ReduceAxis::rows, 40, 16, x.slice(off, 40 * 16), ys);
+      be->reduce_sum(ReduceAxis::cols, 16, 40, x.slice(off, 40 * 16), yc);
+      outs.push_back(be->read(y));
+    }
+    EXPECT_LE(normalised_error(outs[0], outs[1]), 1e-10) << "offset " << off;
+  }
 }

@@ -38,6 +38,9 @@ GemmTile gemm_tile(const gpu::DeviceInfo& info) {
   return {64, 4, 4};
 }
 
+// Longest loop one invocation may run (shaders/limits.glsl: lavapipe ends loops past 65535 iterations).
+constexpr uint32_t kMaxLoopIterations = 32768;
+
 uint32_t ceil_div(uint64_t a, uint64_t b) { return static_cast<uint32_t>((a + b - 1) / b); }
 
 uint32_t u32(uint64_t v, const char* what) {
@@ -111,7 +114,22 @@ class VkBackend final : public Backend {
     const GemmOp r = op.resolved();
     detail::check_gemm(r, a, b, c, bias);
     if (r.M == 0 || r.N == 0) return;
-    const uint32_t spec[] = {tile_.lx, tile_.tm, tile_.tn, r.trans_a, r.trans_b, vec4_ok(r, a, b)};
+    // An invocation loops over K (limits.glsl): longer products run as several passes over K-chunks,
+    // the later ones accumulating into C (beta = 1), in a fixed order.
+    for (uint32_t k0 = 0; k0 < r.K || k0 == 0; k0 += kMaxLoopIterations) {
+      GemmOp part = r;
+      part.K = std::min(kMaxLoopIterations, r.K - k0);
+      if (k0 > 0) part.beta = 1.0f;
+      const uint64_t a_skip = r.trans_a ? uint64_t(k0) * r.lda : k0, b_skip = r.trans_b ? k0 : uint64_t(k0) * r.ldb;
+      gemm_pass(part, a, a_skip, b, b_skip, c, k0 == 0 ? bias : nullptr);
+      if (r.K == 0) break;
+    }
+  }
+
+  void gemm_pass(const GemmOp& r, const Tensor& a, uint64_t a_skip, const Tensor& b, uint64_t b_skip, Tensor& c,
+                 const Tensor* bias) {
+    const bool vec4 = vec4_ok(r, a.offset() + a_skip, b.offset() + b_skip);
+    const uint32_t spec[] = {tile_.lx, tile_.tm, tile_.tn, r.trans_a, r.trans_b, vec4};
     auto& pipe = gpu::pipeline(dev_, "gemm", spec);
     struct {
       uint32_t M, N, K, lda, ldb, ldc, off_a, off_b, off_c, off_bias, stride_a, stride_b, stride_c;
@@ -134,8 +152,8 @@ class VkBackend final : public Backend {
     // Split over batch and rows so that no dispatch exceeds the workgroup-count limits.
     for (uint32_t s0 = 0; s0 < r.batch; s0 += batch_per_dispatch) {
       const uint32_t nb = std::min(batch_per_dispatch, r.batch - s0);
-      push.off_a = u32(a.offset() + uint64_t(s0) * r.stride_a, "gemm A offset");
-      push.off_b = u32(b.offset() + uint64_t(s0) * r.stride_b, "gemm B offset");
+      push.off_a = u32(a.offset() + a_skip + uint64_t(s0) * r.stride_a, "gemm A offset");
+      push.off_b = u32(b.offset() + b_skip + uint64_t(s0) * r.stride_b, "gemm B offset");
       push.off_c = u32(c.offset() + uint64_t(s0) * r.stride_c, "gemm C offset");
       for (uint32_t m0 = 0; m0 < r.M; m0 += rows_per_dispatch) {
         push.row0 = m0;
@@ -150,7 +168,8 @@ class VkBackend final : public Backend {
     check_owned(y, "elementwise y");
     if (b) check_owned(*b, "elementwise b");
     detail::check_elementwise(op, a, b, y);
-    const uint32_t spec[] = {group_, static_cast<uint32_t>(op)};
+    const bool vec4 = y.size() % 4 == 0 && a.offset() % 4 == 0 && y.offset() % 4 == 0 && (!b || b->offset() % 4 == 0);
+    const uint32_t spec[] = {group_, static_cast<uint32_t>(op), vec4};
     auto& pipe = gpu::pipeline(dev_, "elementwise", spec);
     struct {
       uint32_t n, off_a, off_b, off_y;
@@ -159,10 +178,11 @@ class VkBackend final : public Backend {
     } push{u32(y.size(), "elementwise size"), u32(a.offset(), "offset"), b ? u32(b->offset(), "offset") : 0,
            u32(y.offset(), "offset"), alpha, 0};
     const std::shared_ptr<Buffer> bindings[] = {buffer(a), b ? buffer(*b) : nullptr, buffer(y)};
+    const uint64_t items = vec4 ? y.size() / 4 : y.size();  // invocations
     const uint64_t per_dispatch = uint64_t(std::min<uint32_t>(dev_.info.max_workgroup_count[0], 65535)) * group_;
-    for (uint64_t base = 0; base < y.size(); base += per_dispatch) {
+    for (uint64_t base = 0; base < items; base += per_dispatch) {
       push.base = static_cast<uint32_t>(base);
-      rec_.dispatch(pipe, bindings, &push, sizeof push, ceil_div(std::min<uint64_t>(per_dispatch, y.size() - base), group_));
+      rec_.dispatch(pipe, bindings, &push, sizeof push, ceil_div(std::min<uint64_t>(per_dispatch, items - base), group_));
     }
   }
 
@@ -195,9 +215,9 @@ class VkBackend final : public Backend {
 
  private:
   // The vec4 path of gemm.comp reads A and B four floats at a time (see the shader).
-  bool vec4_ok(const GemmOp& r, const Tensor& a, const Tensor& b) const {
+  bool vec4_ok(const GemmOp& r, uint64_t off_a, uint64_t off_b) const {
     auto m4 = [](uint64_t v) { return v % 4 == 0; };
-    return m4(r.K) && m4(r.lda) && m4(r.ldb) && m4(a.offset()) && m4(b.offset()) && m4(r.stride_a) &&
+    return m4(r.K) && m4(r.lda) && m4(r.ldb) && m4(off_a) && m4(off_b) && m4(r.stride_a) &&
            m4(r.stride_b) && (!r.trans_a || tile_.tm % 4 == 0);
   }
 
@@ -210,37 +230,51 @@ class VkBackend final : public Backend {
 
   void reduce_rows(uint32_t rows, uint32_t cols, const std::shared_ptr<Buffer>& x, size_t off_x,
                    const std::shared_ptr<Buffer>& y, size_t off_y) {
-    const uint32_t spec[] = {group_};
+    const bool vec4 = cols % 4 == 0 && off_x % 4 == 0 && off_y % 4 == 0;
+    const uint32_t spec[] = {group_, vec4};
     auto& pipe = gpu::pipeline(dev_, "reduce_rows", spec);
     const uint32_t chunk = row_chunk(rows), nchunks = ceil_div(rows, chunk);
+    const uint32_t gx = ceil_div(vec4 ? cols / 4 : cols, group_);
     struct {
       uint32_t rows, cols, off_x, off_y, chunk;
     } push{rows, cols, u32(off_x, "offset"), u32(off_y, "offset"), chunk};
     if (nchunks == 1) {
       const std::shared_ptr<Buffer> bindings[] = {x, y};
-      rec_.dispatch(pipe, bindings, &push, sizeof push, ceil_div(cols, group_), 1);
+      rec_.dispatch(pipe, bindings, &push, sizeof push, gx, 1);
       return;
     }
-    auto partial = std::make_shared<Buffer>(dev_, uint64_t(nchunks) * cols * sizeof(float));
+    auto partial = std::make_shared<Buffer>(dev_, uint64_t(nchunks) * cols * sizeof(float) + 16);
     push.off_y = 0;
     const std::shared_ptr<Buffer> pass1[] = {x, partial};
-    rec_.dispatch(pipe, pass1, &push, sizeof push, ceil_div(cols, group_), nchunks);
+    rec_.dispatch(pipe, pass1, &push, sizeof push, gx, nchunks);
     reduce_rows(nchunks, cols, partial, 0, y, off_y);
   }
 
   void reduce_cols(uint32_t rows, uint32_t cols, const Tensor& x, Tensor& y) {
-    const uint32_t spec[] = {group_};
+    reduce_cols(rows, cols, buffer(x), x.offset(), buffer(y), y.offset());
+  }
+
+  // Rows longer than one invocation may loop (limits.glsl) are summed in chunks, then the chunks.
+  void reduce_cols(uint32_t rows, uint32_t cols, const std::shared_ptr<Buffer>& x, size_t off_x,
+                   const std::shared_ptr<Buffer>& y, size_t off_y) {
+    const bool vec4 = cols % 4 == 0 && off_x % 4 == 0;
+    const uint32_t chunk = vec4 ? 4 * kMaxLoopIterations : kMaxLoopIterations;
+    const uint32_t nchunks = ceil_div(cols, chunk);
+    const uint32_t spec[] = {group_, vec4};
     auto& pipe = gpu::pipeline(dev_, "reduce_cols", spec);
-    const uint32_t gx = std::min<uint32_t>(rows, 65535);
+    std::shared_ptr<Buffer> out = y;
+    if (nchunks > 1) out = std::make_shared<Buffer>(dev_, uint64_t(rows) * nchunks * sizeof(float) + 16);
     struct {
-      uint32_t rows, cols, off_x, off_y, row0;
-    } push{rows, cols, u32(x.offset(), "offset"), u32(y.offset(), "offset"), 0};
-    const std::shared_ptr<Buffer> bindings[] = {buffer(x), buffer(y)};
-    const uint64_t per_dispatch = uint64_t(gx) * 65535;
+      uint32_t rows, cols, off_x, off_y, row0, chunk;
+    } push{rows, cols, u32(off_x, "offset"), nchunks > 1 ? 0 : u32(off_y, "offset"), 0, chunk};
+    const std::shared_ptr<Buffer> bindings[] = {x, out};
+    const uint64_t per_dispatch = uint64_t(std::min<uint32_t>(dev_.info.max_workgroup_count[0], 65535)) * group_;
     for (uint64_t r0 = 0; r0 < rows; r0 += per_dispatch) {
       push.row0 = static_cast<uint32_t>(r0);
-      rec_.dispatch(pipe, bindings, &push, sizeof push, gx, ceil_div(std::min<uint64_t>(per_dispatch, rows - r0), gx));
+      rec_.dispatch(pipe, bindings, &push, sizeof push, ceil_div(std::min<uint64_t>(per_dispatch, rows - r0), group_),
+                    nchunks);
     }
+    if (nchunks > 1) reduce_cols(rows, nchunks, out, 0, y, off_y);
   }
 
   std::shared_ptr<gpu::Context> ctx_;
