@@ -27,9 +27,11 @@ TEST(gpu_context, lists_devices_and_flags_exactly_one_chosen) {
 TEST(gpu_context, picks_by_index_and_by_name) {
   auto devices = gpu::Context::list_devices();
   gpu::ContextOptions by_index;
+  by_index.validation = true;
   by_index.device = std::to_string(devices.back().index);
   EXPECT_EQ(gpu::Context(by_index).device().name, devices.back().name);
   gpu::ContextOptions by_name;
+  by_name.validation = true;
   by_name.device = devices.front().name.substr(0, 4);
   EXPECT_NE(gpu::Context(by_name).device().name.find(by_name.device), std::string::npos);
 }
