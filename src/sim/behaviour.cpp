@@ -1,0 +1,419 @@
+#include "sim/behaviour.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <map>
+#include <random>
+
+#include "sim/skinning.hpp"
+
+namespace ratbody::sim {
+
+const char* behaviour_name(Behaviour b) {
+  switch (b) {
+    case Behaviour::Walk: return "walk";
+    case Behaviour::Rear: return "rear";
+    case Behaviour::Groom: return "groom";
+    case Behaviour::Stretch: return "stretch";
+    case Behaviour::Sniff: return "sniff";
+  }
+  return "?";
+}
+
+namespace {
+
+constexpr double kFade = 0.45;  // seconds of cross-fade between behaviours
+
+double smoothstep(double x) {
+  x = std::clamp(x, 0.0, 1.0);
+  return x * x * (3 - 2 * x);
+}
+
+struct Segment {
+  Behaviour b;
+  double start, end;  // seconds
+  double phase, amp, turn;  // per-segment variation
+};
+
+// Named joint targets of one behaviour at local time u (seconds since its start) and global time t.
+struct Targets {
+  std::map<std::string, double> q;
+  double pitch = 0;      // nose-up pitch of the whole body about the hips (radians)
+  double speed = 0;      // forward speed, mm/s per 100 mm of body length
+  double turn_rate = 0;  // rad/s
+  double tail_lift = 0;  // radians spread over the first caudal joints
+  void add(const std::string& j, double v) { q[j] += v; }
+  void both(const std::string& stem, double l, double r) {  // stem with _L/_R (or trailing L/R) variants
+    add(stem + "_L", l);
+    add(stem + "_R", r);
+  }
+};
+
+// extend > 0 straightens and hollows the back; < 0 rounds it (the model's "_extend" joints round it when > 0).
+void spine(Targets& T, double extend, double bend, double twist) {
+  // The lumbar chain: split like the model's tendons (vertebra_1 60 %, vertebra_4 40 %, ...).
+  T.add("vertebra_1_extend", -0.60 * extend);
+  T.add("vertebra_4_extend", -0.40 * extend);
+  T.add("vertebra_2_bend", 0.66 * bend);
+  T.add("vertebra_5_bend", 0.34 * bend);
+  T.add("vertebra_3_twist", 0.57 * twist);
+  T.add("vertebra_6_twist", 0.43 * twist);
+}
+
+// Head pitch > 0 lifts the nose; yaw > 0 turns it to the left.
+void neck(Targets& T, double pitch, double yaw, double roll) {
+  T.add("vertebra_cervical_5_extend", -0.34 * pitch);
+  T.add("vertebra_cervical_2_extend", -0.33 * pitch);
+  T.add("vertebra_atlant_extend", -0.33 * pitch);
+  T.add("vertebra_cervical_4_bend", 0.5 * yaw);
+  T.add("vertebra_cervical_1_bend", 0.5 * yaw);
+  T.add("vertebra_cervical_3_twist", 0.5 * roll);
+  T.add("vertebra_axis_twist", 0.5 * roll);
+}
+
+void walk(Targets& T, const Segment& s, double u) {
+  double f = 2.6 + 0.6 * s.amp;  // stride frequency, Hz
+  double ph = 2 * M_PI * f * u + s.phase;
+  // Trot-like: left fore with right hind, right fore with left hind.
+  double a = std::sin(ph), b = std::sin(ph + M_PI);
+  T.add("hip_L_extend", 0.45 * b);
+  T.add("hip_R_extend", 0.45 * a);
+  T.add("knee_L", 0.35 * std::max(0.0, std::cos(ph + M_PI)));
+  T.add("knee_R", 0.35 * std::max(0.0, std::cos(ph)));
+  T.add("ankle_L", 0.3 + 0.25 * b);
+  T.add("ankle_R", 0.3 + 0.25 * a);
+  T.add("shoulder_L", 0.4 * a);
+  T.add("shoulder_R", 0.4 * b);
+  T.add("elbow_L", -0.35 * std::max(0.0, std::cos(ph)));
+  T.add("elbow_R", -0.35 * std::max(0.0, std::cos(ph + M_PI)));
+  T.add("wrist_L", 0.3 * std::max(0.0, std::cos(ph)));
+  T.add("wrist_R", 0.3 * std::max(0.0, std::cos(ph + M_PI)));
+  T.turn_rate = s.turn * (0.8 + 0.3 * std::sin(0.7 * u + s.phase));
+  T.speed = 35.0;
+  spine(T, 0.04 * std::sin(2 * ph), 0.35 * T.turn_rate / 1.5 + 0.05 * std::sin(ph), 0.04 * a);
+  neck(T, 0.1 + 0.05 * std::sin(2 * ph), 0.4 * T.turn_rate / 1.5, 0.0);
+  T.tail_lift = 0.1;
+}
+
+void rear(Targets& T, const Segment& s, double u, double dur) {
+  // Up, hold (the reference pose), down: the envelope rises over the first 0.5 s and falls over the last 0.5 s.
+  double e = smoothstep(u / 0.5) * smoothstep((dur - u) / 0.5);
+  double sway = 0.05 * std::sin(1.3 * u + s.phase);
+  T.pitch = e * (1.05 + 0.1 * s.amp);
+  spine(T, e * 0.35, sway, 0.0);
+  neck(T, e * 0.25 + 0.1 * std::sin(0.9 * u), 0.3 * std::sin(0.6 * u + s.phase), 0.0);
+  T.add("hip_L_extend", e * 0.95);
+  T.add("hip_R_extend", e * 0.95);
+  T.add("knee_L", e * 0.2);
+  T.add("knee_R", e * 0.2);
+  T.add("ankle_L", e * 0.5);
+  T.add("ankle_R", e * 0.5);
+  T.add("shoulder_L", e * -0.5);
+  T.add("shoulder_R", e * -0.5);
+  T.add("elbow_L", e * -0.6);
+  T.add("elbow_R", e * -0.6);
+  T.add("wrist_L", e * 0.8);
+  T.add("wrist_R", e * 0.8);
+  T.tail_lift = e * 1.1;
+}
+
+void groom(Targets& T, const Segment& s, double u) {
+  // Sit back on the haunches, curl the back, bring the head down and the forepaws to the face in strokes.
+  double stroke = std::sin(2 * M_PI * 4.5 * u + s.phase);
+  T.pitch = 0.55;
+  spine(T, -0.45, 0.15 * std::sin(0.8 * u), 0.1 * std::sin(0.5 * u));
+  neck(T, -0.45 + 0.06 * stroke, 0.25 * std::sin(0.7 * u + s.phase), 0.15 * std::sin(0.9 * u));
+  T.add("hip_L_extend", 0.4);
+  T.add("hip_R_extend", 0.4);
+  T.add("knee_L", 0.5);
+  T.add("knee_R", 0.5);
+  T.add("ankle_L", 0.9);
+  T.add("ankle_R", 0.9);
+  T.add("shoulder_L", -0.9 + 0.25 * stroke);
+  T.add("shoulder_R", -0.9 + 0.25 * stroke);
+  T.add("elbow_L", -1.0 + 0.2 * stroke);
+  T.add("elbow_R", -1.0 + 0.2 * stroke);
+  T.add("wrist_L", 1.2);
+  T.add("wrist_R", 1.2);
+  T.tail_lift = 0.5;
+}
+
+void stretch(Targets& T, const Segment& s, double u, double dur) {
+  // Long and low: the back flattens (the trunk thins), the head reaches forward, hind legs back.
+  double e = smoothstep(u / 0.6) * smoothstep((dur - u) / 0.6);
+  spine(T, e * 0.6, 0.05 * std::sin(u + s.phase), 0.0);
+  neck(T, e * 0.35, 0.1 * std::sin(0.8 * u), 0.0);
+  T.add("hip_L_extend", e * 0.8);
+  T.add("hip_R_extend", e * 0.8);
+  T.add("knee_L", e * -0.4);
+  T.add("knee_R", e * -0.4);
+  T.add("shoulder_L", e * -0.7);
+  T.add("shoulder_R", e * -0.7);
+  T.add("elbow_L", e * 0.4);
+  T.add("elbow_R", e * 0.4);
+  T.speed = 12.0 * e;
+  T.tail_lift = 0.15;
+}
+
+void sniff(Targets& T, const Segment& s, double u) {
+  // Head sweeps side to side and up and down, with the 8 Hz twitch of sniffing on top.
+  double sweep = std::sin(2 * M_PI * 0.8 * u + s.phase);
+  double twitch = 0.03 * std::sin(2 * M_PI * 8.0 * u);
+  T.pitch = 0.15 + 0.1 * std::sin(0.5 * u);
+  spine(T, 0.1, 0.25 * sweep, 0.05 * sweep);
+  neck(T, 0.3 + 0.2 * std::sin(2 * M_PI * 0.45 * u) + twitch, 0.5 * sweep, 0.1 * sweep);
+  T.add("mandible", twitch);
+  T.add("hip_L_extend", 0.15);
+  T.add("hip_R_extend", 0.15);
+  T.tail_lift = 0.15;
+}
+
+Targets targets(const Segment& s, double t) {
+  Targets T;
+  double u = t - s.start, dur = s.end - s.start;
+  switch (s.b) {
+    case Behaviour::Walk: walk(T, s, u); break;
+    case Behaviour::Rear: rear(T, s, u, dur); break;
+    case Behaviour::Groom: groom(T, s, u); break;
+    case Behaviour::Stretch: stretch(T, s, u, dur); break;
+    case Behaviour::Sniff: sniff(T, s, u); break;
+  }
+  return T;
+}
+
+std::vector<Segment> schedule(double seconds, std::mt19937_64& rng) {
+  std::uniform_real_distribution<double> u(0, 1);
+  // Start by walking, rear early so every session holds a reference pose, then a seeded shuffle.
+  std::vector<Behaviour> order = {Behaviour::Walk, Behaviour::Rear, Behaviour::Sniff};
+  std::vector<Behaviour> pool = {Behaviour::Walk, Behaviour::Groom, Behaviour::Stretch, Behaviour::Sniff, Behaviour::Rear};
+  std::vector<Segment> segs;
+  double t = 0;
+  for (size_t i = 0; t < seconds; ++i) {
+    Behaviour b = i < order.size() ? order[i] : pool[std::uniform_int_distribution<size_t>(0, pool.size() - 1)(rng)];
+    if (i == 3) b = Behaviour::Groom;
+    if (i == 4) b = Behaviour::Stretch;
+    double dur = b == Behaviour::Walk ? 1.8 + 1.5 * u(rng) : b == Behaviour::Rear ? 1.8 + 1.2 * u(rng)
+                 : b == Behaviour::Stretch ? 1.4 + 0.6 * u(rng) : 1.6 + 1.2 * u(rng);
+    double turn = (u(rng) < 0.5 ? -1 : 1) * (0.9 + 0.8 * u(rng));
+    segs.push_back({b, t, t + dur, 2 * M_PI * u(rng), u(rng), turn});
+    t += dur;
+  }
+  return segs;
+}
+
+}  // namespace
+
+Sequence make_sequence(const Individual& ind, const SequenceOptions& opt) {
+  std::mt19937_64 rng(opt.seed);
+  const Skeleton& sk = ind.rig.skeleton;
+  const int nj = static_cast<int>(sk.joints.size());
+  auto segs = schedule(opt.frames / opt.fps + kFade, rng);
+
+  // Per-joint slow random drift (sum of two sinusoids), so no two repetitions are identical.
+  std::uniform_real_distribution<double> u(0, 1);
+  std::vector<std::array<double, 4>> drift(nj);
+  for (auto& d : drift) d = {0.2 + 0.5 * u(rng), 2 * M_PI * u(rng), 0.7 + 0.9 * u(rng), 2 * M_PI * u(rng)};
+
+  std::vector<int> tail_extend, tail_bend;
+  for (int j = 0; j < nj; ++j) {
+    const auto& n = sk.joints[j].name;
+    if (n.rfind("vertebra_C", 0) == 0 && n.find("_extend") != std::string::npos) tail_extend.push_back(j);
+    if (n.rfind("vertebra_C", 0) == 0 && n.find("_bend") != std::string::npos) tail_bend.push_back(j);
+  }
+  Pose rest;
+  rest.q.assign(nj, 0.0);
+  auto rest_world = forward_kinematics(sk, rest);
+  Eigen::Vector3d hip = rest_world[ind.rig.body("pelvis")].translation();
+  Eigen::Vector3d centre = rest_world[ind.rig.body("vertebra_3")].translation();
+  double body_scale = ind.length_mm / 100.0;
+
+  // Which skin vertices are tail: the tail may curl to fit, the body is pushed off the wall.
+  std::vector<char> is_tail(ind.rig.skin.vertices.size(), 0);
+  for (size_t v = 0; v < is_tail.size(); ++v) {
+    double w = 0;
+    for (const auto& [b, x] : ind.rig.skin.weights[v])
+      if (ind.rig.skin.bone_body[b].rfind("vertebra_C", 0) == 0) w += x;
+    is_tail[v] = w > 0.5;
+  }
+  const double limit = opt.tube_radius_mm - 4.0;  // girth, breathing and fur add a little on top of skinning
+  auto place = [&](const Eigen::Vector2d& P, double z, double heading, double pitch) {
+    return Eigen::Isometry3d(Eigen::Translation3d(P.x(), P.y(), z) * Eigen::AngleAxisd(heading, Eigen::Vector3d::UnitZ()) *
+                             Eigen::Translation3d(-centre) * Eigen::Translation3d(hip) *
+                             Eigen::AngleAxisd(-pitch, Eigen::Vector3d::UnitY()) * Eigen::Translation3d(-hip));
+  };
+  struct Extent {
+    double zmin = 1e9, body_r = 0, tail_r = 0;
+    Eigen::Vector2d body_far = Eigen::Vector2d::Zero(), all_far = Eigen::Vector2d::Zero();
+    double all_r = 0;
+  };
+  auto extent = [&](const Pose& pose) {
+    auto v = skin_vertices(ind.rig.skin, ind.rig.bone_body, forward_kinematics(sk, pose));
+    Extent e;
+    for (size_t i = 0; i < v.size(); ++i) {
+      e.zmin = std::min(e.zmin, v[i].z());
+      double r = std::hypot(v[i].x(), v[i].y());
+      if (r > e.all_r) e.all_r = r, e.all_far = {v[i].x(), v[i].y()};
+      if (is_tail[i]) e.tail_r = std::max(e.tail_r, r);
+      else if (r > e.body_r) e.body_r = r, e.body_far = {v[i].x(), v[i].y()};
+    }
+    return e;
+  };
+  auto set_curl = [&](Pose& pose, const std::vector<double>& base, double curl) {
+    for (int j : tail_bend) pose.q[j] = std::clamp(base[j] + curl, sk.joints[j].lo, sk.joints[j].hi);
+  };
+
+  // Pass 1: behaviour mix, root motion, the body (not the tail) kept off the wall.
+  Sequence seq;
+  std::uniform_real_distribution<double> ang(-M_PI, M_PI);
+  Eigen::Vector2d P(0, 0);
+  double heading = ang(rng);
+  std::vector<double> pitches, zs;
+  std::vector<std::vector<double>> bases;
+  double best_rear = -1;
+  for (int f = 0; f < opt.frames; ++f) {
+    double t = f / opt.fps;
+    // Cross-fade: each segment's weight rises over kFade at its start and falls over kFade after its end.
+    std::map<std::string, double> q;
+    double pitch = 0, speed = 0, turn = 0, lift = 0, wsum = 0, wmax = 0;
+    Behaviour dom = Behaviour::Walk;
+    for (const auto& s : segs) {
+      double w = smoothstep((t - s.start + kFade) / kFade) * smoothstep((s.end + kFade - t) / kFade);
+      if (w <= 0) continue;
+      Targets T = targets(s, t);
+      for (const auto& [name, v] : T.q) q[name] += w * v;
+      pitch += w * T.pitch, speed += w * T.speed, turn += w * T.turn_rate, lift += w * T.tail_lift, wsum += w;
+      if (w > wmax) wmax = w, dom = s.b;
+      if (s.b == Behaviour::Rear && w > best_rear && t - s.start > 0.7 && s.end - t > 0.5 && seq.reference_frame < 0) {
+        best_rear = w;
+        if (w >= 1.0) seq.reference_frame = f;
+      }
+    }
+    if (wsum > 0) {
+      for (auto& [name, v] : q) v /= wsum;
+      pitch /= wsum, speed /= wsum, turn /= wsum, lift /= wsum;
+    }
+    SequenceFrame fr;
+    fr.t = t;
+    fr.behaviour = dom;
+    fr.pose.q.assign(nj, 0.0);
+    for (const auto& [name, v] : q) {
+      int j = sk.joint(name);
+      if (j >= 0) fr.pose.q[j] = v;
+    }
+    for (int j = 0; j < nj; ++j) {
+      const auto& d = drift[j];
+      fr.pose.q[j] += 0.04 * (std::sin(d[0] * t + d[1]) + std::sin(d[2] * t + d[3])) / 2;
+    }
+    // Tail: lifted by the first caudal joints (it lies back on the floor when the body pitches up), swinging.
+    for (size_t k = 0; k < tail_extend.size(); ++k)
+      fr.pose.q[tail_extend[k]] += lift * std::exp(-double(k) / 2.5) / 1.6 - 0.02;
+    for (size_t k = 0; k < tail_bend.size(); ++k) fr.pose.q[tail_bend[k]] += 0.06 * std::sin(1.1 * t - 0.5 * k);
+    for (int j = 0; j < nj; ++j)
+      if (sk.joints[j].limited) fr.pose.q[j] = std::clamp(fr.pose.q[j], sk.joints[j].lo, sk.joints[j].hi);
+
+    // Walk round the tube: the body centre stays near the axis, so the rat circles and turns back.
+    heading += turn / opt.fps;
+    P += Eigen::Vector2d(std::cos(heading), std::sin(heading)) * speed * body_scale / opt.fps;
+    if (P.norm() > 45.0) P *= 45.0 / P.norm();
+    for (int pass = 0; pass < 6; ++pass) {
+      fr.pose.root = place(P, 0, heading, pitch);
+      Extent e = extent(fr.pose);
+      if (e.body_r <= limit) break;
+      P -= e.body_far.normalized() * (e.body_r - limit + 0.5);
+    }
+    pitches.push_back(pitch);
+    bases.push_back(fr.pose.q);
+    seq.frames.push_back(fr);
+  }
+
+  // A rigid shift d (xy) nearest to zero that brings every point within `limit` of the axis: pushes off the
+  // farthest point (pushing may not settle). Returns false when it did not fit.
+  auto fit_shift = [&](const std::vector<Eigen::Vector3d>& v, Eigen::Vector2d& d) {
+    auto worst = [&](const Eigen::Vector2d& s, Eigen::Vector2d* far) {
+      double r = 0;
+      for (const auto& p : v) {
+        Eigen::Vector2d q(p.x() + s.x(), p.y() + s.y());
+        if (q.norm() > r) r = q.norm(), far ? (void)(*far = q) : (void)0;
+      }
+      return r;
+    };
+    d.setZero();
+    for (int it = 0; it < 12; ++it) {
+      Eigen::Vector2d far;
+      double r = worst(d, &far);
+      if (r <= limit) return true;
+      d -= far.normalized() * (r - limit + 0.25);
+    }
+    return worst(d, nullptr) <= limit;
+  };
+  // Curl kappa in [-1, 1]: the tail bends to one side, the back and neck bow the same way (a C in the tube).
+  int lb2 = sk.joint("vertebra_2_bend"), lb5 = sk.joint("vertebra_5_bend");
+  int cb4 = sk.joint("vertebra_cervical_4_bend"), cb1 = sk.joint("vertebra_cervical_1_bend");
+  auto apply_curl = [&](Pose& pose, const std::vector<double>& base, double kappa) {
+    pose.q = base;
+    for (int j : tail_bend) pose.q[j] = base[j] + 0.27 * kappa;
+    for (int j : {lb2, lb5}) pose.q[j] = base[j] - 0.5 * kappa;
+    for (int j : {cb4, cb1}) pose.q[j] = base[j] - 0.45 * kappa;
+    for (int j = 0; j < nj; ++j)
+      if (sk.joints[j].limited) pose.q[j] = std::clamp(pose.q[j], sk.joints[j].lo, sk.joints[j].hi);
+  };
+  std::vector<int> sample;  // every third vertex and all of the tail: enough to bound the rat
+  for (int v = 0; v < static_cast<int>(is_tail.size()); ++v)
+    if (v % 3 == 0 || is_tail[v]) sample.push_back(v);
+  auto sampled = [&](const Pose& pose) {
+    auto v = skin_vertices(ind.rig.skin, ind.rig.bone_body, forward_kinematics(sk, pose));
+    std::vector<Eigen::Vector3d> out;
+    for (int i : sample) out.push_back(v[i]);
+    return out;
+  };
+
+  // Pass 2: the curl nearest the previous frame's that lets the rat fit with a small shift, then smoothed.
+  std::vector<double> kappa(opt.frames, 0.0);
+  double prev = 0;
+  for (int f = 0; f < opt.frames; ++f) {
+    Pose pose = seq.frames[f].pose;
+    auto cost = [&](double k) {  // size of the shift needed (1e9: does not fit)
+      apply_curl(pose, bases[f], k);
+      Eigen::Vector2d d;
+      return fit_shift(sampled(pose), d) ? d.norm() : 1e9;
+    };
+    double k0 = prev * 0.985;
+    double best = k0, best_cost = cost(k0);
+    if (best_cost > 8.0) {
+      for (int i = -5; i <= 5; ++i) {
+        double k = std::clamp(prev + 0.2 * i, -1.0, 1.0);
+        double c = cost(k);
+        // Prefer fitting, then a small shift, then staying close to the previous curl.
+        double score = c + 40.0 * std::abs(k - prev);
+        if (c < 1e9 && score < best_cost + 40.0 * std::abs(best - prev)) best = k, best_cost = c;
+      }
+    }
+    kappa[f] = prev = best;
+  }
+  std::vector<double> smooth(opt.frames, 0.0);
+  for (int f = 0; f < opt.frames; ++f) {
+    double s = 0, w = 0;
+    for (int k = -15; k <= 15; ++k) {
+      int g = std::clamp(f + k, 0, opt.frames - 1);
+      double wk = std::exp(-k * k / 60.0);
+      s += wk * kappa[g], w += wk;
+    }
+    smooth[f] = s / w;
+  }
+
+  // Pass 3: settle every frame: whole rat inside the tube (a rigid shift), lowest skin point on the floor.
+  for (int f = 0; f < opt.frames; ++f) {
+    auto& fr = seq.frames[f];
+    apply_curl(fr.pose, bases[f], smooth[f]);
+    auto v = skin_vertices(ind.rig.skin, ind.rig.bone_body, forward_kinematics(sk, fr.pose));
+    Eigen::Vector2d d;
+    fit_shift(v, d);
+    double zmin = 1e9;
+    for (const auto& p : v) zmin = std::min(zmin, p.z());
+    fr.pose.root.pretranslate(Eigen::Vector3d(d.x(), d.y(), -zmin));
+  }
+  if (seq.reference_frame < 0) seq.reference_frame = 0;
+  return seq;
+}
+
+}  // namespace ratbody::sim

@@ -1,0 +1,38 @@
+// Smooth 60 Hz behaviour: a seeded schedule of walking/turning, rearing on the hind feet (the reference pose),
+// curling and grooming, stretching, and sniffing with head sweeps, cross-faded into joint angles (clamped to the
+// joints' ranges) and a root motion on the floor. Each frame is then settled: lowered or raised so its lowest
+// skin point rests on the floor (z = 0), pushed off the wall and its tail curled so every skin point stays in
+// the tube.
+#pragma once
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "sim/individual.hpp"
+
+namespace ratbody::sim {
+
+enum class Behaviour { Walk, Rear, Groom, Stretch, Sniff };
+const char* behaviour_name(Behaviour b);
+
+struct SequenceOptions {
+  int frames = 600;
+  double fps = 60.0;
+  double tube_radius_mm = 150.0;  // the 300 mm acrylic tube, centred on the dome axis
+  std::uint64_t seed = 1;
+};
+
+struct SequenceFrame {
+  Pose pose;
+  Behaviour behaviour;  // the dominant one
+  double t = 0;         // seconds
+};
+
+struct Sequence {
+  std::vector<SequenceFrame> frames;
+  int reference_frame = -1;  // the frame of the first full rear
+};
+
+Sequence make_sequence(const Individual& ind, const SequenceOptions& opt);
+
+}  // namespace ratbody::sim
