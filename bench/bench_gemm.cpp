@@ -69,3 +69,4 @@ BENCHMARK(BM_gemm_vk)->Apply(shapes);
 BENCHMARK(BM_gemm_vk)->Name("BM_gemm_vk_cputime")->Apply(shapes_cpu)->MeasureProcessCPUTime();
 BENCHMARK(BM_gemm_ref)->Apply(shapes)->Iterations(1);
 BENCHMARK(BM_gemm_openblas)->Apply(shapes);
+BENCHMARK(BM_gemm_openblas)->Name("BM_gemm_openblas_cputime")->Apply(shapes_cpu)->MeasureProcessCPUTime();

@@ -53,6 +53,9 @@ class VkBackend final : public Backend {
   explicit VkBackend(std::shared_ptr<gpu::Context> ctx)
       : ctx_(ctx ? std::move(ctx) : std::make_shared<gpu::Context>()), dev_(ctx_->impl()), rec_(dev_) {
     tile_ = gemm_tile(dev_.info);
+    // Lanes share A through subgroupShuffle only when a workgroup is exactly one subgroup.
+    share_a_ok_ = dev_.info.subgroup_shuffle && tile_.lx == dev_.info.subgroup_size &&
+                  std::getenv("RATBODY_GEMM_NO_SHARE") == nullptr;
     group_ = std::min<uint32_t>(64, dev_.info.max_workgroup_invocations);
   }
   ~VkBackend() override {
@@ -129,7 +132,8 @@ class VkBackend final : public Backend {
   void gemm_pass(const GemmOp& r, const Tensor& a, uint64_t a_skip, const Tensor& b, uint64_t b_skip, Tensor& c,
                  const Tensor* bias) {
     const bool vec4 = vec4_ok(r, a.offset() + a_skip, b.offset() + b_skip);
-    const uint32_t spec[] = {tile_.lx, tile_.tm, tile_.tn, r.trans_a, r.trans_b, vec4};
+    const bool share_a = vec4 && !r.trans_a && share_a_ok_;
+    const uint32_t spec[] = {tile_.lx, tile_.tm, tile_.tn, r.trans_a, r.trans_b, vec4, share_a};
     auto& pipe = gpu::pipeline(dev_, "gemm", spec);
     struct {
       uint32_t M, N, K, lda, ldb, ldc, off_a, off_b, off_c, off_bias, stride_a, stride_b, stride_c;
@@ -281,6 +285,7 @@ class VkBackend final : public Backend {
   gpu::detail::Device& dev_;
   gpu::Recorder rec_;
   GemmTile tile_;
+  bool share_a_ok_ = false;
   uint32_t group_;
 };
 

@@ -136,6 +136,8 @@ DeviceInfo describe(VkPhysicalDevice pd, uint32_t index) {
                     : "driver version " + std::to_string(props.properties.driverVersion);
   info.api_version = version_string(props.properties.apiVersion);
   info.subgroup_size = subgroup.subgroupSize;
+  info.subgroup_shuffle = (subgroup.supportedStages & VK_SHADER_STAGE_COMPUTE_BIT) &&
+                          (subgroup.supportedOperations & VK_SUBGROUP_FEATURE_SHUFFLE_BIT);
   info.shared_memory_bytes = lim.maxComputeSharedMemorySize;
   for (int i = 0; i < 3; ++i) {
     info.max_workgroup_size[i] = lim.maxComputeWorkGroupSize[i];

@@ -21,6 +21,7 @@ struct DeviceInfo {
   std::string driver;           // driver name and info, e.g. "llvmpipe Mesa 22.3.6"
   std::string api_version;      // e.g. "1.3.230"
   uint32_t subgroup_size = 0;
+  bool subgroup_shuffle = false;  // subgroupShuffle available in compute shaders
   uint32_t shared_memory_bytes = 0;          // maxComputeSharedMemorySize
   std::array<uint32_t, 3> max_workgroup_size{};
   uint32_t max_workgroup_invocations = 0;
