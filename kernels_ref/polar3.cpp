@@ -24,8 +24,10 @@ void jacobi_rotate(T B[9], T V[9], int p, int q) {
     gamma += B[3 * k + p] * B[3 * k + q];
   }
   const bool skip = std::abs(gamma) <= std::numeric_limits<T>::epsilon() * T(1e-3) * (alpha + beta) + tiny;
-  const T zeta = (beta - alpha) / (T(2) * select(skip, T(1), gamma));
-  const T t = select(zeta >= T(0), T(1), T(-1)) / (std::abs(zeta) + std::sqrt(zeta * zeta + T(1)));
+  // t = tan φ = sgn ζ / (|ζ| + √(ζ² + 1)) with ζ = (β − α) / 2γ, multiplied through by 2|γ| (no ζ overflow):
+  const T tau = beta - alpha, g2 = T(2) * gamma;
+  const T sgn = select((tau >= T(0)) == (gamma >= T(0)), T(1), T(-1));
+  const T t = sgn * std::abs(g2) / select(skip, T(1), std::abs(tau) + std::sqrt(tau * tau + g2 * g2));
   const T c = select(skip, T(1), T(1) / std::sqrt(t * t + T(1)));
   const T s = select(skip, T(0), t * c);
   for (int k = 0; k < 3; ++k) {

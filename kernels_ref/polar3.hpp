@@ -22,7 +22,7 @@
 
 namespace ratbody::ref {
 
-inline constexpr int kPolarSweeps = 6;
+inline constexpr int kPolarSweeps = 4;  // 3 leaves errors ~1e-5 on random matrices, 4 reaches rounding (measured, 2e5 samples)
 
 template <class T>
 void polar3(const T a[9], T r[9]);

@@ -200,6 +200,9 @@ Eigen::MatrixXd Arap::solve(const ArapFrame& frame, int iterations, const Eigen:
 double Arap::energy(const Eigen::MatrixXd& U, const ArapFrame& frame) const {
   const Impl& I = *impl_;
   const int n = I.rest.num_vertices();
+  if (U.rows() != n || U.cols() != 3) throw InputError("ARAP energy: the pose must be " + std::to_string(n) + "×3");
+  if (I.D.rows() > 0 && (frame.soft_targets.rows() != I.D.rows() || frame.soft_targets.cols() != 3))
+    throw InputError("ARAP energy: expected " + std::to_string(I.D.rows()) + "×3 soft targets");
   std::vector<double> u(static_cast<size_t>(n) * 3), R(static_cast<size_t>(n) * 9);
   for (int i = 0; i < n; ++i)
     for (int d = 0; d < 3; ++d) u[3 * i + d] = U(i, d);
