@@ -14,7 +14,8 @@
 #include "ratbody/geom/laplace_beltrami.hpp"
 #include "ratbody/geom/primitives.hpp"
 #include "ratbody/geom/render_mesh.hpp"
-#include "ratbody/geom/weld.hpp"
+#include "sim/assets.hpp"
+#include "sim/skin.hpp"
 
 using namespace ratbody;
 using namespace ratbody::geom;
@@ -60,27 +61,14 @@ TEST(GeomRender, ColoursFollowTheFunctionAndPngIsWritten) {
 
 // The pictures in docs/ (not run by default; it writes into docs/):
 //   build-geom/tests/test_geom_render --gtest_also_run_disabled_tests --gtest_filter='*Pictures*'
-// The dm_control rat skin is read here with a minimal reader of its positions and faces (../shared/README.md
-// layout); the simulator's full reader (bones, weights) lives in src/sim.
+// The welded dm_control rat skin comes from the simulator's reader (src/sim/skin.hpp), in mm.
 TEST(GeomRender, DISABLED_WriteDocsPictures) {
-  std::ifstream is(std::string(RATBODY_SHARED_DIR) + "/assets/dm_control_rodent/rodent_walker_skin.skn", std::ios::binary);
-  ASSERT_TRUE(is.good());
-  int32_t h[4];
-  is.read(reinterpret_cast<char*>(h), 16);
-  std::vector<float> v(3 * h[0]), uv(2 * h[1]);
-  std::vector<int32_t> f(3 * h[2]);
-  is.read(reinterpret_cast<char*>(v.data()), static_cast<std::streamsize>(v.size() * 4));
-  is.read(reinterpret_cast<char*>(uv.data()), static_cast<std::streamsize>(uv.size() * 4));
-  is.read(reinterpret_cast<char*>(f.data()), static_cast<std::streamsize>(f.size() * 4));
-  ASSERT_TRUE(is.good());
-  Mesh raw;
-  raw.V.resize(h[0], 3);
-  raw.F.resize(h[2], 3);
-  for (int i = 0; i < h[0]; ++i)
-    for (int d = 0; d < 3; ++d) raw.V(i, d) = 1000.0 * v[3 * i + d];  // metres → mm
-  for (int i = 0; i < h[2]; ++i)
-    for (int d = 0; d < 3; ++d) raw.F(i, d) = f[3 * i + d];
-  const Mesh m = remove_duplicate_vertices(raw).mesh;
+  const sim::WeldedSkin w = sim::weld(sim::read_skn(sim::rodent_skin(), "rodent_walker_skin.skn"));
+  Mesh m;
+  m.V.resize(static_cast<Eigen::Index>(w.vertices.size()), 3);
+  m.F.resize(static_cast<Eigen::Index>(w.faces.size()), 3);
+  for (size_t i = 0; i < w.vertices.size(); ++i) m.V.row(i) = 1000.0 * w.vertices[i].transpose();
+  for (size_t f = 0; f < w.faces.size(); ++f) m.F.row(f) << w.faces[f][0], w.faces[f][1], w.faces[f][2];
   ASSERT_EQ(m.num_vertices(), 5376);
   const LaplaceBeltramiBasis lb = laplace_beltrami_basis(m, 32);
   RenderView side;
