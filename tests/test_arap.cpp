@@ -167,6 +167,9 @@ TEST(Arap, BatchEqualsPerFrameAndPermutingFramesPermutesOutputs) {
   for (int f = 0; f < B; ++f) pf.push_back(frames[perm[f]]), pi.push_back(inits[perm[f]]);
   const auto permuted = arap.solve(pf, 6, pi);
   for (int f = 0; f < B; ++f) EXPECT_LT(max_row_distance(permuted[f], batch[perm[f]]), 1e-10 * diag) << f;
+  // Run to run the same batch gives bitwise the same result.
+  const auto again = arap.solve(frames, 6, inits);
+  for (int f = 0; f < B; ++f) EXPECT_EQ(again[f], batch[f]) << f;
 }
 
 TEST(Arap, SoftWeightZeroIsUnconstrainedAndLargeWeightApproachesHard) {
