@@ -71,6 +71,18 @@ class Backend {
   // Sums of a row-major rows x cols matrix over one axis, in a fixed order (reproducible).
   virtual void reduce_sum(ReduceAxis axis, uint32_t rows, uint32_t cols, const Tensor& x, Tensor& y) = 0;
 
+  // Layer normalisation (see LayerNormOp); mean and rstd receive one value per row.
+  virtual void layernorm(const LayerNormOp& op, const Tensor& x, const Tensor& gamma, const Tensor& beta, Tensor& y,
+                         Tensor& mean, Tensor& rstd) = 0;
+  virtual void layernorm_backward(const LayerNormOp& op, const Tensor& x, const Tensor& gamma, const Tensor& mean,
+                                  const Tensor& rstd, const Tensor& dy, Tensor& dx, Tensor& dgamma,
+                                  Tensor& dbeta) = 0;
+  // Row-wise softmax (see SoftmaxOp); keep may be null. y may not alias x.
+  virtual void softmax(const SoftmaxOp& op, const Tensor& x, const Tensor* keep, Tensor& y) = 0;
+  virtual void softmax_backward(const SoftmaxOp& op, const Tensor& y, const Tensor& dy, Tensor& dx) = 0;
+  // One AdamW step on param in place, with its moment estimates m and v (see AdamWOp).
+  virtual void adamw(const AdamWOp& op, Tensor& param, const Tensor& grad, Tensor& m, Tensor& v) = 0;
+
   // Wait until all submitted work is done.
   virtual void finish() = 0;
 

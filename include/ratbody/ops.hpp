@@ -43,4 +43,33 @@ std::string to_string(EwOp op);
 // Which axis a reduction sums over: `rows` gives one sum per column (cols outputs), `cols` one per row.
 enum class ReduceAxis : uint32_t { rows = 0, cols = 1 };
 
+// Layer normalisation over the last axis of a row-major rows x cols matrix:
+//   mean_r = sum_c x / C,  rstd_r = 1 / sqrt(sum_c (x - mean_r)^2 / C + eps),
+//   xhat = (x - mean_r) rstd_r,  y = xhat * gamma[c] + beta[c].
+// The forward pass saves mean and rstd (one per row) for the backward pass:
+//   g = dy * gamma,  dx = rstd (g - mean_c(g) - xhat mean_c(g xhat)),
+//   dgamma = sum_r dy xhat,  dbeta = sum_r dy.
+struct LayerNormOp {
+  uint32_t rows = 0, cols = 0;
+  float eps = 1e-5f;
+};
+
+// Row-wise softmax of scale * x, numerically stable (the row maximum is subtracted). With a keep mask
+// (one row of cols 0/1 flags per group of rows_per_mask consecutive rows, as for the keys of one frame's
+// attention heads), entries whose flag is 0 get probability 0; a row with nothing kept is all zeros.
+// Backward: dx = scale * y (dy - sum_c dy y).
+struct SoftmaxOp {
+  uint32_t rows = 0, cols = 0;
+  float scale = 1.0f;
+  uint32_t rows_per_mask = 1;  // used only when a keep mask is given
+};
+
+// One AdamW step (decoupled weight decay, as torch.optim.AdamW), t = step >= 1:
+//   m = b1 m + (1 - b1) g,  v = b2 v + (1 - b2) g^2,
+//   p = p (1 - lr wd) - lr (m / (1 - b1^t)) / (sqrt(v / (1 - b2^t)) + eps).
+struct AdamWOp {
+  float lr = 1e-3f, beta1 = 0.9f, beta2 = 0.999f, eps = 1e-8f, weight_decay = 0.0f;
+  uint32_t step = 1;
+};
+
 }  // namespace ratbody

@@ -95,6 +95,62 @@ std::vector<NamedCase> standard_cases(uint64_t seed) {
                        std::to_string(rows) + "x" + std::to_string(cols), 1e-10, std::move(kc)});
     }
   }
+  // Transformer pieces at the model's widths: layer norm over d = 128, attention softmax over 10 keys with a
+  // keep mask per frame, one AdamW step. Several outputs share one poisoned output tensor.
+  {
+    const uint32_t rows = 50, cols = 128;
+    const size_t n = size_t(rows) * cols;
+    KernelCase fwd, bwd;
+    fwd.inputs = bwd.inputs = {random_vector(n, seed + 30, -3, 3), random_vector(cols, seed + 31, 0.5f, 1.5f),
+                               random_vector(cols, seed + 32), random_vector(n, seed + 33)};
+    fwd.output_size = n + 2 * rows;
+    fwd.run = [=](Backend& be, std::vector<Tensor>& in, Tensor& out) {
+      Tensor y = out.slice(0, n), mean = out.slice(n, rows), rstd = out.slice(n + rows, rows);
+      be.layernorm({rows, cols}, in[0], in[1], in[2], y, mean, rstd);
+    };
+    bwd.output_size = n + 2 * cols;
+    bwd.run = [=](Backend& be, std::vector<Tensor>& in, Tensor& out) {
+      Tensor y = be.tensor(n), mean = be.tensor(rows), rstd = be.tensor(rows);
+      be.layernorm({rows, cols}, in[0], in[1], in[2], y, mean, rstd);
+      Tensor dx = out.slice(0, n), dg = out.slice(n, cols), db = out.slice(n + cols, cols);
+      be.layernorm_backward({rows, cols}, in[0], in[1], mean, rstd, in[3], dx, dg, db);
+    };
+    cases.push_back({"layernorm", "50x128", 1e-10, std::move(fwd)});
+    cases.push_back({"layernorm_bwd", "50x128", 1e-9, std::move(bwd)});
+  }
+  {
+    const uint32_t rows = 64, cols = 10, per = 8;
+    KernelCase fwd, bwd;
+    std::vector<float> keep = random_vector((rows / per) * cols, seed + 41, 0.0f, 1.0f);
+    for (auto& k : keep) k = k < 0.2f ? 0.0f : 1.0f;
+    fwd.inputs = bwd.inputs = {random_vector(size_t(rows) * cols, seed + 40, -4, 4), keep,
+                               random_vector(size_t(rows) * cols, seed + 42)};
+    fwd.output_size = bwd.output_size = size_t(rows) * cols;
+    const SoftmaxOp op{rows, cols, 0.35f, per};
+    fwd.run = [=](Backend& be, std::vector<Tensor>& in, Tensor& out) { be.softmax(op, in[0], &in[1], out); };
+    bwd.run = [=](Backend& be, std::vector<Tensor>& in, Tensor& out) {
+      Tensor y = be.tensor(size_t(rows) * cols);
+      be.softmax(op, in[0], &in[1], y);
+      be.softmax_backward(op, y, in[2], out);
+    };
+    cases.push_back({"softmax", "64x10 masked", 1e-10, std::move(fwd)});
+    cases.push_back({"softmax_bwd", "64x10 masked", 1e-9, std::move(bwd)});
+  }
+  {
+    const size_t n = 1001;
+    KernelCase kc;
+    kc.inputs = {random_vector(n, seed + 50), random_vector(n, seed + 51)};
+    kc.output_size = 3 * n;
+    kc.run = [=](Backend& be, std::vector<Tensor>& in, Tensor& out) {
+      Tensor p = out.slice(0, n), m = out.slice(n, n), v = out.slice(2 * n, n);
+      be.copy(in[0], p);
+      be.fill(m, 0.0f);
+      be.fill(v, 0.0f);
+      be.adamw({.lr = 1e-2f, .weight_decay = 0.01f, .step = 1}, p, in[1], m, v);
+      be.adamw({.lr = 1e-2f, .weight_decay = 0.01f, .step = 2}, p, in[1], m, v);
+    };
+    cases.push_back({"adamw", "n=1001, 2 steps", 1e-11, std::move(kc)});
+  }
   return cases;
 }
 

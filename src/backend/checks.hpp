@@ -33,3 +33,46 @@ inline void check_reduce(ReduceAxis axis, uint32_t rows, uint32_t cols, const Te
 }
 
 }  // namespace ratbody::detail
+
+namespace ratbody::detail {
+
+// Row kernels loop over the columns a few times per invocation (shaders/limits.glsl).
+inline constexpr uint32_t kMaxRowCols = 8192;
+
+inline void check_rows(const char* op, uint32_t rows, uint32_t cols) {
+  if (cols == 0 || rows == 0) throw std::invalid_argument(std::string(op) + ": rows and cols must be positive");
+  if (cols > kMaxRowCols)
+    throw std::invalid_argument(std::string(op) + ": at most " + std::to_string(kMaxRowCols) + " columns, got " +
+                                std::to_string(cols));
+}
+
+inline void check_layernorm(const LayerNormOp& op, const Tensor& x, const Tensor& gamma, const Tensor& beta,
+                            const Tensor& y, const Tensor& mean, const Tensor& rstd) {
+  check_rows("layernorm", op.rows, op.cols);
+  const uint64_t n = uint64_t(op.rows) * op.cols;
+  need(x, n, "layernorm", "x");
+  need(y, n, "layernorm", "y");
+  need(gamma, op.cols, "layernorm", "gamma");
+  need(beta, op.cols, "layernorm", "beta");
+  need(mean, op.rows, "layernorm", "mean");
+  need(rstd, op.rows, "layernorm", "rstd");
+}
+
+inline void check_softmax(const SoftmaxOp& op, const Tensor& x, const Tensor* keep, const Tensor& y) {
+  check_rows("softmax", op.rows, op.cols);
+  need(x, uint64_t(op.rows) * op.cols, "softmax", "x");
+  need(y, uint64_t(op.rows) * op.cols, "softmax", "y");
+  if (keep) {
+    if (op.rows_per_mask == 0 || op.rows % op.rows_per_mask != 0)
+      throw std::invalid_argument("softmax: rows_per_mask must divide rows");
+    need(*keep, uint64_t(op.rows / op.rows_per_mask) * op.cols, "softmax", "keep");
+  }
+}
+
+inline void check_adamw(const AdamWOp& op, const Tensor& p, const Tensor& g, const Tensor& m, const Tensor& v) {
+  if (op.step == 0) throw std::invalid_argument("adamw: step counts from 1");
+  if (g.size() != p.size() || m.size() != p.size() || v.size() != p.size())
+    throw std::invalid_argument("adamw: param, grad, m and v must have the same size");
+}
+
+}  // namespace ratbody::detail

@@ -3,7 +3,10 @@
 #include <cstring>
 
 #include "backend/checks.hpp"
+#include "kernels_ref/adamw.hpp"
 #include "kernels_ref/elementwise.hpp"
+#include "kernels_ref/layernorm.hpp"
+#include "kernels_ref/softmax.hpp"
 #include "kernels_ref/gemm.hpp"
 #include "kernels_ref/reduce.hpp"
 #include "ratbody/backend.hpp"
@@ -66,6 +69,45 @@ class RefBackend final : public Backend {
     else
       ref::reduce_cols(rows, cols, span(x), span(y));
   }
+  void layernorm(const LayerNormOp& op, const Tensor& x, const Tensor& gamma, const Tensor& beta, Tensor& y,
+                 Tensor& mean, Tensor& rstd) override {
+    for (const Tensor* t : {&x, &gamma, &beta, (const Tensor*)&y, (const Tensor*)&mean, (const Tensor*)&rstd})
+      check_owned(*t, "layernorm");
+    detail::check_layernorm(op, x, gamma, beta, y, mean, rstd);
+    ref::layernorm<float>(op.rows, op.cols, op.eps, span(x), span(gamma), span(beta), span(y), span(mean), span(rstd));
+  }
+  void layernorm_backward(const LayerNormOp& op, const Tensor& x, const Tensor& gamma, const Tensor& mean,
+                          const Tensor& rstd, const Tensor& dy, Tensor& dx, Tensor& dgamma, Tensor& dbeta) override {
+    for (const Tensor* t : {&x, &gamma, &mean, &rstd, &dy, (const Tensor*)&dx, (const Tensor*)&dgamma, (const Tensor*)&dbeta})
+      check_owned(*t, "layernorm_backward");
+    detail::check_layernorm(op, x, gamma, gamma, dy, mean, rstd);
+    detail::need(dx, uint64_t(op.rows) * op.cols, "layernorm_backward", "dx");
+    detail::need(dgamma, op.cols, "layernorm_backward", "dgamma");
+    detail::need(dbeta, op.cols, "layernorm_backward", "dbeta");
+    ref::layernorm_backward<float>(op.rows, op.cols, span(x), span(gamma), span(mean), span(rstd), span(dy), span(dx),
+                                   span(dgamma), span(dbeta));
+  }
+  void softmax(const SoftmaxOp& op, const Tensor& x, const Tensor* keep, Tensor& y) override {
+    check_owned(x, "softmax");
+    check_owned(y, "softmax");
+    if (keep) check_owned(*keep, "softmax");
+    detail::check_softmax(op, x, keep, y);
+    ref::softmax<float>(op.rows, op.cols, op.scale, op.rows_per_mask, span(x), keep ? span(*keep) : std::span<float>{}, span(y));
+  }
+  void softmax_backward(const SoftmaxOp& op, const Tensor& y, const Tensor& dy, Tensor& dx) override {
+    check_owned(y, "softmax_backward");
+    check_owned(dy, "softmax_backward");
+    check_owned(dx, "softmax_backward");
+    detail::check_softmax(op, y, nullptr, dy);
+    detail::need(dx, uint64_t(op.rows) * op.cols, "softmax_backward", "dx");
+    ref::softmax_backward<float>(op.rows, op.cols, op.scale, span(y), span(dy), span(dx));
+  }
+  void adamw(const AdamWOp& op, Tensor& param, const Tensor& grad, Tensor& m, Tensor& v) override {
+    for (const Tensor* t : {(const Tensor*)&param, &grad, (const Tensor*)&m, (const Tensor*)&v}) check_owned(*t, "adamw");
+    detail::check_adamw(op, param, grad, m, v);
+    ref::adamw(op, span(param), span(grad), span(m), span(v));
+  }
+
   void finish() override {}
 
  protected:

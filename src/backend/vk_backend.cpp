@@ -1,6 +1,7 @@
 // The `vk` backend: tensors in Vulkan buffers, operations recorded as kernel dispatches and submitted
 // when a result is read (or finish() is called).
 #include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
@@ -207,6 +208,85 @@ class VkBackend final : public Backend {
       reduce_cols(rows, cols, x, y);
   }
 
+  void layernorm(const LayerNormOp& op, const Tensor& x, const Tensor& gamma, const Tensor& beta, Tensor& y,
+                 Tensor& mean, Tensor& rstd) override {
+    for (const Tensor* t : {&x, &gamma, &beta, (const Tensor*)&y, (const Tensor*)&mean, (const Tensor*)&rstd})
+      check_owned(*t, "layernorm");
+    detail::check_layernorm(op, x, gamma, beta, y, mean, rstd);
+    const bool vec4 = op.cols % 4 == 0 && x.offset() % 4 == 0 && gamma.offset() % 4 == 0 && beta.offset() % 4 == 0 &&
+                      y.offset() % 4 == 0;
+    const uint32_t spec[] = {group_, vec4};
+    struct {
+      uint32_t rows, cols, off_x, off_g, off_b, off_y, off_mean, off_rstd, row0;
+      float eps;
+    } push{op.rows, op.cols, off(x), off(gamma), off(beta), off(y), off(mean), off(rstd), 0, op.eps};
+    const std::shared_ptr<Buffer> b[] = {buffer(x), buffer(gamma), buffer(beta), buffer(y), buffer(mean), buffer(rstd)};
+    dispatch_rows(gpu::pipeline(dev_, "layernorm", spec), b, push, op.rows);
+  }
+
+  void layernorm_backward(const LayerNormOp& op, const Tensor& x, const Tensor& gamma, const Tensor& mean,
+                          const Tensor& rstd, const Tensor& dy, Tensor& dx, Tensor& dgamma, Tensor& dbeta) override {
+    for (const Tensor* t : {&x, &gamma, &mean, &rstd, &dy, (const Tensor*)&dx, (const Tensor*)&dgamma, (const Tensor*)&dbeta})
+      check_owned(*t, "layernorm_backward");
+    detail::check_layernorm(op, x, gamma, gamma, dy, mean, rstd);
+    detail::need(dx, uint64_t(op.rows) * op.cols, "layernorm_backward", "dx");
+    detail::need(dgamma, op.cols, "layernorm_backward", "dgamma");
+    detail::need(dbeta, op.cols, "layernorm_backward", "dbeta");
+    auto xdy = std::make_shared<Buffer>(dev_, uint64_t(op.rows) * op.cols * sizeof(float) + 16);
+    const uint32_t spec[] = {group_};
+    struct {
+      uint32_t rows, cols, off_x, off_g, off_mean, off_rstd, off_dy, off_dx, row0;
+    } push{op.rows, op.cols, off(x), off(gamma), off(mean), off(rstd), off(dy), off(dx), 0};
+    const std::shared_ptr<Buffer> b[] = {buffer(x), buffer(gamma), buffer(mean), buffer(rstd), buffer(dy), buffer(dx), xdy};
+    dispatch_rows(gpu::pipeline(dev_, "layernorm_bwd", spec), b, push, op.rows);
+    // Parameter gradients: column sums over the rows, in a fixed order.
+    reduce_rows(op.rows, op.cols, xdy, 0, buffer(dgamma), dgamma.offset());
+    reduce_rows(op.rows, op.cols, buffer(dy), dy.offset(), buffer(dbeta), dbeta.offset());
+  }
+
+  void softmax(const SoftmaxOp& op, const Tensor& x, const Tensor* keep, Tensor& y) override {
+    check_owned(x, "softmax");
+    check_owned(y, "softmax");
+    if (keep) check_owned(*keep, "softmax");
+    detail::check_softmax(op, x, keep, y);
+    const uint32_t spec[] = {group_};
+    struct {
+      uint32_t rows, cols, off_x, off_keep, off_y, rows_per_mask, row0;
+      float scale;
+    } push{op.rows, op.cols, off(x), keep ? off(*keep) : 0, off(y), keep ? op.rows_per_mask : 0, 0, op.scale};
+    const std::shared_ptr<Buffer> b[] = {buffer(x), keep ? buffer(*keep) : nullptr, buffer(y)};
+    dispatch_rows(gpu::pipeline(dev_, "softmax", spec), b, push, op.rows);
+  }
+
+  void softmax_backward(const SoftmaxOp& op, const Tensor& y, const Tensor& dy, Tensor& dx) override {
+    check_owned(y, "softmax_backward");
+    check_owned(dy, "softmax_backward");
+    check_owned(dx, "softmax_backward");
+    detail::check_softmax(op, y, nullptr, dy);
+    detail::need(dx, uint64_t(op.rows) * op.cols, "softmax_backward", "dx");
+    const uint32_t spec[] = {group_};
+    struct {
+      uint32_t rows, cols, off_y, off_dy, off_dx, row0;
+      float scale;
+    } push{op.rows, op.cols, off(y), off(dy), off(dx), 0, op.scale};
+    const std::shared_ptr<Buffer> b[] = {buffer(y), buffer(dy), buffer(dx)};
+    dispatch_rows(gpu::pipeline(dev_, "softmax_bwd", spec), b, push, op.rows);
+  }
+
+  void adamw(const AdamWOp& op, Tensor& param, const Tensor& grad, Tensor& m, Tensor& v) override {
+    for (const Tensor* t : {(const Tensor*)&param, &grad, (const Tensor*)&m, (const Tensor*)&v}) check_owned(*t, "adamw");
+    detail::check_adamw(op, param, grad, m, v);
+    const double bc1 = 1.0 - std::pow(double(op.beta1), op.step), bc2 = 1.0 - std::pow(double(op.beta2), op.step);
+    const uint32_t spec[] = {group_};
+    struct {
+      uint32_t n, off_p, off_g, off_m, off_v, row0;
+      float lr, beta1, beta2, eps, weight_decay, bc1, bc2;
+    } push{u32(param.size(), "adamw size"), off(param), off(grad), off(m), off(v), 0, op.lr, op.beta1, op.beta2,
+           op.eps, op.weight_decay, float(bc1), float(bc2)};
+    const std::shared_ptr<Buffer> b[] = {buffer(param), buffer(grad), buffer(m), buffer(v)};
+    dispatch_rows(gpu::pipeline(dev_, "adamw", spec), b, push, push.n);
+  }
+
   void finish() override { rec_.submit_and_wait(); }
 
  protected:
@@ -218,6 +298,18 @@ class VkBackend final : public Backend {
   }
 
  private:
+  static uint32_t off(const Tensor& t) { return u32(t.offset(), "tensor offset"); }
+
+  // One invocation per row (or element), dispatches split at the workgroup-count limit; Push has row0.
+  template <class Push>
+  void dispatch_rows(gpu::Pipeline& pipe, std::span<const std::shared_ptr<Buffer>> bindings, Push push, uint32_t rows) {
+    const uint64_t per = uint64_t(std::min<uint32_t>(dev_.info.max_workgroup_count[0], 65535)) * group_;
+    for (uint64_t r0 = 0; r0 < rows; r0 += per) {
+      push.row0 = static_cast<uint32_t>(r0);
+      rec_.dispatch(pipe, bindings, &push, sizeof push, ceil_div(std::min<uint64_t>(per, rows - r0), group_));
+    }
+  }
+
   // The vec4 path of gemm.comp reads A and B four floats at a time (see the shader).
   bool vec4_ok(const GemmOp& r, uint64_t off_a, uint64_t off_b) const {
     auto m4 = [](uint64_t v) { return v % 4 == 0; };

@@ -20,10 +20,10 @@ int print_selfcheck(const std::string& device, uint64_t seed) {
   double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   std::printf("kernel self-check on %s (seed %llu): vk against ref, normalised error sum(a-b)^2/sum(b^2)\n",
               ctx->device().name.c_str(), static_cast<unsigned long long>(seed));
-  std::printf("  %-12s %-24s %12s %10s  %s\n", "kernel", "shape", "error", "tolerance", "result");
+  std::printf("  %-14s %-24s %12s %10s  %s\n", "kernel", "shape", "error", "tolerance", "result");
   int failed = 0;
   for (const auto& r : rows) {
-    std::printf("  %-12s %-24s %12.3e %10.0e  %s\n", r.kernel.c_str(), r.shape.c_str(), r.error, r.tolerance,
+    std::printf("  %-14s %-24s %12.3e %10.0e  %s\n", r.kernel.c_str(), r.shape.c_str(), r.error, r.tolerance,
                 r.pass ? "pass" : "FAIL");
     failed += !r.pass;
   }

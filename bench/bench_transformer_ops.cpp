@@ -1,0 +1,67 @@
+// The Transformer pieces at the model's sizes, vk against ref: layer norm (64 frames x 300 tokens, d = 128),
+// attention softmax (64 frames x 8 heads x 300 queries over 10 keys), one AdamW step over 1M parameters.
+// Kernels: shaders/layernorm.comp, layernorm_bwd.comp, softmax.comp, softmax_bwd.comp, adamw.comp.
+//   ratbody_bench --benchmark_filter='layernorm|softmax|adamw'
+#include <benchmark/benchmark.h>
+
+#include "bench/bench_context.hpp"
+#include "ratbody/check.hpp"
+
+using namespace ratbody;
+
+namespace {
+
+void rate(benchmark::State& state, double elements) {
+  state.counters["Gelem/s"] = benchmark::Counter(elements * 1e-9, benchmark::Counter::kIsIterationInvariantRate);
+}
+
+void layernorm_fwd_bwd(benchmark::State& state, const char* backend) {
+  const uint32_t rows = 64 * 300, cols = 128;
+  const size_t n = size_t(rows) * cols;
+  auto be = bench::backend(backend);
+  Tensor x = be->tensor(random_vector(n, 1)), g = be->tensor(random_vector(cols, 2)), b = be->tensor(random_vector(cols, 3));
+  Tensor dy = be->tensor(random_vector(n, 4)), y = be->tensor(n), dx = be->tensor(n), mean = be->tensor(rows),
+         rstd = be->tensor(rows), dg = be->tensor(cols), db = be->tensor(cols);
+  for (auto _ : state) {
+    be->layernorm({rows, cols}, x, g, b, y, mean, rstd);
+    be->layernorm_backward({rows, cols}, x, g, mean, rstd, dy, dx, dg, db);
+    be->finish();
+  }
+  rate(state, double(n));
+}
+
+void softmax_fwd_bwd(benchmark::State& state, const char* backend) {
+  const uint32_t rows = 64 * 8 * 300, cols = 10;
+  const size_t n = size_t(rows) * cols;
+  auto be = bench::backend(backend);
+  Tensor x = be->tensor(random_vector(n, 1)), dy = be->tensor(random_vector(n, 2)), y = be->tensor(n), dx = be->tensor(n);
+  for (auto _ : state) {
+    be->softmax({rows, cols, 0.25f}, x, nullptr, y);
+    be->softmax_backward({rows, cols, 0.25f}, y, dy, dx);
+    be->finish();
+  }
+  rate(state, double(n));
+}
+
+void adamw_step(benchmark::State& state, const char* backend) {
+  const size_t n = 1 << 20;
+  auto be = bench::backend(backend);
+  Tensor p = be->tensor(random_vector(n, 1)), g = be->tensor(random_vector(n, 2)), m = be->tensor(n), v = be->tensor(n);
+  be->fill(m, 0.0f);
+  be->fill(v, 0.0f);
+  uint32_t step = 0;
+  for (auto _ : state) {
+    be->adamw({.step = ++step}, p, g, m, v);
+    be->finish();
+  }
+  rate(state, double(n));
+}
+
+}  // namespace
+
+BENCHMARK_CAPTURE(layernorm_fwd_bwd, vk, "vk")->UseRealTime()->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(layernorm_fwd_bwd, ref, "ref")->UseRealTime()->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(softmax_fwd_bwd, vk, "vk")->UseRealTime()->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(softmax_fwd_bwd, ref, "ref")->UseRealTime()->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(adamw_step, vk, "vk")->UseRealTime()->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(adamw_step, ref, "ref")->UseRealTime()->Unit(benchmark::kMillisecond);

@@ -1,0 +1,30 @@
+// The simulated RatDome end to end: individuals, behaviour sequences, the 15-camera dome, observation, and the
+// dataset written in the ratbody format (docs/dataset-format.md).
+#pragma once
+#include <cstdint>
+#include <functional>
+#include <string>
+
+namespace ratbody::sim {
+
+struct SimulateOptions {
+  std::string out;              // dataset directory
+  std::string preset = "small"; // small | paper
+  std::uint64_t seed = 1;
+  int width = 0, height = 0;    // 0: the preset's resolution
+  bool images = false;          // colour images besides masks
+  double keypoint_noise_mm = 0; // per-axis sigma of keypoint noise (0: ground truth)
+  int frames = 0;               // 0: the preset's; otherwise frames per session (tests, quick looks)
+  std::function<void(double fraction, const std::string& what)> progress;  // may be empty
+};
+
+struct SimulateSummary {
+  int individuals = 0, sessions = 0, frames = 0, keypoint_rows = 0, marker_rows = 0, masks = 0, images = 0;
+};
+
+SimulateSummary simulate(const SimulateOptions& opt);
+
+// The 15 views of one frame of the preset's first session, with keypoints and markers drawn, as one PNG.
+void contact_sheet(const SimulateOptions& opt, int frame, const std::string& png_path);
+
+}  // namespace ratbody::sim
