@@ -7,6 +7,7 @@
 #include <Eigen/CholmodSupport>
 #include <Eigen/Dense>
 #include <Eigen/Sparse>
+#include <algorithm>
 #include <cmath>
 #include <string>
 
@@ -78,7 +79,7 @@ struct Arap::Impl {
   Eigen::LLT<Eigen::MatrixXd> S_factor;  // S = C A⁻¹ Cᵀ
 
   // u for all frames at once: R (B×n×9) → n×3B, column 3b+d is coordinate d of frame b.
-  Eigen::MatrixXd global_step(int B, const std::vector<double>& R, const std::vector<ArapFrame>& frames) const {
+  Eigen::MatrixXd global_step(int B, const std::vector<double>& R, const ArapFrame* frames) const {
     const int n = rest.num_vertices();
     std::vector<double> b(static_cast<size_t>(B) * n * 3);
     ref::arap_rhs(topo, B, R.data(), b.data());
@@ -170,24 +171,32 @@ std::vector<Eigen::MatrixXd> Arap::solve(const std::vector<ArapFrame>& frames, i
     if (!init.empty() && (init[f].rows() != n || init[f].cols() != 3))
       throw InputError("ARAP frame " + std::to_string(f) + ": initial pose must be " + std::to_string(n) + "×3");
   }
-  // Frame-major flat positions U (B×n×3), the kernels' layout.
-  std::vector<double> U(static_cast<size_t>(B) * n * 3), R(static_cast<size_t>(B) * n * 9);
-  for (int f = 0; f < B; ++f) {
-    const Eigen::MatrixXd& P = init.empty() ? I.rest.V : init[f];
-    for (int i = 0; i < n; ++i)
-      for (int d = 0; d < 3; ++d) U[(static_cast<size_t>(f) * n + i) * 3 + d] = P(i, d);
-  }
-  for (int it = 0; it < iterations; ++it) {
-    ref::arap_local(I.topo, B, U.data(), R.data());
-    const Eigen::MatrixXd Y = I.global_step(B, R, frames);
-    for (int f = 0; f < B; ++f)
-      for (int i = 0; i < n; ++i)
-        for (int d = 0; d < 3; ++d) U[(static_cast<size_t>(f) * n + i) * 3 + d] = Y(i, 3 * f + d);
-  }
+  // Frames are independent: they go through all iterations in chunks of kArapChunk, which keeps a chunk's
+  // U, R and right-hand sides in cache (on the rat without chunks, B = 1024 took 11.1 ms per iteration and
+  // frame against 7.6 ms at B = 1, on a loaded 2-core machine) while each global step stays a solve with
+  // 3·kArapChunk right-hand sides.
+  constexpr int kArapChunk = 8;
   std::vector<Eigen::MatrixXd> out(B, Eigen::MatrixXd(n, 3));
-  for (int f = 0; f < B; ++f)
-    for (int i = 0; i < n; ++i)
-      for (int d = 0; d < 3; ++d) out[f](i, d) = U[(static_cast<size_t>(f) * n + i) * 3 + d];
+  for (int f0 = 0; f0 < B; f0 += kArapChunk) {
+    const int Bc = std::min(kArapChunk, B - f0);
+    // Frame-major flat positions U (Bc×n×3), the kernels' layout.
+    std::vector<double> U(static_cast<size_t>(Bc) * n * 3), R(static_cast<size_t>(Bc) * n * 9);
+    for (int f = 0; f < Bc; ++f) {
+      const Eigen::MatrixXd& P = init.empty() ? I.rest.V : init[f0 + f];
+      for (int i = 0; i < n; ++i)
+        for (int d = 0; d < 3; ++d) U[(static_cast<size_t>(f) * n + i) * 3 + d] = P(i, d);
+    }
+    for (int it = 0; it < iterations; ++it) {
+      ref::arap_local(I.topo, Bc, U.data(), R.data());
+      const Eigen::MatrixXd Y = I.global_step(Bc, R, frames.data() + f0);
+      for (int f = 0; f < Bc; ++f)
+        for (int i = 0; i < n; ++i)
+          for (int d = 0; d < 3; ++d) U[(static_cast<size_t>(f) * n + i) * 3 + d] = Y(i, 3 * f + d);
+    }
+    for (int f = 0; f < Bc; ++f)
+      for (int i = 0; i < n; ++i)
+        for (int d = 0; d < 3; ++d) out[f0 + f](i, d) = U[(static_cast<size_t>(f) * n + i) * 3 + d];
+  }
   return out;
 }
 

@@ -12,9 +12,10 @@
 // C the hard points' rows, the KKT system  [K Cᵀ; C 0] [u; λ] = [b + DᵀW t_soft; t_hard]  (b from
 // kernels_ref/arap_rhs) is solved exactly through  A = K + CᵀC  (SPD once the constraints fix translation):
 //   y = A⁻¹ rhs,   μ = S⁻¹ (t_hard − C y),   u = y + W_h μ,   with  W_h = A⁻¹ Cᵀ,  S = C A⁻¹ Cᵀ  (h×h)
-// A's sparse Cholesky factor (CHOLMOD), W_h and S's dense Cholesky are computed once, in the constructor. All
-// frames' right-hand sides form one n × 3B matrix, so the global step is one many-right-hand-side solve and
-// two small GEMMs. Each iteration cannot increase E (both steps minimise it exactly).
+// A's sparse Cholesky factor (CHOLMOD), W_h and S's dense Cholesky are computed once, in the constructor. The
+// frames' right-hand sides form one n × 3B' matrix (B' = 8 frames at a time, for the cache), so the global step
+// is one many-right-hand-side solve and two small GEMMs. Each iteration cannot increase E (both steps minimise
+// it exactly).
 #pragma once
 #include <memory>
 #include <vector>
