@@ -1,6 +1,6 @@
 // The Transformer pieces at the model's sizes, vk against ref: layer norm (64 frames x 300 tokens, d = 128),
 // attention softmax (64 frames x 8 heads x 300 queries over 10 keys), one AdamW step over 1M parameters.
-// Kernels: shaders/layernorm.comp, layernorm_bwd.comp, softmax.comp, softmax_bwd.comp, adamw.comp.
+// Kernels: shaders/layernorm.comp, layernorm_bwd.comp, softmax.comp, softmax_bwd.comp, adamw.comp, point_l2.comp.
 //   ratbody_bench --benchmark_filter='layernorm|softmax|adamw'
 #include <benchmark/benchmark.h>
 
@@ -65,3 +65,20 @@ BENCHMARK_CAPTURE(softmax_fwd_bwd, vk, "vk")->UseRealTime()->Unit(benchmark::kMi
 BENCHMARK_CAPTURE(softmax_fwd_bwd, ref, "ref")->UseRealTime()->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(adamw_step, vk, "vk")->UseRealTime()->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(adamw_step, ref, "ref")->UseRealTime()->Unit(benchmark::kMillisecond);
+
+namespace {
+// L_3D at a training batch: 64 frames x 157 surface points (the union of the paper's three rats).
+void point_l2_loss(benchmark::State& state, const char* backend) {
+  const uint32_t n = 64 * 157;
+  auto be = bench::backend(backend);
+  Tensor p = be->tensor(random_vector(3 * n, 1, -100, 100)), t = be->tensor(random_vector(3 * n, 2, -100, 100));
+  Tensor m = be->tensor(random_vector(n, 3, 0, 1)), d = be->tensor(n), g = be->tensor(3 * n);
+  for (auto _ : state) {
+    be->point_l2({n, 1.0f / n}, p, t, m, d, g);
+    be->finish();
+  }
+  rate(state, double(n));
+}
+}  // namespace
+BENCHMARK_CAPTURE(point_l2_loss, vk, "vk")->UseRealTime()->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(point_l2_loss, ref, "ref")->UseRealTime()->Unit(benchmark::kMillisecond);

@@ -106,11 +106,11 @@ TEST(gpu_context, unknown_kernel_is_a_clear_error) {
 
 TEST(gpu_context, selfcheck_passes) {
   auto rows = selfcheck(ratbody::test::context(), 3);
-  ASSERT_GE(rows.size(), 23u);
+  ASSERT_GE(rows.size(), 24u);
   std::set<std::string> kernels;
   for (auto& r : rows) kernels.insert(r.kernel);
   // Every embedded kernel is in the self-check.
-  for (const char* k : {"gemm", "elementwise", "reduce_rows", "reduce_cols", "layernorm", "layernorm_bwd", "softmax", "softmax_bwd", "adamw"})
+  for (const char* k : {"gemm", "elementwise", "reduce_rows", "reduce_cols", "layernorm", "layernorm_bwd", "softmax", "softmax_bwd", "adamw", "point_l2"})
     EXPECT_TRUE(kernels.count(k)) << k;
   for (auto& r : rows) EXPECT_TRUE(r.pass) << r.kernel << " " << r.shape << " error " << r.error;
 }

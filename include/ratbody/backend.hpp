@@ -83,6 +83,10 @@ class Backend {
   // One AdamW step on param in place, with its moment estimates m and v (see AdamWOp).
   virtual void adamw(const AdamWOp& op, Tensor& param, const Tensor& grad, Tensor& m, Tensor& v) = 0;
 
+  // Masked per-point distances and their gradient (see PointL2Op); mask has n entries, dist n, grad 3n.
+  virtual void point_l2(const PointL2Op& op, const Tensor& pred, const Tensor& target, const Tensor& mask,
+                        Tensor& dist, Tensor& grad) = 0;
+
   // Wait until all submitted work is done.
   virtual void finish() = 0;
 

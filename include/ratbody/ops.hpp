@@ -72,4 +72,12 @@ struct AdamWOp {
   uint32_t step = 1;
 };
 
+// Distances between n predicted and target 3D points (packed xyz), masked, with the gradient of
+// scale * sum_i dist_i:  dist_i = mask_i |p_i - t_i|,  grad_i = scale * mask_i (p_i - t_i) / |p_i - t_i|
+// (0 where the distance is 0). The masked mean L2 loss L_3D is sum dist / sum mask, with scale = 1 / sum mask.
+struct PointL2Op {
+  uint32_t n = 0;
+  float scale = 1.0f;
+};
+
 }  // namespace ratbody

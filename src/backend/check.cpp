@@ -151,6 +151,19 @@ std::vector<NamedCase> standard_cases(uint64_t seed) {
     };
     cases.push_back({"adamw", "n=1001, 2 steps", 1e-11, std::move(kc)});
   }
+  {
+    const uint32_t n = 333;
+    KernelCase kc;
+    std::vector<float> mask = random_vector(n, seed + 62, 0.0f, 1.0f);
+    for (auto& m : mask) m = m < 0.3f ? 0.0f : 1.0f;
+    kc.inputs = {random_vector(3 * n, seed + 60, -50, 50), random_vector(3 * n, seed + 61, -50, 50), mask};
+    kc.output_size = 4 * n;  // dist | grad
+    kc.run = [=](Backend& be, std::vector<Tensor>& in, Tensor& out) {
+      Tensor dist = out.slice(0, n), grad = out.slice(n, 3 * n);
+      be.point_l2({n, 1.0f / n}, in[0], in[1], in[2], dist, grad);
+    };
+    cases.push_back({"point_l2", "n=333 masked", 1e-11, std::move(kc)});
+  }
   return cases;
 }
 

@@ -76,3 +76,14 @@ inline void check_adamw(const AdamWOp& op, const Tensor& p, const Tensor& g, con
 }
 
 }  // namespace ratbody::detail
+
+namespace ratbody::detail {
+inline void check_point_l2(const PointL2Op& op, const Tensor& pred, const Tensor& target, const Tensor& mask,
+                           const Tensor& dist, const Tensor& grad) {
+  need(pred, uint64_t(3) * op.n, "point_l2", "pred");
+  need(target, uint64_t(3) * op.n, "point_l2", "target");
+  need(mask, op.n, "point_l2", "mask");
+  need(dist, op.n, "point_l2", "dist");
+  need(grad, uint64_t(3) * op.n, "point_l2", "grad");
+}
+}  // namespace ratbody::detail

@@ -6,6 +6,7 @@
 #include "kernels_ref/adamw.hpp"
 #include "kernels_ref/elementwise.hpp"
 #include "kernels_ref/layernorm.hpp"
+#include "kernels_ref/point_l2.hpp"
 #include "kernels_ref/softmax.hpp"
 #include "kernels_ref/gemm.hpp"
 #include "kernels_ref/reduce.hpp"
@@ -106,6 +107,13 @@ class RefBackend final : public Backend {
     for (const Tensor* t : {(const Tensor*)&param, &grad, (const Tensor*)&m, (const Tensor*)&v}) check_owned(*t, "adamw");
     detail::check_adamw(op, param, grad, m, v);
     ref::adamw(op, span(param), span(grad), span(m), span(v));
+  }
+
+  void point_l2(const PointL2Op& op, const Tensor& pred, const Tensor& target, const Tensor& mask, Tensor& dist,
+                Tensor& grad) override {
+    for (const Tensor* t : {&pred, &target, &mask, (const Tensor*)&dist, (const Tensor*)&grad}) check_owned(*t, "point_l2");
+    detail::check_point_l2(op, pred, target, mask, dist, grad);
+    ref::point_l2<float>(op.n, op.scale, span(pred), span(target), span(mask), span(dist), span(grad));
   }
 
   void finish() override {}

@@ -287,6 +287,19 @@ class VkBackend final : public Backend {
     dispatch_rows(gpu::pipeline(dev_, "adamw", spec), b, push, push.n);
   }
 
+  void point_l2(const PointL2Op& op, const Tensor& pred, const Tensor& target, const Tensor& mask, Tensor& dist,
+                Tensor& grad) override {
+    for (const Tensor* t : {&pred, &target, &mask, (const Tensor*)&dist, (const Tensor*)&grad}) check_owned(*t, "point_l2");
+    detail::check_point_l2(op, pred, target, mask, dist, grad);
+    const uint32_t spec[] = {group_};
+    struct {
+      uint32_t n, off_p, off_t, off_m, off_d, off_g, row0;
+      float scale;
+    } push{op.n, off(pred), off(target), off(mask), off(dist), off(grad), 0, op.scale};
+    const std::shared_ptr<Buffer> b[] = {buffer(pred), buffer(target), buffer(mask), buffer(dist), buffer(grad)};
+    dispatch_rows(gpu::pipeline(dev_, "point_l2", spec), b, push, op.n);
+  }
+
   void finish() override { rec_.submit_and_wait(); }
 
  protected:
