@@ -3,6 +3,7 @@
 #include <vulkan/vulkan.h>
 
 #include <cstdlib>
+#include <cstring>
 #include <set>
 
 #include "gpu/device.hpp"
@@ -113,4 +114,19 @@ TEST(gpu_context, selfcheck_passes) {
   for (const char* k : {"gemm", "elementwise", "reduce_rows", "reduce_cols", "layernorm", "layernorm_bwd", "softmax", "softmax_bwd", "adamw", "point_l2"})
     EXPECT_TRUE(kernels.count(k)) << k;
   for (auto& r : rows) EXPECT_TRUE(r.pass) << r.kernel << " " << r.shape << " error " << r.error;
+}
+
+TEST(gpu_context, every_kernel_is_bitwise_reproducible) {
+  // Each self-check case three times on fresh backends (ctest runs this with LP_NUM_THREADS=2).
+  for (auto& c : standard_cases(5)) {
+    std::vector<float> first;
+    for (int run = 0; run < 3; ++run) {
+      auto vk = ratbody::test::vk_backend();
+      auto out = run_case(*vk, c.kc);
+      if (run == 0)
+        first = out;
+      else
+        ASSERT_EQ(0, std::memcmp(first.data(), out.data(), out.size() * sizeof(float))) << c.kernel << " " << c.shape;
+    }
+  }
 }
