@@ -214,6 +214,18 @@ TEST(Arap, SoftWeightZeroIsUnconstrainedAndLargeWeightApproachesHard) {
   EXPECT_LT(last, 1e-4 * diag);
 }
 
+TEST(Arap, SoftConstraintsAloneFixTheMeshAndATranslationIsReached) {
+  const Mesh m = icosphere(2, 10.0);
+  const double diag = bounding_box_diagonal(m.V);
+  ArapConstraints cons;
+  cons.soft = random_surface_points(m, 4, 12);
+  cons.soft_weights = {1, 0.5, 2, 1};
+  const Arap arap(m, cons);
+  const Eigen::RowVector3d t(-5, 2, 30);
+  const Eigen::MatrixXd U = arap.solve(ArapFrame{{}, positions(m.V, m.F, cons.soft).rowwise() + t}, 3);
+  EXPECT_LT(max_row_distance(U, m.V.rowwise() + t), 1e-10 * diag);
+}
+
 TEST(Arap, GradientOfTheEnergyMatchesFiniteDifferences) {
   // By the envelope theorem ∇E(u) = 2 (K u − b(R*(u))) + 2 Dᵀ W (D u − t) with R* the local step's rotations:
   // this checks the right-hand side kernel (signs, weights, the sum of the face's three rotations).
