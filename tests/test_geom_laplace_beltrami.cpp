@@ -95,3 +95,20 @@ TEST(GeomLaplaceBeltrami, InterpolationOnFaces) {
   EXPECT_THROW(interpolate_on_surface(basis.eigenvectors, m.F, {{m.num_faces(), Eigen::Vector3d(1, 0, 0)}}), InputError);
   EXPECT_THROW(laplace_beltrami_basis(m, 0), InputError);
 }
+
+TEST(GeomLaplaceBeltrami, TwoComponentsGiveTwoZeroEigenvalues) {
+  const Mesh a = icosphere(2, 5.0);
+  Mesh m = a;
+  m.V.conservativeResize(2 * a.num_vertices(), 3);
+  m.V.bottomRows(a.num_vertices()) = (a.V * 2.0).rowwise() + Eigen::RowVector3d(30, 0, 0);
+  m.F.conservativeResize(2 * a.num_faces(), 3);
+  m.F.bottomRows(a.num_faces()) = a.F.array() + a.num_vertices();
+  const LaplaceBeltramiBasis basis = laplace_beltrami_basis(m, 8);
+  EXPECT_NEAR(basis.eigenvalues(0), 0.0, 1e-9);
+  EXPECT_NEAR(basis.eigenvalues(1), 0.0, 1e-9);
+  EXPECT_GT(basis.eigenvalues(2), 1e-3);
+  // The bigger sphere (radius 10) comes first: l = 1 there is 2/100, below the small sphere's 2/25.
+  for (int i = 2; i < 5; ++i) EXPECT_NEAR(basis.eigenvalues(i), 2.0 / 100, 0.01 * 2.0 / 100);
+  const Eigen::MatrixXd G = basis.eigenvectors.transpose() * massmatrix(m) * basis.eigenvectors;
+  EXPECT_LT((G - Eigen::MatrixXd::Identity(8, 8)).cwiseAbs().maxCoeff(), 1e-10);
+}
