@@ -11,7 +11,7 @@
 
 namespace ratbody::ref {
 
-// The mesh data both kernels read (built once per mesh by geom::Arap; the layout a GPU buffer would take).
+// The mesh data both kernels read (built once per mesh by arap_topology.hpp; the layout a GPU buffer takes).
 template <class T>
 struct ArapTopology {
   int n = 0, m = 0;                  // vertices, faces

@@ -324,6 +324,10 @@ TEST(Arap, BadConstraintsAreInputErrors) {
   EXPECT_THROW(Arap(m, weights), InputError);  // no weight given
   ArapConstraints ok;
   ok.hard = {{0, Eigen::Vector3d(1, 0, 0)}};
+  Mesh stray = m;
+  stray.V.conservativeResize(m.num_vertices() + 1, 3);
+  stray.V.row(m.num_vertices()) << 9, 9, 9;
+  EXPECT_THROW(Arap(stray, ok), InputError);  // a vertex in no face
   const Arap arap(m, ok);
   EXPECT_THROW(arap.solve(ArapFrame{Eigen::MatrixXd::Zero(2, 3), {}}, 1), InputError);  // wrong target count
 }

@@ -1,11 +1,10 @@
 // ARAP precomputation (the CHOLMOD factor, the Schur complement of the hard constraints) and the batched
 // local/global iteration. The local step and the right-hand side are the kernels_ref functions.
-#include <Eigen/Geometry>
-
 #include "ratbody/geom/arap.hpp"
 
 #include <Eigen/CholmodSupport>
 #include <Eigen/Dense>
+#include <Eigen/Geometry>
 #include <Eigen/Sparse>
 #include <algorithm>
 #include <cmath>
@@ -51,6 +50,14 @@ void check_components_fixed(const Mesh& mesh, const ArapConstraints& cons) {
     if (!fixed[find(mesh.F(f, 0))])
       throw InputError("ARAP: the connected component containing face " + std::to_string(f) +
                        " has no hard constraint and no soft constraint of weight > 0 (it could move freely)");
+}
+
+void check_every_vertex_in_a_face(const Mesh& mesh) {
+  std::vector<char> used(mesh.num_vertices(), 0);
+  for (int f = 0; f < mesh.num_faces(); ++f)
+    for (int c = 0; c < 3; ++c) used[mesh.F(f, c)] = 1;
+  for (int v = 0; v < mesh.num_vertices(); ++v)
+    if (!used[v]) throw InputError("ARAP mesh: vertex " + std::to_string(v) + " is in no face (remove unreferenced vertices)");
 }
 
 void check_points(const Mesh& mesh, const std::vector<SurfacePoint>& points, const char* kind) {
@@ -105,6 +112,7 @@ struct Arap::Impl {
 
 Arap::Arap(const Mesh& rest, const ArapConstraints& constraints) : impl_(std::make_unique<Impl>()) {
   validate_mesh(rest, "ARAP mesh");
+  check_every_vertex_in_a_face(rest);
   check_points(rest, constraints.hard, "hard");
   check_points(rest, constraints.soft, "soft");
   if (constraints.soft_weights.size() != constraints.soft.size())

@@ -1,6 +1,4 @@
 // The one file that includes CGAL's AABB tree (its headers compile slowly).
-#include <Eigen/Geometry>
-
 #include "ratbody/geom/closest_point.hpp"
 
 #include <CGAL/AABB_traits.h>
@@ -8,6 +6,7 @@
 #include <CGAL/AABB_triangle_primitive.h>
 #include <CGAL/Simple_cartesian.h>
 
+#include <Eigen/Geometry>
 #include <algorithm>
 
 #include "ratbody/error.hpp"

@@ -1,7 +1,6 @@
-#include <Eigen/Geometry>
-
 #include "ratbody/geom/massmatrix.hpp"
 
+#include <Eigen/Geometry>
 #include <vector>
 
 namespace ratbody::geom {

@@ -1,7 +1,6 @@
-#include <Eigen/Geometry>
-
 #include "ratbody/geom/mesh.hpp"
 
+#include <Eigen/Geometry>
 #include <cmath>
 #include <string>
 
