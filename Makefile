@@ -12,7 +12,10 @@ PACKAGES := cmake make g++ pkg-config \
   libgtest-dev libgmock-dev libbenchmark-dev libopenblas-dev \
   libtinyxml2-dev libspectra-dev libmatio-dev libhdf5-dev nlohmann-json3-dev
 
-.PHONY: all deps configure build demo test bench install clean
+# Only `make bench` needs these: the PyTorch peer of the network benchmark (bench/peer_torch.py).
+BENCH_PACKAGES := python3-torch
+
+.PHONY: all deps deps-bench configure build demo test bench install clean
 
 all: build
 
@@ -26,6 +29,9 @@ deps:
 	  DEBIAN_FRONTEND=noninteractive $$SUDO apt-get install -y -qq --no-install-recommends $$missing >/dev/null || exit 1; \
 	fi
 
+deps-bench:
+	@$(MAKE) --no-print-directory deps PACKAGES="$(BENCH_PACKAGES)"
+
 configure: deps
 	@[ -f $(BUILD)/CMakeCache.txt ] || cmake -S . -B $(BUILD) -DCMAKE_BUILD_TYPE=$(BUILD_TYPE)
 
@@ -38,8 +44,9 @@ demo: build
 test: build
 	cd $(BUILD) && ctest --output-on-failure -j$(JOBS)
 
-bench: build
-	./$(BUILD)/ratbody_bench
+bench: build deps-bench
+	./$(BUILD)/bench/ratbody_bench
+	/usr/bin/python3 bench/peer_torch.py
 
 install: build
 	cmake --install $(BUILD)
