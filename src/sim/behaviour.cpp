@@ -274,14 +274,27 @@ Sequence make_sequence(const Individual& ind, const SequenceOptions& opt) {
     double t = f / opt.fps;
     // Cross-fade: each segment's weight rises over kFade at its start and falls over kFade after its end.
     std::map<std::string, double> q;
-    double pitch = 0, speed = 0, turn = 0, lift = 0, wsum = 0, wmax = 0;
+    double pitch = 0, speed = 0, turn = 0, lift = 0, wsum = 0, wmax = 0, upright = 0;
     Behaviour dom = Behaviour::Walk;
+    auto weight = [&](const Segment& s) {
+      return smoothstep((t - s.start + kFade) / kFade) * smoothstep((s.end + kFade - t) / kFade);
+    };
+    // How upright the mix is; the gait fades out faster than it cross-fades (no steps while rising).
+    double up = 0, all = 0;
     for (const auto& s : segs) {
-      double w = smoothstep((t - s.start + kFade) / kFade) * smoothstep((s.end + kFade - t) / kFade);
+      double w = weight(s);
+      all += w;
+      if (s.b == Behaviour::Rear || s.b == Behaviour::Groom) up += w;
+    }
+    if (all > 0) up /= all;
+    for (const auto& s : segs) {
+      double w = weight(s);
+      if (s.b == Behaviour::Walk) w *= (1 - up) * (1 - up);
       if (w <= 0) continue;
       Targets T = targets(s, t);
       for (const auto& [name, v] : T.q) q[name] += w * v;
       pitch += w * T.pitch, speed += w * T.speed, turn += w * T.turn_rate, lift += w * T.tail_lift, wsum += w;
+      if (s.b == Behaviour::Rear || s.b == Behaviour::Groom) upright += w;
       if (w > wmax) wmax = w, dom = s.b;
       if (s.b == Behaviour::Rear && w > best_rear && t - s.start > 0.7 && s.end - t > 0.5 && seq.reference_frame < 0) {
         best_rear = w;
@@ -290,7 +303,7 @@ Sequence make_sequence(const Individual& ind, const SequenceOptions& opt) {
     }
     if (wsum > 0) {
       for (auto& [name, v] : q) v /= wsum;
-      pitch /= wsum, speed /= wsum, turn /= wsum, lift /= wsum;
+      pitch /= wsum, speed /= wsum, turn /= wsum, lift /= wsum, upright /= wsum;
     }
     SequenceFrame fr;
     fr.t = t;
@@ -305,8 +318,9 @@ Sequence make_sequence(const Individual& ind, const SequenceOptions& opt) {
       fr.pose.q[j] += 0.04 * (std::sin(d[0] * t + d[1]) + std::sin(d[2] * t + d[3])) / 2;
     }
     // Tail: lifted by the first caudal joints (it lies back on the floor when the body pitches up), swinging.
+    // The model's caudal "_extend" joints, like the lumbar ones, turn the tail down when positive.
     for (size_t k = 0; k < tail_extend.size(); ++k)
-      fr.pose.q[tail_extend[k]] += lift * std::exp(-double(k) / 2.5) / 1.6 - 0.02;
+      fr.pose.q[tail_extend[k]] += -lift * std::exp(-double(k) / 2.5) / 1.6 + 0.02;  // > 0 droops
     for (size_t k = 0; k < tail_bend.size(); ++k) fr.pose.q[tail_bend[k]] += 0.06 * std::sin(1.1 * t - 0.5 * k);
     for (int j = 0; j < nj; ++j)
       if (sk.joints[j].limited) fr.pose.q[j] = std::clamp(fr.pose.q[j], sk.joints[j].lo, sk.joints[j].hi);
@@ -315,6 +329,19 @@ Sequence make_sequence(const Individual& ind, const SequenceOptions& opt) {
     heading += turn / opt.fps;
     P += Eigen::Vector2d(std::cos(heading), std::sin(heading)) * speed * body_scale / opt.fps;
     if (P.norm() > 45.0) P *= 45.0 / P.norm();
+    // On all fours, level the body so the front paws come down to the hind paws' height (skinning has no
+    // contact: without this, a longer hind stance would leave the front paws in the air).
+    double ground = 1.0 - smoothstep(upright / 0.5);  // not while rising onto the hind feet
+    for (int pass = 0; pass < 2 && ground > 0; ++pass) {
+      fr.pose.root = place(P, 0, heading, pitch);
+      auto v = skin_vertices(ind.rig.skin, ind.rig.bone_body, forward_kinematics(sk, fr.pose));
+      const auto& kv = keypoint_vertices();
+      Eigen::Vector3d front = v[kv[5]].z() < v[kv[6]].z() ? v[kv[5]] : v[kv[6]];
+      Eigen::Vector3d back = v[kv[7]].z() < v[kv[8]].z() ? v[kv[7]] : v[kv[8]];
+      Eigen::Vector2d d = (front - back).head<2>();
+      if (d.norm() < 1.0) break;
+      pitch -= ground * std::atan2(front.z() - back.z(), d.norm());
+    }
     for (int pass = 0; pass < 6; ++pass) {
       fr.pose.root = place(P, 0, heading, pitch);
       Extent e = extent(fr.pose);
@@ -326,9 +353,9 @@ Sequence make_sequence(const Individual& ind, const SequenceOptions& opt) {
     seq.frames.push_back(fr);
   }
 
-  // A rigid shift d (xy) nearest to zero that brings every point within `limit` of the axis: pushes off the
+  // A rigid shift d (xy) that brings every point within `limit` of the axis: pushes off the
   // farthest point (pushing may not settle). Returns false when it did not fit.
-  auto fit_shift = [&](const std::vector<Eigen::Vector3d>& v, Eigen::Vector2d& d) {
+  auto fit_shift = [&](const std::vector<Eigen::Vector3d>& v, Eigen::Vector2d& d, double limit) {
     auto worst = [&](const Eigen::Vector2d& s, Eigen::Vector2d* far) {
       double r = 0;
       for (const auto& p : v) {
@@ -349,11 +376,14 @@ Sequence make_sequence(const Individual& ind, const SequenceOptions& opt) {
   // Curl kappa in [-1, 1]: the tail bends to one side, the back and neck bow the same way (a C in the tube).
   int lb2 = sk.joint("vertebra_2_bend"), lb5 = sk.joint("vertebra_5_bend");
   int cb4 = sk.joint("vertebra_cervical_4_bend"), cb1 = sk.joint("vertebra_cervical_1_bend");
-  auto apply_curl = [&](Pose& pose, const std::vector<double>& base, double kappa) {
+  auto apply_curl = [&](Pose& pose, const std::vector<double>& base, double kappa, double pitch) {
     pose.q = base;
     for (int j : tail_bend) pose.q[j] = base[j] + 0.27 * kappa;
-    for (int j : {lb2, lb5}) pose.q[j] = base[j] - 0.5 * kappa;
-    for (int j : {cb4, cb1}) pose.q[j] = base[j] - 0.45 * kappa;
+    // Upright (rearing, grooming) a sideways bend of the back would swing a hind foot off the floor: there
+    // the tail alone curls.
+    double flat = 1.0 - smoothstep(pitch / 0.3);
+    for (int j : {lb2, lb5}) pose.q[j] = base[j] - 0.5 * flat * kappa;
+    for (int j : {cb4, cb1}) pose.q[j] = base[j] - 0.45 * flat * kappa;
     for (int j = 0; j < nj; ++j)
       if (sk.joints[j].limited) pose.q[j] = std::clamp(pose.q[j], sk.joints[j].lo, sk.joints[j].hi);
   };
@@ -373,9 +403,9 @@ Sequence make_sequence(const Individual& ind, const SequenceOptions& opt) {
   for (int f = 0; f < opt.frames; ++f) {
     Pose pose = seq.frames[f].pose;
     auto cost = [&](double k) {  // size of the shift needed (1e9: does not fit)
-      apply_curl(pose, bases[f], k);
+      apply_curl(pose, bases[f], k, pitches[f]);
       Eigen::Vector2d d;
-      return fit_shift(sampled(pose), d) ? d.norm() : 1e9;
+      return fit_shift(sampled(pose), d, limit) ? d.norm() : 1e9;
     };
     double k0 = prev * 0.985;
     double best = k0, best_cost = cost(k0);
@@ -401,16 +431,69 @@ Sequence make_sequence(const Individual& ind, const SequenceOptions& opt) {
     smooth[f] = s / w;
   }
 
-  // Pass 3: settle every frame: whole rat inside the tube (a rigid shift), lowest skin point on the floor.
+  // Pass 3: settle every frame: whole rat inside the tube (a rigid shift, found per frame, smoothed over
+  // time, then topped up), lowest body point on the floor.
+  std::vector<Eigen::Vector2d> shift(opt.frames, Eigen::Vector2d::Zero());
+  for (int f = 0; f < opt.frames; ++f) {
+    apply_curl(seq.frames[f].pose, bases[f], smooth[f], pitches[f]);
+    auto v = skin_vertices(ind.rig.skin, ind.rig.bone_body, forward_kinematics(sk, seq.frames[f].pose));
+    Eigen::Vector2d d;
+    if (!fit_shift(v, d, limit)) {
+      // Pushing oscillates between two walls: search the shifts nearby for the one that leaves the most room.
+      double best = 1e9;
+      Eigen::Vector2d bd = d;
+      for (int ix = -20; ix <= 20; ++ix)
+        for (int iy = -20; iy <= 20; ++iy) {
+          Eigen::Vector2d c = d + Eigen::Vector2d(2.0 * ix, 2.0 * iy);
+          double r = 0;
+          for (const auto& p : v) r = std::max(r, std::hypot(p.x() + c.x(), p.y() + c.y()));
+          if (r < best) best = r, bd = c;
+        }
+      d = bd;
+    }
+    shift[f] = d;
+  }
   for (int f = 0; f < opt.frames; ++f) {
     auto& fr = seq.frames[f];
-    apply_curl(fr.pose, bases[f], smooth[f]);
+    Eigen::Vector2d d = Eigen::Vector2d::Zero();
+    double wsum = 0;
+    for (int k = -15; k <= 15; ++k) {
+      int g = std::clamp(f + k, 0, opt.frames - 1);
+      double wk = std::exp(-k * k / 50.0);
+      d += wk * shift[g], wsum += wk;
+    }
+    d /= wsum;
     auto v = skin_vertices(ind.rig.skin, ind.rig.bone_body, forward_kinematics(sk, fr.pose));
-    Eigen::Vector2d d;
-    fit_shift(v, d);
-    double zmin = 1e9;
-    for (const auto& p : v) zmin = std::min(zmin, p.z());
-    fr.pose.root.pretranslate(Eigen::Vector3d(d.x(), d.y(), -zmin));
+    for (auto& p : v) p.head<2>() += d;
+    Eigen::Vector2d top;
+    if (!fit_shift(v, top, limit)) top.setZero();  // top up what smoothing gave back, unless pushing does not settle
+    d += top;
+    for (auto& p : v) p.head<2>() += top;
+    // The body, not the tail, decides the height: the tail cannot hold the rat up. A tail that dips below the
+    // floor is lifted at its joints instead (the least lift that clears it, by bisection).
+    double zbody = 1e9, ztail = 1e9;
+    for (size_t i = 0; i < v.size(); ++i) (is_tail[i] ? ztail : zbody) = std::min(is_tail[i] ? ztail : zbody, v[i].z());
+    fr.pose.root.pretranslate(Eigen::Vector3d(d.x(), d.y(), -zbody));
+    if (ztail < zbody) {
+      std::vector<double> q0 = fr.pose.q;
+      auto tail_low = [&](double lift) {
+        for (int j : tail_extend) fr.pose.q[j] = std::clamp(q0[j] - lift, sk.joints[j].lo, sk.joints[j].hi);
+        auto w = skin_vertices(ind.rig.skin, ind.rig.bone_body, forward_kinematics(sk, fr.pose));
+        double z = 1e9;
+        for (size_t i = 0; i < w.size(); ++i)
+          if (is_tail[i]) z = std::min(z, w[i].z());
+        return z;
+      };
+      double lo = 0, hi = 0.5;
+      for (int it = 0; it < 10; ++it) {
+        double mid = (lo + hi) / 2;
+        (tail_low(mid) < 0 ? lo : hi) = mid;
+      }
+      // At the end of its range the tail may still press into the floor: up to 3 mm is let be (a soft tail),
+      // beyond that the rat sits up on it.
+      double still = tail_low(hi);
+      if (still < -3.0) fr.pose.root.pretranslate(Eigen::Vector3d(0, 0, -still - 3.0));
+    }
   }
   if (seq.reference_frame < 0) seq.reference_frame = 0;
   return seq;

@@ -1,0 +1,68 @@
+// ratbody simulate: write a simulated RatDome dataset, or a contact sheet of one frame.
+#include <unistd.h>
+
+#include <cstdio>
+
+#include "cli/args.hpp"
+#include "cli/command.hpp"
+#include "ratbody/sim/simulate.hpp"
+
+namespace ratbody::cli {
+namespace {
+
+int run(const std::vector<std::string>& argv) {
+  Args a("simulate", "Simulate the 15-camera RatDome and write a dataset (docs/dataset-format.md).");
+  a.option("out", "", "dataset directory (with --contact-sheet: the PNG to write)")
+      .option("preset", "small", "small (2 rats, 7 and 11 weeks, short sessions) or paper (the paper's 5 rats)")
+      .option("seed", "1", "seed of every random choice; the same seed gives the same bytes")
+      .option("resolution", "", "WxH of the cameras (default: 160x120 small, 640x480 paper)")
+      .flag("images", "write colour images besides the masks")
+      .option("keypoint-noise", "0", "per-axis standard deviation of keypoint noise, mm (0: ground truth)")
+      .option("frames", "", "frames per session instead of the preset's")
+      .option("contact-sheet", "", "draw the 15 views of this frame of the first session into --out (PNG)");
+  if (!a.parse(argv)) return kExitOk;
+  sim::SimulateOptions o;
+  o.out = a.required("out");
+  o.preset = a.str("preset");
+  long seed = a.integer("seed");
+  if (seed < 0) throw BadInput("simulate: --seed must be >= 0");
+  o.seed = static_cast<std::uint64_t>(seed);
+  if (a.given("resolution")) {
+    int w = 0, h = 0;
+    char x = 0, extra = 0;
+    if (std::sscanf(a.str("resolution").c_str(), "%d%c%d%c", &w, &x, &h, &extra) != 3 || x != 'x' || w < 16 || h < 16 || w > 8192 || h > 8192)
+      throw BadInput("simulate: --resolution expects WxH (16..8192), got '" + a.str("resolution") + "'");
+    o.width = w, o.height = h;
+  }
+  o.images = a.on("images");
+  o.keypoint_noise_mm = a.number("keypoint-noise");
+  if (o.keypoint_noise_mm < 0) throw BadInput("simulate: --keypoint-noise must be >= 0");
+  if (a.given("frames")) {
+    long f = a.integer("frames");
+    if (f < 1 || f > 1000000) throw BadInput("simulate: --frames must be in 1..1000000");
+    o.frames = static_cast<int>(f);
+  }
+  if (a.given("contact-sheet")) {
+    long frame = a.integer("contact-sheet");
+    sim::contact_sheet(o, static_cast<int>(frame), o.out);
+    std::printf("wrote %s\n", o.out.c_str());
+    return kExitOk;
+  }
+  bool tty = isatty(fileno(stderr));
+  o.progress = [tty](double frac, const std::string& what) {
+    if (!tty) return;
+    int n = static_cast<int>(frac * 40);
+    std::fprintf(stderr, "\r[%s%s] %3d%% %-32s", std::string(n, '#').c_str(), std::string(40 - n, ' ').c_str(),
+                 static_cast<int>(frac * 100), what.c_str());
+    if (frac >= 1.0) std::fputc('\n', stderr);
+  };
+  sim::SimulateSummary s = sim::simulate(o);
+  std::printf("wrote %s: %d individuals, %d frames, %d keypoint rows, %d marker rows, %d masks, %d images\n",
+              o.out.c_str(), s.individuals, s.frames, s.keypoint_rows, s.marker_rows, s.masks, s.images);
+  return kExitOk;
+}
+
+const CommandRegistration reg("simulate", {"simulate the RatDome and write a dataset", run});
+
+}  // namespace
+}  // namespace ratbody::cli

@@ -1,0 +1,84 @@
+#include "sim/observe.hpp"
+
+#include <cmath>
+
+namespace ratbody::sim {
+
+std::array<std::uint8_t, 3> bead_rgb(const std::string& c) {
+  if (c == "red") return {220, 30, 30};
+  if (c == "black") return {15, 15, 15};
+  if (c == "orange") return {250, 140, 20};
+  return {30, 70, 230};  // blue
+}
+
+std::vector<Eigen::Vector3f> rat_colours(const Individual& ind) {
+  std::vector<Eigen::Vector3f> c(ind.rig.skin.vertices.size(), Eigen::Vector3f(0.93f, 0.90f, 0.84f));  // white fur
+  for (size_t v = 0; v < c.size(); ++v) {
+    double tail = 0, paw = 0;
+    for (const auto& [b, w] : ind.rig.skin.weights[v]) {
+      const auto& n = ind.rig.skin.bone_body[b];
+      if (n.rfind("vertebra_C", 0) == 0) tail += w;
+      if (n.rfind("hand", 0) == 0 || n.rfind("finger", 0) == 0 || n.rfind("foot", 0) == 0 || n.rfind("toe", 0) == 0) paw += w;
+    }
+    Eigen::Vector3f skin(0.90f, 0.70f, 0.68f);  // pink skin of the tail and paws
+    c[v] = c[v] * float(1 - std::min(1.0, tail + paw)) + skin * float(std::min(1.0, tail + paw));
+  }
+  return c;
+}
+
+FrameObservation observe(const Individual& ind, const Surface& s, const std::vector<Camera>& cams,
+                         const ObserveOptions& opt, std::mt19937_64& rng) {
+  FrameObservation o;
+  const size_t nm = ind.markers.size();
+  std::vector<Eigen::Vector3f> colours;
+  if (opt.colour) colours = rat_colours(ind);
+  for (const auto& m : ind.markers) o.marker_truth.push_back(marker_position(ind, m, s.vertices));
+  o.marker_cameras.assign(nm, 0);
+  for (const auto& cam : cams) {
+    View v = render_view(cam, s.vertices, ind.rig.skin.faces, opt.colour ? &colours : nullptr);
+    std::vector<char> seen(nm, 0);
+    Eigen::Vector3d eye = cam.centre();
+    for (size_t k = 0; k < nm; ++k) {
+      const Eigen::Vector3d& X = o.marker_truth[k];
+      Eigen::Vector3d n = marker_normal(ind.markers[k], ind, s.vertices);
+      if (n.dot(eye - X) <= 0) continue;  // facing away
+      Eigen::Vector2d px;
+      if (!cam.project(X, px)) continue;
+      int x = int(std::lround(px.x())), y = int(std::lround(px.y()));
+      x = std::clamp(x, 0, cam.width - 1), y = std::clamp(y, 0, cam.height - 1);
+      double depth = cam.to_camera(X).z();
+      // A pixel covers depth / fx mm: allow that much slope besides the bead's own radius.
+      double tol = 3.0 + 2.0 * depth / cam.fx;
+      if (v.at(x, y) < depth - tol) continue;  // something nearer hides it
+      seen[k] = 1;
+      ++o.marker_cameras[k];
+    }
+    if (opt.colour)
+      for (size_t k = 0; k < nm; ++k)
+        if (seen[k]) draw_bead(v, cam, o.marker_truth[k], 2.75, bead_rgb(ind.markers[k].colour), 3.0);
+    o.views.push_back(std::move(v));
+    o.marker_seen.push_back(std::move(seen));
+  }
+  // Triangulation error: isotropic Gaussian whose norm averages marker_noise_mm (sigma = mean / sqrt(8/pi)).
+  std::normal_distribution<double> g(0, 1);
+  double sigma = opt.marker_noise_mm / std::sqrt(8.0 / M_PI);
+  for (size_t k = 0; k < nm; ++k) {
+    Eigen::Vector3d e(g(rng), g(rng), g(rng));
+    o.marker_measured.push_back(o.marker_truth[k] + sigma * e);
+  }
+  std::uniform_real_distribution<double> u(0, 1);
+  for (int vtx : keypoint_vertices()) {
+    Eigen::Vector3d X = s.vertices[vtx];
+    o.keypoint_truth.push_back(X);
+    Eigen::Vector3d e(g(rng), g(rng), g(rng));
+    Eigen::Vector3d m = X + opt.keypoint_noise_mm * e;
+    if (opt.keypoint_outlier_rate > 0 && u(rng) < opt.keypoint_outlier_rate) {
+      Eigen::Vector3d d(g(rng), g(rng), g(rng));
+      m += d.normalized() * (15.0 + 15.0 * u(rng));
+    }
+    o.keypoint_measured.push_back(m);
+  }
+  return o;
+}
+
+}  // namespace ratbody::sim

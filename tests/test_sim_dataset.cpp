@@ -1,0 +1,202 @@
+// The dataset: `simulate` writes what the strict reader loads; the same seed gives the same bytes; the format
+// round-trips; a malformed file of each kind gets an error naming the file and the line or field.
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <set>
+#include <sstream>
+
+#include "ratbody/error.hpp"
+#include "ratbody/sim/dataset.hpp"
+#include "ratbody/sim/simulate.hpp"
+
+using namespace ratbody;
+using namespace ratbody::sim;
+namespace fs = std::filesystem;
+
+namespace {
+
+// Removes this process's scratch folder when the tests are done.
+struct ScratchCleanup {
+  ~ScratchCleanup() {
+    std::error_code ec;
+    fs::remove_all(fs::temp_directory_path() / ("ratbody_test_sim_dataset_" + std::to_string(::getpid())), ec);
+  }
+} cleanup;
+
+fs::path scratch(const std::string& name) {
+  fs::path p = fs::temp_directory_path() / ("ratbody_test_sim_dataset_" + std::to_string(::getpid())) / name;
+  fs::remove_all(p);
+  fs::create_directories(p.parent_path());
+  return p;
+}
+
+std::string slurp(const fs::path& p) {
+  std::ifstream f(p, std::ios::binary);
+  std::stringstream ss;
+  ss << f.rdbuf();
+  return ss.str();
+}
+
+void spit(const fs::path& p, const std::string& s) { std::ofstream(p, std::ios::binary) << s; }
+
+// Every file under a directory, by relative path, with its bytes.
+std::map<std::string, std::string> tree(const fs::path& root) {
+  std::map<std::string, std::string> out;
+  for (const auto& e : fs::recursive_directory_iterator(root))
+    if (e.is_regular_file()) out[fs::relative(e.path(), root).string()] = slurp(e.path());
+  return out;
+}
+
+const fs::path& small_dataset() {
+  static fs::path dir = [] {
+    fs::path d = scratch("small");
+    SimulateOptions o;
+    o.out = d.string();
+    o.frames = 36;
+    o.seed = 7;
+    simulate(o);
+    return d;
+  }();
+  return dir;
+}
+
+}  // namespace
+
+TEST(SimDataset, SimulateWritesWhatTheReaderLoads) {
+  const fs::path& d = small_dataset();
+  Dataset ds = read_dataset(d.string());
+  EXPECT_EQ(ds.keypoint_names.size(), 10u);
+  EXPECT_EQ(ds.keypoint_names.front(), "nose");
+  EXPECT_EQ(ds.keypoint_names.back(), "tail_base");
+  ASSERT_EQ(ds.individuals.size(), 2u);
+  EXPECT_EQ(ds.individuals[0].age_weeks, 7);
+  EXPECT_EQ(ds.individuals[1].age_weeks, 11);
+  EXPECT_EQ(ds.keypoints.size(), 2u * 36 * 10);
+  std::set<std::string> labels, manual_ids;
+  for (const auto& m : ds.markers) {
+    labels.insert(m.label);
+    if (m.label == "manual" && m.individual == "rat_7w") manual_ids.insert(m.marker);
+  }
+  EXPECT_EQ(labels, (std::set<std::string>{"manual", "unlabelled"}));
+  EXPECT_GT(manual_ids.size(), 30u);  // most of the 58 beads are seen by two cameras at some manual frame
+  EXPECT_LE(manual_ids.size(), 58u);
+  for (const char* s : {"D1-a", "D1-b", "D1-c", "D1-d", "D2-a", "D2-b"}) EXPECT_TRUE(ds.splits.count(s)) << s;
+  // D1-a: test part 1, val part 2, train parts 3-12 of the 7 week rat's session.
+  const Split& a = ds.splits.at("D1-a");
+  ASSERT_EQ(a.test.size(), 1u);
+  EXPECT_EQ(a.test[0].first, 0);
+  EXPECT_EQ(a.test[0].last, 2);
+  EXPECT_EQ(a.val[0].first, 3);
+  EXPECT_EQ(a.train[0].first, 6);
+  EXPECT_EQ(a.train[0].last, 35);
+  const Split& b = ds.splits.at("D1-b");
+  EXPECT_EQ(b.test[0].first, 33);
+  EXPECT_EQ(b.train[0].last, 29);
+  EXPECT_EQ(ds.splits.at("D2-a").test.size(), 2u);
+  ASSERT_TRUE(ds.calibration.has_value());
+  EXPECT_EQ(ds.calibration->cameras.size(), 15u);
+  EXPECT_TRUE(fs::exists(frame_image_path(d.string(), "masks", "s07w", "cam00", 0)));
+  EXPECT_TRUE(fs::exists(frame_image_path(d.string(), "masks", "s11w", "cam14", 35)));
+  EXPECT_TRUE(fs::exists(d / "canonical.ply") || ds.individuals[0].reference_frame >= 36);
+}
+
+TEST(SimDataset, SameSeedSameBytesOtherSeedOtherBytes) {
+  SimulateOptions o;
+  o.frames = 36;
+  o.seed = 7;
+  o.out = scratch("again").string();
+  simulate(o);
+  auto a = tree(small_dataset()), b = tree(o.out);
+  ASSERT_EQ(a.size(), b.size());
+  for (const auto& [path, bytes] : a) EXPECT_TRUE(b.count(path) && b[path] == bytes) << path;
+  o.seed = 8;
+  o.out = scratch("other").string();
+  simulate(o);
+  auto c = tree(o.out);
+  EXPECT_NE(a["keypoints.csv"], c["keypoints.csv"]);
+}
+
+TEST(SimDataset, FormatRoundTrips) {
+  Dataset d = read_dataset(small_dataset().string());
+  fs::path out = scratch("roundtrip");
+  write_dataset(out.string(), d);
+  for (const char* f : {"dataset.json", "individuals.csv", "keypoints.csv", "markers.csv", "splits.json", "calibration.toml"})
+    EXPECT_EQ(slurp(out / f), slurp(small_dataset() / f)) << f;
+  // A hand-made dataset with an arbitrary keypoint set and a semi_auto row.
+  Dataset h;
+  h.fps = 30;
+  h.keypoint_names = {"snout", "tail"};
+  h.individuals = {{"r1", 8.5, "S1", 3}};
+  h.keypoints = {{"S1", 3, "r1", "snout", 1.5, -2.25, 3}, {"S1", 3, "r1", "tail", -100, 0, 10.125}};
+  h.markers = {{"S1", 3, "r1", "b7", 0, 1, 2, "semi_auto"}, {"S1", 4, "r1", "", 5, 6, 7, "unlabelled"}};
+  h.splits["x"] = {{{"S1", 0, 10}}, {}, {{"S1", 11, 20}}, {}};
+  fs::path hp = scratch("hand");
+  write_dataset(hp.string(), h);
+  Dataset back = read_dataset(hp.string());
+  EXPECT_EQ(back.fps, 30);
+  EXPECT_EQ(back.keypoint_names, h.keypoint_names);
+  ASSERT_EQ(back.keypoints.size(), 2u);
+  EXPECT_DOUBLE_EQ(back.keypoints[1].z, 10.125);
+  EXPECT_EQ(back.markers[0].label, "semi_auto");
+  EXPECT_EQ(back.markers[1].marker, "");
+  EXPECT_EQ(back.splits["x"].test[0].last, 20);
+  EXPECT_FALSE(back.calibration.has_value());
+}
+
+TEST(SimDataset, AMalformedFileOfEachKindNamesFileAndLine) {
+  fs::path good = scratch("good");
+  Dataset h;
+  h.keypoint_names = {"nose", "tail_base"};
+  h.individuals = {{"r1", 7, "S1", 0}};
+  h.keypoints = {{"S1", 0, "r1", "nose", 1, 2, 3}, {"S1", 1, "r1", "nose", 1, 2, 3}};
+  h.markers = {{"S1", 0, "r1", "m1", 0, 1, 2, "manual"}, {"S1", 1, "r1", "", 0, 1, 2, "unlabelled"}};
+  h.splits["D"] = {{{"S1", 0, 1}}, {}, {}, {}};
+  write_dataset(good.string(), h);
+  ASSERT_NO_THROW(read_dataset(good.string()));
+  int n = 0;
+  auto expect_error = [&](const std::string& file, const std::string& from, const std::string& to, const std::string& needle) {
+    fs::path bad = scratch("bad" + std::to_string(n++));
+    fs::copy(good, bad, fs::copy_options::recursive);
+    std::string s = slurp(bad / file);
+    size_t at = s.find(from);
+    ASSERT_NE(at, std::string::npos) << from;
+    s.replace(at, from.size(), to);
+    spit(bad / file, s);
+    try {
+      read_dataset(bad.string());
+      ADD_FAILURE() << "no error for " << file << ": " << needle;
+    } catch (const InputError& e) {
+      std::string what = e.what();
+      EXPECT_NE(what.find((bad / file).string()), std::string::npos) << what;
+      EXPECT_NE(what.find(needle), std::string::npos) << what;
+    }
+  };
+  expect_error("dataset.json", "\"version\": 1", "\"version\": 1,,", ".json:");  // syntax: the line is named
+  expect_error("dataset.json", "\"version\": 1", "\"version\": 2", "version");
+  expect_error("dataset.json", "\"units\": \"mm\"", "\"units\": \"m\"", "units");
+  expect_error("individuals.csv", "r1,7,S1,0", "r1,seven,S1,0", "individuals.csv:2: age_weeks: 'seven' is not a number");
+  expect_error("individuals.csv", "individual,age", "individul,age", "individuals.csv:1: header");
+  expect_error("keypoints.csv", "S1,1,r1,nose", "S1,1,r1,nosee", "keypoints.csv:3: keypoint 'nosee' is not in dataset.json");
+  expect_error("keypoints.csv", "S1,1,r1,nose,1.000", "S1,-1,r1,nose,1.000", "keypoints.csv:3: frame");
+  expect_error("keypoints.csv", "S1,1,r1,nose,1.000,2.000,3.000", "S1,1,r1,nose,1.000,2.000", "keypoints.csv:3: 6 fields");
+  expect_error("keypoints.csv", "S1,1,r1,nose", "S1,0,r1,nose", "keypoints.csv:3: duplicate row");
+  expect_error("markers.csv", ",manual", ",manually", "markers.csv:2: label 'manually'");
+  expect_error("markers.csv", "S1,1,r1,,", "S1,1,r1,m9,", "markers.csv:3: an unlabelled row has no marker id");
+  expect_error("markers.csv", "S1,0,r1,m1,", "S1,0,r2,m1,", "markers.csv:2: individual 'r2'");
+  expect_error("splits.json", "\"session\": \"S1\"", "\"session\": \"S9\"", "D.train[0].session");
+  expect_error("splits.json", "\"train\"", "\"trian\"", "unknown field 'trian'");
+  expect_error("splits.json", "{", "{{", "splits.json:1:");
+}
+
+TEST(SimDataset, ContactSheetIsWritten) {
+  fs::path p = scratch("sheet.png");
+  SimulateOptions o;
+  o.seed = 1;
+  contact_sheet(o, 5, p.string());
+  EXPECT_GT(fs::file_size(p), 10000u);
+  EXPECT_THROW(contact_sheet(o, 100000, p.string()), InputError);
+}
