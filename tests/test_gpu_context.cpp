@@ -43,12 +43,12 @@ TEST(gpu_context, unknown_device_is_a_clear_error) {
   o.device = "no-such-device-xyz";
   try {
     gpu::Context c(o);
-    FAIL() << "expected GpuError";
-  } catch (const GpuError& e) {
+    FAIL() << "expected InputError";
+  } catch (const InputError& e) {
     EXPECT_NE(std::string(e.what()).find("no Vulkan device matches 'no-such-device-xyz'"), std::string::npos) << e.what();
   }
   o.device = "99";
-  EXPECT_THROW(gpu::Context{o}, GpuError);
+  EXPECT_THROW(gpu::Context{o}, InputError);
 }
 
 TEST(gpu_context, lavapipe_is_visible_to_the_loader) {

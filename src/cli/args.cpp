@@ -96,7 +96,7 @@ std::string Args::help() const {
     const Spec& s = specs_.at(name);
     std::string left = "  --" + name + (s.is_flag ? "" : " VALUE");
     os << left << std::string(left.size() < 28 ? 28 - left.size() : 1, ' ') << s.help;
-    if (!s.is_flag) os << (s.default_value.empty() ? " (no default)" : " (default: " + s.default_value + ")");
+    if (!s.is_flag && !s.default_value.empty()) os << " (default: " + s.default_value + ")";
     os << "\n";
   }
   os << "  --help                    print this help\n";

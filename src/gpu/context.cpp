@@ -175,7 +175,7 @@ uint32_t choose(const std::vector<VkPhysicalDevice>& devices, const std::vector<
     if (numeric) {
       uint32_t i = static_cast<uint32_t>(std::stoul(request));
       if (i >= devices.size())
-        throw GpuError("device index " + request + " requested, but only " + std::to_string(devices.size()) +
+        throw InputError("device index " + request + " requested, but only " + std::to_string(devices.size()) +
                        " Vulkan device(s) exist (see `ratbody devices`)");
       if (!usable(i)) throw GpuError("device " + request + " has no compute queue");
       return i;
@@ -184,7 +184,7 @@ uint32_t choose(const std::vector<VkPhysicalDevice>& devices, const std::vector<
       if (lower(infos[i].name).find(lower(request)) != std::string::npos && usable(i)) return i;
     std::string names;
     for (auto& inf : infos) names += (names.empty() ? "" : ", ") + inf.name;
-    throw GpuError("no Vulkan device matches '" + request + "' (devices: " + names + ")");
+    throw InputError("no Vulkan device matches '" + request + "' (devices: " + names + ")");
   }
   int best = -1, best_rank = -1;
   for (uint32_t i = 0; i < devices.size(); ++i) {
@@ -280,6 +280,7 @@ Context::Context(const ContextOptions& options) : d_(std::make_unique<detail::De
 Context::~Context() {
   if (d_ && d_->profiler.enabled) {
     std::string r = d_->profiler.report();
+    std::fflush(stdout);  // the table follows what the program printed
     if (!r.empty()) std::fprintf(stderr, "%s", r.c_str());
   }
 }

@@ -34,7 +34,8 @@ struct DeviceInfo {
 
 struct ContextOptions {
   // Index ("1") or case-insensitive name substring ("llvmpipe", "nvidia"). Empty: $RATBODY_DEVICE, and if
-  // that is unset the best device by type (discrete > integrated > virtual > cpu).
+  // that is unset the best device by type (discrete > integrated > virtual > cpu). A request that matches
+  // no device throws InputError (it is the caller's input); no device at all throws GpuError.
   std::string device;
   // Enable VK_LAYER_KHRONOS_validation with a debug messenger that records every message.
   // Also enabled by RATBODY_VALIDATION=1. Throws GpuError when the layer is not installed.
