@@ -224,6 +224,12 @@ TEST(Arap, SoftConstraintsAloneFixTheMeshAndATranslationIsReached) {
   const Eigen::RowVector3d t(-5, 2, 30);
   const Eigen::MatrixXd U = arap.solve(ArapFrame{{}, positions(m.V, m.F, cons.soft).rowwise() + t}, 3);
   EXPECT_LT(max_row_distance(U, m.V.rowwise() + t), 1e-10 * diag);
+  // The exported system matrix is −L + DᵀWD (no hard rows here).
+  const Eigen::SparseMatrix<double>& D = arap.soft_rows();
+  const Eigen::VectorXd w = Eigen::Map<const Eigen::VectorXd>(cons.soft_weights.data(), 4);
+  const Eigen::SparseMatrix<double> expect = -cotmatrix(m) + Eigen::SparseMatrix<double>(D.transpose() * w.asDiagonal() * D);
+  EXPECT_LT((arap.system_matrix() - expect).norm(), 1e-12 * expect.norm());
+  EXPECT_EQ(arap.hard_rows().rows(), 0);
 }
 
 TEST(Arap, GradientOfTheEnergyMatchesFiniteDifferences) {

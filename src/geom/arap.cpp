@@ -80,6 +80,7 @@ struct Arap::Impl {
   ref::ArapTopology<double> topo;
   // Global step.
   SpMat C, D;                      // hard rows (h×n), soft rows (s×n)
+  SpMat A;                         // −L + DᵀWD + CᵀC
   Eigen::VectorXd soft_w;          // s
   Eigen::CholmodDecomposition<SpMat, Eigen::Lower> A_factor;  // A = K + DᵀWD + CᵀC
   Eigen::MatrixXd W_h;             // A⁻¹ Cᵀ (n×h)
@@ -141,6 +142,7 @@ Arap::Arap(const Mesh& rest, const ArapConstraints& constraints) : impl_(std::ma
   if (I.C.rows() > 0) A += SpMat(I.C.transpose() * I.C);
   I.A_factor.setMode(Eigen::CholmodSupernodalLLt);
   I.A_factor.compute(A);
+  I.A = A;
   if (I.A_factor.info() != Eigen::Success)
     throw InputError("ARAP: the constraints do not fix every connected component (need a hard constraint, or a soft "
                      "one with weight > 0, on each)");
@@ -160,6 +162,9 @@ Arap::Arap(Arap&&) noexcept = default;
 Arap& Arap::operator=(Arap&&) noexcept = default;
 const Mesh& Arap::rest() const { return impl_->rest; }
 const ArapConstraints& Arap::constraints() const { return impl_->constraints; }
+const Eigen::SparseMatrix<double>& Arap::system_matrix() const { return impl_->A; }
+const Eigen::SparseMatrix<double>& Arap::hard_rows() const { return impl_->C; }
+const Eigen::SparseMatrix<double>& Arap::soft_rows() const { return impl_->D; }
 
 std::vector<Eigen::MatrixXd> Arap::solve(const std::vector<ArapFrame>& frames, int iterations,
                                          const std::vector<Eigen::MatrixXd>& init) const {

@@ -17,6 +17,7 @@
 // is one many-right-hand-side solve and two small GEMMs. Each iteration cannot increase E (both steps minimise
 // it exactly).
 #pragma once
+#include <Eigen/Sparse>
 #include <memory>
 #include <vector>
 
@@ -56,6 +57,12 @@ class Arap {
 
   const Mesh& rest() const;
   const ArapConstraints& constraints() const;
+
+  // The global step's matrices, for ports of the solve (a GPU backend factorises or inverts these itself):
+  // A = −L + DᵀWD + CᵀC (n×n, SPD), C the hard points' barycentric rows (h×n), D the soft points' (s×n).
+  const Eigen::SparseMatrix<double>& system_matrix() const;
+  const Eigen::SparseMatrix<double>& hard_rows() const;
+  const Eigen::SparseMatrix<double>& soft_rows() const;
 
  private:
   struct Impl;
