@@ -148,3 +148,29 @@ TEST(Polar3, FloatVersionIsARotationAndAgrees) {
     if (gap > 1e-2) EXPECT_LT((R.cast<double>() - Rd).cwiseAbs().maxCoeff(), 1e-5 / gap);
   }
 }
+
+TEST(Polar3, FloatBadlyScaledAndDegenerate) {
+  std::mt19937 rng(7);
+  std::normal_distribution<float> g;
+  for (float scale : {1e-30f, 1e-10f, 1e10f, 1e30f}) {
+    for (int t = 0; t < 200; ++t) {
+      Eigen::Matrix<float, 3, 3, Eigen::RowMajor> A;
+      for (int k = 0; k < 9; ++k) A.data()[k] = g(rng);
+      if (t % 4 == 1) A.row(2).setZero();                     // rank 2
+      if (t % 4 == 2) A = A.col(0) * A.row(1).eval() * 0.3f;  // rank 1
+      if (t % 4 == 3) A.col(1) *= -1;                         // reflected
+      const auto R = polar_f((scale * A).eval());
+      ASSERT_TRUE(R.allFinite()) << scale;
+      EXPECT_LT((R.transpose() * R - Eigen::Matrix3f::Identity()).cwiseAbs().maxCoeff(), 1e-5f) << scale;
+      EXPECT_NEAR(R.determinant(), 1.0f, 1e-5f) << scale;
+      if (t % 4 == 2) {  // rank 1, A = a bᵀ: only R b̂ = â is determined
+        const Eigen::Vector3f a = A.col(0).normalized(), b = A.row(0).transpose().normalized();
+        const float sign = A(0, 0) * a(0) * b(0) >= 0 ? 1.0f : -1.0f;  // A = |A| (±a)(b)ᵀ
+        EXPECT_NEAR((R * b).dot(sign * a), 1.0f, 1e-4f) << scale;
+      } else {
+        EXPECT_LT((R - polar_f(A)).cwiseAbs().maxCoeff(), 1e-4f) << scale << " kind " << t % 4;
+      }
+    }
+  }
+  EXPECT_EQ(polar_f(Eigen::Matrix<float, 3, 3, Eigen::RowMajor>::Zero()), (Eigen::Matrix<float, 3, 3, Eigen::RowMajor>::Identity()));
+}
