@@ -66,17 +66,7 @@ TEST(gemm, beta_zero_never_reads_c) {
 }
 
 TEST(gemm, bitwise_reproducible_across_runs) {
-  Shape s{4096, 128, 128, 1, false, false, true, 1, 0};
-  KernelCase kc = gemm_case(s, 11);
-  std::vector<float> first;
-  for (int run = 0; run < 3; ++run) {
-    auto vk = ratbody::test::vk_backend();
-    auto out = run_case(*vk, kc);
-    if (run == 0)
-      first = out;
-    else
-      ASSERT_EQ(0, std::memcmp(first.data(), out.data(), out.size() * sizeof(float))) << "run " << run;
-  }
+  ratbody::test::expect_bitwise_reproducible(gemm_case({4096, 128, 128, 1, false, false, true, 1, 0}, 11), "gemm");
 }
 
 TEST(gemm, slices_use_offsets) {

@@ -118,15 +118,5 @@ TEST(gpu_context, selfcheck_passes) {
 
 TEST(gpu_context, every_kernel_is_bitwise_reproducible) {
   // Each self-check case three times on fresh backends (ctest runs this with LP_NUM_THREADS=2).
-  for (auto& c : standard_cases(5)) {
-    std::vector<float> first;
-    for (int run = 0; run < 3; ++run) {
-      auto vk = ratbody::test::vk_backend();
-      auto out = run_case(*vk, c.kc);
-      if (run == 0)
-        first = out;
-      else
-        ASSERT_EQ(0, std::memcmp(first.data(), out.data(), out.size() * sizeof(float))) << c.kernel << " " << c.shape;
-    }
-  }
+  for (auto& c : standard_cases(5)) ratbody::test::expect_bitwise_reproducible(c.kc, c.kernel + " " + c.shape);
 }

@@ -34,18 +34,8 @@ TEST(reduce_cols, matches_reference) {
 }
 
 TEST(reduce_rows, bitwise_reproducible_across_runs) {
-  for (ReduceAxis axis : {ReduceAxis::rows, ReduceAxis::cols}) {
-    KernelCase kc = reduce_case(axis, 20000, 129, 9);
-    std::vector<float> first;
-    for (int run = 0; run < 3; ++run) {
-      auto vk = ratbody::test::vk_backend();
-      auto out = run_case(*vk, kc);
-      if (run == 0)
-        first = out;
-      else
-        ASSERT_EQ(0, std::memcmp(first.data(), out.data(), out.size() * 4)) << "axis " << int(axis) << " run " << run;
-    }
-  }
+  for (ReduceAxis axis : {ReduceAxis::rows, ReduceAxis::cols})
+    ratbody::test::expect_bitwise_reproducible(reduce_case(axis, 20000, 129, 9), "axis " + std::to_string(int(axis)));
 }
 
 TEST(reduce_cols, too_small_output_is_a_clear_error) {

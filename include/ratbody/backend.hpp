@@ -58,39 +58,59 @@ class Backend {
   Tensor tensor(size_t n);                        // uninitialised contents
   Tensor tensor(std::span<const float> values);   // a copy of `values`
 
-  virtual void write(Tensor& t, std::span<const float> values) = 0;  // values.size() == t.size()
-  virtual void read(const Tensor& t, std::span<float> values) = 0;   // waits for pending work
+  // Every operation checks its arguments (ownership, sizes, shapes: std::invalid_argument naming the
+  // operation and the operand) here, once for both backends, then runs the backend's implementation.
+  void write(Tensor& t, std::span<const float> values);  // values.size() == t.size()
+  void read(const Tensor& t, std::span<float> values);   // waits for pending work
   std::vector<float> read(const Tensor& t);
-  virtual void fill(Tensor& t, float value) = 0;
-  virtual void copy(const Tensor& src, Tensor& dst) = 0;
+  void fill(Tensor& t, float value);
+  void copy(const Tensor& src, Tensor& dst);
 
   // C = alpha * op(A) * op(B) + beta * C (+ bias row), batched. beta == 0 never reads C.
-  virtual void gemm(const GemmOp& op, const Tensor& a, const Tensor& b, Tensor& c, const Tensor* bias = nullptr) = 0;
+  void gemm(const GemmOp& op, const Tensor& a, const Tensor& b, Tensor& c, const Tensor* bias = nullptr);
   // y = f(a[, b]) element by element; see EwOp. y may alias a or b.
-  virtual void elementwise(EwOp op, const Tensor& a, const Tensor* b, Tensor& y, float alpha = 1.0f) = 0;
+  void elementwise(EwOp op, const Tensor& a, const Tensor* b, Tensor& y, float alpha = 1.0f);
   // Sums of a row-major rows x cols matrix over one axis, in a fixed order (reproducible).
-  virtual void reduce_sum(ReduceAxis axis, uint32_t rows, uint32_t cols, const Tensor& x, Tensor& y) = 0;
+  void reduce_sum(ReduceAxis axis, uint32_t rows, uint32_t cols, const Tensor& x, Tensor& y);
 
   // Layer normalisation (see LayerNormOp); mean and rstd receive one value per row.
-  virtual void layernorm(const LayerNormOp& op, const Tensor& x, const Tensor& gamma, const Tensor& beta, Tensor& y,
-                         Tensor& mean, Tensor& rstd) = 0;
-  virtual void layernorm_backward(const LayerNormOp& op, const Tensor& x, const Tensor& gamma, const Tensor& mean,
-                                  const Tensor& rstd, const Tensor& dy, Tensor& dx, Tensor& dgamma,
-                                  Tensor& dbeta) = 0;
+  void layernorm(const LayerNormOp& op, const Tensor& x, const Tensor& gamma, const Tensor& beta, Tensor& y,
+                 Tensor& mean, Tensor& rstd);
+  void layernorm_backward(const LayerNormOp& op, const Tensor& x, const Tensor& gamma, const Tensor& mean,
+                          const Tensor& rstd, const Tensor& dy, Tensor& dx, Tensor& dgamma, Tensor& dbeta);
   // Row-wise softmax (see SoftmaxOp); keep may be null. y may not alias x.
-  virtual void softmax(const SoftmaxOp& op, const Tensor& x, const Tensor* keep, Tensor& y) = 0;
-  virtual void softmax_backward(const SoftmaxOp& op, const Tensor& y, const Tensor& dy, Tensor& dx) = 0;
+  void softmax(const SoftmaxOp& op, const Tensor& x, const Tensor* keep, Tensor& y);
+  void softmax_backward(const SoftmaxOp& op, const Tensor& y, const Tensor& dy, Tensor& dx);
   // One AdamW step on param in place, with its moment estimates m and v (see AdamWOp).
-  virtual void adamw(const AdamWOp& op, Tensor& param, const Tensor& grad, Tensor& m, Tensor& v) = 0;
+  void adamw(const AdamWOp& op, Tensor& param, const Tensor& grad, Tensor& m, Tensor& v);
 
   // Masked per-point distances and their gradient (see PointL2Op); mask has n entries, dist n, grad 3n.
-  virtual void point_l2(const PointL2Op& op, const Tensor& pred, const Tensor& target, const Tensor& mask,
-                        Tensor& dist, Tensor& grad) = 0;
+  void point_l2(const PointL2Op& op, const Tensor& pred, const Tensor& target, const Tensor& mask, Tensor& dist,
+                Tensor& grad);
 
   // Wait until all submitted work is done.
   virtual void finish() = 0;
 
  protected:
+  // What a backend implements; arguments are already checked, and gemm's op is resolved.
+  virtual void run_write(Tensor& t, std::span<const float> values) = 0;
+  virtual void run_read(const Tensor& t, std::span<float> values) = 0;
+  virtual void run_fill(Tensor& t, float value) = 0;
+  virtual void run_copy(const Tensor& src, Tensor& dst) = 0;
+  virtual void run_gemm(const GemmOp& op, const Tensor& a, const Tensor& b, Tensor& c, const Tensor* bias) = 0;
+  virtual void run_elementwise(EwOp op, const Tensor& a, const Tensor* b, Tensor& y, float alpha) = 0;
+  virtual void run_reduce_sum(ReduceAxis axis, uint32_t rows, uint32_t cols, const Tensor& x, Tensor& y) = 0;
+  virtual void run_layernorm(const LayerNormOp& op, const Tensor& x, const Tensor& gamma, const Tensor& beta,
+                             Tensor& y, Tensor& mean, Tensor& rstd) = 0;
+  virtual void run_layernorm_backward(const LayerNormOp& op, const Tensor& x, const Tensor& gamma,
+                                      const Tensor& mean, const Tensor& rstd, const Tensor& dy, Tensor& dx,
+                                      Tensor& dgamma, Tensor& dbeta) = 0;
+  virtual void run_softmax(const SoftmaxOp& op, const Tensor& x, const Tensor* keep, Tensor& y) = 0;
+  virtual void run_softmax_backward(const SoftmaxOp& op, const Tensor& y, const Tensor& dy, Tensor& dx) = 0;
+  virtual void run_adamw(const AdamWOp& op, Tensor& param, const Tensor& grad, Tensor& m, Tensor& v) = 0;
+  virtual void run_point_l2(const PointL2Op& op, const Tensor& pred, const Tensor& target, const Tensor& mask,
+                            Tensor& dist, Tensor& grad) = 0;
+
   virtual std::shared_ptr<detail::Storage> allocate(size_t n) = 0;
   void check_owned(const Tensor& t, const char* what) const;
 };

@@ -1,5 +1,6 @@
 #include <stdexcept>
 
+#include "backend/checks.hpp"
 #include "ratbody/backend.hpp"
 #include "ratbody/error.hpp"
 
@@ -34,6 +35,106 @@ std::vector<float> Backend::read(const Tensor& t) {
   std::vector<float> v(t.size());
   read(t, v);
   return v;
+}
+
+// ---- argument checks, shared by every backend ----------------------------------------------------
+
+void Backend::write(Tensor& t, std::span<const float> v) {
+  check_owned(t, "write");
+  if (v.size() != t.size()) throw std::invalid_argument("write: " + std::to_string(v.size()) + " values for a tensor of " + std::to_string(t.size()));
+  run_write(t, v);
+}
+
+void Backend::read(const Tensor& t, std::span<float> v) {
+  check_owned(t, "read");
+  if (v.size() != t.size()) throw std::invalid_argument("read: room for " + std::to_string(v.size()) + " values, tensor of " + std::to_string(t.size()));
+  run_read(t, v);
+}
+
+void Backend::fill(Tensor& t, float value) {
+  check_owned(t, "fill");
+  run_fill(t, value);
+}
+
+void Backend::copy(const Tensor& src, Tensor& dst) {
+  check_owned(src, "copy");
+  check_owned(dst, "copy");
+  if (src.size() != dst.size()) throw std::invalid_argument("copy: size mismatch");
+  run_copy(src, dst);
+}
+
+void Backend::gemm(const GemmOp& op, const Tensor& a, const Tensor& b, Tensor& c, const Tensor* bias) {
+  check_owned(a, "gemm A");
+  check_owned(b, "gemm B");
+  check_owned(c, "gemm C");
+  if (bias) check_owned(*bias, "gemm bias");
+  const GemmOp r = op.resolved();
+  detail::check_gemm(r, a, b, c, bias);
+  run_gemm(r, a, b, c, bias);
+}
+
+void Backend::elementwise(EwOp op, const Tensor& a, const Tensor* b, Tensor& y, float alpha) {
+  check_owned(a, "elementwise a");
+  check_owned(y, "elementwise y");
+  if (b) check_owned(*b, "elementwise b");
+  detail::check_elementwise(op, a, b, y);
+  run_elementwise(op, a, b, y, alpha);
+}
+
+void Backend::reduce_sum(ReduceAxis axis, uint32_t rows, uint32_t cols, const Tensor& x, Tensor& y) {
+  check_owned(x, "reduce_sum x");
+  check_owned(y, "reduce_sum y");
+  detail::check_reduce(axis, rows, cols, x, y);
+  run_reduce_sum(axis, rows, cols, x, y);
+}
+
+void Backend::layernorm(const LayerNormOp& op, const Tensor& x, const Tensor& gamma, const Tensor& beta, Tensor& y,
+                        Tensor& mean, Tensor& rstd) {
+  for (const Tensor* t : {&x, &gamma, &beta, (const Tensor*)&y, (const Tensor*)&mean, (const Tensor*)&rstd})
+    check_owned(*t, "layernorm");
+  detail::check_layernorm(op, x, gamma, beta, y, mean, rstd);
+  run_layernorm(op, x, gamma, beta, y, mean, rstd);
+}
+
+void Backend::layernorm_backward(const LayerNormOp& op, const Tensor& x, const Tensor& gamma, const Tensor& mean,
+                                 const Tensor& rstd, const Tensor& dy, Tensor& dx, Tensor& dgamma, Tensor& dbeta) {
+  for (const Tensor* t : {&x, &gamma, &mean, &rstd, &dy, (const Tensor*)&dx, (const Tensor*)&dgamma, (const Tensor*)&dbeta})
+    check_owned(*t, "layernorm_backward");
+  detail::check_layernorm(op, x, gamma, gamma, dy, mean, rstd);
+  detail::need(dx, uint64_t(op.rows) * op.cols, "layernorm_backward", "dx");
+  detail::need(dgamma, op.cols, "layernorm_backward", "dgamma");
+  detail::need(dbeta, op.cols, "layernorm_backward", "dbeta");
+  run_layernorm_backward(op, x, gamma, mean, rstd, dy, dx, dgamma, dbeta);
+}
+
+void Backend::softmax(const SoftmaxOp& op, const Tensor& x, const Tensor* keep, Tensor& y) {
+  check_owned(x, "softmax");
+  check_owned(y, "softmax");
+  if (keep) check_owned(*keep, "softmax");
+  detail::check_softmax(op, x, keep, y);
+  run_softmax(op, x, keep, y);
+}
+
+void Backend::softmax_backward(const SoftmaxOp& op, const Tensor& y, const Tensor& dy, Tensor& dx) {
+  check_owned(y, "softmax_backward");
+  check_owned(dy, "softmax_backward");
+  check_owned(dx, "softmax_backward");
+  detail::check_softmax(op, y, nullptr, dy);
+  detail::need(dx, uint64_t(op.rows) * op.cols, "softmax_backward", "dx");
+  run_softmax_backward(op, y, dy, dx);
+}
+
+void Backend::adamw(const AdamWOp& op, Tensor& param, const Tensor& grad, Tensor& m, Tensor& v) {
+  for (const Tensor* t : {(const Tensor*)&param, &grad, (const Tensor*)&m, (const Tensor*)&v}) check_owned(*t, "adamw");
+  detail::check_adamw(op, param, grad, m, v);
+  run_adamw(op, param, grad, m, v);
+}
+
+void Backend::point_l2(const PointL2Op& op, const Tensor& pred, const Tensor& target, const Tensor& mask, Tensor& dist,
+                       Tensor& grad) {
+  for (const Tensor* t : {&pred, &target, &mask, (const Tensor*)&dist, (const Tensor*)&grad}) check_owned(*t, "point_l2");
+  detail::check_point_l2(op, pred, target, mask, dist, grad);
+  run_point_l2(op, pred, target, mask, dist, grad);
 }
 
 void Backend::check_owned(const Tensor& t, const char* what) const {

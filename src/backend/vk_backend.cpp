@@ -6,7 +6,6 @@
 #include <cstdlib>
 #include <cstring>
 
-#include "backend/checks.hpp"
 #include "gpu/buffer.hpp"
 #include "gpu/pipeline.hpp"
 #include "gpu/recorder.hpp"
@@ -68,9 +67,7 @@ class VkBackend final : public Backend {
 
   std::string name() const override { return "vk"; }
 
-  void write(Tensor& t, std::span<const float> v) override {
-    check_owned(t, "write");
-    if (v.size() != t.size()) throw std::invalid_argument("write: size mismatch");
+  void run_write(Tensor& t, std::span<const float> v) override {
     auto& buf = buffer(t);
     rec_.submit_and_wait();  // earlier work may still read this buffer
     if (buf->host_visible()) {
@@ -83,9 +80,7 @@ class VkBackend final : public Backend {
     rec_.submit_and_wait();
   }
 
-  void read(const Tensor& t, std::span<float> v) override {
-    check_owned(t, "read");
-    if (v.size() != t.size()) throw std::invalid_argument("read: size mismatch");
+  void run_read(const Tensor& t, std::span<float> v) override {
     auto& buf = buffer(t);
     if (buf->host_visible()) {
       rec_.submit_and_wait();
@@ -98,25 +93,15 @@ class VkBackend final : public Backend {
     std::memcpy(v.data(), staging->mapped(), v.size_bytes());
   }
 
-  void fill(Tensor& t, float value) override {
-    check_owned(t, "fill");
+  void run_fill(Tensor& t, float value) override {
     rec_.fill(buffer(t), t.offset() * 4, t.size() * 4, gpu::spec_word(value));
   }
 
-  void copy(const Tensor& src, Tensor& dst) override {
-    check_owned(src, "copy");
-    check_owned(dst, "copy");
-    if (src.size() != dst.size()) throw std::invalid_argument("copy: size mismatch");
+  void run_copy(const Tensor& src, Tensor& dst) override {
     rec_.copy(buffer(src), src.offset() * 4, buffer(dst), dst.offset() * 4, src.size() * 4);
   }
 
-  void gemm(const GemmOp& op, const Tensor& a, const Tensor& b, Tensor& c, const Tensor* bias) override {
-    check_owned(a, "gemm A");
-    check_owned(b, "gemm B");
-    check_owned(c, "gemm C");
-    if (bias) check_owned(*bias, "gemm bias");
-    const GemmOp r = op.resolved();
-    detail::check_gemm(r, a, b, c, bias);
+  void run_gemm(const GemmOp& r, const Tensor& a, const Tensor& b, Tensor& c, const Tensor* bias) override {
     if (r.M == 0 || r.N == 0) return;
     // An invocation loops over K (limits.glsl): longer products run as several passes over K-chunks,
     // the later ones accumulating into C (beta = 1), in a fixed order.
@@ -168,11 +153,7 @@ class VkBackend final : public Backend {
     }
   }
 
-  void elementwise(EwOp op, const Tensor& a, const Tensor* b, Tensor& y, float alpha) override {
-    check_owned(a, "elementwise a");
-    check_owned(y, "elementwise y");
-    if (b) check_owned(*b, "elementwise b");
-    detail::check_elementwise(op, a, b, y);
+  void run_elementwise(EwOp op, const Tensor& a, const Tensor* b, Tensor& y, float alpha) override {
     const bool vec4 = y.size() % 4 == 0 && a.offset() % 4 == 0 && y.offset() % 4 == 0 && (!b || b->offset() % 4 == 0);
     const uint32_t spec[] = {group_, static_cast<uint32_t>(op), vec4};
     auto& pipe = gpu::pipeline(dev_, "elementwise", spec);
@@ -191,10 +172,7 @@ class VkBackend final : public Backend {
     }
   }
 
-  void reduce_sum(ReduceAxis axis, uint32_t rows, uint32_t cols, const Tensor& x, Tensor& y) override {
-    check_owned(x, "reduce_sum x");
-    check_owned(y, "reduce_sum y");
-    detail::check_reduce(axis, rows, cols, x, y);
+  void run_reduce_sum(ReduceAxis axis, uint32_t rows, uint32_t cols, const Tensor& x, Tensor& y) override {
     if (rows == 0 || cols == 0) {
       if (axis == ReduceAxis::rows ? cols : rows) {
         Tensor out = y.slice(0, axis == ReduceAxis::rows ? cols : rows);
@@ -208,11 +186,8 @@ class VkBackend final : public Backend {
       reduce_cols(rows, cols, x, y);
   }
 
-  void layernorm(const LayerNormOp& op, const Tensor& x, const Tensor& gamma, const Tensor& beta, Tensor& y,
+  void run_layernorm(const LayerNormOp& op, const Tensor& x, const Tensor& gamma, const Tensor& beta, Tensor& y,
                  Tensor& mean, Tensor& rstd) override {
-    for (const Tensor* t : {&x, &gamma, &beta, (const Tensor*)&y, (const Tensor*)&mean, (const Tensor*)&rstd})
-      check_owned(*t, "layernorm");
-    detail::check_layernorm(op, x, gamma, beta, y, mean, rstd);
     const bool vec4 = op.cols % 4 == 0 && x.offset() % 4 == 0 && gamma.offset() % 4 == 0 && beta.offset() % 4 == 0 &&
                       y.offset() % 4 == 0;
     const uint32_t spec[] = {group_, vec4};
@@ -224,14 +199,8 @@ class VkBackend final : public Backend {
     dispatch_rows(gpu::pipeline(dev_, "layernorm", spec), b, push, op.rows);
   }
 
-  void layernorm_backward(const LayerNormOp& op, const Tensor& x, const Tensor& gamma, const Tensor& mean,
+  void run_layernorm_backward(const LayerNormOp& op, const Tensor& x, const Tensor& gamma, const Tensor& mean,
                           const Tensor& rstd, const Tensor& dy, Tensor& dx, Tensor& dgamma, Tensor& dbeta) override {
-    for (const Tensor* t : {&x, &gamma, &mean, &rstd, &dy, (const Tensor*)&dx, (const Tensor*)&dgamma, (const Tensor*)&dbeta})
-      check_owned(*t, "layernorm_backward");
-    detail::check_layernorm(op, x, gamma, gamma, dy, mean, rstd);
-    detail::need(dx, uint64_t(op.rows) * op.cols, "layernorm_backward", "dx");
-    detail::need(dgamma, op.cols, "layernorm_backward", "dgamma");
-    detail::need(dbeta, op.cols, "layernorm_backward", "dbeta");
     auto xdy = std::make_shared<Buffer>(dev_, uint64_t(op.rows) * op.cols * sizeof(float) + 16);
     const uint32_t spec[] = {group_};
     struct {
@@ -244,11 +213,7 @@ class VkBackend final : public Backend {
     reduce_rows(op.rows, op.cols, buffer(dy), dy.offset(), buffer(dbeta), dbeta.offset());
   }
 
-  void softmax(const SoftmaxOp& op, const Tensor& x, const Tensor* keep, Tensor& y) override {
-    check_owned(x, "softmax");
-    check_owned(y, "softmax");
-    if (keep) check_owned(*keep, "softmax");
-    detail::check_softmax(op, x, keep, y);
+  void run_softmax(const SoftmaxOp& op, const Tensor& x, const Tensor* keep, Tensor& y) override {
     const uint32_t spec[] = {group_};
     struct {
       uint32_t rows, cols, off_x, off_keep, off_y, rows_per_mask, row0;
@@ -258,12 +223,7 @@ class VkBackend final : public Backend {
     dispatch_rows(gpu::pipeline(dev_, "softmax", spec), b, push, op.rows);
   }
 
-  void softmax_backward(const SoftmaxOp& op, const Tensor& y, const Tensor& dy, Tensor& dx) override {
-    check_owned(y, "softmax_backward");
-    check_owned(dy, "softmax_backward");
-    check_owned(dx, "softmax_backward");
-    detail::check_softmax(op, y, nullptr, dy);
-    detail::need(dx, uint64_t(op.rows) * op.cols, "softmax_backward", "dx");
+  void run_softmax_backward(const SoftmaxOp& op, const Tensor& y, const Tensor& dy, Tensor& dx) override {
     const uint32_t spec[] = {group_};
     struct {
       uint32_t rows, cols, off_y, off_dy, off_dx, row0;
@@ -273,9 +233,7 @@ class VkBackend final : public Backend {
     dispatch_rows(gpu::pipeline(dev_, "softmax_bwd", spec), b, push, op.rows);
   }
 
-  void adamw(const AdamWOp& op, Tensor& param, const Tensor& grad, Tensor& m, Tensor& v) override {
-    for (const Tensor* t : {(const Tensor*)&param, &grad, (const Tensor*)&m, (const Tensor*)&v}) check_owned(*t, "adamw");
-    detail::check_adamw(op, param, grad, m, v);
+  void run_adamw(const AdamWOp& op, Tensor& param, const Tensor& grad, Tensor& m, Tensor& v) override {
     const double bc1 = 1.0 - std::pow(double(op.beta1), op.step), bc2 = 1.0 - std::pow(double(op.beta2), op.step);
     const uint32_t spec[] = {group_};
     struct {
@@ -287,10 +245,8 @@ class VkBackend final : public Backend {
     dispatch_rows(gpu::pipeline(dev_, "adamw", spec), b, push, push.n);
   }
 
-  void point_l2(const PointL2Op& op, const Tensor& pred, const Tensor& target, const Tensor& mask, Tensor& dist,
+  void run_point_l2(const PointL2Op& op, const Tensor& pred, const Tensor& target, const Tensor& mask, Tensor& dist,
                 Tensor& grad) override {
-    for (const Tensor* t : {&pred, &target, &mask, (const Tensor*)&dist, (const Tensor*)&grad}) check_owned(*t, "point_l2");
-    detail::check_point_l2(op, pred, target, mask, dist, grad);
     const uint32_t spec[] = {group_};
     struct {
       uint32_t n, off_p, off_t, off_m, off_d, off_g, row0;

@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstring>
 #include <string>
 #include <vector>
 
@@ -26,6 +27,19 @@ inline std::vector<float> expect_matches_reference(const KernelCase& kc, double 
   for (float v : want) norm += double(v) * v;
   EXPECT_GT(norm, 0.0) << label << ": the reference output is all zeros: the case tests nothing";
   return got;
+}
+
+// The case run `runs` times on fresh vk backends gives the same bytes every time.
+inline void expect_bitwise_reproducible(const KernelCase& kc, const std::string& label, int runs = 3) {
+  std::vector<float> first;
+  for (int run = 0; run < runs; ++run) {
+    auto vk = vk_backend();
+    auto out = run_case(*vk, kc);
+    if (run == 0)
+      first = out;
+    else
+      ASSERT_EQ(0, std::memcmp(first.data(), out.data(), out.size() * sizeof(float))) << label << ", run " << run;
+  }
 }
 
 }  // namespace ratbody::test
