@@ -67,21 +67,14 @@ void the_rat_stays_in_the_tube_and_on_the_floor(int age) {
       }
       inside += rmax < 150.0;
       worst = std::max(worst, rmax);
-      // The body stands on the floor (fur and breathing move it a little); the tail lies on it, pressing in
-      // up to ~3 mm where its joints run out of range (then the rat sits up on it).
+      // The body stands on the floor (fur and breathing move it a little); the tail lies on it or above it.
       ASSERT_GT(zbody, -1.5) << "age " << age << " frame " << f;
       ASSERT_LT(std::min(zbody, ztail), 1.5) << "age " << age << " frame " << f;  // resting on something
-      ASSERT_GT(ztail, -4.5) << "age " << age << " frame " << f;
+      ASSERT_GT(ztail, -1.5) << "age " << age << " frame " << f;
     }
-    // The 7 week rat always fits in the 300 mm tube. The 11 week rat (212 mm plus its tail) does not always:
-    // the model's tail joints (+-15 degrees each) cannot curl it tightly enough in every pose (see
+    // Every skin point inside the 300 mm tube in every frame (the 14 week rat does not always fit: see
     // docs/dataset-format.md, "Known limits").
-    if (age == 7) {
-      EXPECT_EQ(inside, static_cast<int>(r.surfaces.size()));
-    } else {
-      EXPECT_GT(inside, static_cast<int>(r.surfaces.size()) * 3 / 4) << "age " << age;
-      EXPECT_LT(worst, 200.0) << "age " << age;
-    }
+    EXPECT_EQ(inside, static_cast<int>(r.surfaces.size())) << "age " << age << ", worst " << worst << " mm";
   }
 }
 
@@ -95,8 +88,8 @@ void feet_rest_on_the_floor(int age) {
       const auto& v = r.surfaces[f].vertices;
       double front = std::min(v[kv[5]].z(), v[kv[6]].z()), back = std::min(v[kv[7]].z(), v[kv[8]].z());
       Behaviour b = r.seq.frames[f].behaviour;
-      // The hind feet carry the rat in every behaviour (grooming, it may sit up on its curled tail).
-      EXPECT_LT(back, 20.0) << "age " << age << " frame " << f << " " << behaviour_name(b);
+      // The hind feet carry the rat in every behaviour.
+      EXPECT_LT(back, 12.0) << "age " << age << " frame " << f << " " << behaviour_name(b);
       planted += back < 12.0;
       // Up on the hind feet (not on the way up, where the gait still fades out): both feet on the floor.
       if (b == Behaviour::Rear && v[kv[0]].z() > 0.75 * r.ind.length_mm)
@@ -120,7 +113,7 @@ void motion_is_smooth_at_60hz(int age) {
   }
   // mm per frame: a swinging paw reaches ~1 m/s; the root is shifted off the tube wall by a smoothed shift.
   EXPECT_LT(vmax, 30.0);
-  EXPECT_LT(amax, 35.0);  // the worst is where rising onto the hind feet meets the wall push
+  EXPECT_LT(amax, 25.0);
 }
 
 void the_reference_frame_is_a_rear_on_the_hind_feet(int age) {

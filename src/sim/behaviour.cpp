@@ -5,6 +5,7 @@
 #include <map>
 #include <random>
 
+#include "sim/enclosing_circle.hpp"
 #include "sim/skinning.hpp"
 
 namespace ratbody::sim {
@@ -235,7 +236,7 @@ Sequence make_sequence(const Individual& ind, const SequenceOptions& opt) {
       if (ind.rig.skin.bone_body[b].rfind("vertebra_C", 0) == 0) w += x;
     is_tail[v] = w > 0.5;
   }
-  const double limit = opt.tube_radius_mm - 4.0;  // girth, breathing and fur add a little on top of skinning
+  const double limit = opt.tube_radius_mm - 2.5;  // girth, breathing and fur add a little on top of skinning
   auto place = [&](const Eigen::Vector2d& P, double z, double heading, double pitch) {
     return Eigen::Isometry3d(Eigen::Translation3d(P.x(), P.y(), z) * Eigen::AngleAxisd(heading, Eigen::Vector3d::UnitZ()) *
                              Eigen::Translation3d(-centre) * Eigen::Translation3d(hip) *
@@ -260,6 +261,33 @@ Sequence make_sequence(const Individual& ind, const SequenceOptions& opt) {
   };
   auto set_curl = [&](Pose& pose, const std::vector<double>& base, double curl) {
     for (int j : tail_bend) pose.q[j] = std::clamp(base[j] + curl, sk.joints[j].lo, sk.joints[j].hi);
+  };
+
+  // Drape the tail on the floor: from its base to its tip, each caudal "_extend" joint takes the value (of 9
+  // across its range, the nearest to its own when several do) that keeps the tail's vertebrae, from there
+  // on, just above the floor (their lowest at the tail's radius). A uniform lift would curl the tail into a
+  // loop; joint by joint it lies down.
+  std::vector<int> tail_bodies;
+  for (size_t b = 0; b < sk.bodies.size(); ++b)
+    if (sk.bodies[b].name.rfind("vertebra_C", 0) == 0) tail_bodies.push_back(static_cast<int>(b));
+  const double tail_radius = 3.0 * body_scale / 2.12;
+  auto drape_tail = [&](Pose& pose) {
+    for (int j : tail_extend) {
+      int from = sk.joints[j].body;
+      double best = pose.q[j], best_score = 1e18;
+      for (int k = 0; k <= 8; ++k) {
+        double q = sk.joints[j].lo + (sk.joints[j].hi - sk.joints[j].lo) * k / 8.0;
+        pose.q[j] = q;
+        auto world = forward_kinematics(sk, pose);
+        double zmin = 1e9;
+        for (int b : tail_bodies)
+          if (b >= from) zmin = std::min(zmin, world[b].translation().z());
+        double score = std::abs(zmin - tail_radius) + 0.5 * std::abs(q - best);
+        if (zmin < tail_radius) score += 10.0 * (tail_radius - zmin);  // under the floor is worse than above
+        if (score < best_score) best_score = score, best = q;
+      }
+      pose.q[j] = best;
+    }
   };
 
   // Pass 1: behaviour mix, root motion, the body (not the tail) kept off the wall.
@@ -348,30 +376,37 @@ Sequence make_sequence(const Individual& ind, const SequenceOptions& opt) {
       if (e.body_r <= limit) break;
       P -= e.body_far.normalized() * (e.body_r - limit + 0.5);
     }
+    {  // stand on the floor for a moment and drape the tail there (pass 3 settles the height for good)
+      Pose stood = fr.pose;
+      auto v = skin_vertices(ind.rig.skin, ind.rig.bone_body, forward_kinematics(sk, stood));
+      double zbody = 1e9;
+      for (size_t i = 0; i < v.size(); ++i)
+        if (!is_tail[i]) zbody = std::min(zbody, v[i].z());
+      stood.root.pretranslate(Eigen::Vector3d(0, 0, -zbody));
+      drape_tail(stood);
+      fr.pose.q = stood.q;
+    }
     pitches.push_back(pitch);
     bases.push_back(fr.pose.q);
     seq.frames.push_back(fr);
   }
 
-  // A rigid shift d (xy) that brings every point within `limit` of the axis: pushes off the
-  // farthest point (pushing may not settle). Returns false when it did not fit.
-  auto fit_shift = [&](const std::vector<Eigen::Vector3d>& v, Eigen::Vector2d& d, double limit) {
-    auto worst = [&](const Eigen::Vector2d& s, Eigen::Vector2d* far) {
-      double r = 0;
-      for (const auto& p : v) {
-        Eigen::Vector2d q(p.x() + s.x(), p.y() + s.y());
-        if (q.norm() > r) r = q.norm(), far ? (void)(*far = q) : (void)0;
-      }
-      return r;
-    };
-    d.setZero();
-    for (int it = 0; it < 12; ++it) {
-      Eigen::Vector2d far;
-      double r = worst(d, &far);
-      if (r <= limit) return true;
-      d -= far.normalized() * (r - limit + 0.25);
+  // The least rigid shift d (xy) that brings every point within `limit` of the axis: move the points'
+  // enclosing circle just inside the tube. False when the circle is wider than the tube (d then centres it).
+  auto fit_shift = [&](const std::vector<Eigen::Vector3d>& v, Eigen::Vector2d& d, double limit, double* radius = nullptr) {
+    std::vector<Eigen::Vector2d> xy;
+    xy.reserve(v.size());
+    for (const auto& p : v) xy.emplace_back(p.x(), p.y());
+    Circle c = enclosing_circle(std::move(xy));
+    if (radius) *radius = c.radius;
+    double room = limit - c.radius;
+    if (room < 0) {
+      d = -c.centre;
+      return false;
     }
-    return worst(d, nullptr) <= limit;
+    double off = c.centre.norm();
+    d = off > room ? Eigen::Vector2d(-c.centre * (1 - room / off)) : Eigen::Vector2d::Zero();
+    return true;
   };
   // Curl kappa in [-1, 1]: the tail bends to one side, the back and neck bow the same way (a C in the tube).
   int lb2 = sk.joint("vertebra_2_bend"), lb5 = sk.joint("vertebra_5_bend");
@@ -402,10 +437,11 @@ Sequence make_sequence(const Individual& ind, const SequenceOptions& opt) {
   double prev = 0;
   for (int f = 0; f < opt.frames; ++f) {
     Pose pose = seq.frames[f].pose;
-    auto cost = [&](double k) {  // size of the shift needed (1e9: does not fit)
+    auto cost = [&](double k) {  // the shift needed; when no shift fits, 1000 + how wide the rat is
       apply_curl(pose, bases[f], k, pitches[f]);
       Eigen::Vector2d d;
-      return fit_shift(sampled(pose), d, limit) ? d.norm() : 1e9;
+      double r = 0;
+      return fit_shift(sampled(pose), d, limit, &r) ? d.norm() : 1000.0 + r;
     };
     double k0 = prev * 0.985;
     double best = k0, best_cost = cost(k0);
@@ -415,18 +451,25 @@ Sequence make_sequence(const Individual& ind, const SequenceOptions& opt) {
         double c = cost(k);
         // Prefer fitting, then a small shift, then staying close to the previous curl.
         double score = c + 40.0 * std::abs(k - prev);
-        if (c < 1e9 && score < best_cost + 40.0 * std::abs(best - prev)) best = k, best_cost = c;
+        if (score < best_cost + 40.0 * std::abs(best - prev)) best = k, best_cost = c;
       }
     }
     kappa[f] = prev = best;
   }
-  std::vector<double> smooth(opt.frames, 0.0);
+  // Smooth without losing curl where it is needed: the strongest curl within +-10 frames (with its sign),
+  // then a Gaussian over the same window.
+  std::vector<double> strongest(opt.frames, 0.0), smooth(opt.frames, 0.0);
+  for (int f = 0; f < opt.frames; ++f)
+    for (int k = -10; k <= 10; ++k) {
+      int g = std::clamp(f + k, 0, opt.frames - 1);
+      if (std::abs(kappa[g]) > std::abs(strongest[f])) strongest[f] = kappa[g];
+    }
   for (int f = 0; f < opt.frames; ++f) {
     double s = 0, w = 0;
-    for (int k = -15; k <= 15; ++k) {
+    for (int k = -10; k <= 10; ++k) {
       int g = std::clamp(f + k, 0, opt.frames - 1);
-      double wk = std::exp(-k * k / 60.0);
-      s += wk * kappa[g], w += wk;
+      double wk = std::exp(-k * k / 30.0);
+      s += wk * strongest[g], w += wk;
     }
     smooth[f] = s / w;
   }
@@ -438,19 +481,7 @@ Sequence make_sequence(const Individual& ind, const SequenceOptions& opt) {
     apply_curl(seq.frames[f].pose, bases[f], smooth[f], pitches[f]);
     auto v = skin_vertices(ind.rig.skin, ind.rig.bone_body, forward_kinematics(sk, seq.frames[f].pose));
     Eigen::Vector2d d;
-    if (!fit_shift(v, d, limit)) {
-      // Pushing oscillates between two walls: search the shifts nearby for the one that leaves the most room.
-      double best = 1e9;
-      Eigen::Vector2d bd = d;
-      for (int ix = -20; ix <= 20; ++ix)
-        for (int iy = -20; iy <= 20; ++iy) {
-          Eigen::Vector2d c = d + Eigen::Vector2d(2.0 * ix, 2.0 * iy);
-          double r = 0;
-          for (const auto& p : v) r = std::max(r, std::hypot(p.x() + c.x(), p.y() + c.y()));
-          if (r < best) best = r, bd = c;
-        }
-      d = bd;
-    }
+    fit_shift(v, d, limit);  // when nothing fits, d centres the rat (it sticks out the least)
     shift[f] = d;
   }
   for (int f = 0; f < opt.frames; ++f) {
@@ -466,34 +497,15 @@ Sequence make_sequence(const Individual& ind, const SequenceOptions& opt) {
     auto v = skin_vertices(ind.rig.skin, ind.rig.bone_body, forward_kinematics(sk, fr.pose));
     for (auto& p : v) p.head<2>() += d;
     Eigen::Vector2d top;
-    if (!fit_shift(v, top, limit)) top.setZero();  // top up what smoothing gave back, unless pushing does not settle
+    fit_shift(v, top, limit);  // top up what smoothing gave back
     d += top;
     for (auto& p : v) p.head<2>() += top;
-    // The body, not the tail, decides the height: the tail cannot hold the rat up. A tail that dips below the
-    // floor is lifted at its joints instead (the least lift that clears it, by bisection).
-    double zbody = 1e9, ztail = 1e9;
-    for (size_t i = 0; i < v.size(); ++i) (is_tail[i] ? ztail : zbody) = std::min(is_tail[i] ? ztail : zbody, v[i].z());
+    // The body, not the tail, decides the height: the tail cannot hold the rat up (it was draped on the floor
+    // in pass 1; curling it since may have moved it a little).
+    double zbody = 1e9;
+    for (size_t i = 0; i < v.size(); ++i)
+      if (!is_tail[i]) zbody = std::min(zbody, v[i].z());
     fr.pose.root.pretranslate(Eigen::Vector3d(d.x(), d.y(), -zbody));
-    if (ztail < zbody) {
-      std::vector<double> q0 = fr.pose.q;
-      auto tail_low = [&](double lift) {
-        for (int j : tail_extend) fr.pose.q[j] = std::clamp(q0[j] - lift, sk.joints[j].lo, sk.joints[j].hi);
-        auto w = skin_vertices(ind.rig.skin, ind.rig.bone_body, forward_kinematics(sk, fr.pose));
-        double z = 1e9;
-        for (size_t i = 0; i < w.size(); ++i)
-          if (is_tail[i]) z = std::min(z, w[i].z());
-        return z;
-      };
-      double lo = 0, hi = 0.5;
-      for (int it = 0; it < 10; ++it) {
-        double mid = (lo + hi) / 2;
-        (tail_low(mid) < 0 ? lo : hi) = mid;
-      }
-      // At the end of its range the tail may still press into the floor: up to 3 mm is let be (a soft tail),
-      // beyond that the rat sits up on it.
-      double still = tail_low(hi);
-      if (still < -3.0) fr.pose.root.pretranslate(Eigen::Vector3d(0, 0, -still - 3.0));
-    }
   }
   if (seq.reference_frame < 0) seq.reference_frame = 0;
   return seq;
