@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <map>
@@ -199,4 +200,26 @@ TEST(SimDataset, ContactSheetIsWritten) {
   contact_sheet(o, 5, p.string());
   EXPECT_GT(fs::file_size(p), 10000u);
   EXPECT_THROW(contact_sheet(o, 100000, p.string()), InputError);
+}
+
+TEST(SimDataset, KeypointNoiseIsConfigurable) {
+  SimulateOptions o;
+  o.frames = 12;
+  o.seed = 7;
+  const std::string clean = scratch("kp0").string(), noisy = scratch("kp2").string();
+  o.out = clean;
+  simulate(o);
+  o.keypoint_noise_mm = 2.0;
+  o.out = noisy;
+  simulate(o);
+  Dataset a = read_dataset(clean), b = read_dataset(noisy);
+  ASSERT_EQ(a.keypoints.size(), b.keypoints.size());
+  double ss = 0;
+  for (size_t i = 0; i < a.keypoints.size(); ++i) {
+    ASSERT_EQ(a.keypoints[i].keypoint, b.keypoints[i].keypoint);
+    ss += std::pow(a.keypoints[i].x - b.keypoints[i].x, 2) + std::pow(a.keypoints[i].y - b.keypoints[i].y, 2) +
+          std::pow(a.keypoints[i].z - b.keypoints[i].z, 2);
+  }
+  double sigma = std::sqrt(ss / (3.0 * a.keypoints.size()));
+  EXPECT_NEAR(sigma, 2.0, 0.25);
 }

@@ -336,3 +336,32 @@ TEST(SimRodent, GirthBulgesWhenTheSpineFlexesAndBreathingMovesTheThorax) {
   EXPECT_GT(moved_thorax, 0.3);
   EXPECT_LT(moved_tail, 1.2);  // fur only
 }
+
+TEST(SimRodent, MarkersAreDorsalLateralAndSomeVentral) {
+  Individual ind = make_individual(11, 66, 21);
+  Pose rest;
+  rest.q.assign(ind.rig.skeleton.joints.size(), 0.0);
+  Surface s = pose_surface(ind, rest, 0.0);
+  std::map<char, int> count;
+  double min_gap = 1e9;
+  for (size_t i = 0; i < ind.markers.size(); ++i) {
+    const Marker& m = ind.markers[i];
+    Eigen::Vector3d n = marker_normal(m, ind, ind.rig.skin.vertices);
+    ++count[m.id[0]];
+    if (m.id[0] == 'd') EXPECT_GT(n.z(), 0.5) << m.id;
+    if (m.id[0] == 'l') EXPECT_GT(std::abs(n.y()), 0.5) << m.id;
+    if (m.id[0] == 'v') EXPECT_LT(n.z(), -0.5) << m.id;
+    for (size_t k = 0; k < i; ++k)
+      min_gap = std::min(min_gap, (marker_position(ind, m, s.vertices) - marker_position(ind, ind.markers[k], s.vertices)).norm());
+  }
+  EXPECT_EQ(count['d'] + count['l'] + count['v'], 66);
+  EXPECT_GT(count['d'], count['l']);
+  EXPECT_GT(count['l'], count['v']);
+  EXPECT_GT(count['v'], 0);
+  EXPECT_GT(min_gap, 5.5);  // beads (5.5 mm) do not overlap
+  // Another seed, another bead set.
+  Individual other = make_individual(11, 66, 22);
+  int same = 0;
+  for (size_t i = 0; i < 66; ++i) same += other.markers[i].face == ind.markers[i].face;
+  EXPECT_LT(same, 10);
+}
