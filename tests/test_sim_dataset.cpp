@@ -4,11 +4,15 @@
 #include <unistd.h>
 
 #include <cmath>
+#include <cstdint>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <map>
 #include <set>
 #include <sstream>
+
+#include <opencv2/imgcodecs.hpp>
 
 #include "ratbody/error.hpp"
 #include "ratbody/sim/dataset.hpp"
@@ -222,4 +226,33 @@ TEST(SimDataset, KeypointNoiseIsConfigurable) {
   }
   double sigma = std::sqrt(ss / (3.0 * a.keypoints.size()));
   EXPECT_NEAR(sigma, 2.0, 0.25);
+}
+
+TEST(SimDataset, DepthMapsAgreeWithMasks) {
+  setenv("OPENCV_IO_ENABLE_OPENEXR", "1", 1);  // OpenCV reads EXR only when asked to
+  SimulateOptions o;
+  o.frames = 2;
+  o.depth = true;
+  o.out = scratch("depth").string();
+  simulate(o);
+  std::string mask_path = frame_image_path(o.out, "masks", "s07w", "cam03", 1);
+  std::string depth_path = frame_image_path(o.out, "depth", "s07w", "cam03", 1);
+  depth_path = depth_path.substr(0, depth_path.size() - 4) + ".exr";
+  cv::Mat mask = cv::imread(mask_path, cv::IMREAD_UNCHANGED), depth = cv::imread(depth_path, cv::IMREAD_UNCHANGED);
+  ASSERT_FALSE(mask.empty());
+  ASSERT_FALSE(depth.empty());
+  ASSERT_EQ(depth.type(), CV_32FC1);
+  int on = 0;
+  for (int y = 0; y < mask.rows; ++y)
+    for (int x = 0; x < mask.cols; ++x) {
+      float d = depth.at<float>(y, x);
+      if (mask.at<std::uint8_t>(y, x)) {
+        ++on;
+        EXPECT_GT(d, 100.0f);  // the rat is 100-700 mm from a dome camera
+        EXPECT_LT(d, 700.0f);
+      } else {
+        EXPECT_EQ(d, 0.0f);
+      }
+    }
+  EXPECT_GT(on, 20);
 }

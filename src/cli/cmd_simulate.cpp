@@ -17,6 +17,7 @@ int run(const std::vector<std::string>& argv) {
       .option("seed", "1", "seed of every random choice; the same seed gives the same bytes")
       .option("resolution", "", "WxH of the cameras (default: 160x120 small, 640x480 paper)")
       .flag("images", "write colour images besides the masks")
+      .flag("depth", "write depth maps (OpenEXR, mm along the optical axis, 0 off the rat)")
       .option("keypoint-noise", "0", "per-axis standard deviation of keypoint noise, mm (0: ground truth)")
       .option("frames", "", "frames per session instead of the preset's")
       .option("contact-sheet", "", "draw the 15 views of this frame of the first session into --out (PNG)");
@@ -35,6 +36,7 @@ int run(const std::vector<std::string>& argv) {
     o.width = w, o.height = h;
   }
   o.images = a.on("images");
+  o.depth = a.on("depth");
   o.keypoint_noise_mm = a.number("keypoint-noise");
   if (o.keypoint_noise_mm < 0) throw BadInput("simulate: --keypoint-noise must be >= 0");
   if (a.given("frames")) {
@@ -57,8 +59,8 @@ int run(const std::vector<std::string>& argv) {
     if (frac >= 1.0) std::fputc('\n', stderr);
   };
   sim::SimulateSummary s = sim::simulate(o);
-  std::printf("wrote %s: %d individuals, %d frames, %d keypoint rows, %d marker rows, %d masks, %d images\n",
-              o.out.c_str(), s.individuals, s.frames, s.keypoint_rows, s.marker_rows, s.masks, s.images);
+  std::printf("wrote %s: %d individuals, %d frames, %d keypoint rows, %d marker rows, %d masks, %d images, %d depth maps\n",
+              o.out.c_str(), s.individuals, s.frames, s.keypoint_rows, s.marker_rows, s.masks, s.images, s.depths);
   return kExitOk;
 }
 

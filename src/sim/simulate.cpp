@@ -1,6 +1,7 @@
 #include "ratbody/sim/simulate.hpp"
 
 #include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -77,6 +78,14 @@ void write_png(const std::string& path, int w, int h, int type, const void* data
   if (type == CV_8UC3) cv::cvtColor(m, out, cv::COLOR_RGB2BGR);
   std::string tmp = path + ".tmp.png";
   if (!cv::imwrite(tmp, out)) throw std::runtime_error(path + ": cannot write PNG");
+  fs::rename(tmp, path);
+}
+
+void write_exr(const std::string& path, int w, int h, const float* data) {
+  fs::create_directories(fs::path(path).parent_path());
+  cv::Mat m(h, w, CV_32FC1, const_cast<float*>(data));
+  std::string tmp = path + ".tmp.exr";
+  if (!cv::imwrite(tmp, m)) throw std::runtime_error(path + ": cannot write OpenEXR");
   fs::rename(tmp, path);
 }
 
@@ -166,6 +175,13 @@ SimulateSummary simulate(const SimulateOptions& opt) {
         if (opt.images) {
           write_png(frame_image_path(opt.out, "images", session, cams[c].name, f), v.width, v.height, CV_8UC3, v.rgb.data());
           ++sum.images;
+        }
+        if (opt.depth) {
+          std::vector<float> d(v.depth.size());
+          for (size_t i = 0; i < d.size(); ++i) d[i] = std::isfinite(v.depth[i]) ? v.depth[i] : 0.0f;
+          std::string png = frame_image_path(opt.out, "depth", session, cams[c].name, f);
+          write_exr(png.substr(0, png.size() - 4) + ".exr", v.width, v.height, d.data());
+          ++sum.depths;
         }
       }
       ++done;

@@ -13,13 +13,14 @@ struct SimulateOptions {
   std::uint64_t seed = 1;
   int width = 0, height = 0;    // 0: the preset's resolution
   bool images = false;          // colour images besides masks
+  bool depth = false;           // depth maps (OpenEXR, float mm along the optical axis, 0 off the rat)
   double keypoint_noise_mm = 0; // per-axis sigma of keypoint noise (0: ground truth)
   int frames = 0;               // 0: the preset's; otherwise frames per session (tests, quick looks)
   std::function<void(double fraction, const std::string& what)> progress;  // may be empty
 };
 
 struct SimulateSummary {
-  int individuals = 0, sessions = 0, frames = 0, keypoint_rows = 0, marker_rows = 0, masks = 0, images = 0;
+  int individuals = 0, sessions = 0, frames = 0, keypoint_rows = 0, marker_rows = 0, masks = 0, images = 0, depths = 0;
 };
 
 SimulateSummary simulate(const SimulateOptions& opt);
