@@ -29,3 +29,9 @@ add_test(NAME install.example_links_installed_package
   COMMAND ${CMAKE_COMMAND} -DBUILD_DIR=${CMAKE_BINARY_DIR} -DSOURCE_DIR=${CMAKE_SOURCE_DIR}
           -P ${CMAKE_CURRENT_SOURCE_DIR}/install_example.cmake)
 set_tests_properties(install.example_links_installed_package PROPERTIES TIMEOUT 600)
+
+# The command-line tool's tests run the built binary.
+if(TARGET test_cli)
+  target_compile_definitions(test_cli PRIVATE RATBODY_CLI_PATH="$<TARGET_FILE:ratbody_cli>")
+  add_dependencies(test_cli ratbody_cli)
+endif()

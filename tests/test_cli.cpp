@@ -1,0 +1,79 @@
+// The `ratbody` command: every subcommand has --help, exit codes tell bad input (2) from failure (1),
+// and `ratbody devices` names the chosen device.
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+
+#include <array>
+#include <cstdio>
+#include <string>
+#include <vector>
+
+namespace {
+
+struct Result {
+  int code;
+  std::string out;  // stdout and stderr
+};
+
+Result run(const std::string& args) {
+  std::string cmd = std::string(RATBODY_CLI_PATH) + " " + args + " 2>&1";
+  FILE* p = popen(cmd.c_str(), "r");
+  Result r{-1, ""};
+  if (!p) return r;
+  std::array<char, 4096> buf;
+  size_t n;
+  while ((n = fread(buf.data(), 1, buf.size(), p)) > 0) r.out.append(buf.data(), n);
+  int status = pclose(p);
+  r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  return r;
+}
+
+std::vector<std::string> subcommands() {
+  // `ratbody --help` lists "  NAME  summary" lines after "commands:".
+  Result r = run("--help");
+  std::vector<std::string> names;
+  size_t at = r.out.find("commands:");
+  std::string rest = at == std::string::npos ? "" : r.out.substr(at);
+  size_t pos = 0;
+  while ((pos = rest.find("\n  ", pos)) != std::string::npos) {
+    pos += 3;
+    size_t end = rest.find(' ', pos);
+    names.push_back(rest.substr(pos, end - pos));
+  }
+  return names;
+}
+
+}  // namespace
+
+TEST(cli, every_subcommand_has_help) {
+  auto names = subcommands();
+  ASSERT_GE(names.size(), 3u);
+  for (const auto& name : names) {
+    Result r = run(name + " --help");
+    EXPECT_EQ(r.code, 0) << name << ": " << r.out;
+    EXPECT_NE(r.out.find("usage: ratbody " + name), std::string::npos) << r.out;
+    EXPECT_NE(r.out.find("--help"), std::string::npos) << r.out;
+  }
+}
+
+TEST(cli, bad_input_exits_with_2) {
+  EXPECT_EQ(run("no-such-command").code, 2);
+  EXPECT_EQ(run("").code, 2);
+  Result r = run("selfcheck --no-such-option");
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.out.find("unknown option --no-such-option"), std::string::npos) << r.out;
+  r = run("selfcheck --seed abc");
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.out.find("--seed expects an integer"), std::string::npos) << r.out;
+  r = run("devices --device no-such-device-xyz");
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.out.find("no Vulkan device matches"), std::string::npos) << r.out;
+}
+
+TEST(cli, devices_lists_and_marks_the_chosen_one) {
+  Result r = run("devices");
+  EXPECT_EQ(r.code, 0) << r.out;
+  EXPECT_NE(r.out.find("llvmpipe"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("subgroup size"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("chosen: ["), std::string::npos) << r.out;
+}
