@@ -16,7 +16,8 @@ struct Result {
 };
 
 Result run(const std::string& args) {
-  std::string cmd = std::string(RATBODY_CLI_PATH) + " " + args + " 2>&1";
+  // With the validation layer on: any message it prints shows in the output and fails the test.
+  std::string cmd = "RATBODY_VALIDATION=1 " + std::string(RATBODY_CLI_PATH) + " " + args + " 2>&1";
   FILE* p = popen(cmd.c_str(), "r");
   Result r{-1, ""};
   if (!p) return r;
@@ -25,6 +26,7 @@ Result run(const std::string& args) {
   while ((n = fread(buf.data(), 1, buf.size(), p)) > 0) r.out.append(buf.data(), n);
   int status = pclose(p);
   r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  EXPECT_EQ(r.out.find("Vulkan validation"), std::string::npos) << args << ": " << r.out;
   return r;
 }
 
@@ -68,6 +70,12 @@ TEST(cli, bad_input_exits_with_2) {
   r = run("devices --device no-such-device-xyz");
   EXPECT_EQ(r.code, 2);
   EXPECT_NE(r.out.find("no Vulkan device matches"), std::string::npos) << r.out;
+}
+
+TEST(cli, selfcheck_passes_under_validation) {
+  Result r = run("selfcheck");
+  EXPECT_EQ(r.code, 0) << r.out;
+  EXPECT_NE(r.out.find(" 0 failed"), std::string::npos) << r.out;
 }
 
 TEST(cli, devices_lists_and_marks_the_chosen_one) {
