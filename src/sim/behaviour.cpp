@@ -259,9 +259,6 @@ Sequence make_sequence(const Individual& ind, const SequenceOptions& opt) {
     }
     return e;
   };
-  auto set_curl = [&](Pose& pose, const std::vector<double>& base, double curl) {
-    for (int j : tail_bend) pose.q[j] = std::clamp(base[j] + curl, sk.joints[j].lo, sk.joints[j].hi);
-  };
 
   // Drape the tail on the floor: from its base to its tip, each caudal "_extend" joint takes the value (of 9
   // across its range, the nearest to its own when several do) that keeps the tail's vertebrae, from there

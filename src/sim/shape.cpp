@@ -3,7 +3,6 @@
 #include <algorithm>
 #include <cmath>
 #include <random>
-#include <set>
 #include <string>
 
 namespace ratbody::sim {
@@ -14,8 +13,9 @@ const char* kSpine[] = {"pelvis",     "vertebra_6", "vertebra_5", "vertebra_4", 
                         "vertebra_cervical_1"};
 
 bool is_trunk_bone(const std::string& b) {
-  return b == "torso" || b == "pelvis" || b.rfind("vertebra_", 0) == 0 && b.rfind("vertebra_C", 0) != 0 &&
-                                              b != "vertebra_atlant" && b != "vertebra_axis";
+  // Lumbar and cervical vertebrae, not the caudal ones (tail) nor the atlas/axis (head).
+  bool spine = b.rfind("vertebra_", 0) == 0 && b.rfind("vertebra_C", 0) != 0 && b != "vertebra_atlant" && b != "vertebra_axis";
+  return b == "torso" || b == "pelvis" || spine;
 }
 
 // Sagittal bend of the spine at node i: the angle from (p[i] - p[i-2]) to (p[i+2] - p[i]) about the body's
