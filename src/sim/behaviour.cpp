@@ -44,10 +44,6 @@ struct Targets {
   double turn_rate = 0;  // rad/s
   double tail_lift = 0;  // radians spread over the first caudal joints
   void add(const std::string& j, double v) { q[j] += v; }
-  void both(const std::string& stem, double l, double r) {  // stem with _L/_R (or trailing L/R) variants
-    add(stem + "_L", l);
-    add(stem + "_R", r);
-  }
 };
 
 // extend > 0 straightens and hollows the back; < 0 rounds it (the model's "_extend" joints round it when > 0).

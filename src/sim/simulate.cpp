@@ -11,6 +11,7 @@
 #include <stdexcept>
 
 #include "ratbody/error.hpp"
+#include "ratbody/geom/mesh_io.hpp"
 #include "ratbody/sim/dataset.hpp"
 #include "sim/behaviour.hpp"
 #include "sim/dome.hpp"
@@ -89,23 +90,6 @@ void write_exr(const std::string& path, int w, int h, const float* data) {
   fs::rename(tmp, path);
 }
 
-void write_ply(const std::string& path, const std::vector<Eigen::Vector3d>& v, const std::vector<std::array<int, 3>>& f) {
-  std::string tmp = path + ".tmp";
-  {
-    std::ofstream o(tmp, std::ios::binary);
-    o << "ply\nformat ascii 1.0\ncomment ratbody simulate: canonical surface in the reference pose, mm\nelement vertex "
-      << v.size() << "\nproperty float x\nproperty float y\nproperty float z\nelement face " << f.size()
-      << "\nproperty list uchar int vertex_indices\nend_header\n";
-    char b[96];
-    for (const auto& p : v) {
-      std::snprintf(b, sizeof b, "%.4f %.4f %.4f\n", p.x(), p.y(), p.z());
-      o << b;
-    }
-    for (const auto& t : f) o << "3 " << t[0] << " " << t[1] << " " << t[2] << "\n";
-  }
-  fs::rename(tmp, path);
-}
-
 std::uint64_t mix(std::uint64_t seed, std::uint64_t k) {  // independent seeds per rat and purpose
   std::uint64_t z = seed * 0x9E3779B97F4A7C15ull + k * 0xBF58476D1CE4E5B9ull + 0x94D049BB133111EBull;
   z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
@@ -148,7 +132,13 @@ SimulateSummary simulate(const SimulateOptions& opt) {
       const auto& fr = seq.frames[f];
       Surface s = pose_surface(ind, fr.pose, fr.t);
       if (!canonical_written && plan.manual_stride && f == seq.reference_frame) {
-        write_ply((fs::path(opt.out) / "canonical.ply").string(), s.vertices, ind.rig.skin.faces);
+        geom::Mesh mesh;
+        mesh.V.resize(static_cast<Eigen::Index>(s.vertices.size()), 3);
+        mesh.F.resize(static_cast<Eigen::Index>(ind.rig.skin.faces.size()), 3);
+        for (size_t i = 0; i < s.vertices.size(); ++i) mesh.V.row(static_cast<Eigen::Index>(i)) = s.vertices[i].transpose();
+        for (size_t i = 0; i < ind.rig.skin.faces.size(); ++i)
+          for (int k = 0; k < 3; ++k) mesh.F(static_cast<Eigen::Index>(i), k) = ind.rig.skin.faces[i][k];
+        geom::write_ply((fs::path(opt.out) / "canonical.ply").string(), mesh);
         canonical_written = true;
       }
       FrameObservation o = observe(ind, s, cams, oo, rng);
