@@ -16,30 +16,14 @@
 #include "ratbody/geom/arap.hpp"
 #include "ratbody/geom/cotmatrix.hpp"
 #include "ratbody/geom/primitives.hpp"
+#include "support/surface_points.hpp"
 
 using namespace ratbody;
 using namespace ratbody::geom;
+using ratbody::test::positions;
+using ratbody::test::random_surface_points;
 
 namespace {
-
-// Random points on random faces (barycentric coordinates uniform on the triangle).
-std::vector<SurfacePoint> random_surface_points(const Mesh& m, int count, unsigned seed) {
-  std::mt19937 rng(seed);
-  std::uniform_real_distribution<double> u(0, 1);
-  std::vector<SurfacePoint> out;
-  for (int i = 0; i < count; ++i) {
-    double a = u(rng), b = u(rng);
-    if (a + b > 1) a = 1 - a, b = 1 - b;
-    out.push_back({static_cast<int>(u(rng) * m.num_faces()) % m.num_faces(), Eigen::Vector3d(1 - a - b, a, b)});
-  }
-  return out;
-}
-
-Eigen::MatrixXd positions(const Eigen::MatrixXd& V, const Eigen::MatrixXi& F, const std::vector<SurfacePoint>& pts) {
-  Eigen::MatrixXd P(static_cast<Eigen::Index>(pts.size()), 3);
-  for (size_t i = 0; i < pts.size(); ++i) P.row(i) = surface_point_position(V, F, pts[i]).transpose();
-  return P;
-}
 
 // Points near the two ends of a bar along x (at the vertices' own places: face corners).
 std::vector<SurfacePoint> end_points(const Mesh& m, double x0, double x1) {

@@ -10,36 +10,13 @@
 #include "ratbody/geom/arap_file.hpp"
 #include "ratbody/geom/mesh_io.hpp"
 #include "ratbody/geom/primitives.hpp"
+#include "support/files.hpp"
 
 using namespace ratbody;
 using namespace ratbody::geom;
-
-namespace {
-
-std::string temp_path(const std::string& name) {
-  const auto dir = std::filesystem::temp_directory_path() / ("ratbody_test_arap_io_" + std::to_string(::getpid()));
-  std::filesystem::create_directories(dir);
-  return (dir / name).string();
-}
-
-std::string write_text(const std::string& name, const std::string& text) {
-  const std::string p = temp_path(name);
-  std::ofstream(p) << text;
-  return p;
-}
-
-template <class Fn>
-std::string error_of(Fn f) {
-  try {
-    f();
-  } catch (const InputError& e) {
-    return e.what();
-  }
-  ADD_FAILURE() << "no InputError thrown";
-  return "";
-}
-
-}  // namespace
+using ratbody::test::error_of;
+using ratbody::test::temp_path;
+using ratbody::test::write_text;
 
 TEST(ArapIo, ReadsAllFormsAndRoundTrips) {
   const Mesh m = icosphere(1, 10.0);

@@ -9,31 +9,12 @@
 #include "ratbody/geom/align_to_canonical.hpp"
 #include "ratbody/geom/primitives.hpp"
 #include "ratbody/geom/umeyama.hpp"
+#include "support/surface_points.hpp"
 
 using namespace ratbody;
 using namespace ratbody::geom;
-
-namespace {
-
-std::vector<SurfacePoint> random_surface_points(const Mesh& m, int count, unsigned seed) {
-  std::mt19937 rng(seed);
-  std::uniform_real_distribution<double> u(0, 1);
-  std::vector<SurfacePoint> out;
-  for (int i = 0; i < count; ++i) {
-    double a = u(rng), b = u(rng);
-    if (a + b > 1) a = 1 - a, b = 1 - b;
-    out.push_back({static_cast<int>(u(rng) * m.num_faces()) % m.num_faces(), Eigen::Vector3d(1 - a - b, a, b)});
-  }
-  return out;
-}
-
-Eigen::MatrixXd positions(const Eigen::MatrixXd& V, const Eigen::MatrixXi& F, const std::vector<SurfacePoint>& pts) {
-  Eigen::MatrixXd P(static_cast<Eigen::Index>(pts.size()), 3);
-  for (size_t i = 0; i < pts.size(); ++i) P.row(i) = surface_point_position(V, F, pts[i]).transpose();
-  return P;
-}
-
-}  // namespace
+using ratbody::test::positions;
+using ratbody::test::random_surface_points;
 
 TEST(GeomUmeyama, RecoversASimilarityExactlyAndRejectsDegenerateInput) {
   std::mt19937 rng(1);

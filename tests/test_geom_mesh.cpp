@@ -17,35 +17,15 @@
 #include "ratbody/geom/mesh_io.hpp"
 #include "ratbody/geom/primitives.hpp"
 #include "ratbody/geom/weld.hpp"
+#include "support/files.hpp"
 
 using namespace ratbody;
 using namespace ratbody::geom;
+using ratbody::test::error_of;
+using ratbody::test::temp_path;
+using ratbody::test::write_text;
 
 namespace {
-
-std::string temp_path(const std::string& name) {
-  const auto dir = std::filesystem::temp_directory_path() / ("ratbody_test_geom_mesh_" + std::to_string(::getpid()));
-  std::filesystem::create_directories(dir);
-  return (dir / name).string();
-}
-
-std::string write_text(const std::string& name, const std::string& text) {
-  const std::string p = temp_path(name);
-  std::ofstream(p, std::ios::binary) << text;
-  return p;
-}
-
-// The message of the InputError that f throws (fails the test when none is thrown).
-template <class Fn>
-std::string error_of(Fn f) {
-  try {
-    f();
-  } catch (const InputError& e) {
-    return e.what();
-  }
-  ADD_FAILURE() << "no InputError thrown";
-  return "";
-}
 
 int euler_characteristic(const Mesh& m) {
   std::set<std::pair<int, int>> edges;

@@ -1,0 +1,40 @@
+// Test support: scratch files and the message of an expected InputError.
+#pragma once
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <filesystem>
+#include <fstream>
+#include <string>
+
+#include "ratbody/error.hpp"
+
+namespace ratbody::test {
+
+// A path in this test process's own scratch folder (one per process, so parallel ctest runs never meet).
+inline std::string temp_path(const std::string& name) {
+  const auto dir = std::filesystem::temp_directory_path() / ("ratbody_test_" + std::to_string(::getpid()));
+  std::filesystem::create_directories(dir);
+  return (dir / name).string();
+}
+
+// Writes `text` to temp_path(name) and returns the path.
+inline std::string write_text(const std::string& name, const std::string& text) {
+  const std::string p = temp_path(name);
+  std::ofstream(p, std::ios::binary) << text;
+  return p;
+}
+
+// The message of the InputError that f throws (fails the test when none is thrown).
+template <class Fn>
+std::string error_of(Fn f) {
+  try {
+    f();
+  } catch (const InputError& e) {
+    return e.what();
+  }
+  ADD_FAILURE() << "no InputError thrown";
+  return "";
+}
+
+}  // namespace ratbody::test
