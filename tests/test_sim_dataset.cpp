@@ -14,12 +14,14 @@
 
 #include <opencv2/imgcodecs.hpp>
 
+#include "support/files.hpp"
 #include "ratbody/error.hpp"
 #include "ratbody/sim/dataset.hpp"
 #include "ratbody/sim/simulate.hpp"
 
 using namespace ratbody;
 using namespace ratbody::sim;
+using ratbody::test::read_file;
 namespace fs = std::filesystem;
 
 namespace {
@@ -39,20 +41,13 @@ fs::path scratch(const std::string& name) {
   return p;
 }
 
-std::string slurp(const fs::path& p) {
-  std::ifstream f(p, std::ios::binary);
-  std::stringstream ss;
-  ss << f.rdbuf();
-  return ss.str();
-}
-
 void spit(const fs::path& p, const std::string& s) { std::ofstream(p, std::ios::binary) << s; }
 
 // Every file under a directory, by relative path, with its bytes.
 std::map<std::string, std::string> tree(const fs::path& root) {
   std::map<std::string, std::string> out;
   for (const auto& e : fs::recursive_directory_iterator(root))
-    if (e.is_regular_file()) out[fs::relative(e.path(), root).string()] = slurp(e.path());
+    if (e.is_regular_file()) out[fs::relative(e.path(), root).string()] = read_file(e.path());
   return out;
 }
 
@@ -130,7 +125,7 @@ TEST(SimDataset, FormatRoundTrips) {
   fs::path out = scratch("roundtrip");
   write_dataset(out.string(), d);
   for (const char* f : {"dataset.json", "individuals.csv", "keypoints.csv", "markers.csv", "splits.json", "calibration.toml"})
-    EXPECT_EQ(slurp(out / f), slurp(small_dataset() / f)) << f;
+    EXPECT_EQ(read_file(out / f), read_file(small_dataset() / f)) << f;
   // A hand-made dataset with an arbitrary keypoint set and a semi_auto row.
   Dataset h;
   h.fps = 30;
@@ -166,7 +161,7 @@ TEST(SimDataset, AMalformedFileOfEachKindNamesFileAndLine) {
   auto expect_error = [&](const std::string& file, const std::string& from, const std::string& to, const std::string& needle) {
     fs::path bad = scratch("bad" + std::to_string(n++));
     fs::copy(good, bad, fs::copy_options::recursive);
-    std::string s = slurp(bad / file);
+    std::string s = read_file(bad / file);
     size_t at = s.find(from);
     ASSERT_NE(at, std::string::npos) << from;
     s.replace(at, from.size(), to);

@@ -9,21 +9,14 @@
 #include <fstream>
 #include <sstream>
 
+#include "support/files.hpp"
 #include "ratbody/error.hpp"
 #include "ratbody/sim/calibration.hpp"
 #include "sim/dome.hpp"
 
 using namespace ratbody;
 using namespace ratbody::sim;
-
-namespace {
-std::string slurp(const std::string& path) {
-  std::ifstream f(path, std::ios::binary);
-  std::stringstream ss;
-  ss << f.rdbuf();
-  return ss.str();
-}
-}  // namespace
+using ratbody::test::read_file;
 
 TEST(SimDome, FifteenEquilateralFacesOf400mmOnTheFloor) {
   auto faces = ratdome_faces(400.0);
@@ -78,7 +71,7 @@ TEST(SimDome, EveryCameraSitsOnAFaceAndSeesTheCentre) {
 TEST(SimDome, AniposeCalibrationRoundTripsRealFilesByteForByte) {
   for (const char* name : {"calibration_7cam.toml", "calibration_12cam.toml"}) {
     std::string path = std::string(RATBODY_SHARED_DIR) + "/fixtures/anipose/" + name;
-    std::string text = slurp(path);
+    std::string text = read_file(path);
     Calibration c = read_calibration(path);
     EXPECT_EQ(format_calibration(c), text) << name;
     EXPECT_EQ(c.cameras[0].width, 1440);
@@ -113,7 +106,7 @@ TEST(SimDome, DomeCalibrationRoundTripsThroughTheFile) {
 }
 
 TEST(SimDome, MalformedCalibrationNamesFileAndLine) {
-  std::string good = slurp(std::string(RATBODY_SHARED_DIR) + "/fixtures/anipose/calibration_7cam.toml");
+  std::string good = read_file(std::string(RATBODY_SHARED_DIR) + "/fixtures/anipose/calibration_7cam.toml");
   auto expect_error = [](const std::string& text, const std::string& needle) {
     try {
       parse_calibration(text, "c.toml");

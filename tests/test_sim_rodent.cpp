@@ -12,6 +12,7 @@
 #include <set>
 #include <sstream>
 
+#include "support/files.hpp"
 #include "ratbody/error.hpp"
 #include "sim/assets.hpp"
 #include "sim/individual.hpp"
@@ -23,15 +24,9 @@
 
 using namespace ratbody;
 using namespace ratbody::sim;
+using ratbody::test::read_file;
 
 namespace {
-
-std::string slurp(const std::string& path) {
-  std::ifstream f(path, std::ios::binary);
-  std::stringstream ss;
-  ss << f.rdbuf();
-  return ss.str();
-}
 
 // The test's own reading of the XML nesting: world position of every site, composing <body pos euler>.
 void nested_sites(const tinyxml2::XMLElement* body, const Eigen::Isometry3d& parent,
@@ -60,8 +55,8 @@ void nested_sites(const tinyxml2::XMLElement* body, const Eigen::Isometry3d& par
 }  // namespace
 
 TEST(SimRodent, EmbeddedAssetsAreTheShippedFiles) {
-  EXPECT_EQ(std::string(rodent_xml()), slurp(RATBODY_SOURCE_DIR "/assets/dm_control_rodent/rodent.xml"));
-  std::string skn = slurp(RATBODY_SOURCE_DIR "/assets/dm_control_rodent/rodent_walker_skin.skn");
+  EXPECT_EQ(std::string(rodent_xml()), read_file(RATBODY_SOURCE_DIR "/assets/dm_control_rodent/rodent.xml"));
+  std::string skn = read_file(RATBODY_SOURCE_DIR "/assets/dm_control_rodent/rodent_walker_skin.skn");
   ASSERT_EQ(rodent_skin().size(), skn.size());
   EXPECT_TRUE(std::equal(rodent_skin().begin(), rodent_skin().end(), reinterpret_cast<const std::uint8_t*>(skn.data())));
 }

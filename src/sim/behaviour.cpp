@@ -44,6 +44,13 @@ struct Targets {
   double turn_rate = 0;  // rad/s
   double tail_lift = 0;  // radians spread over the first caudal joints
   void add(const std::string& j, double v) { q[j] += v; }
+  // The same target on a left joint and its right mirror ("hip_L_extend" and "hip_R_extend").
+  void add_pair(const std::string& left, double v) {
+    add(left, v);
+    std::string right = left;
+    right.replace(right.find("_L"), 2, "_R");
+    add(right, v);
+  }
 };
 
 // extend > 0 straightens and hollows the back; < 0 rounds it (the model's "_extend" joints round it when > 0).
@@ -99,18 +106,12 @@ void rear(Targets& T, const Segment& s, double u, double dur) {
   T.pitch = e * (1.05 + 0.1 * s.amp);
   spine(T, e * 0.35, sway, 0.0);
   neck(T, e * 0.25 + 0.1 * std::sin(0.9 * u), 0.3 * std::sin(0.6 * u + s.phase), 0.0);
-  T.add("hip_L_extend", e * 0.95);
-  T.add("hip_R_extend", e * 0.95);
-  T.add("knee_L", e * 0.2);
-  T.add("knee_R", e * 0.2);
-  T.add("ankle_L", e * 0.5);
-  T.add("ankle_R", e * 0.5);
-  T.add("shoulder_L", e * -0.5);
-  T.add("shoulder_R", e * -0.5);
-  T.add("elbow_L", e * -0.6);
-  T.add("elbow_R", e * -0.6);
-  T.add("wrist_L", e * 0.8);
-  T.add("wrist_R", e * 0.8);
+  T.add_pair("hip_L_extend", e * 0.95);
+  T.add_pair("knee_L", e * 0.2);
+  T.add_pair("ankle_L", e * 0.5);
+  T.add_pair("shoulder_L", e * -0.5);
+  T.add_pair("elbow_L", e * -0.6);
+  T.add_pair("wrist_L", e * 0.8);
   T.tail_lift = e * 1.1;
 }
 
@@ -120,18 +121,12 @@ void groom(Targets& T, const Segment& s, double u) {
   T.pitch = 0.55;
   spine(T, -0.45, 0.15 * std::sin(0.8 * u), 0.1 * std::sin(0.5 * u));
   neck(T, -0.45 + 0.06 * stroke, 0.25 * std::sin(0.7 * u + s.phase), 0.15 * std::sin(0.9 * u));
-  T.add("hip_L_extend", 0.4);
-  T.add("hip_R_extend", 0.4);
-  T.add("knee_L", 0.5);
-  T.add("knee_R", 0.5);
-  T.add("ankle_L", 0.9);
-  T.add("ankle_R", 0.9);
-  T.add("shoulder_L", -0.9 + 0.25 * stroke);
-  T.add("shoulder_R", -0.9 + 0.25 * stroke);
-  T.add("elbow_L", -1.0 + 0.2 * stroke);
-  T.add("elbow_R", -1.0 + 0.2 * stroke);
-  T.add("wrist_L", 1.2);
-  T.add("wrist_R", 1.2);
+  T.add_pair("hip_L_extend", 0.4);
+  T.add_pair("knee_L", 0.5);
+  T.add_pair("ankle_L", 0.9);
+  T.add_pair("shoulder_L", -0.9 + 0.25 * stroke);
+  T.add_pair("elbow_L", -1.0 + 0.2 * stroke);
+  T.add_pair("wrist_L", 1.2);
   T.tail_lift = 0.5;
 }
 
@@ -140,14 +135,10 @@ void stretch(Targets& T, const Segment& s, double u, double dur) {
   double e = smoothstep(u / 0.6) * smoothstep((dur - u) / 0.6);
   spine(T, e * 0.6, 0.05 * std::sin(u + s.phase), 0.0);
   neck(T, e * 0.35, 0.1 * std::sin(0.8 * u), 0.0);
-  T.add("hip_L_extend", e * 0.8);
-  T.add("hip_R_extend", e * 0.8);
-  T.add("knee_L", e * -0.4);
-  T.add("knee_R", e * -0.4);
-  T.add("shoulder_L", e * -0.7);
-  T.add("shoulder_R", e * -0.7);
-  T.add("elbow_L", e * 0.4);
-  T.add("elbow_R", e * 0.4);
+  T.add_pair("hip_L_extend", e * 0.8);
+  T.add_pair("knee_L", e * -0.4);
+  T.add_pair("shoulder_L", e * -0.7);
+  T.add_pair("elbow_L", e * 0.4);
   T.speed = 12.0 * e;
   T.tail_lift = 0.15;
 }
@@ -160,8 +151,7 @@ void sniff(Targets& T, const Segment& s, double u) {
   spine(T, 0.1, 0.25 * sweep, 0.05 * sweep);
   neck(T, 0.3 + 0.2 * std::sin(2 * M_PI * 0.45 * u) + twitch, 0.5 * sweep, 0.1 * sweep);
   T.add("mandible", twitch);
-  T.add("hip_L_extend", 0.15);
-  T.add("hip_R_extend", 0.15);
+  T.add_pair("hip_L_extend", 0.15);
   T.tail_lift = 0.15;
 }
 

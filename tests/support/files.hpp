@@ -5,6 +5,7 @@
 
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 #include <string>
 
 #include "ratbody/error.hpp"
@@ -23,6 +24,12 @@ inline std::string write_text(const std::string& name, const std::string& text) 
   const std::string p = temp_path(name);
   std::ofstream(p, std::ios::binary) << text;
   return p;
+}
+
+// The whole file as bytes ("" when it cannot be read).
+inline std::string read_file(const std::filesystem::path& path) {
+  std::ifstream f(path, std::ios::binary);
+  return std::string((std::istreambuf_iterator<char>(f)), std::istreambuf_iterator<char>());
 }
 
 // The message of the InputError that f throws (fails the test when none is thrown).
