@@ -1,0 +1,52 @@
+// Writing predicted body surfaces in files users load anywhere, and reading ratbody's own back
+// (docs/input-formats.md, "Outputs"). Every file is written to `PATH.tmp` and renamed, so a file is there
+// whole or not at all; on failure the temporary file is removed and an existing file at PATH is untouched.
+//
+//   CSV   frame,point,x,y,z      one row per valid point, shortest decimal that reads back to the same float
+//   HDF5  points  float32 [F, N, 3] (attribute units = "mm"), point_names string [N], frames int32 [F],
+//         valid uint8 [F, N] (only when some point is invalid)
+//   PLY   one file per frame, DIR/PREFIX_FRAME.ply (FRAME zero-padded to 6 digits): a point cloud of the valid
+//         points, or a mesh of all N points on the given faces (faces with an invalid corner are left out)
+#pragma once
+#include <cstddef>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+namespace ratbody::io {
+
+struct SurfaceTrack {
+  std::vector<std::string> point_names;  // N distinct names (no commas, quotes or line breaks)
+  std::vector<int> frames;               // F frame numbers, distinct, >= 0
+  std::vector<float> xyz;                // F × N × 3, mm; valid points finite
+  std::vector<uint8_t> valid;            // F × N (1 = valid), or empty: all valid
+
+  size_t num_frames() const { return frames.size(); }
+  size_t num_points() const { return point_names.size(); }
+  bool is_valid(size_t f, size_t j) const { return valid.empty() || valid[f * point_names.size() + j] != 0; }
+};
+
+// Throws InputError (naming `what`, e.g. the output path) when sizes, names, frames or values are inconsistent.
+void check_surface(const SurfaceTrack& s, const std::string& what);
+
+void write_surface_csv(const std::string& path, const SurfaceTrack& s);
+// Reads a file write_surface_csv wrote. Points are ordered as `point_names` when given (a name not in it is
+// an error), else by first appearance. Frames are in file order; a point absent from a frame is invalid
+// (xyz NaN), and `valid` is left empty when every point of every frame is present.
+SurfaceTrack read_surface_csv(const std::string& path, const std::vector<std::string>& point_names = {});
+
+void write_surface_h5(const std::string& path, const SurfaceTrack& s);
+SurfaceTrack read_surface_h5(const std::string& path);
+
+// One PLY per frame in `dir` (created if missing); returns the paths written, in frame order. If a frame
+// fails, the files this call wrote are removed again.
+std::vector<std::string> write_surface_ply_points(const std::string& dir, const std::string& prefix,
+                                                  const SurfaceTrack& s);
+// `faces`: 3 × nf point indices (triangles). Every point must be finite (the mesh keeps all N vertices so a
+// vertex index is a point index); faces with an invalid corner are dropped.
+std::vector<std::string> write_surface_ply_meshes(const std::string& dir, const std::string& prefix,
+                                                  const SurfaceTrack& s, const std::vector<int>& faces);
+// DIR/PREFIX_000042.ply
+std::string surface_ply_path(const std::string& dir, const std::string& prefix, int frame);
+
+}  // namespace ratbody::io

@@ -1,0 +1,116 @@
+// Helpers shared by the io readers and writers (internal): error messages, strict number parsing, CSV lines,
+// HDF5 handles that close themselves, and the write-to-temporary-then-rename step.
+#pragma once
+#include <hdf5.h>
+
+#include <cerrno>
+#include <cmath>
+#include <cstdlib>
+#include <filesystem>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "ratbody/error.hpp"
+
+namespace ratbody::io::detail {
+
+[[noreturn]] inline void fail(const std::string& path, const std::string& where, const std::string& what) {
+  throw InputError(path + (where.empty() ? "" : ":" + where) + ": " + what);
+}
+
+// A whole decimal number (strtod syntax, nothing left over); NaN / inf spelled out are refused here.
+inline bool parse_double(const std::string& s, double& out) {
+  if (s.empty()) return false;
+  errno = 0;
+  char* end = nullptr;
+  out = std::strtod(s.c_str(), &end);
+  return errno == 0 && end == s.c_str() + s.size() && std::isfinite(out);
+}
+
+// "a, b, c"
+template <class Names>
+std::string join(const Names& names) {
+  std::string out;
+  for (const auto& n : names) {
+    if (!out.empty()) out += ", ";
+    out += n;
+  }
+  return out;
+}
+
+inline bool is_nan_text(const std::string& s) { return s == "nan" || s == "NaN" || s == "NAN"; }
+
+inline bool parse_int(const std::string& s, long& out) {
+  if (s.empty()) return false;
+  errno = 0;
+  char* end = nullptr;
+  out = std::strtol(s.c_str(), &end, 10);
+  return errno == 0 && end == s.c_str() + s.size();
+}
+
+// A CSV file as lines (without the line break; a trailing CR is dropped). A file that does not end with a
+// line break was cut short and is an InputError naming its last line; a file with NUL bytes is not text.
+std::vector<std::string> read_lines(const std::string& path);
+std::vector<std::string> split_commas(const std::string& line);
+// "line 12, column 3 (nose_x)"
+std::string where_csv(size_t line, size_t column, const std::string& header = "");
+
+// Writes `bytes` to PATH.tmp and renames it to PATH; on failure the temporary is removed (PATH untouched).
+void write_file_atomically(const std::string& path, const std::string& bytes);
+// Renames a finished temporary file onto PATH (removing the temporary when that fails).
+void commit_temporary(const std::string& tmp, const std::string& path);
+
+// ---- HDF5 ---------------------------------------------------------------------------------------------
+// Silences libhdf5's error printing while alive (the readers report errors themselves).
+class H5Quiet {
+ public:
+  H5Quiet() {
+    H5Eget_auto2(H5E_DEFAULT, &func_, &data_);
+    H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
+  }
+  ~H5Quiet() { H5Eset_auto2(H5E_DEFAULT, func_, data_); }
+  H5Quiet(const H5Quiet&) = delete;
+  H5Quiet& operator=(const H5Quiet&) = delete;
+
+ private:
+  H5E_auto2_t func_ = nullptr;
+  void* data_ = nullptr;
+};
+
+// An HDF5 identifier closed by its own close function.
+class H5Id {
+ public:
+  H5Id() = default;
+  H5Id(hid_t id, herr_t (*close)(hid_t)) : id_(id), close_(close) {}
+  H5Id(H5Id&& o) noexcept : id_(std::exchange(o.id_, -1)), close_(o.close_) {}
+  H5Id& operator=(H5Id&& o) noexcept {
+    reset();
+    id_ = std::exchange(o.id_, -1);
+    close_ = o.close_;
+    return *this;
+  }
+  ~H5Id() { reset(); }
+  hid_t get() const { return id_; }
+  bool ok() const { return id_ >= 0; }
+  void reset() {
+    if (id_ >= 0 && close_) close_(id_);
+    id_ = -1;
+  }
+
+ private:
+  hid_t id_ = -1;
+  herr_t (*close_)(hid_t) = nullptr;
+};
+
+// Opens an HDF5 file read-only; an InputError when it is missing, truncated or not HDF5.
+H5Id h5_open_read(const std::string& path);
+bool h5_exists(hid_t loc, const std::string& name);
+// Dimensions of a dataset.
+std::vector<hsize_t> h5_dims(hid_t dataset);
+// A numeric dataset read as doubles (row-major); InputError naming the dataset when it is not numeric.
+std::vector<double> h5_read_doubles(const std::string& path, hid_t dataset, const std::string& name);
+// A string attribute or "" when absent.
+std::string h5_string_attribute(hid_t obj, const std::string& name);
+
+}  // namespace ratbody::io::detail

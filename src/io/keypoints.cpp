@@ -1,0 +1,320 @@
+// Format detection, keypoint maps, the units check and mapping onto the model's keypoints.
+#include "ratbody/io/keypoints.hpp"
+
+#include <nlohmann/json.hpp>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <iterator>
+#include <limits>
+#include <map>
+#include <set>
+
+#include "io/io_util.hpp"
+#include "io/keypoint_readers.hpp"
+
+namespace ratbody::io {
+using detail::fail;
+using detail::join;
+namespace fs = std::filesystem;
+
+std::vector<std::string> model_keypoint_names() { return {kModelKeypoints.begin(), kModelKeypoints.end()}; }
+
+KeypointFormat parse_keypoint_format(const std::string& name) {
+  static const std::pair<const char*, KeypointFormat> names[] = {
+      {"auto", KeypointFormat::automatic}, {"ratbody", KeypointFormat::ratbody}, {"anipose", KeypointFormat::anipose},
+      {"dannce", KeypointFormat::dannce},  {"sleap", KeypointFormat::sleap},     {"dlc", KeypointFormat::dlc}};
+  for (const auto& [n, f] : names)
+    if (name == n) return f;
+  throw InputError("unknown keypoint format '" + name + "' (expected auto, ratbody, anipose, dannce, sleap or dlc)");
+}
+
+std::string format_name(KeypointFormat f) {
+  switch (f) {
+    case KeypointFormat::automatic: return "auto";
+    case KeypointFormat::ratbody: return "ratbody";
+    case KeypointFormat::anipose: return "anipose";
+    case KeypointFormat::dannce: return "dannce";
+    case KeypointFormat::sleap: return "sleap";
+    case KeypointFormat::dlc: return "dlc";
+  }
+  return "?";
+}
+
+Units parse_units(const std::string& name) {
+  if (name == "auto") return Units::automatic;
+  if (name == "mm") return Units::mm;
+  if (name == "cm") return Units::cm;
+  if (name == "m") return Units::m;
+  throw InputError("unknown units '" + name + "' (expected auto, mm, cm or m)");
+}
+
+namespace {
+
+std::string lower_extension(const std::string& path) {
+  std::string ext = fs::path(path).extension().string();
+  std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return std::tolower(c); });
+  return ext;
+}
+
+std::string first_line(const std::string& path) {
+  std::ifstream f(path, std::ios::binary);
+  if (!f) fail(path, "", "cannot open for reading");
+  std::string line;
+  std::getline(f, line);
+  if (!line.empty() && line.back() == '\r') line.pop_back();
+  return line;
+}
+
+}  // namespace
+
+KeypointFormat detect_keypoint_format(const std::string& path) {
+  if (!fs::exists(path)) fail(path, "", "no such file or directory");
+  if (fs::is_directory(path)) {
+    if (fs::exists(fs::path(path) / "dataset.json")) return KeypointFormat::ratbody;
+    fail(path, "", "a directory without dataset.json: not a ratbody dataset (give the keypoint file itself)");
+  }
+  const std::string ext = lower_extension(path);
+  if (ext == ".mat") return KeypointFormat::dannce;
+  if (ext == ".h5" || ext == ".hdf5") {
+    detail::H5Id f = detail::h5_open_read(path);
+    if (detail::h5_exists(f.get(), "tracks")) return KeypointFormat::sleap;
+    if (detail::h5_exists(f.get(), "df_with_missing")) return KeypointFormat::dlc;
+    fail(path, "", "HDF5 file with neither `tracks` (sleap-anipose) nor `df_with_missing` (DeepLabCut): pass the "
+                   "format explicitly");
+  }
+  if (ext == ".csv") {
+    const std::string line = first_line(path);
+    if (line.rfind("session,frame,individual,keypoint,", 0) == 0) return KeypointFormat::ratbody;
+    if (line.rfind("scorer,", 0) == 0) return KeypointFormat::dlc;
+    const auto cols = detail::split_commas(line);
+    const bool has_fnum = std::find(cols.begin(), cols.end(), "fnum") != cols.end();
+    const bool has_x = std::any_of(cols.begin(), cols.end(),
+                                   [](const std::string& c) { return c.size() > 2 && c.ends_with("_x"); });
+    if (has_fnum && has_x) return KeypointFormat::anipose;
+    fail(path, "line 1", "CSV header is none of ratbody keypoints.csv (session,frame,...), DeepLabCut (scorer,...) "
+                         "or Anipose pose-3d (*_x, ..., fnum): pass the format explicitly");
+  }
+  fail(path, "", "cannot tell the keypoint format from the extension '" + ext +
+                     "' (expected .csv, .h5, .hdf5, .mat or a dataset directory)");
+}
+
+// ---- maps ----------------------------------------------------------------------------------------------
+KeypointMap parse_keypoint_map(const std::string& text, const std::string& origin) {
+  nlohmann::json j;
+  try {
+    j = nlohmann::json::parse(text);
+  } catch (const nlohmann::json::parse_error& e) {
+    fail(origin, "", std::string("not valid JSON: ") + e.what());
+  }
+  if (!j.is_object()) fail(origin, "", "expected a JSON object");
+  for (const auto& [k, v] : j.items())
+    if (k != "format" && k != "version" && k != "skeleton" && k != "source_keypoints" && k != "keypoints" &&
+        k != "comment")
+      fail(origin, "field " + k, "unknown field (expected format, version, skeleton, source_keypoints, keypoints, comment)");
+  if (!j.contains("format") || j["format"] != "ratbody-keypoint-map")
+    fail(origin, "field format", "expected \"ratbody-keypoint-map\"");
+  if (!j.contains("version") || !j["version"].is_number_integer() || j["version"] != 1)
+    fail(origin, "field version", "expected 1");
+  KeypointMap m;
+  if (j.contains("skeleton")) {
+    if (!j["skeleton"].is_string()) fail(origin, "field skeleton", "expected a string");
+    m.skeleton = j["skeleton"];
+  }
+  if (j.contains("source_keypoints")) {
+    const auto& s = j["source_keypoints"];
+    if (!s.is_array() || s.empty()) fail(origin, "field source_keypoints", "expected a non-empty array of names");
+    std::set<std::string> seen;
+    for (size_t i = 0; i < s.size(); ++i) {
+      if (!s[i].is_string() || s[i].get<std::string>().empty())
+        fail(origin, "field source_keypoints[" + std::to_string(i) + "]", "expected a non-empty string");
+      if (!seen.insert(s[i].get<std::string>()).second)
+        fail(origin, "field source_keypoints[" + std::to_string(i) + "]", "repeats '" + s[i].get<std::string>() + "'");
+      m.source_keypoints.push_back(s[i]);
+    }
+  }
+  if (!j.contains("keypoints") || !j["keypoints"].is_object())
+    fail(origin, "field keypoints", "expected an object naming, for each model keypoint, the user's point or null");
+  const auto& kp = j["keypoints"];
+  for (const auto& [k, v] : kp.items())
+    if (std::find(kModelKeypoints.begin(), kModelKeypoints.end(), k) == kModelKeypoints.end())
+      fail(origin, "field keypoints." + k, "not a model keypoint (expected one of nose, eye_left, eye_right, ear_left, "
+                                           "ear_right, paw_front_left, paw_front_right, paw_back_left, paw_back_right, tail_base)");
+  std::set<std::string> used;
+  for (size_t k = 0; k < kModelKeypoints.size(); ++k) {
+    const std::string key = kModelKeypoints[k];
+    if (!kp.contains(key)) fail(origin, "field keypoints." + key, "missing (give the user's point name, or null if there is none)");
+    const auto& v = kp[key];
+    if (v.is_null()) continue;
+    if (!v.is_string() || v.get<std::string>().empty())
+      fail(origin, "field keypoints." + key, "expected the name of one of the user's points, or null");
+    const std::string name = v;
+    if (!used.insert(name).second) fail(origin, "field keypoints." + key, "'" + name + "' is already used for another keypoint");
+    if (!m.source_keypoints.empty() &&
+        std::find(m.source_keypoints.begin(), m.source_keypoints.end(), name) == m.source_keypoints.end())
+      fail(origin, "field keypoints." + key, "'" + name + "' is not in source_keypoints");
+    m.sources[k] = name;
+  }
+  return m;
+}
+
+KeypointMap read_keypoint_map(const std::string& path) {
+  if (fs::is_directory(path)) fail(path, "", "is a directory, expected a map file (JSON)");
+  std::ifstream f(path, std::ios::binary);
+  if (!f) fail(path, "", "cannot open the map file");
+  const std::string text((std::istreambuf_iterator<char>(f)), std::istreambuf_iterator<char>());
+  return parse_keypoint_map(text, path);
+}
+
+namespace detail {
+std::vector<std::string> names_from_map(const std::string& path, const KeypointMap* map, size_t k,
+                                        const std::string& what) {
+  if (!map || map->source_keypoints.empty())
+    fail(path, what, "the file stores no point names: the map file must list them in \"source_keypoints\" (see "
+                     "assets/maps/)");
+  if (map->source_keypoints.size() != k)
+    fail(path, what, "holds " + std::to_string(k) + " points per frame but the map's source_keypoints lists " +
+                         std::to_string(map->source_keypoints.size()));
+  return map->source_keypoints;
+}
+}  // namespace detail
+
+// ---- units ---------------------------------------------------------------------------------------------
+double median_body_extent(const KeypointTrack& t) {
+  const size_t K = t.num_keypoints();
+  std::vector<double> extents;
+  std::vector<const float*> pts;
+  for (size_t f = 0; f < t.num_frames(); ++f) {
+    pts.clear();
+    for (size_t k = 0; k < K; ++k)
+      if (t.is_observed(f, k)) pts.push_back(t.point(f, k));
+    if (pts.size() < 2) continue;
+    double best = 0;
+    for (size_t a = 0; a < pts.size(); ++a)
+      for (size_t b = a + 1; b < pts.size(); ++b) {
+        const double dx = pts[a][0] - pts[b][0], dy = pts[a][1] - pts[b][1], dz = pts[a][2] - pts[b][2];
+        best = std::max(best, dx * dx + dy * dy + dz * dz);
+      }
+    extents.push_back(std::sqrt(best));
+  }
+  if (extents.empty()) return std::numeric_limits<double>::quiet_NaN();
+  std::nth_element(extents.begin(), extents.begin() + extents.size() / 2, extents.end());
+  return extents[extents.size() / 2];
+}
+
+namespace {
+
+// A rodent is 50–500 mm long; the window leaves room for a skeleton of a few close points and for a tail.
+constexpr double kMinExtentMm = 15, kMaxExtentMm = 2000;
+
+void check_or_convert_units(KeypointTrack& t, const KeypointReadOptions& o) {
+  double scale = 1;
+  switch (o.units) {
+    case Units::automatic: {
+      const double e = median_body_extent(t);
+      char buf[64];
+      std::snprintf(buf, sizeof buf, "%.4g", e);
+      if (std::isnan(e))
+        fail(t.source_path, "", "cannot check the units: no frame has two observed points (state the units, e.g. --units mm)");
+      if (e < 1.5)
+        fail(t.source_path, "", std::string("looks like metres, not millimetres: the median body extent is ") + buf +
+                                    " (a rodent in mm is 50-500); convert it or state the units (--units m)");
+      if (e < kMinExtentMm)
+        fail(t.source_path, "", std::string("looks like centimetres, not millimetres: the median body extent is ") + buf +
+                                    " (a rodent in mm is 50-500); state the units (--units cm or --units mm)");
+      if (e > kMaxExtentMm)
+        fail(t.source_path, "", std::string("does not look like millimetres: the median body extent is ") + buf +
+                                    " (a rodent in mm is 50-500); state the units (--units mm|cm|m)");
+      t.source_units = "mm";
+      return;
+    }
+    case Units::mm: t.source_units = "mm"; return;
+    case Units::cm: scale = 10; t.source_units = "cm"; break;
+    case Units::m: scale = 1000; t.source_units = "m"; break;
+  }
+  for (float& v : t.xyz) v = static_cast<float>(v * scale);
+}
+
+}  // namespace
+
+KeypointTrack read_source_points(const std::string& path, KeypointFormat format, const KeypointMap* map,
+                                 const KeypointReadOptions& o) {
+  if (o.min_score < 0 || !std::isfinite(o.min_score)) throw InputError("min_score must be a finite number >= 0");
+  if (format == KeypointFormat::automatic) format = detect_keypoint_format(path);
+  if (!fs::exists(path)) fail(path, "", "no such file or directory");
+  KeypointTrack t;
+  switch (format) {
+    case KeypointFormat::anipose: t = detail::read_anipose_csv(path, o); break;
+    case KeypointFormat::dlc: {
+      const std::string ext = lower_extension(path);
+      t = (ext == ".h5" || ext == ".hdf5") ? detail::read_dlc_h5(path, map, o) : detail::read_dlc_csv(path, o);
+      break;
+    }
+    case KeypointFormat::dannce: t = detail::read_dannce_mat(path, map, o); break;
+    case KeypointFormat::sleap: t = detail::read_sleap_h5(path, map, o); break;
+    case KeypointFormat::ratbody: t = detail::read_ratbody_dataset(path, o); break;
+    case KeypointFormat::automatic: break;
+  }
+  t.source_format = format_name(format);
+  t.source_path = path;
+  if (t.num_frames() == 0) fail(path, "", "holds no frames");
+  {
+    std::set<int> seen;
+    for (int f : t.frames)
+      if (!seen.insert(f).second) fail(path, "", "frame " + std::to_string(f) + " appears twice");
+  }
+  if (map && !map->source_keypoints.empty() && map->source_keypoints != t.keypoint_names) {
+    std::string got;
+    got = join(t.keypoint_names);
+    fail(path, "", "its points (" + got + ") are not the map's source_keypoints, in the same order");
+  }
+  check_or_convert_units(t, o);
+  return t;
+}
+
+KeypointTrack apply_map(const KeypointTrack& src, const std::optional<KeypointMap>& map) {
+  const size_t F = src.num_frames(), K = src.num_keypoints();
+  std::array<int, 10> from{};
+  for (size_t k = 0; k < kModelKeypoints.size(); ++k) {
+    const std::string want = map ? map->sources[k] : std::string(kModelKeypoints[k]);
+    from[k] = -1;
+    if (want.empty()) continue;
+    const auto it = std::find(src.keypoint_names.begin(), src.keypoint_names.end(), want);
+    if (it == src.keypoint_names.end()) {
+      std::string have;
+      have = join(src.keypoint_names);
+      if (map)
+        fail(src.source_path, "", "the map names '" + want + "' for " + kModelKeypoints[k] +
+                                      ", but the file has no such point (it has: " + have + ")");
+      fail(src.source_path, "", std::string("has no point named '") + kModelKeypoints[k] +
+                                    "' and no map was given: pass a map file naming the model's keypoints (it has: " +
+                                    have + ")");
+    }
+    from[k] = static_cast<int>(it - src.keypoint_names.begin());
+  }
+  KeypointTrack t;
+  t.keypoint_names = model_keypoint_names();
+  t.frames = src.frames;
+  t.source_format = src.source_format;
+  t.source_path = src.source_path;
+  t.source_units = src.source_units;
+  t.xyz.assign(F * 10 * 3, std::numeric_limits<float>::quiet_NaN());
+  t.observed.assign(F * 10, 0);
+  for (size_t f = 0; f < F; ++f)
+    for (size_t k = 0; k < 10; ++k) {
+      if (from[k] < 0 || !src.observed[f * K + from[k]]) continue;
+      t.observed[f * 10 + k] = 1;
+      for (int c = 0; c < 3; ++c) t.xyz[(f * 10 + k) * 3 + c] = src.xyz[(f * K + from[k]) * 3 + c];
+    }
+  return t;
+}
+
+KeypointTrack read_keypoints(const std::string& path, KeypointFormat format, const std::optional<KeypointMap>& map,
+                             const KeypointReadOptions& options) {
+  return apply_map(read_source_points(path, format, map ? &*map : nullptr, options), map);
+}
+
+}  // namespace ratbody::io

@@ -1,0 +1,354 @@
+// Predicted surfaces out to CSV, HDF5 and PLY, and ratbody's own CSV and HDF5 back in.
+#include "ratbody/io/surface.hpp"
+
+#include <charconv>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <limits>
+#include <map>
+#include <set>
+
+#include "io/io_util.hpp"
+#include "ratbody/geom/mesh_io.hpp"
+
+namespace ratbody::io {
+using detail::fail;
+using detail::H5Id;
+namespace fs = std::filesystem;
+
+void check_surface(const SurfaceTrack& s, const std::string& what) {
+  const size_t F = s.num_frames(), N = s.num_points();
+  if (N == 0) fail(what, "", "a surface needs at least one point");
+  if (F == 0) fail(what, "", "a surface needs at least one frame");
+  if (s.xyz.size() != F * N * 3)
+    fail(what, "", "xyz holds " + std::to_string(s.xyz.size()) + " values, expected frames × points × 3 = " +
+                       std::to_string(F * N * 3));
+  if (!s.valid.empty() && s.valid.size() != F * N)
+    fail(what, "", "valid holds " + std::to_string(s.valid.size()) + " flags, expected frames × points = " + std::to_string(F * N));
+  std::set<std::string> names;
+  for (const auto& n : s.point_names) {
+    if (n.empty() || n.find_first_of(",\"\r\n") != std::string::npos)
+      fail(what, "", "point name '" + n + "' is empty or holds a comma, quote or line break");
+    if (!names.insert(n).second) fail(what, "", "point name '" + n + "' appears twice");
+  }
+  std::set<int> frames;
+  for (int f : s.frames) {
+    if (f < 0) fail(what, "", "frame " + std::to_string(f) + " is negative");
+    if (!frames.insert(f).second) fail(what, "", "frame " + std::to_string(f) + " appears twice");
+  }
+  for (size_t f = 0; f < F; ++f)
+    for (size_t j = 0; j < N; ++j)
+      if (s.is_valid(f, j))
+        for (int c = 0; c < 3; ++c)
+          if (!std::isfinite(s.xyz[(f * N + j) * 3 + c]))
+            fail(what, "", "point " + s.point_names[j] + " of frame " + std::to_string(s.frames[f]) +
+                               " is valid but not finite");
+}
+
+// ---- CSV -----------------------------------------------------------------------------------------------
+namespace {
+
+void append_float(std::string& out, float v) {
+  char buf[32];
+  const auto r = std::to_chars(buf, buf + sizeof buf, v);  // shortest text that reads back to v
+  out.append(buf, r.ptr);
+}
+
+}  // namespace
+
+void write_surface_csv(const std::string& path, const SurfaceTrack& s) {
+  check_surface(s, path);
+  const size_t N = s.num_points();
+  std::string out = "frame,point,x,y,z\n";
+  out.reserve(out.size() + s.xyz.size() * 10);
+  for (size_t f = 0; f < s.num_frames(); ++f)
+    for (size_t j = 0; j < N; ++j) {
+      if (!s.is_valid(f, j)) continue;
+      out += std::to_string(s.frames[f]);
+      out += ',';
+      out += s.point_names[j];
+      for (int c = 0; c < 3; ++c) {
+        out += ',';
+        append_float(out, s.xyz[(f * N + j) * 3 + c]);
+      }
+      out += '\n';
+    }
+  detail::write_file_atomically(path, out);
+}
+
+SurfaceTrack read_surface_csv(const std::string& path, const std::vector<std::string>& point_names) {
+  using detail::where_csv;
+  const auto lines = detail::read_lines(path);
+  if (lines.empty() || lines[0] != "frame,point,x,y,z")
+    fail(path, "line 1", "expected the header 'frame,point,x,y,z'");
+  SurfaceTrack s;
+  std::map<std::string, size_t> index;
+  const bool fixed = !point_names.empty();
+  for (const auto& n : point_names) {
+    if (!index.emplace(n, s.point_names.size()).second) throw InputError("read_surface_csv: point name '" + n + "' given twice");
+    s.point_names.push_back(n);
+  }
+  struct Row {
+    size_t frame_index, point;
+    float p[3];
+  };
+  std::vector<Row> rows;
+  std::map<int, size_t> frame_index;
+  std::set<std::pair<int, size_t>> seen;
+  for (size_t i = 1; i < lines.size(); ++i) {
+    const size_t ln = i + 1;
+    if (lines[i].empty()) {
+      if (i + 1 == lines.size()) break;
+      fail(path, where_csv(ln, 0), "empty line");
+    }
+    const auto fields = detail::split_commas(lines[i]);
+    if (fields.size() != 5)
+      fail(path, where_csv(ln, 0), "has " + std::to_string(fields.size()) + " fields, expected 5 (frame,point,x,y,z)");
+    long frame;
+    if (!detail::parse_int(fields[0], frame) || frame < 0 || frame > std::numeric_limits<int>::max())
+      fail(path, where_csv(ln, 1, "frame"), "expected an integer frame >= 0, got '" + fields[0] + "'");
+    if (fields[1].empty()) fail(path, where_csv(ln, 2, "point"), "empty point name");
+    auto it = index.find(fields[1]);
+    if (it == index.end()) {
+      if (fixed) fail(path, where_csv(ln, 2, "point"), "point '" + fields[1] + "' is not one of the expected names");
+      it = index.emplace(fields[1], s.point_names.size()).first;
+      s.point_names.push_back(fields[1]);
+    }
+    Row r;
+    r.point = it->second;
+    for (int c = 0; c < 3; ++c) {
+      const std::string& t = fields[2 + c];
+      const auto res = std::from_chars(t.data(), t.data() + t.size(), r.p[c]);
+      if (t.empty() || res.ec != std::errc() || res.ptr != t.data() + t.size() || !std::isfinite(r.p[c]))
+        fail(path, where_csv(ln, 3 + c, std::string(1, "xyz"[c])), "expected a finite number, got '" + t + "'");
+    }
+    const int fr = static_cast<int>(frame);
+    auto [fit, fresh] = frame_index.emplace(fr, s.frames.size());
+    if (fresh) s.frames.push_back(fr);
+    r.frame_index = fit->second;
+    if (!seen.insert({fr, r.point}).second)
+      fail(path, where_csv(ln, 0), "point '" + fields[1] + "' appears twice in frame " + fields[0]);
+    rows.push_back(r);
+  }
+  if (s.frames.empty()) fail(path, "", "holds no rows");
+  const size_t F = s.frames.size(), N = s.point_names.size();
+  s.xyz.assign(F * N * 3, std::numeric_limits<float>::quiet_NaN());
+  s.valid.assign(F * N, 0);
+  for (const auto& r : rows) {
+    s.valid[r.frame_index * N + r.point] = 1;
+    for (int c = 0; c < 3; ++c) s.xyz[(r.frame_index * N + r.point) * 3 + c] = r.p[c];
+  }
+  if (rows.size() == F * N) s.valid.clear();
+  return s;
+}
+
+// ---- HDF5 ----------------------------------------------------------------------------------------------
+namespace {
+
+void h5_check(herr_t status, const std::string& path, const std::string& what) {
+  if (status < 0) fail(path, "", "HDF5 failed to write " + what);
+}
+
+H5Id h5_vlen_string_type() {
+  H5Id t(H5Tcopy(H5T_C_S1), H5Tclose);
+  H5Tset_size(t.get(), H5T_VARIABLE);
+  H5Tset_cset(t.get(), H5T_CSET_UTF8);
+  return t;
+}
+
+template <class T>
+void h5_write_dataset(hid_t file, const std::string& path, const char* name, hid_t file_type, hid_t mem_type,
+                      const std::vector<hsize_t>& dims, const T* data) {
+  H5Id space(H5Screate_simple(static_cast<int>(dims.size()), dims.data(), nullptr), H5Sclose);
+  H5Id ds(H5Dcreate2(file, name, file_type, space.get(), H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), H5Dclose);
+  if (!ds.ok()) fail(path, "", std::string("HDF5 cannot create dataset ") + name);
+  h5_check(H5Dwrite(ds.get(), mem_type, H5S_ALL, H5S_ALL, H5P_DEFAULT, data), path, name);
+  if (std::string(name) == "points") {
+    H5Id st = h5_vlen_string_type();
+    H5Id as(H5Screate(H5S_SCALAR), H5Sclose);
+    H5Id a(H5Acreate2(ds.get(), "units", st.get(), as.get(), H5P_DEFAULT, H5P_DEFAULT), H5Aclose);
+    const char* mm = "mm";
+    h5_check(a.ok() ? H5Awrite(a.get(), st.get(), &mm) : -1, path, "the units attribute");
+  }
+}
+
+void write_h5_body(const std::string& tmp, const std::string& path, const SurfaceTrack& s) {
+  H5Id file(H5Fcreate(tmp.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT), H5Fclose);
+  if (!file.ok()) fail(path, "", "cannot create " + tmp);
+  const hsize_t F = s.num_frames(), N = s.num_points();
+  h5_write_dataset(file.get(), path, "points", H5T_IEEE_F32LE, H5T_NATIVE_FLOAT, {F, N, 3}, s.xyz.data());
+  std::vector<const char*> names;
+  for (const auto& n : s.point_names) names.push_back(n.c_str());
+  H5Id st = h5_vlen_string_type();
+  h5_write_dataset(file.get(), path, "point_names", st.get(), st.get(), {N}, names.data());
+  h5_write_dataset(file.get(), path, "frames", H5T_STD_I32LE, H5T_NATIVE_INT, {F}, s.frames.data());
+  if (!s.valid.empty())
+    h5_write_dataset(file.get(), path, "valid", H5T_STD_U8LE, H5T_NATIVE_UINT8, {F, N}, s.valid.data());
+  h5_check(H5Fflush(file.get(), H5F_SCOPE_GLOBAL), path, "the file");
+  file.reset();
+}
+
+}  // namespace
+
+void write_surface_h5(const std::string& path, const SurfaceTrack& s) {
+  check_surface(s, path);
+  const std::string tmp = path + ".tmp";
+  try {
+    detail::H5Quiet quiet;
+    write_h5_body(tmp, path, s);
+  } catch (...) {
+    std::remove(tmp.c_str());
+    throw;
+  }
+  detail::commit_temporary(tmp, path);
+}
+
+SurfaceTrack read_surface_h5(const std::string& path) {
+  H5Id file = detail::h5_open_read(path);
+  detail::H5Quiet quiet;
+  auto open = [&](const char* name, bool required) {
+    if (!detail::h5_exists(file.get(), name)) {
+      if (required) fail(path, std::string("dataset ") + name, "missing (expected points, point_names, frames)");
+      return H5Id();
+    }
+    H5Id ds(H5Dopen2(file.get(), name, H5P_DEFAULT), H5Dclose);
+    if (!ds.ok()) fail(path, std::string("dataset ") + name, "cannot open (not a dataset?)");
+    return ds;
+  };
+  H5Id points = open("points", true), names = open("point_names", true), frames = open("frames", true),
+       valid = open("valid", false);
+  const auto d = detail::h5_dims(points.get());
+  if (d.size() != 3 || d[2] != 3) fail(path, "dataset points", "expected [frames, points, 3]");
+  const size_t F = d[0], N = d[1];
+  SurfaceTrack s;
+  {
+    H5Id t(H5Dget_type(points.get()), H5Tclose);
+    if (H5Tget_class(t.get()) != H5T_FLOAT || H5Tget_size(t.get()) != 4)
+      fail(path, "dataset points", "expected float32 values");
+    s.xyz.resize(F * N * 3);
+    if (!s.xyz.empty() && H5Dread(points.get(), H5T_NATIVE_FLOAT, H5S_ALL, H5S_ALL, H5P_DEFAULT, s.xyz.data()) < 0)
+      fail(path, "dataset points", "cannot read (truncated or damaged file)");
+  }
+  {
+    const auto dn = detail::h5_dims(names.get());
+    if (dn.size() != 1 || dn[0] != N) fail(path, "dataset point_names", "expected " + std::to_string(N) + " names like points");
+    H5Id t(H5Dget_type(names.get()), H5Tclose);
+    if (H5Tget_class(t.get()) != H5T_STRING || H5Tis_variable_str(t.get()) <= 0)
+      fail(path, "dataset point_names", "expected variable-length strings");
+    H5Id mem = h5_vlen_string_type();
+    std::vector<char*> raw(N, nullptr);
+    if (N > 0 && H5Dread(names.get(), mem.get(), H5S_ALL, H5S_ALL, H5P_DEFAULT, raw.data()) < 0)
+      fail(path, "dataset point_names", "cannot read (truncated or damaged file)");
+    for (char* r : raw) {
+      s.point_names.emplace_back(r ? r : "");
+      H5free_memory(r);
+    }
+  }
+  {
+    const auto df = detail::h5_dims(frames.get());
+    if (df.size() != 1 || df[0] != F) fail(path, "dataset frames", "expected " + std::to_string(F) + " frame numbers like points");
+    H5Id t(H5Dget_type(frames.get()), H5Tclose);
+    if (H5Tget_class(t.get()) != H5T_INTEGER) fail(path, "dataset frames", "expected integers");
+    s.frames.resize(F);
+    if (F > 0 && H5Dread(frames.get(), H5T_NATIVE_INT, H5S_ALL, H5S_ALL, H5P_DEFAULT, s.frames.data()) < 0)
+      fail(path, "dataset frames", "cannot read (truncated or damaged file)");
+  }
+  if (valid.ok()) {
+    const auto dv = detail::h5_dims(valid.get());
+    if (dv.size() != 2 || dv[0] != F || dv[1] != N) fail(path, "dataset valid", "expected [frames, points] like points");
+    H5Id t(H5Dget_type(valid.get()), H5Tclose);
+    if (H5Tget_class(t.get()) != H5T_INTEGER) fail(path, "dataset valid", "expected integers (uint8)");
+    s.valid.resize(F * N);
+    if (F * N > 0 && H5Dread(valid.get(), H5T_NATIVE_UINT8, H5S_ALL, H5S_ALL, H5P_DEFAULT, s.valid.data()) < 0)
+      fail(path, "dataset valid", "cannot read (truncated or damaged file)");
+    for (uint8_t& v : s.valid)
+      if (v > 1) fail(path, "dataset valid", "expected 0 or 1 flags");
+  }
+  if (detail::h5_string_attribute(points.get(), "units") != "mm")
+    fail(path, "dataset points", "attribute units is not \"mm\"");
+  check_surface(s, path);
+  return s;
+}
+
+// ---- PLY -----------------------------------------------------------------------------------------------
+std::string surface_ply_path(const std::string& dir, const std::string& prefix, int frame) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "_%06d.ply", frame);
+  return (fs::path(dir) / (prefix + buf)).string();
+}
+
+namespace {
+
+template <class MakeMesh>
+std::vector<std::string> write_ply_frames(const std::string& dir, const std::string& prefix, const SurfaceTrack& s,
+                                          MakeMesh make) {
+  std::error_code ec;
+  fs::create_directories(dir, ec);
+  if (ec || !fs::is_directory(dir)) fail(dir, "", "cannot create the output directory: " + ec.message());
+  std::vector<std::string> written;
+  try {
+    for (size_t f = 0; f < s.num_frames(); ++f) {
+      const std::string p = surface_ply_path(dir, prefix, s.frames[f]);
+      geom::write_ply(p, make(f));
+      written.push_back(p);
+    }
+  } catch (...) {
+    for (const auto& p : written) std::remove(p.c_str());  // all frames or none
+    throw;
+  }
+  return written;
+}
+
+}  // namespace
+
+std::vector<std::string> write_surface_ply_points(const std::string& dir, const std::string& prefix,
+                                                  const SurfaceTrack& s) {
+  check_surface(s, dir);
+  const size_t N = s.num_points();
+  return write_ply_frames(dir, prefix, s, [&](size_t f) {
+    geom::Mesh m;
+    int n = 0;
+    for (size_t j = 0; j < N; ++j) n += s.is_valid(f, j);
+    m.V.resize(n, 3);
+    m.F.resize(0, 3);
+    int i = 0;
+    for (size_t j = 0; j < N; ++j)
+      if (s.is_valid(f, j)) {
+        for (int c = 0; c < 3; ++c) m.V(i, c) = s.xyz[(f * N + j) * 3 + c];
+        ++i;
+      }
+    return m;
+  });
+}
+
+std::vector<std::string> write_surface_ply_meshes(const std::string& dir, const std::string& prefix,
+                                                  const SurfaceTrack& s, const std::vector<int>& faces) {
+  check_surface(s, dir);
+  const size_t N = s.num_points();
+  if (faces.empty() || faces.size() % 3 != 0)
+    fail(dir, "", "faces hold " + std::to_string(faces.size()) + " indices, expected 3 per triangle");
+  for (size_t i = 0; i < faces.size(); ++i)
+    if (faces[i] < 0 || static_cast<size_t>(faces[i]) >= N)
+      fail(dir, "", "face " + std::to_string(i / 3) + " has point index " + std::to_string(faces[i]) +
+                        " out of range [0, " + std::to_string(N) + ")");
+  for (size_t k = 0; k < s.xyz.size(); ++k)
+    if (!std::isfinite(s.xyz[k]))
+      fail(dir, "", "point " + s.point_names[(k / 3) % N] + " of frame " + std::to_string(s.frames[k / 3 / N]) +
+                        " is not finite: a mesh keeps every vertex, so every point needs a position");
+  return write_ply_frames(dir, prefix, s, [&](size_t f) {
+    geom::Mesh m;
+    m.V.resize(static_cast<Eigen::Index>(N), 3);
+    for (size_t j = 0; j < N; ++j)
+      for (int c = 0; c < 3; ++c) m.V(j, c) = s.xyz[(f * N + j) * 3 + c];
+    std::vector<int> kept;
+    for (size_t t = 0; t < faces.size(); t += 3)
+      if (s.is_valid(f, faces[t]) && s.is_valid(f, faces[t + 1]) && s.is_valid(f, faces[t + 2]))
+        kept.insert(kept.end(), faces.begin() + t, faces.begin() + t + 3);
+    m.F.resize(static_cast<Eigen::Index>(kept.size() / 3), 3);
+    for (size_t t = 0; t < kept.size(); ++t) m.F(t / 3, t % 3) = kept[t];
+    return m;
+  });
+}
+
+}  // namespace ratbody::io
