@@ -333,6 +333,52 @@ TEST(IoKeypoints, DannceV73MatchesV5) {
     if (!std::isnan(a.xyz[i])) EXPECT_EQ(a.xyz[i], b.xyz[i]);
 }
 
+// A v7.3 file written without MATLAB's attributes (as h5py writes it: row-major [frames, 3, K]) behind the
+// 512-byte MAT header reads the same too; a cut v7.3 file is an error.
+TEST(IoKeypoints, DannceV73FromPython) {
+  const KeypointMap map = read_keypoint_map(kMaps + "dannce_mouse22.json");
+  std::vector<size_t> d;
+  const std::vector<double> pred = mat_variable(kDannce, "pred", &d);
+  const size_t F = d[0], K = d[2];
+  std::vector<double> rowmajor(F * 3 * K);
+  for (size_t f = 0; f < F; ++f)
+    for (size_t c = 0; c < 3; ++c)
+      for (size_t k = 0; k < K; ++k) rowmajor[(f * 3 + c) * K + k] = pred[f + F * (c + 3 * k)];
+  const std::string p = temp_path("dannce_py73.mat");
+  {
+    hid_t fcpl = H5Pcreate(H5P_FILE_CREATE);
+    H5Pset_userblock(fcpl, 512);
+    hid_t f = H5Fcreate(p.c_str(), H5F_ACC_TRUNC, fcpl, H5P_DEFAULT);
+    hsize_t dims[3] = {F, 3, K};
+    hid_t s = H5Screate_simple(3, dims, nullptr);
+    hid_t ds = H5Dcreate2(f, "pred", H5T_IEEE_F64LE, s, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
+    H5Dwrite(ds, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, rowmajor.data());
+    H5Dclose(ds);
+    H5Sclose(s);
+    H5Fclose(f);
+    H5Pclose(fcpl);
+    std::string bytes = test::read_file(p);
+    std::string header = "MATLAB 7.3 MAT-file, written by a test";
+    header.resize(128, ' ');
+    header[124] = 0x00;
+    header[125] = 0x02;
+    header[126] = 'I';
+    header[127] = 'M';
+    bytes.replace(0, 128, header);
+    write_text("dannce_py73.mat", bytes);
+  }
+  const KeypointTrack a = read_keypoints(kDannce, KeypointFormat::dannce, map);
+  const KeypointTrack b = read_keypoints(p, KeypointFormat::dannce, map);
+  EXPECT_EQ(b.frames.front(), 0);  // no sampleID: frames count from 0
+  ASSERT_EQ(a.xyz.size(), b.xyz.size());
+  for (size_t i = 0; i < a.xyz.size(); ++i)
+    if (!std::isnan(a.xyz[i])) EXPECT_EQ(a.xyz[i], b.xyz[i]);
+  const std::string v73 = temp_path("dannce_v73_full.mat");
+  write_dannce(v73, MAT_FT_MAT73, 1.0);
+  const std::string msg = read_then_write(cut(v73, "dannce_v73_cut.mat", 0.5), KeypointFormat::dannce, map);
+  EXPECT_NE(msg.find("dannce_v73_cut.mat: cannot open as HDF5 (truncated or damaged file)"), std::string::npos) << msg;
+}
+
 TEST(IoKeypoints, DannceBadFilesAreClearErrors) {
   const KeypointMap map = read_keypoint_map(kMaps + "dannce_mouse22.json");
   std::string msg = read_then_write(cut(kDannce, "dannce_cut.mat", 0.5), KeypointFormat::dannce, map);

@@ -100,16 +100,16 @@ std::vector<hsize_t> h5_dims(hid_t dataset) {
   return dims;
 }
 
-std::vector<double> h5_read_doubles(const std::string& path, hid_t dataset, const std::string& name) {
+std::vector<double> h5_read_doubles(const std::string& path, hid_t dataset, const std::string& where) {
   H5Quiet quiet;
   H5Id type(H5Dget_type(dataset), H5Tclose);
   const H5T_class_t cls = H5Tget_class(type.get());
-  if (cls != H5T_FLOAT && cls != H5T_INTEGER) fail(path, "dataset " + name, "expected a numeric dataset");
+  if (cls != H5T_FLOAT && cls != H5T_INTEGER) fail(path, where, "expected a numeric dataset");
   size_t n = 1;
   for (hsize_t d : h5_dims(dataset)) n *= d;
   std::vector<double> v(n);
   if (n > 0 && H5Dread(dataset, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, v.data()) < 0)
-    fail(path, "dataset " + name, "cannot read its values (truncated or damaged file)");
+    fail(path, where, "cannot read its values (truncated or damaged file)");
   return v;
 }
 

@@ -108,8 +108,8 @@ H5Id h5_open_read(const std::string& path);
 bool h5_exists(hid_t loc, const std::string& name);
 // Dimensions of a dataset.
 std::vector<hsize_t> h5_dims(hid_t dataset);
-// A numeric dataset read as doubles (row-major); InputError naming the dataset when it is not numeric.
-std::vector<double> h5_read_doubles(const std::string& path, hid_t dataset, const std::string& name);
+// A numeric dataset read as doubles (row-major); InputError at `where` ("dataset tracks") when it is not.
+std::vector<double> h5_read_doubles(const std::string& path, hid_t dataset, const std::string& where);
 // A string attribute or "" when absent.
 std::string h5_string_attribute(hid_t obj, const std::string& name);
 

@@ -1,5 +1,6 @@
 // Anipose pose-3d CSV and DeepLabCut 3D CSV.
 #include <algorithm>
+#include <cmath>
 #include <limits>
 #include <map>
 #include <set>
@@ -21,15 +22,17 @@ double number_or_nan(const std::string& path, const std::string& s, size_t line,
 }
 
 int frame_number(const std::string& path, const std::string& s, size_t line, size_t col, const std::string& header) {
-  long v;
+  long v = -1;
   double d;
-  // pandas may write an integer column that once held NaN as "12.0".
-  if (parse_int(s, v) || (parse_double(s, d) && d == std::floor(d) && (v = static_cast<long>(d), true))) {
-    if (v < 0 || v > std::numeric_limits<int>::max())
-      fail(path, where_csv(line, col, header), "frame number " + s + " out of range (expected >= 0)");
-    return static_cast<int>(v);
+  if (!parse_int(s, v)) {
+    // pandas writes an integer column that once held NaN as floats ("12.0").
+    if (!parse_double(s, d) || d != std::floor(d) || std::fabs(d) > 2e9)
+      fail(path, where_csv(line, col, header), "expected an integer frame number, got '" + s + "'");
+    v = static_cast<long>(d);
   }
-  fail(path, where_csv(line, col, header), "expected an integer frame number, got '" + s + "'");
+  if (v < 0 || v > std::numeric_limits<int>::max())
+    fail(path, where_csv(line, col, header), "frame number " + s + " out of range (expected >= 0)");
+  return static_cast<int>(v);
 }
 
 void check_fields(const std::string& path, const std::vector<std::string>& fields, size_t expected, size_t line) {

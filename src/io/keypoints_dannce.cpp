@@ -1,9 +1,11 @@
 // DANNCE predictions (save_data_AVG*.mat): `pred` [frames, 3, keypoints] (mm), `p_max` [frames, keypoints]
-// (the peak of each keypoint's probability map), `sampleID` [1, frames] (the frame numbers). MAT v5 and v7.3
-// both go through libmatio, which reads v7.3 (HDF5) files with its HDF5 backend.
+// (the peak of each keypoint's probability map), `sampleID` [1, frames] (the frame numbers). MAT v5 goes
+// through libmatio; v7.3 (an HDF5 file behind a 512-byte header) through libhdf5 directly.
 #include <matio.h>
 
 #include <cmath>
+#include <functional>
+#include <optional>
 #include <algorithm>
 #include <cstdint>
 #include <cstring>
@@ -33,10 +35,50 @@ using VarPtr = std::unique_ptr<matvar_t, VarFree>;
 
 std::string matio_detail() { return g_matio_message.empty() ? "" : " (" + g_matio_message + ")"; }
 
-std::string dims_text(const matvar_t* v) {
+std::string dims_text(const std::vector<size_t>& d) {
   std::string s;
-  for (int i = 0; i < v->rank; ++i) s += (i ? " x " : "") + std::to_string(v->dims[i]);
+  for (size_t i = 0; i < d.size(); ++i) s += (i ? " x " : "") + std::to_string(d[i]);
   return s;
+}
+
+struct MatArray {
+  std::vector<size_t> dims;  // MATLAB's order
+  std::vector<double> data;  // column-major
+};
+
+// A v7.3 variable straight from HDF5. MATLAB writes its column-major arrays as HDF5 datasets with the dims
+// reversed (same bytes) and a MATLAB_class attribute; an array written by h5py without that attribute is
+// row-major in the dims it shows, and is transposed here.
+std::optional<MatArray> read_h5_variable(const std::string& path, hid_t file, const std::string& name) {
+  if (!h5_exists(file, name)) return std::nullopt;
+  H5Quiet quiet;
+  H5Id ds(H5Dopen2(file, name.c_str(), H5P_DEFAULT), H5Dclose);
+  if (!ds.ok()) fail(path, "variable " + name, "is not an HDF5 dataset (a struct or cell?), expected a numeric array");
+  const auto h5dims = h5_dims(ds.get());
+  MatArray a;
+  std::vector<double> v = h5_read_doubles(path, ds.get(), "variable " + name);
+  if (!h5_string_attribute(ds.get(), "MATLAB_class").empty()) {
+    a.dims.assign(h5dims.rbegin(), h5dims.rend());
+    a.data = std::move(v);
+    return a;
+  }
+  a.dims.assign(h5dims.begin(), h5dims.end());
+  a.data.resize(v.size());
+  // Row-major index -> column-major index, any rank.
+  std::vector<size_t> idx(a.dims.size(), 0);
+  for (size_t r = 0; r < v.size(); ++r) {
+    size_t c = 0, stride = 1;
+    for (size_t i = 0; i < idx.size(); ++i) {
+      c += idx[i] * stride;
+      stride *= a.dims[i];
+    }
+    a.data[c] = v[r];
+    for (size_t i = idx.size(); i-- > 0;) {
+      if (++idx[i] < a.dims[i]) break;
+      idx[i] = 0;
+    }
+  }
+  return a;
 }
 
 // A real numeric variable as doubles in MATLAB's column-major order.
@@ -89,6 +131,7 @@ void check_v5_structure(const std::string& path, const std::string& bytes) {
 }  // namespace
 
 KeypointTrack read_dannce_mat(const std::string& path, const KeypointMap* map, const KeypointReadOptions& o) {
+  bool v73 = false;
   {
     std::ifstream probe(path, std::ios::binary);
     if (!probe) fail(path, "", "cannot open for reading");
@@ -96,34 +139,52 @@ KeypointTrack read_dannce_mat(const std::string& path, const KeypointMap* map, c
     if (bytes.size() < 128 || bytes.compare(0, 6, "MATLAB") != 0)
       fail(path, "", "not a MATLAB .mat file (expected the 128-byte 'MATLAB 5.0 MAT-file' / 7.3 header; truncated or garbled)");
     const uint16_t version = static_cast<uint16_t>(static_cast<unsigned char>(bytes[124]) | static_cast<unsigned char>(bytes[125]) << 8);
-    // v7.3 files are HDF5 (libhdf5 checks them as it opens); v5 files are checked here.
-    if (version == 0x0100 || version == 0x0001) check_v5_structure(path, bytes);
+    // v7.3 files are HDF5 after a 512-byte header (libhdf5 checks them as it opens); v5 files are checked here.
+    v73 = version == 0x0200;
+    if (!v73) check_v5_structure(path, bytes);
   }
-  Mat_LogInitFunc("ratbody", matio_log);
-  g_matio_message.clear();
-  MatPtr mat(Mat_Open(path.c_str(), MAT_ACC_RDONLY));
-  if (!mat) fail(path, "", "libmatio cannot open it as a MAT file" + matio_detail());
-  VarPtr pred(Mat_VarRead(mat.get(), "pred"));
+  // A variable as MATLAB sees it: dims and column-major values; nullopt when the file has no such variable.
+  std::function<std::optional<MatArray>(const std::string&)> load;
+  MatPtr mat;
+  H5Id h5;
+  if (v73) {
+    h5 = h5_open_read(path);
+    load = [&](const std::string& name) { return read_h5_variable(path, h5.get(), name); };
+  } else {
+    Mat_LogInitFunc("ratbody", matio_log);
+    g_matio_message.clear();
+    mat.reset(Mat_Open(path.c_str(), MAT_ACC_RDONLY));
+    if (!mat) fail(path, "", "libmatio cannot open it as a MAT file" + matio_detail());
+    load = [&](const std::string& name) -> std::optional<MatArray> {
+      VarPtr v(Mat_VarRead(mat.get(), name.c_str()));
+      if (!v) return std::nullopt;
+      MatArray a;
+      for (int i = 0; i < v->rank; ++i) a.dims.push_back(v->dims[i]);
+      a.data = to_doubles(path, v.get(), name);
+      return a;
+    };
+  }
+  const auto pred = load("pred");
   if (!pred) fail(path, "variable pred", "missing or unreadable (expected DANNCE predictions [frames, 3, keypoints])" + matio_detail());
-  if (pred->rank != 3 || pred->dims[1] != 3)
-    fail(path, "variable pred", "is " + dims_text(pred.get()) + ", expected [frames, 3, keypoints]");
+  if (pred->dims.size() != 3 || pred->dims[1] != 3)
+    fail(path, "variable pred", "is " + dims_text(pred->dims) + ", expected [frames, 3, keypoints]");
   const size_t F = pred->dims[0], K = pred->dims[2];
-  const std::vector<double> p = to_doubles(path, pred.get(), "pred");
+  const std::vector<double>& p = pred->data;
 
   std::vector<double> score;
-  if (VarPtr pm{Mat_VarRead(mat.get(), "p_max")}) {
-    if (pm->rank != 2 || pm->dims[0] != F || pm->dims[1] != K)
-      fail(path, "variable p_max", "is " + dims_text(pm.get()) + ", expected [" + std::to_string(F) + ", " +
+  if (const auto pm = load("p_max")) {
+    if (pm->dims.size() != 2 || pm->dims[0] != F || pm->dims[1] != K)
+      fail(path, "variable p_max", "is " + dims_text(pm->dims) + ", expected [" + std::to_string(F) + ", " +
                                        std::to_string(K) + "] like pred");
-    score = to_doubles(path, pm.get(), "p_max");
+    score = pm->data;
   } else if (o.min_score > 0) {
     fail(path, "variable p_max", "missing, but a minimum score was asked for");
   }
   std::vector<int> frames(F);
-  if (VarPtr sid{Mat_VarRead(mat.get(), "sampleID")}) {
-    if (sid->rank != 2 || sid->dims[0] * sid->dims[1] != F || (sid->dims[0] != 1 && sid->dims[1] != 1))
-      fail(path, "variable sampleID", "is " + dims_text(sid.get()) + ", expected a vector of " + std::to_string(F) + " frame numbers");
-    const auto ids = to_doubles(path, sid.get(), "sampleID");
+  if (const auto sid = load("sampleID")) {
+    if (sid->dims.size() != 2 || sid->dims[0] * sid->dims[1] != F || (sid->dims[0] != 1 && sid->dims[1] != 1))
+      fail(path, "variable sampleID", "is " + dims_text(sid->dims) + ", expected a vector of " + std::to_string(F) + " frame numbers");
+    const auto& ids = sid->data;
     for (size_t f = 0; f < F; ++f) {
       if (!(ids[f] >= 0) || ids[f] != std::floor(ids[f]) || ids[f] > std::numeric_limits<int>::max())
         fail(path, "variable sampleID(" + std::to_string(f + 1) + ")", "expected a whole frame number >= 0");

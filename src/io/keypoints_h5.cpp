@@ -34,7 +34,7 @@ KeypointTrack read_sleap_h5(const std::string& path, const KeypointMap* map, con
   const size_t F = d[0], T = d[1], K = d[2];
   if (o.track < 0 || static_cast<size_t>(o.track) >= T)
     fail(path, "dataset tracks", "has " + std::to_string(T) + " track(s); track " + std::to_string(o.track) + " does not exist");
-  const auto v = h5_read_doubles(path, ds.get(), "tracks");
+  const auto v = h5_read_doubles(path, ds.get(), "dataset tracks");
   KeypointTrack t;
   t.keypoint_names = names_from_map(path, map, K, "dataset tracks");
   t.frames.resize(F);
