@@ -8,8 +8,15 @@ namespace ratbody::ref {
 
 template <class T>
 void arap_local(const ArapTopology<T>& topo, int B, const T* U, T* R) {
+  arap_local(topo, B, U, R, ArapStrides{static_cast<std::size_t>(topo.n), 1});
+}
+
+template <class T>
+void arap_local(const ArapTopology<T>& topo, int B, const T* U, T* R, ArapStrides st) {
   for (int b = 0; b < B; ++b) {
-    const T* u = U + static_cast<std::size_t>(b) * topo.n * 3;
+    // Vertex v of frame b: u + 3 v st.vertex.
+    const T* u = U + 3 * b * st.frame;
+    const std::size_t sv = 3 * st.vertex;
     for (int k = 0; k < topo.n; ++k) {
       T C[9] = {0, 0, 0, 0, 0, 0, 0, 0, 0};
       for (int a = topo.vf_offset[k]; a < topo.vf_offset[k + 1]; ++a) {
@@ -18,17 +25,21 @@ void arap_local(const ArapTopology<T>& topo, int B, const T* U, T* R) {
           const int i = topo.F[3 * f + (c + 1) % 3], j = topo.F[3 * f + (c + 2) % 3];
           const T w = topo.w[3 * f + c];
           const T* e = topo.rest_edge + 9 * f + 3 * c;
-          const T d[3] = {u[3 * i] - u[3 * j], u[3 * i + 1] - u[3 * j + 1], u[3 * i + 2] - u[3 * j + 2]};
+          const T* ui = u + i * sv;
+          const T* uj = u + j * sv;
+          const T d[3] = {ui[0] - uj[0], ui[1] - uj[1], ui[2] - uj[2]};
           for (int r = 0; r < 3; ++r)
             for (int s = 0; s < 3; ++s) C[3 * r + s] += w * d[r] * e[s];
         }
       }
-      polar3(C, R + (static_cast<std::size_t>(b) * topo.n + k) * 9);
+      polar3(C, R + 9 * (b * st.frame + k * st.vertex));
     }
   }
 }
 
 template void arap_local<float>(const ArapTopology<float>&, int, const float*, float*);
 template void arap_local<double>(const ArapTopology<double>&, int, const double*, double*);
+template void arap_local<float>(const ArapTopology<float>&, int, const float*, float*, ArapStrides);
+template void arap_local<double>(const ArapTopology<double>&, int, const double*, double*, ArapStrides);
 
 }  // namespace ratbody::ref

@@ -8,8 +8,16 @@
 //   (i, j) = (F[f][(c+1)%3], F[f][(c+2)%3]) is the edge opposite corner c, w_fc = ½ cot(angle at corner c) / 3.
 // So each face's three edges enter the rotation of each of its three corners.
 #pragma once
+#include <cstddef>
 
 namespace ratbody::ref {
+
+// Where the record of (frame b, vertex k) lives in U, R and rhs: at b·frame + k·vertex records (a record is
+// 3 floats of U and rhs, 9 of R). Frame-major B×n (the default): {n, 1}; vertex-major n×B, the layout of the
+// Vulkan port (row k holds every frame's values, the n × 3B right-hand-side matrix of the global step): {1, B}.
+struct ArapStrides {
+  std::size_t frame = 0, vertex = 1;
+};
 
 // The mesh data both kernels read (built once per mesh by arap_topology.hpp; the layout a GPU buffer takes).
 template <class T>
@@ -28,5 +36,8 @@ struct ArapTopology {
 // U: B×n×3 deformed positions; R: B×n×9 (row-major 3×3) output.
 template <class T>
 void arap_local(const ArapTopology<T>& topo, int B, const T* U, T* R);
+// The same with the records at the given strides.
+template <class T>
+void arap_local(const ArapTopology<T>& topo, int B, const T* U, T* R, ArapStrides strides);
 
 }  // namespace ratbody::ref

@@ -6,15 +6,22 @@ namespace ratbody::ref {
 
 template <class T>
 void arap_rhs(const ArapTopology<T>& topo, int B, const T* R, T* rhs) {
+  arap_rhs(topo, B, R, rhs, ArapStrides{static_cast<std::size_t>(topo.n), 1});
+}
+
+template <class T>
+void arap_rhs(const ArapTopology<T>& topo, int B, const T* R, T* rhs, ArapStrides st) {
   for (int b = 0; b < B; ++b) {
-    const T* rot = R + static_cast<std::size_t>(b) * topo.n * 9;
+    // Rotation of vertex v of frame b: rot + 9 v st.vertex.
+    const T* rot = R + 9 * b * st.frame;
+    const std::size_t sv = 9 * st.vertex;
     for (int k = 0; k < topo.n; ++k) {
       T acc[3] = {0, 0, 0};
       for (int a = topo.vf_offset[k]; a < topo.vf_offset[k + 1]; ++a) {
         const int f = topo.vf_face[a];
         T Rsum[9];
         for (int q = 0; q < 9; ++q)
-          Rsum[q] = rot[9 * topo.F[3 * f] + q] + rot[9 * topo.F[3 * f + 1] + q] + rot[9 * topo.F[3 * f + 2] + q];
+          Rsum[q] = rot[sv * topo.F[3 * f] + q] + rot[sv * topo.F[3 * f + 1] + q] + rot[sv * topo.F[3 * f + 2] + q];
         for (int c = 0; c < 3; ++c) {
           const int i = topo.F[3 * f + (c + 1) % 3], j = topo.F[3 * f + (c + 2) % 3];
           if (i != k && j != k) continue;  // the edge opposite k's own corner
@@ -24,7 +31,7 @@ void arap_rhs(const ArapTopology<T>& topo, int B, const T* R, T* rhs) {
           for (int r = 0; r < 3; ++r) acc[r] += w * (Rsum[3 * r] * e[0] + Rsum[3 * r + 1] * e[1] + Rsum[3 * r + 2] * e[2]);
         }
       }
-      T* out = rhs + (static_cast<std::size_t>(b) * topo.n + k) * 3;
+      T* out = rhs + 3 * (b * st.frame + k * st.vertex);
       out[0] = acc[0];
       out[1] = acc[1];
       out[2] = acc[2];
@@ -34,5 +41,7 @@ void arap_rhs(const ArapTopology<T>& topo, int B, const T* R, T* rhs) {
 
 template void arap_rhs<float>(const ArapTopology<float>&, int, const float*, float*);
 template void arap_rhs<double>(const ArapTopology<double>&, int, const double*, double*);
+template void arap_rhs<float>(const ArapTopology<float>&, int, const float*, float*, ArapStrides);
+template void arap_rhs<double>(const ArapTopology<double>&, int, const double*, double*, ArapStrides);
 
 }  // namespace ratbody::ref

@@ -13,5 +13,8 @@ namespace ratbody::ref {
 // R: B×n×9 rotations; rhs: B×n×3 output.
 template <class T>
 void arap_rhs(const ArapTopology<T>& topo, int B, const T* R, T* rhs);
+// The same with the records at the given strides (see ArapStrides in arap_local.hpp).
+template <class T>
+void arap_rhs(const ArapTopology<T>& topo, int B, const T* R, T* rhs, ArapStrides strides);
 
 }  // namespace ratbody::ref

@@ -50,6 +50,12 @@ class Tensor {
   size_t offset_ = 0, size_ = 0;
 };
 
+// The mesh data of the ARAP kernels, uploaded once (kernels_ref/arap_topology.hpp): corners F (3m words),
+// weights w (3m), rest edges (9m), the vertex → face adjacency vf_offset (n + 1 words) and vf_face (3m words).
+struct ArapMeshTensors {
+  Tensor F, w, rest_edge, vf_offset, vf_face;
+};
+
 class Backend {
  public:
   virtual ~Backend() = default;
@@ -57,6 +63,9 @@ class Backend {
 
   Tensor tensor(size_t n);                        // uninitialised contents
   Tensor tensor(std::span<const float> values);   // a copy of `values`
+  // 32-bit words (indices) in a tensor, stored by their bits: for the index inputs of the ARAP operations.
+  Tensor tensor_u32(std::span<const uint32_t> words);
+  std::vector<uint32_t> read_u32(const Tensor& t);
 
   // Every operation checks its arguments (ownership, sizes, shapes: std::invalid_argument naming the
   // operation and the operand) here, once for both backends, then runs the backend's implementation.
@@ -88,6 +97,15 @@ class Backend {
   void point_l2(const PointL2Op& op, const Tensor& pred, const Tensor& target, const Tensor& mask, Tensor& dist,
                 Tensor& grad);
 
+  // ARAP local step R = polar(Σ w (u_i − u_j)(v_i − v_j)ᵀ) per vertex and frame, and the global step's
+  // right-hand side from R (see ArapOp for the layouts).
+  void arap_local(const ArapOp& op, const ArapMeshTensors& mesh, const Tensor& U, Tensor& R);
+  void arap_rhs(const ArapOp& op, const ArapMeshTensors& mesh, const Tensor& R, Tensor& rhs);
+  // x[out_r] = (b[in_r] − Σ val·x[col]) · inv_diag row by row (see ArapSubstOp): the triangular solves of a
+  // sparse Cholesky factor with many right-hand sides. rows: 4·op.rows words (offset % 4 == 0), entries: 2 words
+  // per entry (offset even), the last row's end equal to the number of entries. x may not overlap b.
+  void arap_subst(const ArapSubstOp& op, const Tensor& rows, const Tensor& entries, const Tensor& b, Tensor& x);
+
   // Wait until all submitted work is done.
   virtual void finish() = 0;
 
@@ -110,6 +128,11 @@ class Backend {
   virtual void run_adamw(const AdamWOp& op, Tensor& param, const Tensor& grad, Tensor& m, Tensor& v) = 0;
   virtual void run_point_l2(const PointL2Op& op, const Tensor& pred, const Tensor& target, const Tensor& mask,
                             Tensor& dist, Tensor& grad) = 0;
+
+  virtual void run_arap_local(const ArapOp& op, const ArapMeshTensors& mesh, const Tensor& U, Tensor& R) = 0;
+  virtual void run_arap_rhs(const ArapOp& op, const ArapMeshTensors& mesh, const Tensor& R, Tensor& rhs) = 0;
+  virtual void run_arap_subst(const ArapSubstOp& op, const Tensor& rows, const Tensor& entries, const Tensor& b,
+                              Tensor& x) = 0;
 
   virtual std::shared_ptr<detail::Storage> allocate(size_t n) = 0;
   void check_owned(const Tensor& t, const char* what) const;

@@ -80,4 +80,19 @@ struct PointL2Op {
   float scale = 1.0f;
 };
 
+// ARAP local step and right-hand side (kernels_ref/arap_local.hpp, arap_rhs.hpp) for `frames` frames on one
+// mesh of n vertices and m faces, vertex-major: U and rhs are n × frames × 3, R is n × frames × 9 (each a
+// row-major 3×3): the record of (frame b, vertex k) is number k·frames + b. The mesh tensors are those of
+// kernels_ref/arap_topology.hpp (ArapMeshTensors in backend.hpp).
+struct ArapOp {
+  uint32_t n = 0, m = 0, frames = 0;
+};
+
+// Sparse substitution with k right-hand sides (kernels_ref/arap_subst.hpp): `rows` rows of packed words;
+// b and x are row-major with k columns and at least b_rows, x_rows rows. Row and column indices in the
+// packed words are trusted (not checked on the device): they must be < b_rows (in) and < x_rows (out, col).
+struct ArapSubstOp {
+  uint32_t rows = 0, k = 0, b_rows = 0, x_rows = 0;
+};
+
 }  // namespace ratbody

@@ -1,3 +1,4 @@
+#include <cstring>
 #include <stdexcept>
 
 #include "backend/checks.hpp"
@@ -29,6 +30,19 @@ Tensor Backend::tensor(std::span<const float> values) {
   Tensor t = tensor(values.size());
   write(t, values);
   return t;
+}
+
+Tensor Backend::tensor_u32(std::span<const uint32_t> words) {
+  std::vector<float> bits(words.size());
+  std::memcpy(bits.data(), words.data(), words.size_bytes());
+  return tensor(bits);
+}
+
+std::vector<uint32_t> Backend::read_u32(const Tensor& t) {
+  const std::vector<float> bits = read(t);
+  std::vector<uint32_t> words(bits.size());
+  std::memcpy(words.data(), bits.data(), bits.size() * sizeof(float));
+  return words;
 }
 
 std::vector<float> Backend::read(const Tensor& t) {
@@ -135,6 +149,29 @@ void Backend::point_l2(const PointL2Op& op, const Tensor& pred, const Tensor& ta
   for (const Tensor* t : {&pred, &target, &mask, (const Tensor*)&dist, (const Tensor*)&grad}) check_owned(*t, "point_l2");
   detail::check_point_l2(op, pred, target, mask, dist, grad);
   run_point_l2(op, pred, target, mask, dist, grad);
+}
+
+void Backend::arap_local(const ArapOp& op, const ArapMeshTensors& mesh, const Tensor& U, Tensor& R) {
+  for (const Tensor* t : {&mesh.F, &mesh.w, &mesh.rest_edge, &mesh.vf_offset, &mesh.vf_face, &U, (const Tensor*)&R})
+    check_owned(*t, "arap_local");
+  detail::check_arap("arap_local", op, mesh, U, 3, R, 9);
+  if (op.n == 0 || op.frames == 0) return;
+  run_arap_local(op, mesh, U, R);
+}
+
+void Backend::arap_rhs(const ArapOp& op, const ArapMeshTensors& mesh, const Tensor& R, Tensor& rhs) {
+  for (const Tensor* t : {&mesh.F, &mesh.w, &mesh.rest_edge, &mesh.vf_offset, &mesh.vf_face, &R, (const Tensor*)&rhs})
+    check_owned(*t, "arap_rhs");
+  detail::check_arap("arap_rhs", op, mesh, R, 9, rhs, 3);
+  if (op.n == 0 || op.frames == 0) return;
+  run_arap_rhs(op, mesh, R, rhs);
+}
+
+void Backend::arap_subst(const ArapSubstOp& op, const Tensor& rows, const Tensor& entries, const Tensor& b, Tensor& x) {
+  for (const Tensor* t : {&rows, &entries, &b, (const Tensor*)&x}) check_owned(*t, "arap_subst");
+  detail::check_arap_subst(op, rows, entries, b, x);
+  if (op.rows == 0 || op.k == 0) return;
+  run_arap_subst(op, rows, entries, b, x);
 }
 
 void Backend::check_owned(const Tensor& t, const char* what) const {

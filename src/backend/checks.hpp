@@ -87,3 +87,28 @@ inline void check_point_l2(const PointL2Op& op, const Tensor& pred, const Tensor
   need(grad, uint64_t(3) * op.n, "point_l2", "grad");
 }
 }  // namespace ratbody::detail
+
+namespace ratbody::detail {
+inline void check_arap(const char* name, const ArapOp& op, const ArapMeshTensors& mesh, const Tensor& in, uint64_t in_per,
+                       const Tensor& out, uint64_t out_per) {
+  need(mesh.F, uint64_t(3) * op.m, name, "F");
+  need(mesh.w, uint64_t(3) * op.m, name, "w");
+  need(mesh.rest_edge, uint64_t(9) * op.m, name, "rest_edge");
+  need(mesh.vf_offset, uint64_t(op.n) + 1, name, "vf_offset");
+  need(mesh.vf_face, uint64_t(3) * op.m, name, "vf_face");
+  need(in, in_per * op.n * op.frames, name, "input");
+  need(out, out_per * op.n * op.frames, name, "output");
+}
+
+inline void check_arap_subst(const ArapSubstOp& op, const Tensor& rows, const Tensor& entries, const Tensor& b,
+                             const Tensor& x) {
+  need(rows, uint64_t(4) * op.rows, "arap_subst", "rows");
+  need(b, uint64_t(op.b_rows) * op.k, "arap_subst", "b");
+  need(x, uint64_t(op.x_rows) * op.k, "arap_subst", "x");
+  if (entries.size() % 2 != 0) throw std::invalid_argument("arap_subst: entries must hold 2 words per entry");
+  if (rows.offset() % 4 != 0 || entries.offset() % 2 != 0)
+    throw std::invalid_argument("arap_subst: rows must start at a multiple of 4 words, entries at an even word");
+  if (b.storage() == x.storage() && b.offset() < x.offset() + x.size() && x.offset() < b.offset() + b.size())
+    throw std::invalid_argument("arap_subst: x overlaps b");
+}
+}  // namespace ratbody::detail

@@ -1,8 +1,13 @@
 // The `ref` backend: host memory and the plain references of kernels_ref/.
 #include <algorithm>
 #include <cstring>
+#include <stdexcept>
+#include <string>
 
 #include "kernels_ref/adamw.hpp"
+#include "kernels_ref/arap_local.hpp"
+#include "kernels_ref/arap_rhs.hpp"
+#include "kernels_ref/arap_subst.hpp"
 #include "kernels_ref/elementwise.hpp"
 #include "kernels_ref/layernorm.hpp"
 #include "kernels_ref/point_l2.hpp"
@@ -72,6 +77,30 @@ class RefBackend final : public Backend {
     ref::point_l2<float>(op.n, op.scale, span(pred), span(target), span(mask), span(dist), span(grad));
   }
 
+  void run_arap_local(const ArapOp& op, const ArapMeshTensors& mesh, const Tensor& U, Tensor& R) override {
+    const MeshView v(op, mesh);
+    ref::arap_local<float>(v.topo, int(op.frames), span(U).data(), span(R).data(), {1, op.frames});
+  }
+  void run_arap_rhs(const ArapOp& op, const ArapMeshTensors& mesh, const Tensor& R, Tensor& rhs) override {
+    const MeshView v(op, mesh);
+    ref::arap_rhs<float>(v.topo, int(op.frames), span(R).data(), span(rhs).data(), {1, op.frames});
+  }
+  void run_arap_subst(const ArapSubstOp& op, const Tensor& rows, const Tensor& entries, const Tensor& b,
+                      Tensor& x) override {
+    const std::vector<uint32_t> rw = words(rows), ew = words(entries);
+    // Indices are checked here (the device trusts them; ArapSubstOp): a bad one would read out of bounds.
+    uint32_t prev = 0;
+    for (uint32_t r = 0; r < op.rows; ++r) {
+      if (rw[4 * r] < prev || rw[4 * r] > ew.size() / 2 || rw[4 * r + 1] >= op.b_rows || rw[4 * r + 2] >= op.x_rows)
+        throw std::invalid_argument("arap_subst: row " + std::to_string(r) + " has an index out of range");
+      prev = rw[4 * r];
+    }
+    if (prev != ew.size() / 2) throw std::invalid_argument("arap_subst: the last row must end at the last entry");
+    for (size_t e = 1; e < ew.size(); e += 2)
+      if (ew[e] >= op.x_rows) throw std::invalid_argument("arap_subst: an entry's column is out of range");
+    ref::arap_subst(op.rows, op.k, rw.data(), ew.data(), span(b).data(), span(x).data());
+  }
+
   void finish() override {}
 
  protected:
@@ -82,6 +111,24 @@ class RefBackend final : public Backend {
   }
 
  private:
+  // 32-bit words stored by their bits in a float tensor, copied out (no aliasing of float storage as int).
+  static std::vector<uint32_t> words(const Tensor& t) {
+    std::vector<uint32_t> w(t.size());
+    std::memcpy(w.data(), span(t).data(), t.size() * sizeof(float));
+    return w;
+  }
+
+  // The kernels_ref view of the mesh tensors (index arrays copied out as ints).
+  struct MeshView {
+    std::vector<uint32_t> F, vf_offset, vf_face;
+    ref::ArapTopology<float> topo;
+    MeshView(const ArapOp& op, const ArapMeshTensors& m)
+        : F(words(m.F)), vf_offset(words(m.vf_offset)), vf_face(words(m.vf_face)) {
+      topo = {int(op.n), int(op.m), reinterpret_cast<const int*>(F.data()), span(m.w).data(), span(m.rest_edge).data(),
+              reinterpret_cast<const int*>(vf_offset.data()), reinterpret_cast<const int*>(vf_face.data())};
+    }
+  };
+
   static std::span<float> span(const Tensor& t) {
     auto* s = static_cast<HostStorage*>(t.storage());
     return std::span<float>(s->data.data() + t.offset(), t.size());

@@ -256,6 +256,39 @@ class VkBackend final : public Backend {
     dispatch_rows(gpu::pipeline(dev_, "point_l2", spec), b, push, op.n);
   }
 
+  void run_arap_local(const ArapOp& op, const ArapMeshTensors& mesh, const Tensor& U, Tensor& R) override {
+    arap_pass("arap_local", op, mesh, U, R);
+  }
+  void run_arap_rhs(const ArapOp& op, const ArapMeshTensors& mesh, const Tensor& R, Tensor& rhs) override {
+    arap_pass("arap_rhs", op, mesh, R, rhs);
+  }
+
+  void run_arap_subst(const ArapSubstOp& op, const Tensor& rows, const Tensor& entries, const Tensor& b,
+                      Tensor& x) override {
+    const bool vec4 = op.k % 4 == 0 && b.offset() % 4 == 0 && x.offset() % 4 == 0;
+    const uint32_t groups = vec4 ? op.k / 4 : op.k;
+    // A sequential walk per column group: on lavapipe a workgroup of one SIMD width lets small batches
+    // (few column groups) still spread over the worker threads.
+    const uint32_t local = dev_.info.type == "cpu" ? 8 : group_;
+    const uint32_t spec[] = {local, vec4};
+    auto& pipe = gpu::pipeline(dev_, "arap_subst", spec);
+    auto state = std::make_shared<Buffer>(dev_, uint64_t(groups) * 16 + 16);
+    struct {
+      uint32_t nrows, k, off_rows4, off_ent2, off_b, off_x, t0, t1, groups;
+    } push{op.rows, op.k, off(rows) / 4, off(entries) / 2, off(b), off(x), 0, 0, groups};
+    const std::shared_ptr<Buffer> bindings[] = {buffer(rows), buffer(entries), buffer(b), buffer(x), state};
+    const uint64_t items = entries.size() / 2 + op.rows;  // one per entry, one per row (the finish)
+    const uint32_t gx = ceil_div(groups, local);
+    if (gx > std::min<uint32_t>(dev_.info.max_workgroup_count[0], 65535))
+      throw std::invalid_argument("arap_subst: too many right-hand sides for one dispatch");
+    // Chunks of at most kMaxLoopIterations items (limits.glsl; the bisection adds at most 32 iterations).
+    for (uint64_t t0 = 0; t0 < items; t0 += kMaxLoopIterations) {
+      push.t0 = u32(t0, "arap_subst items");
+      push.t1 = u32(std::min<uint64_t>(items, t0 + kMaxLoopIterations), "arap_subst items");
+      rec_.dispatch(pipe, bindings, &push, sizeof push, gx);
+    }
+  }
+
   void finish() override { rec_.submit_and_wait(); }
 
  protected:
@@ -276,6 +309,25 @@ class VkBackend final : public Backend {
     for (uint64_t r0 = 0; r0 < rows; r0 += per) {
       push.row0 = static_cast<uint32_t>(r0);
       rec_.dispatch(pipe, bindings, &push, sizeof push, ceil_div(std::min<uint64_t>(per, rows - r0), group_));
+    }
+  }
+
+  // arap_local and arap_rhs: one invocation per (vertex, frame), the same bindings and push constants.
+  void arap_pass(const char* kernel, const ArapOp& op, const ArapMeshTensors& mesh, const Tensor& in, Tensor& out) {
+    const uint32_t spec[] = {group_};
+    auto& pipe = gpu::pipeline(dev_, kernel, spec);
+    struct {
+      uint32_t n, frames, off_F, off_w, off_e, off_o, off_vf, off_in, off_out, base;
+    } push{op.n, op.frames, off(mesh.F), off(mesh.w), off(mesh.rest_edge), off(mesh.vf_offset), off(mesh.vf_face),
+           off(in), off(out), 0};
+    const std::shared_ptr<Buffer> bindings[] = {buffer(mesh.F), buffer(mesh.w), buffer(mesh.rest_edge),
+                                                buffer(mesh.vf_offset), buffer(mesh.vf_face), buffer(in), buffer(out)};
+    const uint64_t items = uint64_t(op.n) * op.frames;
+    u32(items * 9, "arap records");
+    const uint64_t per = uint64_t(std::min<uint32_t>(dev_.info.max_workgroup_count[0], 65535)) * group_;
+    for (uint64_t base = 0; base < items; base += per) {
+      push.base = static_cast<uint32_t>(base);
+      rec_.dispatch(pipe, bindings, &push, sizeof push, ceil_div(std::min<uint64_t>(per, items - base), group_));
     }
   }
 

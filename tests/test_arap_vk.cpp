@@ -1,0 +1,328 @@
+// ARAP on Vulkan: the kernels arap_local, arap_rhs, arap_subst against kernels_ref on fresh random inputs
+// (output NaN-poisoned, bitwise reproducible), and geom::ArapBatch on vk and ref against the CHOLMOD
+// reference geom::Arap (double) to 1e-4 of the bounding-box diagonal on the welded rat with ten keypoints, an
+// icosphere and a bar; batches, permutations, hard and soft constraints, warm start, passes, bad input.
+#include <gtest/gtest.h>
+
+#include <Eigen/Dense>
+#include <Eigen/Geometry>
+#include <bit>
+#include <cstdio>
+#include <numeric>
+#include <random>
+
+#include "kernels_ref/arap_topology.hpp"
+#include "ratbody/error.hpp"
+#include "ratbody/geom/arap.hpp"
+#include "ratbody/geom/arap_batch.hpp"
+#include "ratbody/geom/closest_point.hpp"
+#include "ratbody/geom/primitives.hpp"
+#include "sim/assets.hpp"
+#include "sim/skin.hpp"
+#include "support/kernel_harness.hpp"
+#include "support/surface_points.hpp"
+
+using namespace ratbody;
+using namespace ratbody::geom;
+using ratbody::test::positions;
+using ratbody::test::random_surface_points;
+
+namespace {
+
+std::vector<uint32_t> words(const std::vector<int>& v) { return {v.begin(), v.end()}; }
+std::vector<float> as_floats(const std::vector<uint32_t>& w) {
+  std::vector<float> f(w.size());
+  std::memcpy(f.data(), w.data(), w.size() * 4);
+  return f;
+}
+
+// A kernel case for arap_local or arap_rhs on a mesh's topology with random per-(vertex, frame) inputs.
+KernelCase arap_case(const Mesh& mesh, uint32_t frames, bool local, uint64_t seed) {
+  const Eigen::Matrix<double, Eigen::Dynamic, 3, Eigen::RowMajor> Vr = mesh.V;
+  const Eigen::Matrix<int, Eigen::Dynamic, 3, Eigen::RowMajor> Fr = mesh.F;
+  const auto topo = ref::arap_topology<float>(mesh.num_vertices(), mesh.num_faces(), Vr.data(), Fr.data());
+  const uint32_t n = topo.n, m = topo.m;
+  KernelCase kc;
+  // U: the rest pose, randomly perturbed, bent and with some vertices collapsed (rank-deficient C);
+  // R (for arap_rhs): random matrices, not rotations (the kernel does not assume them).
+  std::vector<float> in = random_vector(size_t(n) * frames * (local ? 3 : 9), seed, -1.0f, 1.0f);
+  if (local)
+    for (uint32_t k = 0; k < n; ++k)
+      for (uint32_t b = 0; b < frames; ++b)
+        for (int d = 0; d < 3; ++d) {
+          float& u = in[(size_t(k) * frames + b) * 3 + d];
+          u = (b % 3 == 2 && k % 7 == 0) ? 0.0f : float(Vr(k, d) * (1.0 + 0.3 * b) * (d == 2 && b % 2 ? -1 : 1)) + 0.2f * u;
+        }
+  kc.inputs = {as_floats(words(topo.F)), topo.w, topo.rest_edge, as_floats(words(topo.vf_offset)),
+               as_floats(words(topo.vf_face)), in};
+  kc.output_size = size_t(n) * frames * (local ? 9 : 3);
+  kc.run = [=](Backend& be, std::vector<Tensor>& t, Tensor& out) {
+    const ArapMeshTensors mt{t[0], t[1], t[2], t[3], t[4]};
+    if (local)
+      be.arap_local({n, m, frames}, mt, t[5], out);
+    else
+      be.arap_rhs({n, m, frames}, mt, t[5], out);
+  };
+  return kc;
+}
+
+// A random substitution walk: `rows` rows, each with up to `max_entries` entries on earlier out rows, in rows
+// read through a random permutation; b has `rows` rows, x `rows` rows.
+KernelCase subst_case(uint32_t rows, uint32_t k, uint32_t max_entries, uint64_t seed, uint32_t pad = 0) {
+  std::mt19937_64 rng(seed);
+  std::vector<uint32_t> in(rows), out(rows);
+  std::iota(in.begin(), in.end(), 0u);
+  std::iota(out.begin(), out.end(), 0u);
+  std::shuffle(in.begin(), in.end(), rng);
+  std::shuffle(out.begin(), out.end(), rng);
+  std::vector<uint32_t> rw, ew;
+  std::uniform_real_distribution<float> u(-1, 1);
+  for (uint32_t r = 0; r < rows; ++r) {
+    const uint32_t count = r == 0 ? 0 : uint32_t(rng() % std::min(r + 1, max_entries + 1));
+    for (uint32_t e = 0; e < count; ++e) {
+      ew.push_back(std::bit_cast<uint32_t>(u(rng) * 0.5f / float(count)));  // diagonally dominant: stays bounded
+      ew.push_back(out[rng() % r]);
+    }
+    rw.insert(rw.end(), {uint32_t(ew.size() / 2), in[r], out[r], std::bit_cast<uint32_t>(1.0f + 0.5f * u(rng))});
+  }
+  KernelCase kc;
+  kc.inputs = {as_floats(rw), as_floats(ew), random_vector(size_t(rows) * k + pad, seed + 1)};
+  kc.output_size = size_t(rows) * k + pad;
+  kc.run = [=](Backend& be, std::vector<Tensor>& t, Tensor& x) {
+    Tensor b = t[2].slice(pad, size_t(rows) * k), xs = x.slice(pad, size_t(rows) * k);
+    be.arap_subst({rows, k, rows, rows}, t[0], t[1], b, xs);
+    if (pad) {  // the skipped head of x is left as it is: give it a value so the NaN check looks at the rest
+      Tensor head = x.slice(0, pad);
+      be.fill(head, 0.5f);
+    }
+  };
+  return kc;
+}
+
+Mesh welded_rat() {
+  const sim::WeldedSkin w = sim::weld(sim::read_skn(sim::rodent_skin(), "rodent_walker_skin.skn"));
+  Mesh m;
+  m.V.resize(static_cast<Eigen::Index>(w.vertices.size()), 3);
+  m.F.resize(static_cast<Eigen::Index>(w.faces.size()), 3);
+  for (size_t i = 0; i < w.vertices.size(); ++i) m.V.row(i) = 1000.0 * w.vertices[i].transpose();  // m → mm
+  for (size_t f = 0; f < w.faces.size(); ++f) m.F.row(f) << w.faces[f][0], w.faces[f][1], w.faces[f][2];
+  return m;
+}
+
+// The ten keypoints of tests/test_geom_rat.cpp: the surface points nearest to anatomical places (mm).
+std::vector<SurfacePoint> rat_keypoints(const Mesh& m) {
+  const std::vector<Eigen::Vector3d> anat = {{160, 0, 80},    {128, 12, 96},   {128, -12, 96},  {100, 18, 108},
+                                             {100, -18, 108}, {88.8, 43, 1.4}, {88.8, -43, 1.4}, {-43, 41, 1},
+                                             {-43, -41, 1},   {-62, 0, 72}};
+  const ClosestPointTree tree(m);
+  std::vector<SurfacePoint> out;
+  for (const auto& p : anat) out.push_back(tree.query(p).where);
+  return out;
+}
+
+// Frame f: the first seven rat keypoints turned nose-up by an angle that depends on f, plus a shift.
+std::vector<ArapFrame> rearing_frames(const Mesh& m, const std::vector<SurfacePoint>& kp, int count) {
+  std::vector<ArapFrame> frames;
+  const Eigen::Vector3d pivot(-40, 0, 70);
+  for (int f = 0; f < count; ++f) {
+    const double deg = 10.0 + 35.0 * f / std::max(1, count - 1);
+    const Eigen::Matrix3d R = Eigen::AngleAxisd(-deg * M_PI / 180, Eigen::Vector3d::UnitY()).toRotationMatrix();
+    Eigen::MatrixXd T(static_cast<Eigen::Index>(kp.size()), 3);
+    for (size_t k = 0; k < kp.size(); ++k) {
+      const Eigen::Vector3d p = surface_point_position(m.V, m.F, kp[k]);
+      T.row(k) = (k <= 6 ? Eigen::Vector3d(R * (p - pivot) + pivot) : p).transpose() + Eigen::RowVector3d(f, -0.5 * f, 0);
+    }
+    frames.push_back({T, {}});
+  }
+  return frames;
+}
+
+double max_row_distance(const Eigen::MatrixXd& A, const Eigen::MatrixXd& B) { return (A - B).rowwise().norm().maxCoeff(); }
+
+// Random targets: the rest positions of the constrained points, rotated, scaled a little and moved.
+ArapFrame random_frame(const Mesh& m, const ArapConstraints& cons, unsigned seed) {
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<double> u(-1, 1);
+  const Eigen::Matrix3d R = Eigen::AngleAxisd(0.6 * u(rng), Eigen::Vector3d(u(rng), u(rng), 1).normalized()).toRotationMatrix();
+  const double diag = bounding_box_diagonal(m.V);
+  auto move = [&](const std::vector<SurfacePoint>& pts) {
+    Eigen::MatrixXd P = positions(m.V, m.F, pts);
+    for (Eigen::Index i = 0; i < P.rows(); ++i)
+      P.row(i) = (R * P.row(i).transpose()).transpose() + 0.05 * diag * Eigen::RowVector3d(u(rng), u(rng), u(rng));
+    return P;
+  };
+  return {move(cons.hard), move(cons.soft)};
+}
+
+// ArapBatch on `be` against Arap on the same frames: max over frames and vertices, relative to the diagonal.
+double batch_error(Backend& be, const Arap& arap, const std::vector<ArapFrame>& frames, int iterations,
+                   const std::vector<Eigen::MatrixXd>& init = {}) {
+  ArapBatch batch(be, arap);
+  const auto got = batch.solve(frames, iterations, init);
+  const auto want = arap.solve(frames, iterations, init);
+  double err = 0;
+  for (size_t f = 0; f < frames.size(); ++f) err = std::max(err, max_row_distance(got[f], want[f]));
+  return err / bounding_box_diagonal(arap.rest().V);
+}
+
+}  // namespace
+
+// ---- the kernels against their references -------------------------------------------------------------
+
+TEST(arap_local, matches_reference) {
+  for (uint32_t frames : {1u, 3u, 8u}) {
+    const KernelCase kc = arap_case(icosphere(2, 10.0), frames, true, 10 + frames);
+    ratbody::test::expect_matches_reference(kc, 1e-10, "arap_local frames=" + std::to_string(frames));
+    ratbody::test::expect_bitwise_reproducible(kc, "arap_local");
+  }
+  const KernelCase bar_case = arap_case(bar(9, 3, 4, Eigen::Vector3d(40, 8, 10)), 5, true, 3);
+  ratbody::test::expect_matches_reference(bar_case, 1e-10, "arap_local bar");
+}
+
+TEST(arap_rhs, matches_reference) {
+  for (uint32_t frames : {1u, 4u, 7u}) {
+    const KernelCase kc = arap_case(icosphere(2, 10.0), frames, false, 20 + frames);
+    ratbody::test::expect_matches_reference(kc, 1e-11, "arap_rhs frames=" + std::to_string(frames));
+    ratbody::test::expect_bitwise_reproducible(kc, "arap_rhs");
+  }
+}
+
+TEST(arap_subst, matches_reference) {
+  // vec4 and scalar columns; a walk longer than one dispatch (rows cut between dispatches); an offset.
+  struct S {
+    uint32_t rows, k, max_entries, pad;
+  };
+  for (const S& c : {S{50, 8, 6, 0}, S{37, 3, 5, 0}, S{3000, 12, 40, 0}, S{2000, 5, 30, 2}, S{400, 16, 9, 4}}) {
+    const KernelCase kc = subst_case(c.rows, c.k, c.max_entries, c.rows + c.k);
+    const std::string label = "arap_subst rows=" + std::to_string(c.rows) + " k=" + std::to_string(c.k);
+    ratbody::test::expect_matches_reference(kc, 1e-10, label);
+    ratbody::test::expect_bitwise_reproducible(kc, label);
+  }
+}
+
+TEST(arap_subst, rejects_overlap_and_misaligned_words) {
+  for (auto& be : ratbody::test::both_backends()) {
+    Tensor rows = be->tensor_u32(std::vector<uint32_t>{0, 0, 0, std::bit_cast<uint32_t>(1.0f)});
+    Tensor entries = be->tensor(0), x = be->tensor(8);
+    Tensor b = x.slice(2, 4), xs = x.slice(4, 4);
+    EXPECT_THROW(be->arap_subst({1, 4, 1, 1}, rows, entries, b, xs), std::invalid_argument) << be->name();
+    Tensor rows2 = be->tensor(8);
+    Tensor r1 = rows2.slice(1, 4);
+    Tensor bb = be->tensor(4), xx = be->tensor(4);
+    EXPECT_THROW(be->arap_subst({1, 4, 1, 1}, r1, entries, bb, xx), std::invalid_argument) << be->name();
+  }
+}
+
+// ---- ArapBatch against the CHOLMOD reference -------------------------------------------------------------
+
+TEST(ArapBatch, RatWithTenKeypointsMatchesReferenceOnBothBackends) {
+  const Mesh m = welded_rat();
+  ASSERT_EQ(m.num_vertices(), 5376);
+  ArapConstraints cons;
+  cons.hard = rat_keypoints(m);
+  const Arap arap(m, cons);
+  const auto frames = rearing_frames(m, cons.hard, 4);
+  for (auto& be : ratbody::test::both_backends()) {
+    const double err = batch_error(*be, arap, frames, 10);
+    std::printf("rat, 10 keypoints, 4 frames, 10 iterations: %s max error %.2e of the diagonal\n", be->name().c_str(), err);
+    EXPECT_LT(err, 1e-4) << be->name();
+  }
+}
+
+TEST(ArapBatch, SmallMeshesMatchReferenceWithHardAndSoftConstraints) {
+  struct Case {
+    std::string name;
+    Mesh mesh;
+  };
+  for (const Case& c : {Case{"icosphere", icosphere(3, 20.0)}, Case{"bar", bar(16, 3, 3, Eigen::Vector3d(80, 15, 15))}}) {
+    for (bool soft : {false, true}) {
+      ArapConstraints cons;
+      cons.hard = random_surface_points(c.mesh, soft ? 2 : 6, 7);
+      if (soft) {
+        cons.soft = random_surface_points(c.mesh, 8, 8);
+        cons.soft_weights = {1, 2, 0.5, 10, 0, 3, 100, 0.1};
+      }
+      const Arap arap(c.mesh, cons);
+      std::vector<ArapFrame> frames;
+      for (unsigned f = 0; f < 5; ++f) frames.push_back(random_frame(c.mesh, cons, 100 * f + soft));
+      auto vk = ratbody::test::vk_backend();
+      const double err = batch_error(*vk, arap, frames, 8);
+      EXPECT_LT(err, 1e-4) << c.name << (soft ? " with soft constraints" : "");
+    }
+  }
+}
+
+TEST(ArapBatch, OnlySoftConstraintsAndWarmStart) {
+  const Mesh m = icosphere(2, 15.0);
+  ArapConstraints cons;
+  cons.soft = random_surface_points(m, 10, 3);
+  cons.soft_weights.assign(10, 5.0);
+  const Arap arap(m, cons);
+  std::vector<ArapFrame> frames = {random_frame(m, cons, 1), random_frame(m, cons, 2), random_frame(m, cons, 3), random_frame(m, cons, 4)};
+  const auto warm = arap.solve(frames, 3);  // the previous frames' results
+  auto vk = ratbody::test::vk_backend();
+  EXPECT_LT(batch_error(*vk, arap, frames, 6), 1e-4);
+  EXPECT_LT(batch_error(*vk, arap, frames, 4, warm), 1e-4);
+  // Zero iterations return the initial poses.
+  ArapBatch batch(*vk, arap);
+  const auto same = batch.solve(frames, 0, warm);
+  for (size_t f = 0; f < frames.size(); ++f) EXPECT_LT(max_row_distance(same[f], warm[f]), 1e-5 * bounding_box_diagonal(m.V));
+}
+
+TEST(ArapBatch, BatchEqualsPerFramePermutingPermutesAndHardConstraintsHold) {
+  const Mesh m = bar(12, 3, 3, Eigen::Vector3d(60, 12, 12));
+  const double diag = bounding_box_diagonal(m.V);
+  ArapConstraints cons;
+  cons.hard = random_surface_points(m, 5, 11);
+  cons.soft = random_surface_points(m, 3, 12);
+  cons.soft_weights = {1, 4, 0.5};
+  const Arap arap(m, cons);
+  std::vector<ArapFrame> frames;
+  for (unsigned f = 0; f < 8; ++f) frames.push_back(random_frame(m, cons, f + 50));
+  auto vk = ratbody::test::vk_backend();
+  ArapBatch batch(*vk, arap);
+  const auto all = batch.solve(frames, 6);
+  for (size_t f = 0; f < frames.size(); ++f) {
+    const Eigen::MatrixXd one = batch.solve(std::vector<ArapFrame>{frames[f]}, 6).front();
+    EXPECT_LT(max_row_distance(one, all[f]), 1e-6 * diag) << f;
+    const Eigen::MatrixXd at_hard = positions(all[f], m.F, cons.hard);
+    EXPECT_LT(max_row_distance(at_hard, frames[f].hard_targets), 1e-5 * diag) << f;
+  }
+  std::vector<int> order = {3, 7, 0, 5, 1, 6, 2, 4};
+  std::vector<ArapFrame> permuted;
+  for (int f : order) permuted.push_back(frames[f]);
+  const auto out = batch.solve(permuted, 6);
+  for (size_t i = 0; i < order.size(); ++i) EXPECT_EQ(max_row_distance(out[i], all[order[i]]), 0.0) << i;
+}
+
+TEST(ArapBatch, ManyFramesRunInSeveralPasses) {
+  const Mesh m = icosphere(1, 10.0);
+  ArapConstraints cons;
+  cons.hard = random_surface_points(m, 4, 2);
+  const Arap arap(m, cons);
+  auto vk = ratbody::test::vk_backend();
+  ArapBatch batch(*vk, arap);
+  const int B = batch.max_frames_per_pass() + 6;
+  std::vector<ArapFrame> frames;
+  for (int f = 0; f < B; ++f) frames.push_back(random_frame(m, cons, f));
+  const auto got = batch.solve(frames, 2);
+  const auto want = arap.solve(frames, 2);
+  double err = 0;
+  for (int f = 0; f < B; ++f) err = std::max(err, max_row_distance(got[f], want[f]));
+  EXPECT_LT(err, 1e-4 * bounding_box_diagonal(m.V));
+}
+
+TEST(ArapBatch, BadInput) {
+  const Mesh m = icosphere(1, 10.0);
+  ArapConstraints cons;
+  cons.hard = random_surface_points(m, 3, 2);
+  const Arap arap(m, cons);
+  auto ref = ratbody::test::ref_backend();
+  ArapBatch batch(*ref, arap);
+  EXPECT_THROW(batch.solve({ArapFrame{Eigen::MatrixXd::Zero(2, 3), {}}}, 1), InputError);
+  EXPECT_THROW(batch.solve({ArapFrame{Eigen::MatrixXd::Zero(3, 3), {}}}, -1), InputError);
+  EXPECT_THROW(batch.solve({ArapFrame{Eigen::MatrixXd::Zero(3, 3), {}}}, 1, {Eigen::MatrixXd::Zero(5, 3)}), InputError);
+  Eigen::MatrixXd nan = Eigen::MatrixXd::Zero(3, 3);
+  nan(1, 1) = std::nan("");
+  EXPECT_THROW(batch.solve({ArapFrame{nan, {}}}, 1), InputError);
+}
