@@ -38,7 +38,7 @@ file(GLOB RATBODY_REF_SOURCES CONFIGURE_DEPENDS kernels_ref/*.cpp)
 target_sources(ratbody PRIVATE ${RATBODY_REF_SOURCES})
 
 # One folder per part under src/; each folder's CMakeLists.txt adds its sources and private dependencies.
-foreach(part gpu backend io geom sim nn capture splat)
+foreach(part gpu backend io geom sim nn model capture splat)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/src/${part}/CMakeLists.txt)
     add_subdirectory(src/${part})
   endif()
@@ -49,7 +49,8 @@ file(GLOB RATBODY_CLI_SOURCES CONFIGURE_DEPENDS src/cli/*.cpp)
 add_executable(ratbody_cli ${RATBODY_CLI_SOURCES})
 set_target_properties(ratbody_cli PROPERTIES OUTPUT_NAME ratbody)
 target_include_directories(ratbody_cli PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
-target_link_libraries(ratbody_cli PRIVATE ratbody)
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)  # the model's and geometry's headers use Eigen
+target_link_libraries(ratbody_cli PRIVATE ratbody Eigen3::Eigen)
 
 # ---- install: headers, library, CMake package (find_package(ratbody)) ------------------------------
 include(CMakePackageConfigHelpers)

@@ -1,5 +1,7 @@
 #include "ratbody/nn/adamw.hpp"
 
+#include <stdexcept>
+
 namespace ratbody::nn {
 
 AdamW::AdamW(Backend& be, const std::vector<Parameter>& params, AdamWOp hyper) : params_(params), hyper_(hyper) {
@@ -16,6 +18,16 @@ void AdamW::step(Backend& be, float lr) {
   op.lr = lr;
   op.step = ++step_;
   for (size_t i = 0; i < params_.size(); ++i) be.adamw(op, *params_[i].value, *params_[i].grad, m_[i], v_[i]);
+}
+
+void AdamW::restore(Backend& be, const std::vector<std::vector<float>>& m, const std::vector<std::vector<float>>& v,
+                    uint32_t steps) {
+  if (m.size() != m_.size() || v.size() != v_.size()) throw std::invalid_argument("adamw: restore with the wrong parameter count");
+  for (size_t i = 0; i < m_.size(); ++i) {
+    be.write(m_[i], m[i]);
+    be.write(v_[i], v[i]);
+  }
+  step_ = steps;
 }
 
 }  // namespace ratbody::nn

@@ -13,6 +13,13 @@ class AdamW {
   void step(Backend& be, float lr);
   uint32_t steps() const { return step_; }
 
+  // The optimiser's state, for checkpoints that resume training exactly: the moment estimates (one pair per
+  // parameter, in the order given) and the step count.
+  const std::vector<Tensor>& first_moments() const { return m_; }
+  const std::vector<Tensor>& second_moments() const { return v_; }
+  void restore(Backend& be, const std::vector<std::vector<float>>& m, const std::vector<std::vector<float>>& v,
+               uint32_t steps);
+
  private:
   std::vector<Parameter> params_;
   std::vector<Tensor> m_, v_;

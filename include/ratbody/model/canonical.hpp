@@ -1,0 +1,68 @@
+// The canonical side of RatBodyFormer (DESIGN.md): S̃ in model units, the places p̃ of the keypoints and b̃ of
+// every rat's markers on it (the union of all rats' markers is what the model predicts), their positional
+// features, and the per-rat parameters C_P, T_P, C_B, T_B.
+#pragma once
+#include <Eigen/Core>
+#include <string>
+#include <vector>
+
+#include "ratbody/geom/mesh.hpp"
+#include "ratbody/model/frames.hpp"
+#include "ratbody/model/normalisation.hpp"
+#include "ratbody/model/position_consistency.hpp"
+#include "ratbody/model/positional_encoding.hpp"
+
+namespace ratbody::model {
+
+// Per-rat scale and translation (model units). A surface point is c_bj (δ_j + b̂_j + t_bj); a keypoint enters
+// the encoder as p_i / c_pi − (p̃_i + t_pi).
+struct RatParams {
+  std::string individual;
+  Eigen::VectorXd c_p;  // K
+  Eigen::MatrixXd t_p;  // K×3
+  Eigen::VectorXd c_b;  // N
+  Eigen::MatrixXd t_b;  // N×3
+  static RatParams uniform(const std::string& individual, int K, int N, double scale);
+};
+
+struct CanonicalModel {
+  std::vector<std::string> keypoint_names;  // K
+  std::vector<std::string> point_names;     // N: "individual/marker"
+  geom::Mesh surface;                       // S̃, model units
+  double unit_mm = 1;                       // s: mm per model unit
+  std::vector<geom::SurfacePoint> keypoint_places, point_places;
+  Eigen::MatrixXd p_tilde, b_tilde;         // K×3, N×3 (model units)
+  PositionalEncodingConfig encoding;
+  Eigen::MatrixXd features_p, features_b;   // K×F, N×F
+  PositionConsistency consistency;          // L_p on the N points
+  HeadingRoles roles;
+  std::vector<RatParams> rats;              // the rats the model has met (training, test-time optimisation)
+
+  int K() const { return static_cast<int>(keypoint_names.size()); }
+  int N() const { return static_cast<int>(point_names.size()); }
+  // Index of a rat's parameters; -1 when the model has not met it.
+  int rat_index(const std::string& individual) const;
+  // C from the ratio of the frames' keypoint spread to the canonical keypoints' spread, T = 0: the start for a
+  // rat without a canonical alignment (no markers, or a new rat at test time).
+  RatParams keypoint_length_params(const std::string& individual, const std::vector<Frame>& frames) const;
+  // Which of the N points belong to `individual` (its own markers): the mask of L_3D.
+  std::vector<bool> points_of(const std::string& individual) const;
+  // Recomputes features, consistency and roles from surface, places and encoding (after loading).
+  void derive();
+};
+
+struct CanonicalOptions {
+  PositionalEncodingConfig encoding;
+  int align_iterations = 5;  // closest-point rounds of the alignment of each rat (geom::AlignmentOptions)
+};
+
+// Builds the model's canonical side from a dataset: S̃ = canonical_mesh (mm, world: a rat's reference-frame
+// surface, as `ratbody simulate` writes canonical.ply), p̃ = the closest points of S̃ to the keypoints of the
+// individual whose reference frame lies on it, then every individual with labelled markers among `rats` aligned
+// to S̃ (geom::align_to_canonical) from the labelled frame nearest to its reference frame, giving b̃ and
+// C_P = C_B = 1 / (alignment scale). InputError naming what is missing (no rat with markers, no labelled frame
+// near a reference frame, S̃ not matching any rat's reference keypoints).
+CanonicalModel build_canonical(const sim::Dataset& d, const std::vector<Frame>& frames, const geom::Mesh& canonical_mesh,
+                               const std::vector<std::string>& rats, const CanonicalOptions& options = {});
+
+}  // namespace ratbody::model

@@ -1,0 +1,83 @@
+// RatBodyFormer (DESIGN.md; equations in docs/model.md): the canonical side, the per-rat parameters and the
+// network, composed per frame:
+//
+//   P'  = transform(P) / c_P                        the frame's keypoints in model units, at canonical scale
+//   b̂   = ARAP(S̃; p̃ ↦ P' over the observed keypoints) read at b̃   (the initial guess)
+//   f_p = [P' − (p̃ + t_P), features(p̃)],  f_b = [b̂ − (b̃ + t_B), features(b̃)],  missing keypoints masked
+//   δ   = Network(f_p, f_b, keep),   x = c_B (δ + b̂ + t_B)  (model units),   world = transform⁻¹(x)
+// The paper writes x = c_B (δ' + b̃ + t_B); here δ' = δ + (b̂ − b̃): the network predicts the correction of the
+// initial guess (a skip connection from the query), and its head starts at zero, so an untrained model is
+// exactly the ARAP initial guess (docs/model.md).
+#pragma once
+#include <Eigen/Core>
+#include <map>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "ratbody/backend.hpp"
+#include "ratbody/geom/arap.hpp"
+#include "ratbody/model/canonical.hpp"
+#include "ratbody/model/frames.hpp"
+#include "ratbody/nn/network.hpp"
+
+namespace ratbody::model {
+
+struct ModelConfig {
+  nn::NetworkConfig network;  // token_features is set from the encoding
+  int arap_iterations = 10;   // of the initial guess
+};
+
+// One frame ready for the network (model units).
+struct PreparedFrame {
+  std::string session, individual;
+  int frame = 0;
+  int rat = -1;                 // index into CanonicalModel::rats
+  FrameTransform transform;
+  Eigen::MatrixXd keypoints;    // P' = transform(P) / c_P  (K×3)
+  std::vector<bool> observed;   // K
+  Eigen::MatrixXd initial;      // b̂ (N×3), canonical scale
+  Eigen::MatrixXd target;       // ground truth in model units (N×3; rows outside target_mask are 0)
+  std::vector<bool> target_mask;  // N: labelled in this frame and one of this rat's points
+  int targets() const;
+};
+
+class RatBodyFormer {
+ public:
+  RatBodyFormer(Backend& be, CanonicalModel canonical, const ModelConfig& config);
+
+  CanonicalModel& canonical() { return canonical_; }
+  const CanonicalModel& canonical() const { return canonical_; }
+  const ModelConfig& config() const { return config_; }
+  nn::Network& network() { return *network_; }
+  Backend& backend() { return be_; }
+
+  // Model-frame inputs and ARAP initial guesses of frames whose rats the model has parameters for
+  // (InputError otherwise). Frames without a heading (too few keypoints) are skipped and counted in *skipped.
+  std::vector<PreparedFrame> prepare(const std::vector<Frame>& frames, int* skipped = nullptr);
+  // Recomputes the keypoint inputs and initial guesses after the rats' c_P changed.
+  void refresh(std::vector<PreparedFrame>& frames);
+
+  struct Batch {
+    std::vector<const PreparedFrame*> frames;
+    Tensor f_p, f_b, keep, delta;
+    nn::Network::Cache cache;
+    std::vector<Eigen::MatrixXd> delta_host;  // per frame N×3
+  };
+  // Forward over a batch; returns x per frame (model units).
+  std::vector<Eigen::MatrixXd> forward(Batch& batch);
+  // Gradients of the network's parameters for ∂L/∂x per frame (after forward on the same batch).
+  void backward(Batch& batch, const std::vector<Eigen::MatrixXd>& dx);
+  // Predictions in world mm for many frames, in chunks of `chunk` frames.
+  std::vector<Eigen::MatrixXd> predict_world(const std::vector<PreparedFrame>& frames, int chunk = 64);
+
+ private:
+  const geom::Arap& arap_for(const std::vector<bool>& observed);
+  Backend& be_;
+  CanonicalModel canonical_;
+  ModelConfig config_;
+  std::unique_ptr<nn::Network> network_;
+  std::map<std::vector<bool>, std::unique_ptr<geom::Arap>> arap_;  // one factorisation per observed set
+};
+
+}  // namespace ratbody::model

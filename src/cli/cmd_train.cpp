@@ -1,0 +1,119 @@
+// ratbody train: train RatBodyFormer on a split of a dataset (docs/model.md).
+#include <cstdio>
+#include <filesystem>
+#include <set>
+
+#include "cli/args.hpp"
+#include "cli/command.hpp"
+#include "ratbody/backend.hpp"
+#include "ratbody/geom/mesh_io.hpp"
+#include "ratbody/gpu/context.hpp"
+#include "ratbody/model/train.hpp"
+
+namespace ratbody::cli {
+namespace {
+
+std::string duration(double s) {
+  char b[32];
+  if (s >= 3600) std::snprintf(b, sizeof b, "%dh%02dm", int(s / 3600), int(s / 60) % 60);
+  else if (s >= 60) std::snprintf(b, sizeof b, "%dm%02ds", int(s / 60), int(s) % 60);
+  else std::snprintf(b, sizeof b, "%.1fs", s);
+  return b;
+}
+
+int run(const std::vector<std::string>& argv) {
+  Args a("train", "Train RatBodyFormer on a split of a dataset (docs/model.md).");
+  a.option("data", "", "dataset directory (docs/dataset-format.md)")
+      .option("split", "", "split name in splits.json, e.g. D1-a")
+      .option("out", "", "model file (safetensors); the training checkpoint is OUT.train")
+      .option("epochs", "100", "epochs")
+      .option("batch", "16", "frames per optimiser step")
+      .option("lr", "0.001", "peak learning rate (warm-up, then cosine decay)")
+      .option("seed", "1", "seed of the initialisation and the shuffling")
+      .option("ct-every", "50", "epochs between rounds of C, T on L_s + L_p (0: never)")
+      .option("lambda-p", "0.1", "weight of L_p")
+      .option("d", "128", "model width")
+      .option("heads", "8", "attention heads")
+      .option("layers", "3", "encoder and decoder layers (each)")
+      .option("hidden", "512", "feed-forward hidden width")
+      .option("arap-iterations", "10", "ARAP iterations of the initial guess")
+      .option("backend", "vk", "vk (Vulkan kernels) or ref (CPU references)")
+      .option("device", "", "Vulkan device, by index or name substring (see `ratbody devices`)")
+      .flag("resume", "resume from OUT.train (same options) and end as an uninterrupted run would");
+  if (!a.parse(argv)) return kExitOk;
+  const std::string dir = a.required("data"), split_name = a.required("split"), out = a.required("out");
+  auto positive = [&](const char* name, long max) {
+    const long v = a.integer(name);
+    if (v < 1 || v > max) throw BadInput(std::string("train: --") + name + " must be in [1, " + std::to_string(max) + "]");
+    return static_cast<int>(v);
+  };
+  model::TrainOptions o;
+  o.epochs = positive("epochs", 1000000);
+  o.batch = positive("batch", 4096);
+  o.lr = a.number("lr");
+  o.seed = static_cast<uint64_t>(positive("seed", 1L << 40) );
+  o.ct_every = static_cast<int>(a.integer("ct-every"));
+  if (o.ct_every < 0) throw BadInput("train: --ct-every must be >= 0");
+  o.lambda_p = a.number("lambda-p");
+  if (!(o.lr > 0) || !(o.lambda_p >= 0)) throw BadInput("train: --lr must be > 0 and --lambda-p >= 0");
+  o.out = out;
+  o.resume = a.on("resume");
+  model::ModelConfig mc;
+  mc.network.d = positive("d", 4096);
+  mc.network.heads = positive("heads", 256);
+  mc.network.encoder_layers = mc.network.decoder_layers = positive("layers", 64);
+  mc.network.hidden = positive("hidden", 65536);
+  mc.network.seed = o.seed;
+  mc.arap_iterations = positive("arap-iterations", 1000);
+  if (mc.network.d % mc.network.heads) throw BadInput("train: --d must be a multiple of --heads");
+
+  const sim::Dataset d = sim::read_dataset(dir);
+  auto it = d.splits.find(split_name);
+  if (it == d.splits.end()) throw BadInput(dir + "/splits.json: no split named '" + split_name + "'");
+  const sim::Split& split = it->second;
+  const std::string mesh_path = (std::filesystem::path(dir) / "canonical.ply").string();
+  if (!std::filesystem::exists(mesh_path))
+    throw BadInput(mesh_path + ": missing; training needs the canonical surface (the template fallback is not built yet)");
+  const auto all = model::dataset_frames(d);
+  const auto train_raw = model::frames_in(all, split.train, true), val_raw = model::frames_in(all, split.val, true);
+  std::set<std::string> rats;
+  for (const auto& f : train_raw) rats.insert(f.individual);
+  std::printf("train: %s split %s: %zu labelled training frames (%zu rats), %zu validation frames\n", dir.c_str(),
+              split_name.c_str(), train_raw.size(), rats.size(), val_raw.size());
+
+  gpu::ContextOptions co;
+  co.device = a.str("device");
+  auto be = a.str("backend") == "ref" ? make_ref_backend()
+            : a.str("backend") == "vk" ? make_vk_backend(std::make_shared<gpu::Context>(co))
+                                       : throw BadInput("train: --backend must be vk or ref");
+  auto canonical = model::build_canonical(d, all, geom::read_mesh(mesh_path), {rats.begin(), rats.end()});
+  std::printf("train: canonical surface %d vertices, %d keypoints, %d surface points, 1 unit = %.1f mm\n",
+              canonical.surface.num_vertices(), canonical.K(), canonical.N(), canonical.unit_mm);
+  model::RatBodyFormer m(*be, std::move(canonical), mc);
+  int skipped = 0, skipped_val = 0;
+  const auto train_frames = m.prepare(train_raw, &skipped);
+  // Validation frames of rats the model has no parameters for cannot be scored during training.
+  std::vector<model::Frame> val_known;
+  for (const auto& f : val_raw)
+    if (m.canonical().rat_index(f.individual) >= 0) val_known.push_back(f);
+  const auto val_frames = m.prepare(val_known, &skipped_val);
+  if (skipped + skipped_val) std::printf("train: %d frames skipped (fewer than 3 keypoints or no heading)\n", skipped + skipped_val);
+  o.dataset_dir = dir;
+  o.calibration = d.calibration ? &*d.calibration : nullptr;
+  const auto init = model::evaluate_frames(m, val_frames);
+  if (init.points) std::printf("train: validation, ARAP initial guess alone: %.2f mm mean L2\n", init.initial_mm);
+  auto result = model::train(m, train_frames, val_frames, o, [](const model::EpochReport& r) {
+    std::printf("epoch %d/%d  L3D %.2f mm  Lp %.2f mm  ", r.epoch, r.epochs, r.train_l3d_mm, r.train_lp_mm);
+    if (r.val_mm >= 0) std::printf("val %.2f mm (best %.2f @%d)  ", r.val_mm, r.best_val_mm, r.best_epoch);
+    if (r.fitted) std::printf("[C,T: L_s %.2f -> %.2f px]  ", r.fit_silhouette_before, r.fit_silhouette_after);
+    std::printf("lr %.2g  %s/epoch  left %s\n", r.lr, duration(r.seconds).c_str(), duration(r.eta_seconds).c_str());
+    std::fflush(stdout);
+  });
+  std::printf("train: best validation %.2f mm at epoch %d; wrote %s\n", result.best_val_mm, result.best_epoch, out.c_str());
+  return kExitOk;
+}
+
+const CommandRegistration registration("train", {"train RatBodyFormer on a dataset split", run});
+
+}  // namespace
+}  // namespace ratbody::cli

@@ -1,0 +1,169 @@
+#include "ratbody/model/canonical.hpp"
+
+#include <Eigen/Geometry>
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+#include "ratbody/error.hpp"
+#include "ratbody/geom/align_to_canonical.hpp"
+#include "ratbody/geom/closest_point.hpp"
+#include "ratbody/geom/laplace_beltrami.hpp"
+
+namespace ratbody::model {
+namespace {
+
+// Mean distance between all pairs of observed keypoints (a size that does not depend on the pose much).
+double keypoint_spread(const Eigen::MatrixXd& P, const std::vector<bool>& obs) {
+  double sum = 0;
+  int n = 0;
+  for (Eigen::Index i = 0; i < P.rows(); ++i)
+    for (Eigen::Index j = i + 1; j < P.rows(); ++j)
+      if (obs[i] && obs[j]) sum += (P.row(i) - P.row(j)).norm(), ++n;
+  return n ? sum / n : 0;
+}
+
+const Frame* find_frame(const std::vector<Frame>& frames, const std::string& session, const std::string& individual,
+                        int frame, bool need_markers) {
+  const Frame* best = nullptr;
+  for (const auto& f : frames) {
+    if (f.session != session || f.individual != individual) continue;
+    if (need_markers && f.markers.empty()) continue;
+    if (f.observed_count() != static_cast<int>(f.observed.size())) continue;
+    if (!best || std::abs(f.frame - frame) < std::abs(best->frame - frame)) best = &f;
+  }
+  return best;
+}
+
+}  // namespace
+
+RatParams RatParams::uniform(const std::string& individual, int K, int N, double scale) {
+  RatParams p;
+  p.individual = individual;
+  p.c_p = Eigen::VectorXd::Constant(K, scale);
+  p.t_p = Eigen::MatrixXd::Zero(K, 3);
+  p.c_b = Eigen::VectorXd::Constant(N, scale);
+  p.t_b = Eigen::MatrixXd::Zero(N, 3);
+  return p;
+}
+
+int CanonicalModel::rat_index(const std::string& individual) const {
+  for (size_t i = 0; i < rats.size(); ++i)
+    if (rats[i].individual == individual) return static_cast<int>(i);
+  return -1;
+}
+
+RatParams CanonicalModel::keypoint_length_params(const std::string& individual, const std::vector<Frame>& frames) const {
+  std::vector<double> ratios;
+  const double canonical = keypoint_spread(p_tilde * unit_mm, std::vector<bool>(K(), true));
+  for (const auto& f : frames) {
+    if (f.individual != individual || f.observed_count() < 3) continue;
+    // Compare like with like: the spread of the same subset of keypoints.
+    const double a = keypoint_spread(f.keypoints, f.observed), b = keypoint_spread(p_tilde * unit_mm, f.observed);
+    if (a > 0 && b > 0) ratios.push_back(a / b);
+  }
+  if (ratios.empty() || canonical <= 0)
+    throw InputError("model: no frame of " + individual + " with three observed keypoints to measure its size");
+  std::nth_element(ratios.begin(), ratios.begin() + ratios.size() / 2, ratios.end());
+  return RatParams::uniform(individual, K(), N(), ratios[ratios.size() / 2]);
+}
+
+std::vector<bool> CanonicalModel::points_of(const std::string& individual) const {
+  std::vector<bool> m(N());
+  const std::string prefix = individual + "/";
+  for (int j = 0; j < N(); ++j) m[j] = point_names[j].rfind(prefix, 0) == 0;
+  return m;
+}
+
+void CanonicalModel::derive() {
+  const auto lb = geom::laplace_beltrami_basis(surface, encoding.eigenfunctions + 1);
+  features_p = positional_features(lb.eigenvectors, surface.F, keypoint_places, encoding);
+  features_b = positional_features(lb.eigenvectors, surface.F, point_places, encoding);
+  p_tilde.resize(K(), 3);
+  b_tilde.resize(N(), 3);
+  for (int i = 0; i < K(); ++i) p_tilde.row(i) = geom::surface_point_position(surface.V, surface.F, keypoint_places[i]).transpose();
+  for (int j = 0; j < N(); ++j) b_tilde.row(j) = geom::surface_point_position(surface.V, surface.F, point_places[j]).transpose();
+  consistency = PositionConsistency::build(b_tilde);
+  roles = heading_roles(keypoint_names);
+}
+
+CanonicalModel build_canonical(const sim::Dataset& d, const std::vector<Frame>& frames, const geom::Mesh& mesh_mm,
+                               const std::vector<std::string>& rats, const CanonicalOptions& options) {
+  geom::validate_mesh(mesh_mm, "canonical surface");
+  CanonicalModel m;
+  m.keypoint_names = d.keypoint_names;
+  m.encoding = options.encoding;
+  m.roles = heading_roles(d.keypoint_names);
+  const int K = m.K();
+  const geom::ClosestPointTree tree(mesh_mm);
+
+  // p̃: the closest points of S̃ to the reference keypoints of the rat whose reference frame S̃ is.
+  double best = std::numeric_limits<double>::infinity();
+  for (const auto& ind : d.individuals) {
+    const Frame* f = find_frame(frames, ind.reference_session, ind.individual, ind.reference_frame, false);
+    if (!f || f->frame != ind.reference_frame) continue;
+    const auto cps = tree.query(f->keypoints);
+    double mean = 0;
+    for (const auto& c : cps) mean += c.distance / K;
+    if (mean < best) {
+      best = mean;
+      m.keypoint_places.clear();
+      for (const auto& c : cps) m.keypoint_places.push_back(c.where);
+    }
+  }
+  const double diag = geom::bounding_box_diagonal(mesh_mm.V);
+  if (!(best < 0.05 * diag))
+    throw InputError("canonical.ply: no individual's reference-frame keypoints lie on it (nearest mean distance " +
+                     std::to_string(best) + " mm); it must be a rat's surface in its reference frame, in world mm");
+
+  Eigen::MatrixXd p_mm(K, 3);
+  for (int i = 0; i < K; ++i) p_mm.row(i) = geom::surface_point_position(mesh_mm.V, mesh_mm.F, m.keypoint_places[i]).transpose();
+
+  // b̃ and C of every marker-bearing rat: the alignment runs in S̃'s own (mm) frame.
+  geom::CanonicalSurface cs{mesh_mm, m.keypoint_places};
+  geom::AlignmentOptions ao;
+  ao.outer_iterations = options.align_iterations;
+  std::vector<double> scales;
+  for (const auto& name : rats) {
+    const sim::IndividualRow* ind = nullptr;
+    for (const auto& r : d.individuals)
+      if (r.individual == name) ind = &r;
+    if (!ind) throw InputError("model: individual " + name + " is not in individuals.csv");
+    const Frame* f = find_frame(frames, ind->reference_session, name, ind->reference_frame, true);
+    if (!f) continue;  // no labelled markers: the rat brings no points (its C comes from keypoint lengths)
+    if (std::abs(f->frame - ind->reference_frame) > 30)
+      throw InputError("model: " + name + " has no labelled frame with all keypoints within 30 frames of its reference frame " +
+                       std::to_string(ind->reference_frame));
+    Eigen::MatrixXd B(static_cast<Eigen::Index>(f->markers.size()), 3);
+    std::vector<std::string> ids;
+    for (const auto& [id, x] : f->markers) B.row(static_cast<Eigen::Index>(ids.size())) = x.transpose(), ids.push_back(id);
+    const geom::Alignment a = geom::align_to_canonical(cs, f->keypoints, B, ao);
+    for (size_t j = 0; j < ids.size(); ++j) {
+      m.point_names.push_back(name + "/" + ids[j]);
+      m.point_places.push_back(a.markers[j]);
+    }
+    scales.push_back(a.similarity.scale);
+    m.rats.push_back({name, {}, {}, {}, {}});
+  }
+  if (m.point_names.empty()) throw InputError("model: none of the training individuals has labelled markers near its reference frame");
+
+  // Model units: face along +x, keypoint centroid at 0, S̃ inside [-1, 1].
+  const double theta = *heading(p_mm, std::vector<bool>(K, true), m.roles);
+  const Eigen::Matrix3d R = Eigen::AngleAxisd(-theta, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+  const Eigen::RowVector3d centre = p_mm.colwise().mean();
+  Eigen::MatrixXd V = (mesh_mm.V.rowwise() - centre) * R.transpose();
+  m.unit_mm = V.cwiseAbs().maxCoeff();
+  m.surface = {V / m.unit_mm, mesh_mm.F};
+  for (size_t r = 0; r < m.rats.size(); ++r) m.rats[r] = RatParams::uniform(m.rats[r].individual, K, m.N(), 1.0 / scales[r]);
+  // Everything a checkpoint stores is F32: round now, so a loaded model derives exactly what this one does.
+  auto round = [](auto& x) { x = x.template cast<float>().template cast<double>(); };
+  round(m.surface.V);
+  m.unit_mm = float(m.unit_mm);
+  for (auto* places : {&m.keypoint_places, &m.point_places})
+    for (auto& p : *places) round(p.bary);
+  for (auto& r : m.rats) round(r.c_p), round(r.t_p), round(r.c_b), round(r.t_b);
+  m.derive();
+  return m;
+}
+
+}  // namespace ratbody::model

@@ -1,0 +1,166 @@
+#include "ratbody/model/ratbodyformer.hpp"
+
+#include <algorithm>
+
+#include "ratbody/error.hpp"
+
+namespace ratbody::model {
+
+int PreparedFrame::targets() const {
+  int n = 0;
+  for (bool b : target_mask) n += b;
+  return n;
+}
+
+RatBodyFormer::RatBodyFormer(Backend& be, CanonicalModel canonical, const ModelConfig& config)
+    : be_(be), canonical_(std::move(canonical)), config_(config) {
+  config_.network.token_features = 3 + static_cast<uint32_t>(canonical_.encoding.features());
+  network_ = std::make_unique<nn::Network>(be_, config_.network);
+  // The output is a correction of the initial guess (x = c_B (δ + b̂ + t_B)): a zero head makes an untrained
+  // network reproduce the ARAP initial guess exactly, and training starts from there.
+  for (auto& p : network_->parameters())
+    if (p.name == "head.weight" || p.name == "head.bias") be_.fill(*p.value, 0.0f);
+}
+
+const geom::Arap& RatBodyFormer::arap_for(const std::vector<bool>& observed) {
+  auto it = arap_.find(observed);
+  if (it != arap_.end()) return *it->second;
+  geom::ArapConstraints c;
+  for (int i = 0; i < canonical_.K(); ++i)
+    if (observed[i]) c.hard.push_back(canonical_.keypoint_places[i]);
+  auto a = std::make_unique<geom::Arap>(canonical_.surface, c);
+  return *arap_.emplace(observed, std::move(a)).first->second;
+}
+
+std::vector<PreparedFrame> RatBodyFormer::prepare(const std::vector<Frame>& frames, int* skipped) {
+  const CanonicalModel& cm = canonical_;
+  std::vector<PreparedFrame> out;
+  int skip = 0;
+  for (const auto& f : frames) {
+    const int rat = cm.rat_index(f.individual);
+    if (rat < 0) throw InputError("model: no parameters for individual " + f.individual + " (not trained on, not fitted)");
+    // ARAP needs three constraints that are not collinear to fix the pose; fewer keypoints cannot be placed.
+    auto t = f.observed_count() >= 3 ? frame_transform(f.keypoints, f.observed, cm.roles, cm.p_tilde, cm.unit_mm) : std::nullopt;
+    if (!t) {
+      ++skip;
+      continue;
+    }
+    PreparedFrame p;
+    p.session = f.session, p.individual = f.individual, p.frame = f.frame, p.rat = rat;
+    p.transform = *t;
+    p.observed = f.observed;
+    p.keypoints = t->to_model(f.keypoints);
+    for (int i = 0; i < cm.K(); ++i) p.keypoints.row(i) = p.observed[i] ? Eigen::RowVector3d(p.keypoints.row(i)) : Eigen::RowVector3d::Zero();
+    p.target = Eigen::MatrixXd::Zero(cm.N(), 3);
+    p.target_mask.assign(cm.N(), false);
+    const std::string prefix = f.individual + "/";
+    for (int j = 0; j < cm.N(); ++j) {
+      const std::string& name = cm.point_names[j];
+      if (name.rfind(prefix, 0) != 0) continue;
+      auto it = f.markers.find(name.substr(prefix.size()));
+      if (it == f.markers.end()) continue;
+      p.target.row(j) = t->to_model(it->second.transpose());
+      p.target_mask[j] = true;
+    }
+    out.push_back(std::move(p));
+  }
+  if (skipped) *skipped = skip;
+  refresh(out);
+  return out;
+}
+
+void RatBodyFormer::refresh(std::vector<PreparedFrame>& frames) {
+  const CanonicalModel& cm = canonical_;
+  // Group frames by their observed set: one factorisation each, then one batched solve per group.
+  std::map<std::vector<bool>, std::vector<size_t>> groups;
+  for (size_t i = 0; i < frames.size(); ++i) groups[frames[i].observed].push_back(i);
+  for (const auto& [observed, ids] : groups) {
+    const geom::Arap& arap = arap_for(observed);
+    std::vector<geom::ArapFrame> targets;
+    for (size_t i : ids) {
+      PreparedFrame& p = frames[i];
+      const RatParams& rp = cm.rats[p.rat];
+      geom::ArapFrame af;
+      af.hard_targets.resize(std::count(observed.begin(), observed.end(), true), 3);
+      for (int k = 0, h = 0; k < cm.K(); ++k)
+        if (observed[k]) af.hard_targets.row(h++) = p.keypoints.row(k) / rp.c_p(k);
+      targets.push_back(std::move(af));
+    }
+    const auto solved = arap.solve(targets, config_.arap_iterations);
+    for (size_t g = 0; g < ids.size(); ++g) {
+      PreparedFrame& p = frames[ids[g]];
+      p.initial.resize(cm.N(), 3);
+      for (int j = 0; j < cm.N(); ++j)
+        p.initial.row(j) = geom::surface_point_position(solved[g], cm.surface.F, cm.point_places[j]).transpose();
+    }
+  }
+}
+
+std::vector<Eigen::MatrixXd> RatBodyFormer::forward(Batch& b) {
+  const CanonicalModel& cm = canonical_;
+  const int B = static_cast<int>(b.frames.size()), K = cm.K(), N = cm.N(), F = cm.encoding.features() + 3;
+  std::vector<float> fp(size_t(B) * K * F), fb(size_t(B) * N * F), keep(size_t(B) * K);
+  for (int f = 0; f < B; ++f) {
+    const PreparedFrame& p = *b.frames[f];
+    const RatParams& rp = cm.rats[p.rat];
+    for (int i = 0; i < K; ++i) {
+      float* row = &fp[(size_t(f) * K + i) * F];
+      keep[size_t(f) * K + i] = p.observed[i] ? 1.0f : 0.0f;
+      for (int a = 0; a < 3; ++a)
+        row[a] = p.observed[i] ? float(p.keypoints(i, a) / rp.c_p(i) - (cm.p_tilde(i, a) + rp.t_p(i, a))) : 0.0f;
+      for (int c = 0; c < F - 3; ++c) row[3 + c] = float(cm.features_p(i, c));
+    }
+    for (int j = 0; j < N; ++j) {
+      float* row = &fb[(size_t(f) * N + j) * F];
+      for (int a = 0; a < 3; ++a) row[a] = float(p.initial(j, a) - (cm.b_tilde(j, a) + rp.t_b(j, a)));
+      for (int c = 0; c < F - 3; ++c) row[3 + c] = float(cm.features_b(j, c));
+    }
+  }
+  b.f_p = be_.tensor(fp);
+  b.f_b = be_.tensor(fb);
+  b.keep = be_.tensor(keep);
+  b.delta = be_.tensor(size_t(B) * N * 3);
+  const nn::Network::Shape s{uint32_t(B), uint32_t(K), uint32_t(N)};
+  network_->forward(be_, s, b.f_p, b.f_b, &b.keep, b.delta, b.cache);
+  const std::vector<float> delta = be_.read(b.delta);
+  b.delta_host.assign(B, Eigen::MatrixXd());
+  std::vector<Eigen::MatrixXd> x(B);
+  for (int f = 0; f < B; ++f) {
+    const RatParams& rp = cm.rats[b.frames[f]->rat];
+    Eigen::MatrixXd& d = b.delta_host[f];
+    d.resize(N, 3);
+    for (int j = 0; j < N; ++j)
+      for (int a = 0; a < 3; ++a) d(j, a) = delta[(size_t(f) * N + j) * 3 + a];
+    x[f] = (d + b.frames[f]->initial + rp.t_b).array().colwise() * rp.c_b.array();
+  }
+  return x;
+}
+
+void RatBodyFormer::backward(Batch& b, const std::vector<Eigen::MatrixXd>& dx) {
+  const CanonicalModel& cm = canonical_;
+  const int B = static_cast<int>(b.frames.size()), K = cm.K(), N = cm.N();
+  if (static_cast<int>(dx.size()) != B) throw std::invalid_argument("model: one gradient per frame of the batch");
+  std::vector<float> dd(size_t(B) * N * 3);
+  for (int f = 0; f < B; ++f) {
+    const RatParams& rp = cm.rats[b.frames[f]->rat];
+    for (int j = 0; j < N; ++j)
+      for (int a = 0; a < 3; ++a) dd[(size_t(f) * N + j) * 3 + a] = float(rp.c_b(j) * dx[f](j, a));
+  }
+  Tensor ddelta = be_.tensor(dd);
+  const nn::Network::Shape s{uint32_t(B), uint32_t(K), uint32_t(N)};
+  network_->backward(be_, s, b.f_p, b.f_b, &b.keep, b.cache, ddelta);
+}
+
+std::vector<Eigen::MatrixXd> RatBodyFormer::predict_world(const std::vector<PreparedFrame>& frames, int chunk) {
+  std::vector<Eigen::MatrixXd> out;
+  out.reserve(frames.size());
+  for (size_t i = 0; i < frames.size(); i += chunk) {
+    Batch b;
+    for (size_t k = i; k < std::min(frames.size(), i + chunk); ++k) b.frames.push_back(&frames[k]);
+    const auto x = forward(b);
+    for (size_t k = 0; k < x.size(); ++k) out.push_back(b.frames[k]->transform.to_world(x[k]));
+  }
+  return out;
+}
+
+}  // namespace ratbody::model

@@ -1,0 +1,168 @@
+#include "ratbody/model/train.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <filesystem>
+#include <nlohmann/json.hpp>
+#include <numbers>
+#include <random>
+
+#include "ratbody/error.hpp"
+#include "ratbody/nn/adamw.hpp"
+
+namespace ratbody::model {
+
+std::string TrainOptions::to_json() const {
+  return nlohmann::json{{"epochs", epochs}, {"batch", batch}, {"lr", lr}, {"warmup_epochs", warmup_epochs},
+                        {"final_lr_fraction", final_lr_fraction}, {"weight_decay", weight_decay},
+                        {"lambda_p", lambda_p}, {"seed", seed}, {"ct_every", ct_every}, {"fit_steps", fit.steps},
+                        {"fit_lr", fit.lr}, {"fit_weight_p", fit.weight_p}, {"fit_max_frames", fit.max_frames}}
+      .dump();
+}
+
+Errors evaluate_frames(RatBodyFormer& model, const std::vector<PreparedFrame>& frames) {
+  Errors e;
+  double sum_m = 0, sum_i = 0;
+  for (size_t i = 0; i < frames.size(); i += 64) {
+    RatBodyFormer::Batch b;
+    for (size_t k = i; k < std::min(frames.size(), i + 64); ++k) b.frames.push_back(&frames[k]);
+    const auto x = model.forward(b);
+    for (size_t k = 0; k < x.size(); ++k) {
+      const PreparedFrame& p = *b.frames[k];
+      const RatParams& rp = model.canonical().rats[p.rat];
+      // The initial guess in the rat's size: c_B ⊙ b̂.
+      const Eigen::MatrixXd init = p.initial.array().colwise() * rp.c_b.array();
+      for (int j = 0; j < model.canonical().N(); ++j) {
+        if (!p.target_mask[j]) continue;
+        sum_m += (x[k].row(j) - p.target.row(j)).norm();
+        sum_i += (init.row(j) - p.target.row(j)).norm();
+        ++e.points;
+      }
+    }
+  }
+  const double s = model.canonical().unit_mm;
+  if (e.points) e.model_mm = s * sum_m / e.points, e.initial_mm = s * sum_i / e.points;
+  return e;
+}
+
+namespace {
+
+double learning_rate(const TrainOptions& o, int epoch, int step_in_epoch, int steps_per_epoch) {
+  const double t = epoch + double(step_in_epoch) / steps_per_epoch;  // epochs elapsed
+  if (t < o.warmup_epochs) return o.lr * (t + 1.0 / steps_per_epoch) / o.warmup_epochs;
+  const double u = (t - o.warmup_epochs) / std::max(1, o.epochs - o.warmup_epochs);
+  return o.lr * (o.final_lr_fraction + (1 - o.final_lr_fraction) * 0.5 * (1 + std::cos(std::numbers::pi * std::min(u, 1.0))));
+}
+
+TrainingState capture(RatBodyFormer& model, const nn::AdamW& adam) {
+  TrainingState s;
+  for (const auto& m : adam.first_moments()) s.adam_m.push_back(model.backend().read(m));
+  for (const auto& v : adam.second_moments()) s.adam_v.push_back(model.backend().read(v));
+  s.steps = adam.steps();
+  return s;
+}
+
+}  // namespace
+
+TrainResult train(RatBodyFormer& model, const std::vector<PreparedFrame>& train_frames,
+                  const std::vector<PreparedFrame>& val_frames, const TrainOptions& o,
+                  const std::function<void(const EpochReport&)>& progress) {
+  if (train_frames.empty()) throw InputError("train: the split has no labelled training frames");
+  if (o.epochs < 1 || o.batch < 1) throw InputError("train: epochs and batch must be >= 1");
+  if (o.out.empty()) throw InputError("train: --out is required");
+  Backend& be = model.backend();
+  AdamWOp hyper;
+  hyper.weight_decay = float(o.weight_decay);
+  auto params = model.network().parameters();
+  nn::AdamW adam(be, params, hyper);
+  const std::string state_path = o.out + ".train";
+  TrainResult result;
+  int start = 0;
+  if (o.resume) {
+    if (!std::filesystem::exists(state_path)) throw InputError(state_path + ": no training checkpoint to resume from");
+    TrainingState st;
+    auto loaded = load_checkpoint(state_path, be, &st);
+    if (st.options_json != o.to_json())
+      throw InputError(state_path + ": was written with other training options (" + st.options_json + ")");
+    // Take over the weights and the per-rat parameters, then the optimiser's moments.
+    auto src = loaded->network().parameters();
+    for (size_t i = 0; i < params.size(); ++i) be.copy(*src[i].value, *params[i].value);
+    model.canonical().rats = loaded->canonical().rats;
+    adam.restore(be, st.adam_m, st.adam_v, st.steps);
+    start = st.epoch;
+    result.best_val_mm = st.best_val_mm;
+    result.best_epoch = st.best_epoch;
+  }
+
+  // Frames with masks for the C, T rounds (read once).
+  std::vector<const PreparedFrame*> fit_frames;
+  std::vector<std::vector<SilhouetteView>> fit_views;
+  if (o.ct_every > 0 && !o.dataset_dir.empty() && o.calibration) {
+    for (const auto& f : train_frames) {
+      auto v = frame_silhouettes(o.dataset_dir, *o.calibration, f.session, f.frame);
+      if (!v.empty()) fit_frames.push_back(&f), fit_views.push_back(std::move(v));
+    }
+  }
+
+  const int n = static_cast<int>(train_frames.size());
+  const int steps_per_epoch = (n + o.batch - 1) / o.batch;
+  const double unit = model.canonical().unit_mm;
+  auto t_begin = std::chrono::steady_clock::now();
+  for (int epoch = start; epoch < o.epochs; ++epoch) {
+    const auto t0 = std::chrono::steady_clock::now();
+    EpochReport rep;
+    rep.epoch = epoch + 1, rep.epochs = o.epochs;
+    if (o.ct_every > 0 && epoch > 0 && epoch % o.ct_every == 0 && !fit_frames.empty()) {
+      rep.fitted = true;
+      for (size_t r = 0; r < model.canonical().rats.size(); ++r) {
+        const FitReport fr = fit_rat_params(model, static_cast<int>(r), fit_frames, fit_views, o.fit);
+        rep.fit_silhouette_before += fr.silhouette_before, rep.fit_silhouette_after += fr.silhouette_after;
+      }
+    }
+    // The epoch's order depends only on (seed, epoch): a resumed run sees the same batches.
+    std::vector<int> order(n);
+    for (int i = 0; i < n; ++i) order[i] = i;
+    std::mt19937_64 rng(o.seed * 1000003ull + uint64_t(epoch));
+    std::shuffle(order.begin(), order.end(), rng);
+    double sum3 = 0, sump = 0;
+    for (int s = 0; s < steps_per_epoch; ++s) {
+      RatBodyFormer::Batch b;
+      for (int k = s * o.batch; k < std::min(n, (s + 1) * o.batch); ++k) b.frames.push_back(&train_frames[order[k]]);
+      const auto x = model.forward(b);
+      std::vector<Eigen::MatrixXd> dx(x.size());
+      const double B = double(x.size());
+      for (size_t k = 0; k < x.size(); ++k) {
+        Eigen::MatrixXd g3, gp;
+        sum3 += marker_loss(*b.frames[k], x[k], &g3);
+        sump += model.canonical().consistency.loss(x[k], &gp);
+        dx[k] = (g3 + o.lambda_p * gp) / B;
+      }
+      model.backward(b, dx);
+      rep.lr = learning_rate(o, epoch, s, steps_per_epoch);
+      adam.step(be, float(rep.lr));
+    }
+    rep.train_l3d_mm = unit * sum3 / n;
+    rep.train_lp_mm = unit * sump / n;
+    if (!val_frames.empty()) rep.val_mm = evaluate_frames(model, val_frames).model_mm;
+    const bool improved = val_frames.empty() || result.best_val_mm < 0 || rep.val_mm < result.best_val_mm;
+    if (improved) {
+      result.best_val_mm = rep.val_mm, result.best_epoch = epoch + 1;
+      save_checkpoint(o.out, model);
+    }
+    rep.best_val_mm = result.best_val_mm, rep.best_epoch = result.best_epoch;
+    TrainingState st = capture(model, adam);
+    st.epoch = epoch + 1, st.best_val_mm = result.best_val_mm, st.best_epoch = result.best_epoch;
+    st.options_json = o.to_json();
+    save_checkpoint(state_path, model, &st);
+    const auto t1 = std::chrono::steady_clock::now();
+    rep.seconds = std::chrono::duration<double>(t1 - t0).count();
+    const double per_epoch = std::chrono::duration<double>(t1 - t_begin).count() / (epoch + 1 - start);
+    rep.eta_seconds = per_epoch * (o.epochs - epoch - 1);
+    result.epochs.push_back(rep);
+    if (progress) progress(rep);
+  }
+  return result;
+}
+
+}  // namespace ratbody::model
