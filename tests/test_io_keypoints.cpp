@@ -143,10 +143,14 @@ const std::vector<std::string> kRatParts = {"snout",        "left_eye",      "ri
                                             "right_ear",    "left_forepaw",  "right_forepaw", "left_hindpaw",
                                             "right_hindpaw", "tailbase",     "spine_mid"};
 
-// A plausible rat in mm: the parts spread along 200 mm, moving a little per frame.
+// A plausible standing rat in mm (head forward along +x, paws on the floor z = 0..3), walking a little
+// per frame; spine_mid is a part the model does not use.
 float part_coord(size_t f, size_t k, int c) {
-  const float base[3] = {static_cast<float>(k) * 20.f - 100.f, static_cast<float>(k % 3) * 10.f, 30.f + k};
-  return base[c] + 0.5f * static_cast<float>(f) + 0.125f * c;
+  static const float base[11][3] = {{100, 0, 40},  {85, 10, 50},   {85, -10, 50},  {70, 15, 55},
+                                    {70, -15, 55}, {60, 20, 2},    {55, -20, 0},   {-30, 25, 1},
+                                    {-35, -25, 3}, {-70, 0, 30},   {0, 0, 60}};
+  const float walk[3] = {6.5f, 2.25f, 0.f};
+  return base[k][c] + walk[c] * static_cast<float>(f) + 0.125f * static_cast<float>(c);
 }
 
 // Anipose triangulate output; (frame 1, left_eye) is NaN, (frame 2, right_ear) has score 0.1.
@@ -412,10 +416,18 @@ TEST(IoKeypoints, DannceBadFilesAreClearErrors) {
 }
 
 // ---- sleap-anipose -------------------------------------------------------------------------------------
+// The fixture's up axis is -y (its floor normal is +y to 0.99 and the trunk lies on the -y side of the
+// feet), so read as it is it fails the up check, naming -y; with --up -y it reads, rotated by -90° about x.
 TEST(IoKeypoints, SleapFixtureReadsWithItsMap) {
   const KeypointMap map = read_keypoint_map(kMaps + "sleap_mouse34.json");
   EXPECT_EQ(detect_keypoint_format(kSleap), KeypointFormat::sleap);
-  const KeypointTrack t = read_keypoints(kSleap, KeypointFormat::automatic, map);
+  const std::string msg = read_then_write(kSleap, KeypointFormat::automatic, map);
+  EXPECT_NE(msg.find("mouse_points3d.h5: +z is not up: the paws' floor normal"), std::string::npos) << msg;
+  EXPECT_NE(msg.find("--up -y"), std::string::npos) << msg;
+  KeypointReadOptions o;
+  o.up = UpAxis::neg_y;
+  const KeypointTrack t = read_keypoints(kSleap, KeypointFormat::automatic, map, o);
+  EXPECT_EQ(t.source_up, "-y");
   std::vector<hsize_t> d;
   const std::vector<double> v = h5_tracks(kSleap, &d);
   ASSERT_EQ(d, (std::vector<hsize_t>{3600, 1, 34, 3}));
@@ -423,12 +435,15 @@ TEST(IoKeypoints, SleapFixtureReadsWithItsMap) {
   EXPECT_EQ(t.frames.front(), 0);
   EXPECT_EQ(t.frames.back(), 3599);
   EXPECT_EQ(t.source_format, "sleap");
-  // Nose is node 0, Eye_L 24, MTP_R 33, TTI 3.
+  // Nose is node 0, Eye_L 24, MTP_R 33, TTI 3; the file's (x, y, z) is (x, z, -y) here.
   for (size_t f : {size_t{0}, size_t{1234}, size_t{3599}})
     for (auto [model, node] : {std::pair{"nose", 0}, std::pair{"eye_left", 24}, std::pair{"paw_back_right", 33},
-                               std::pair{"tail_base", 3}})
-      for (size_t c = 0; c < 3; ++c)
-        EXPECT_EQ(t.point(f, model_index(model))[c], static_cast<float>(v[(f * 34 + node) * 3 + c])) << model;
+                               std::pair{"tail_base", 3}}) {
+      const double* p = &v[(f * 34 + node) * 3];
+      EXPECT_EQ(t.point(f, model_index(model))[0], static_cast<float>(p[0])) << model;
+      EXPECT_EQ(t.point(f, model_index(model))[1], static_cast<float>(p[2])) << model;
+      EXPECT_EQ(t.point(f, model_index(model))[2], -static_cast<float>(p[1])) << model;
+    }
   EXPECT_NEAR(t.point(0, 0)[0], 78.2622, 1e-4);  // as h5 tools print it
 }
 
@@ -448,6 +463,7 @@ TEST(IoKeypoints, SleapTracksAndBadFiles) {
   const std::string p2 = temp_path("sleap_two.h5");
   write_tracks(p2, two, {F, 2, 34, 3});
   KeypointReadOptions o;
+  o.up = UpAxis::neg_y;
   o.track = 1;
   const KeypointTrack t1 = read_keypoints(p2, KeypointFormat::sleap, map, o);
   EXPECT_EQ(t1.point(0, 0)[0], static_cast<float>(v[0] + 500.0));
@@ -692,6 +708,62 @@ TEST(IoKeypoints, RatbodyDatasetBadFilesAreClearErrors) {
   write_text("ds_cut/keypoints.csv", g);
   msg = read_then_write(dir, KeypointFormat::ratbody, std::nullopt, o);
   EXPECT_NE(msg.find("keypoints.csv"), std::string::npos) << msg;
+}
+
+// Each stated up axis becomes +z by a proper rotation: lengths and the handedness (the sign of a triple
+// product) are kept, and the new z is the named axis.
+TEST(IoKeypoints, UpAxisRotations) {
+  const std::string p = write_text("pose3d_up.csv", anipose_csv(3));
+  const KeypointTrack ref = read_source_points(p, KeypointFormat::anipose, nullptr);
+  auto vec = [](const KeypointTrack& t, size_t a, size_t b) {
+    std::array<double, 3> v;
+    for (int c = 0; c < 3; ++c) v[c] = t.point(0, b)[c] - t.point(0, a)[c];
+    return v;
+  };
+  auto triple = [&](const KeypointTrack& t) {
+    const auto a = vec(t, 0, 2), b = vec(t, 0, 4), c = vec(t, 0, 9);
+    return a[0] * (b[1] * c[2] - b[2] * c[1]) - a[1] * (b[0] * c[2] - b[2] * c[0]) + a[2] * (b[0] * c[1] - b[1] * c[0]);
+  };
+  for (auto [name, axis, sign] : {std::tuple{"+z", 2, 1}, std::tuple{"-z", 2, -1}, std::tuple{"+y", 1, 1},
+                                  std::tuple{"-y", 1, -1}, std::tuple{"+x", 0, 1}, std::tuple{"-x", 0, -1}}) {
+    KeypointReadOptions o;
+    o.up = parse_up_axis(name);
+    const KeypointTrack t = read_source_points(p, KeypointFormat::anipose, nullptr, o);
+    EXPECT_EQ(t.source_up, name);
+    for (size_t k = 0; k < ref.num_keypoints(); ++k) {
+      if (!ref.is_observed(0, k)) continue;
+      EXPECT_EQ(t.point(0, k)[2], sign * ref.point(0, k)[axis]) << name;
+    }
+    EXPECT_NEAR(triple(t), triple(ref), 1e-6 * std::fabs(triple(ref))) << name;
+    EXPECT_NE(triple(ref), 0.0);
+  }
+  // Upside down: the automatic check names the axis.
+  KeypointReadOptions o;
+  o.up = UpAxis::neg_z;  // rotating a +z-up file by 180° puts the head below the paws
+  const std::string flipped = temp_path("pose3d_flipped.csv");
+  {
+    const KeypointTrack t = read_source_points(p, KeypointFormat::anipose, nullptr, o);
+    std::string text = anipose_csv(0);
+    std::ostringstream os;
+    os.precision(9);
+    for (size_t f = 0; f < t.num_frames(); ++f) {
+      for (size_t k = 0; k < t.num_keypoints(); ++k) {
+        if (!t.is_observed(f, k)) {
+          os << ",,,,0,,";
+          continue;
+        }
+        for (int c = 0; c < 3; ++c) os << t.point(f, k)[c] << ",";
+        os << "1,3,0.9,";
+      }
+      os << "1,0,0,0,1,0,0,0,1,0,0,0," << f << "\n";
+    }
+    write_text("pose3d_flipped.csv", text + os.str());
+  }
+  const std::string msg = read_then_write(flipped, KeypointFormat::anipose, rat_map());
+  EXPECT_NE(msg.find("pose3d_flipped.csv: +z is not up: the paws' floor normal (towards the head) is ("), std::string::npos) << msg;
+  EXPECT_NE(msg.find(", -1.00); up looks like -z"), std::string::npos) << msg;
+  EXPECT_NE(msg.find("--up -z"), std::string::npos) << msg;
+  EXPECT_NE(error_of([] { parse_up_axis("up"); }).find("unknown up axis 'up'"), std::string::npos);
 }
 
 TEST(IoKeypoints, FormatNamesAndDetection) {

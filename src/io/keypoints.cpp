@@ -52,6 +52,16 @@ Units parse_units(const std::string& name) {
   throw InputError("unknown units '" + name + "' (expected auto, mm, cm or m)");
 }
 
+UpAxis parse_up_axis(const std::string& name) {
+  static const std::pair<const char*, UpAxis> names[] = {
+      {"auto", UpAxis::automatic}, {"+z", UpAxis::pos_z}, {"z", UpAxis::pos_z}, {"-z", UpAxis::neg_z},
+      {"+y", UpAxis::pos_y},       {"y", UpAxis::pos_y},  {"-y", UpAxis::neg_y}, {"+x", UpAxis::pos_x},
+      {"x", UpAxis::pos_x},        {"-x", UpAxis::neg_x}};
+  for (const auto& [n, a] : names)
+    if (name == n) return a;
+  throw InputError("unknown up axis '" + name + "' (expected auto, +z, -z, +y, -y, +x or -x)");
+}
+
 namespace {
 
 std::string lower_extension(const std::string& path) {
@@ -238,7 +248,135 @@ void check_or_convert_units(KeypointTrack& t, const KeypointReadOptions& o) {
   for (float& v : t.xyz) v = static_cast<float>(v * scale);
 }
 
+// Rotations (determinant +1) that take the named axis onto +z.
+void rotate_up(KeypointTrack& t, UpAxis up) {
+  for (size_t i = 0; i + 2 < t.xyz.size(); i += 3) {
+    const float x = t.xyz[i], y = t.xyz[i + 1], z = t.xyz[i + 2];
+    float r[3] = {x, y, z};
+    switch (up) {
+      case UpAxis::automatic:
+      case UpAxis::pos_z: break;
+      case UpAxis::neg_z: r[0] = x, r[1] = -y, r[2] = -z; break;  // 180° about x
+      case UpAxis::pos_y: r[0] = x, r[1] = -z, r[2] = y; break;   // +90° about x
+      case UpAxis::neg_y: r[0] = x, r[1] = z, r[2] = -y; break;   // -90° about x
+      case UpAxis::pos_x: r[0] = -z, r[1] = y, r[2] = x; break;   // -90° about y
+      case UpAxis::neg_x: r[0] = z, r[1] = y, r[2] = -x; break;   // +90° about y
+    }
+    t.xyz[i] = r[0], t.xyz[i + 1] = r[1], t.xyz[i + 2] = r[2];
+  }
+}
+
 }  // namespace
+
+namespace {
+
+// Eigen decomposition of a symmetric 3×3 matrix by cyclic Jacobi rotations; eigenvectors are V's columns.
+void symmetric_eigen3(double A[3][3], double w[3], double V[3][3]) {
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j) V[i][j] = i == j;
+  for (int sweep = 0; sweep < 50; ++sweep) {
+    const double off = A[0][1] * A[0][1] + A[0][2] * A[0][2] + A[1][2] * A[1][2];
+    if (off < 1e-30 * (A[0][0] * A[0][0] + A[1][1] * A[1][1] + A[2][2] * A[2][2]) + 1e-300) break;
+    for (int p = 0; p < 2; ++p)
+      for (int q = p + 1; q < 3; ++q) {
+        if (A[p][q] == 0) continue;
+        const double theta = (A[q][q] - A[p][p]) / (2 * A[p][q]);
+        const double t = (theta >= 0 ? 1 : -1) / (std::fabs(theta) + std::sqrt(theta * theta + 1));
+        const double c = 1 / std::sqrt(t * t + 1), s = t * c;
+        for (int k = 0; k < 3; ++k) {  // A <- Jᵀ A J
+          const double akp = A[k][p], akq = A[k][q];
+          A[k][p] = c * akp - s * akq;
+          A[k][q] = s * akp + c * akq;
+        }
+        for (int k = 0; k < 3; ++k) {
+          const double apk = A[p][k], aqk = A[q][k];
+          A[p][k] = c * apk - s * aqk;
+          A[q][k] = s * apk + c * aqk;
+        }
+        for (int k = 0; k < 3; ++k) {
+          const double vkp = V[k][p], vkq = V[k][q];
+          V[k][p] = c * vkp - s * vkq;
+          V[k][q] = s * vkp + c * vkq;
+        }
+      }
+  }
+  for (int i = 0; i < 3; ++i) w[i] = A[i][i];
+}
+
+}  // namespace
+
+// The paws stand on the floor: over all frames their positions spread along the floor and hardly across it,
+// so the direction of least spread is the floor normal; it is oriented towards the head. +z must be within
+// 45° of it.
+void check_up_axis(const KeypointTrack& t) {
+  const size_t K = t.num_keypoints();
+  auto find = [&](const char* n) {
+    const auto it = std::find(t.keypoint_names.begin(), t.keypoint_names.end(), n);
+    return it == t.keypoint_names.end() ? -1 : static_cast<int>(it - t.keypoint_names.begin());
+  };
+  std::vector<int> head, paws;
+  for (const char* n : {"nose", "eye_left", "eye_right", "ear_left", "ear_right"})
+    if (find(n) >= 0) head.push_back(find(n));
+  for (const char* n : {"paw_front_left", "paw_front_right", "paw_back_left", "paw_back_right"})
+    if (find(n) >= 0) paws.push_back(find(n));
+  double mean[3] = {0, 0, 0};
+  size_t n = 0;
+  for (size_t f = 0; f < t.num_frames(); ++f)
+    for (int k : paws)
+      if (t.observed[f * K + k]) {
+        for (int c = 0; c < 3; ++c) mean[c] += t.point(f, k)[c];
+        ++n;
+      }
+  if (n < 3) return;  // nothing to tell the floor by
+  for (double& m : mean) m /= static_cast<double>(n);
+  double C[3][3] = {};
+  for (size_t f = 0; f < t.num_frames(); ++f)
+    for (int k : paws)
+      if (t.observed[f * K + k])
+        for (int a = 0; a < 3; ++a)
+          for (int b = 0; b < 3; ++b) C[a][b] += (t.point(f, k)[a] - mean[a]) * (t.point(f, k)[b] - mean[b]);
+  double w[3], V[3][3];
+  symmetric_eigen3(C, w, V);
+  int lo = 0;
+  for (int i = 1; i < 3; ++i)
+    if (w[i] < w[lo]) lo = i;
+  const double mid = std::min(w[(lo + 1) % 3], w[(lo + 2) % 3]);
+  if (!(w[lo] < 0.25 * mid)) return;  // the paws do not lie on a plane: the check cannot tell
+  double normal[3] = {V[0][lo], V[1][lo], V[2][lo]};
+  // Orient towards the head: median over frames of (mean head − paw centroid) · normal.
+  std::vector<double> side;
+  for (size_t f = 0; f < t.num_frames(); ++f) {
+    double h[3] = {0, 0, 0};
+    int nh = 0;
+    for (int k : head)
+      if (t.observed[f * K + k]) {
+        for (int c = 0; c < 3; ++c) h[c] += t.point(f, k)[c];
+        ++nh;
+      }
+    if (nh > 0) side.push_back((h[0] / nh - mean[0]) * normal[0] + (h[1] / nh - mean[1]) * normal[1] + (h[2] / nh - mean[2]) * normal[2]);
+  }
+  if (side.empty()) return;
+  std::nth_element(side.begin(), side.begin() + side.size() / 2, side.end());
+  if (side[side.size() / 2] < 0)
+    for (double& c : normal) c = -c;
+  if (normal[2] >= std::sqrt(0.5)) return;
+  int best = 0;
+  for (int c = 1; c < 3; ++c)
+    if (std::fabs(normal[c]) > std::fabs(normal[best])) best = c;
+  char buf[320];
+  if (std::fabs(normal[best]) >= 0.9)
+    std::snprintf(buf, sizeof buf,
+                  "+z is not up: the paws' floor normal (towards the head) is (%.2f, %.2f, %.2f); up looks like %c%c "
+                  "(state it: --up %c%c)",
+                  normal[0], normal[1], normal[2], normal[best] < 0 ? '-' : '+', "xyz"[best], normal[best] < 0 ? '-' : '+',
+                  "xyz"[best]);
+  else
+    std::snprintf(buf, sizeof buf,
+                  "+z is not up: the paws' floor normal (towards the head) is (%.2f, %.2f, %.2f), along no axis of the "
+                  "file; rotate the keypoints into a +z-up frame first",
+                  normal[0], normal[1], normal[2]);
+  fail(t.source_path, "", buf);
+}
 
 KeypointTrack read_source_points(const std::string& path, KeypointFormat format, const KeypointMap* map,
                                  const KeypointReadOptions& o) {
@@ -272,6 +410,9 @@ KeypointTrack read_source_points(const std::string& path, KeypointFormat format,
     fail(path, "", "its points (" + got + ") are not the map's source_keypoints, in the same order");
   }
   check_or_convert_units(t, o);
+  if (o.up != UpAxis::automatic) rotate_up(t, o.up);
+  static const char* up_names[] = {"+z", "+z", "-z", "+y", "-y", "+x", "-x"};
+  t.source_up = up_names[static_cast<int>(o.up)];
   return t;
 }
 
@@ -301,6 +442,7 @@ KeypointTrack apply_map(const KeypointTrack& src, const std::optional<KeypointMa
   t.source_format = src.source_format;
   t.source_path = src.source_path;
   t.source_units = src.source_units;
+  t.source_up = src.source_up;
   t.xyz.assign(F * 10 * 3, std::numeric_limits<float>::quiet_NaN());
   t.observed.assign(F * 10, 0);
   for (size_t f = 0; f < F; ++f)
@@ -314,7 +456,9 @@ KeypointTrack apply_map(const KeypointTrack& src, const std::optional<KeypointMa
 
 KeypointTrack read_keypoints(const std::string& path, KeypointFormat format, const std::optional<KeypointMap>& map,
                              const KeypointReadOptions& options) {
-  return apply_map(read_source_points(path, format, map ? &*map : nullptr, options), map);
+  KeypointTrack t = apply_map(read_source_points(path, format, map ? &*map : nullptr, options), map);
+  if (options.up == UpAxis::automatic) check_up_axis(t);
+  return t;
 }
 
 }  // namespace ratbody::io

@@ -37,6 +37,7 @@ struct KeypointTrack {
   std::string source_format;                // "ratbody", "anipose", "dannce", "sleap" or "dlc"
   std::string source_path;
   std::string source_units;                 // units of the file: "mm" (checked or stated), "cm" or "m" (converted)
+  std::string source_up;                    // the file's up axis: "+z" (checked or stated), or the one rotated onto +z
 
   size_t num_frames() const { return frames.size(); }
   size_t num_keypoints() const { return keypoint_names.size(); }
@@ -73,8 +74,17 @@ enum class Units { automatic, mm, cm, m };
 // "auto" | "mm" | "cm" | "m".
 Units parse_units(const std::string& name);
 
+// Which of the file's axes points up (against gravity). ratbody's world is +z up; a file with another up axis
+// is rotated (a proper rotation, no mirroring) so that this axis becomes +z. `automatic` keeps the axes and
+// checks them (check_up_axis): a file whose floor is not under +z is an InputError naming the axis that
+// looks up.
+enum class UpAxis { automatic, pos_z, neg_z, pos_y, neg_y, pos_x, neg_x };
+// "auto" | "+z" | "-z" | "+y" | "-y" | "+x" | "-x" ("z" means "+z").
+UpAxis parse_up_axis(const std::string& name);
+
 struct KeypointReadOptions {
   Units units = Units::automatic;  // automatic: check that the file is in mm; otherwise convert from these units
+  UpAxis up = UpAxis::automatic;   // automatic: check that +z is up; otherwise rotate this axis onto +z
   // A point whose score is below this is missing: Anipose `_score`, DANNCE `p_max`, DLC `likelihood`.
   // Formats without scores ignore it. 0 keeps every finite point.
   double min_score = 0;
@@ -84,17 +94,26 @@ struct KeypointReadOptions {
 };
 
 // The file's own points: its names (or map->source_keypoints where the file has none), frames and positions
-// in mm. `map` may be null; then files without names are an InputError.
+// in mm, rotated to +z up when options.up names an axis (the automatic up check needs the model's
+// keypoints and is done by read_keypoints). `map` may be null; then files without names are an InputError.
 KeypointTrack read_source_points(const std::string& path, KeypointFormat format, const KeypointMap* map,
                                  const KeypointReadOptions& options = {});
 
 // The model's 10 keypoints from a source track. With no map, the source must have the model's names.
 KeypointTrack apply_map(const KeypointTrack& source, const std::optional<KeypointMap>& map);
 
-// read_source_points then apply_map: the model's 10 keypoints, frames × 10 × 3 mm.
+// read_source_points, apply_map, and with options.up automatic check_up_axis: the model's 10 keypoints,
+// frames × 10 × 3 mm, +z up.
 KeypointTrack read_keypoints(const std::string& path, KeypointFormat format = KeypointFormat::automatic,
                              const std::optional<KeypointMap>& map = std::nullopt,
                              const KeypointReadOptions& options = {});
+
+// Throws InputError (naming the track's file) when +z is not up. The paws stand on the floor: over all frames
+// the direction in which the observed paw keypoints spread least is the floor normal, oriented towards the
+// head (median over frames); +z must lie within 45° of it. Where the paws do not lie on a plane (least
+// spread not under a quarter of the next), or no head or fewer than 3 paw points are observed, the check
+// cannot tell and passes.
+void check_up_axis(const KeypointTrack& model_track);
 
 // Median over frames (with at least two observed points) of the largest distance between two observed
 // points, in the track's units; NaN when no frame has two observed points. The units check uses it.
