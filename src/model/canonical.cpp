@@ -3,7 +3,10 @@
 #include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <limits>
+#include <map>
+#include <set>
 
 #include "ratbody/error.hpp"
 #include "ratbody/geom/align_to_canonical.hpp"
@@ -134,15 +137,44 @@ CanonicalModel build_canonical(const sim::Dataset& d, const std::vector<Frame>& 
     if (std::abs(f->frame - ind->reference_frame) > 30)
       throw InputError("model: " + name + " has no labelled frame with all keypoints within 30 frames of its reference frame " +
                        std::to_string(ind->reference_frame));
-    Eigen::MatrixXd B(static_cast<Eigen::Index>(f->markers.size()), 3);
-    std::vector<std::string> ids;
-    for (const auto& [id, x] : f->markers) B.row(static_cast<Eigen::Index>(ids.size())) = x.transpose(), ids.push_back(id);
-    const geom::Alignment a = geom::align_to_canonical(cs, f->keypoints, B, ao);
-    for (size_t j = 0; j < ids.size(); ++j) {
-      m.point_names.push_back(name + "/" + ids[j]);
-      m.point_places.push_back(a.markers[j]);
+    // The reference frame places the markers it sees and gives C; a marker not triangulated there is placed
+    // from the nearest labelled frame that has it (aligned likewise), so every marker of the rat gets a place.
+    std::set<std::string> ids_all;
+    for (const auto& g : frames)
+      if (g.individual == name)
+        for (const auto& [id, x] : g.markers) ids_all.insert(id);
+    std::vector<const Frame*> order;
+    for (const auto& g : frames)
+      if (g.individual == name && !g.markers.empty() && g.observed_count() == K && &g != f) order.push_back(&g);
+    std::stable_sort(order.begin(), order.end(), [&](const Frame* a, const Frame* b) {
+      const bool sa = a->session == f->session, sb = b->session == f->session;
+      if (sa != sb) return sa;
+      return std::abs(a->frame - f->frame) < std::abs(b->frame - f->frame);
+    });
+    order.insert(order.begin(), f);
+    std::map<std::string, geom::SurfacePoint> placed;
+    double scale = 0;
+    int alignments = 0;
+    for (const Frame* g : order) {
+      if (placed.size() == ids_all.size() || alignments == options.max_extra_alignments + 1) break;
+      bool needed = false;
+      for (const auto& [id, x] : g->markers) needed |= !placed.count(id);
+      if (!needed) continue;
+      Eigen::MatrixXd B(static_cast<Eigen::Index>(g->markers.size()), 3);
+      std::vector<std::string> ids;
+      for (const auto& [id, x] : g->markers) B.row(static_cast<Eigen::Index>(ids.size())) = x.transpose(), ids.push_back(id);
+      const geom::Alignment a = geom::align_to_canonical(cs, g->keypoints, B, ao);
+      if (alignments++ == 0) scale = a.similarity.scale;
+      for (size_t j = 0; j < ids.size(); ++j) placed.emplace(ids[j], a.markers[j]);
     }
-    scales.push_back(a.similarity.scale);
+    for (const auto& [id, where] : placed) {
+      m.point_names.push_back(name + "/" + id);
+      m.point_places.push_back(where);
+    }
+    if (placed.size() < ids_all.size())
+      std::fprintf(stderr, "model: %s: %zu of its %zu markers were never seen in a labelled frame with all keypoints\n",
+                   name.c_str(), ids_all.size() - placed.size(), ids_all.size());
+    scales.push_back(scale);
     m.rats.push_back({name, {}, {}, {}, {}});
   }
   if (m.point_names.empty()) throw InputError("model: none of the training individuals has labelled markers near its reference frame");
