@@ -4,10 +4,9 @@
 #include <set>
 
 #include "cli/args.hpp"
+#include "cli/backend_choice.hpp"
 #include "cli/command.hpp"
-#include "ratbody/backend.hpp"
 #include "ratbody/geom/mesh_io.hpp"
-#include "ratbody/gpu/context.hpp"
 #include "ratbody/model/train.hpp"
 
 namespace ratbody::cli {
@@ -37,9 +36,8 @@ int run(const std::vector<std::string>& argv) {
       .option("layers", "3", "encoder and decoder layers (each)")
       .option("hidden", "512", "feed-forward hidden width")
       .option("arap-iterations", "10", "ARAP iterations of the initial guess")
-      .option("backend", "vk", "vk (Vulkan kernels) or ref (CPU references)")
-      .option("device", "", "Vulkan device, by index or name substring (see `ratbody devices`)")
       .flag("resume", "resume from OUT.train (same options) and end as an uninterrupted run would");
+  add_backend_options(a);
   if (!a.parse(argv)) return kExitOk;
   const std::string dir = a.required("data"), split_name = a.required("split"), out = a.required("out");
   auto positive = [&](const char* name, long max) {
@@ -81,11 +79,7 @@ int run(const std::vector<std::string>& argv) {
   std::printf("train: %s split %s: %zu labelled training frames (%zu rats), %zu validation frames\n", dir.c_str(),
               split_name.c_str(), train_raw.size(), rats.size(), val_raw.size());
 
-  gpu::ContextOptions co;
-  co.device = a.str("device");
-  auto be = a.str("backend") == "ref" ? make_ref_backend()
-            : a.str("backend") == "vk" ? make_vk_backend(std::make_shared<gpu::Context>(co))
-                                       : throw BadInput("train: --backend must be vk or ref");
+  auto be = backend_from(a, "train");
   auto canonical = model::build_canonical(d, all, geom::read_mesh(mesh_path), {rats.begin(), rats.end()});
   std::printf("train: canonical surface %d vertices, %d keypoints, %d surface points, 1 unit = %.1f mm\n",
               canonical.surface.num_vertices(), canonical.K(), canonical.N(), canonical.unit_mm);

@@ -1,0 +1,112 @@
+// ratbody eval: a trained model on a split's test frames against ground-truth markers, with the ARAP initial
+// guess as a baseline; report.json, report.md and histogram.png (include/ratbody/eval/report.hpp).
+#include <cstdio>
+#include <ctime>
+#include <filesystem>
+#include <set>
+
+#include "cli/args.hpp"
+#include "cli/backend_choice.hpp"
+#include "cli/command.hpp"
+#include "ratbody/eval/report.hpp"
+#include "ratbody/model/checkpoint.hpp"
+#include "ratbody/model/fit_rat.hpp"
+#include "ratbody/model/train.hpp"
+
+namespace ratbody::cli {
+namespace {
+
+std::string today() {
+  std::time_t t = std::time(nullptr);
+  char b[16];
+  std::strftime(b, sizeof b, "%Y-%m-%d", std::gmtime(&t));
+  return b;
+}
+
+int run(const std::vector<std::string>& argv) {
+  Args a("eval", "Evaluate a model on a split's test frames; write report.json, report.md and histogram.png.");
+  a.option("model", "", "model file from `ratbody train`")
+      .option("data", "", "dataset directory (docs/dataset-format.md)")
+      .option("split", "", "split name in splits.json; its test frames are evaluated")
+      .option("report", "", "report directory (created)")
+      .option("tto-steps", "60", "test-time optimisation steps of C, T for rats the model has not met (0: none)");
+  add_backend_options(a);
+  if (!a.parse(argv)) return kExitOk;
+  const std::string model_path = a.required("model"), dir = a.required("data"), split_name = a.required("split");
+  const std::string report_dir = a.required("report");
+  const long tto = a.integer("tto-steps");
+  if (tto < 0 || tto > 100000) throw BadInput("eval: --tto-steps must be in [0, 100000]");
+  auto be = backend_from(a, "eval");
+  auto m = model::load_checkpoint(model_path, *be);
+  const sim::Dataset d = sim::read_dataset(dir);
+  auto it = d.splits.find(split_name);
+  if (it == d.splits.end()) throw BadInput(dir + "/splits.json: no split named '" + split_name + "'");
+  if (d.keypoint_names != m->canonical().keypoint_names)
+    throw BadInput(dir + "/dataset.json: keypoints differ from the model's (" + model_path + ")");
+  const auto all = model::dataset_frames(d);
+  const auto test_raw = model::frames_in(all, it->second.test, true);
+  if (test_raw.empty()) throw BadInput(dir + ": split " + split_name + " has no labelled test frames");
+
+  // Rats the model has not met: C from keypoint lengths, then C, T fitted on their test frames' masks.
+  std::set<std::string> new_rats;
+  for (const auto& f : test_raw)
+    if (m->canonical().rat_index(f.individual) < 0) new_rats.insert(f.individual);
+  for (const auto& rat : new_rats) {
+    std::vector<model::Frame> frames;
+    for (const auto& f : model::frames_in(all, it->second.test, false))
+      if (f.individual == rat) frames.push_back(f);
+    m->canonical().rats.push_back(m->canonical().keypoint_length_params(rat, frames));
+    std::printf("eval: %s is new to the model: C = %.3f from keypoint lengths", rat.c_str(), m->canonical().rats.back().c_b(0));
+    if (tto > 0 && d.calibration) {
+      const auto prepared = m->prepare(frames);
+      std::vector<const model::PreparedFrame*> ptrs;
+      std::vector<std::vector<model::SilhouetteView>> views;
+      for (const auto& p : prepared) {
+        auto v = model::frame_silhouettes(dir, *d.calibration, p.session, p.frame);
+        if (!v.empty()) ptrs.push_back(&p), views.push_back(std::move(v));
+      }
+      model::FitOptions fo;
+      fo.steps = static_cast<int>(tto);
+      const auto fr = model::fit_rat_params(*m, static_cast<int>(m->canonical().rats.size()) - 1, ptrs, views, fo);
+      std::printf("; test-time optimisation on %d frames: L_s %.2f -> %.2f px", fr.frames, fr.silhouette_before, fr.silhouette_after);
+    }
+    std::printf("\n");
+  }
+  int skipped = 0;
+  const auto test = m->prepare(test_raw, &skipped);
+  const auto pred = m->predict_world(test);
+  eval::Evaluation ev;
+  ev.title = "RatBodyFormer on " + split_name + " (test)";
+  ev.dataset = dir, ev.split = split_name, ev.model = model_path, ev.date = today();
+  ev.details.push_back({"backend", be->name()});
+  ev.details.push_back({"frames", std::to_string(test.size()) + " labelled test frames" +
+                                      (skipped ? " (" + std::to_string(skipped) + " skipped: too few keypoints)" : "")});
+  const char* kModel = "RatBodyFormer";
+  const char* kArap = "ARAP initial guess";
+  ev.add_method(kModel);
+  ev.add_method(kArap);
+  const auto& cm = m->canonical();
+  for (size_t k = 0; k < test.size(); ++k) {
+    const auto& p = test[k];
+    const Eigen::MatrixXd initial = p.transform.to_world(p.initial.array().colwise() * cm.rats[p.rat].c_b.array());
+    const Eigen::MatrixXd truth = p.transform.to_world(p.target);
+    for (int j = 0; j < cm.N(); ++j) {
+      if (!p.target_mask[j]) continue;
+      ev.add(kModel, p.individual, cm.point_names[j], p.frame, (pred[k].row(j) - truth.row(j)).norm());
+      ev.add(kArap, p.individual, cm.point_names[j], p.frame, (initial.row(j) - truth.row(j)).norm());
+    }
+  }
+  const eval::Summary s = eval::write_report(report_dir, ev);
+  for (const auto& ms : s.methods)
+    std::printf("eval: %-20s mean %.2f mm, median %.2f mm, p90 %.2f mm over %zu points\n", ms.name.c_str(),
+                ms.overall.mean, ms.overall.median, ms.overall.p90, ms.overall.count);
+  const auto path = [&](const char* f) { return (std::filesystem::path(report_dir) / f).string(); };
+  std::printf("eval: wrote %s, %s and %s\n", path(eval::kReportMarkdown).c_str(), path(eval::kReportJson).c_str(),
+              path(eval::kHistogramPng).c_str());
+  return kExitOk;
+}
+
+const CommandRegistration registration("eval", {"evaluate a model on a split's test frames, with baselines, into a report", run});
+
+}  // namespace
+}  // namespace ratbody::cli
