@@ -1,5 +1,6 @@
 #include "kernels_ref/arap_local.hpp"
 
+#include <bit>
 #include <cstddef>
 
 #include "kernels_ref/polar3.hpp"
@@ -35,6 +36,29 @@ void arap_local(const ArapTopology<T>& topo, int B, const T* U, T* R, ArapStride
       polar3(C, R + 9 * (b * st.frame + k * st.vertex));
     }
   }
+}
+
+void arap_local_ring(int n, int B, const uint32_t* offset, const float* local, const float* U, float* R,
+                     ArapStrides st) {
+  for (int b = 0; b < B; ++b)
+    for (int k = 0; k < n; ++k) {
+      const float* uk = U + 3 * (b * st.frame + k * st.vertex);
+      float C[9] = {0, 0, 0, 0, 0, 0, 0, 0, 0};
+      for (uint32_t e = offset[k]; e < offset[k + 1]; ++e) {
+        const float* a = local + 4 * e;
+        const float* uj = U + 3 * (b * st.frame + std::bit_cast<uint32_t>(a[3]) * st.vertex);
+        const float d[3] = {uj[0] - uk[0], uj[1] - uk[1], uj[2] - uk[2]};
+        for (int r = 0; r < 3; ++r)
+          for (int s = 0; s < 3; ++s) C[3 * r + s] += d[r] * a[s];
+      }
+      float Rk[9];
+      polar3(C, Rk);
+      float* out = R + 12 * (b * st.frame + k * st.vertex);
+      for (int r = 0; r < 3; ++r) {
+        for (int c = 0; c < 3; ++c) out[4 * r + c] = Rk[3 * r + c];
+        out[4 * r + 3] = 0.0f;
+      }
+    }
 }
 
 template void arap_local<float>(const ArapTopology<float>&, int, const float*, float*);

@@ -1,5 +1,6 @@
 #include "kernels_ref/arap_rhs.hpp"
 
+#include <bit>
 #include <cstddef>
 
 namespace ratbody::ref {
@@ -37,6 +38,23 @@ void arap_rhs(const ArapTopology<T>& topo, int B, const T* R, T* rhs, ArapStride
       out[2] = acc[2];
     }
   }
+}
+
+void arap_rhs_ring(int n, int B, const uint32_t* offset, const float* ring, const float* R, float* rhs,
+                   ArapStrides st) {
+  for (int b = 0; b < B; ++b)
+    for (int k = 0; k < n; ++k) {
+      float acc[3] = {0, 0, 0};
+      for (uint32_t e = offset[k]; e < offset[k + 1]; ++e) {
+        const float* g = ring + 4 * e;
+        const float* Rj = R + 12 * (b * st.frame + std::bit_cast<uint32_t>(g[3]) * st.vertex);
+        for (int r = 0; r < 3; ++r) acc[r] += Rj[4 * r] * g[0] + Rj[4 * r + 1] * g[1] + Rj[4 * r + 2] * g[2];
+      }
+      float* out = rhs + 3 * (b * st.frame + k * st.vertex);
+      out[0] = acc[0];
+      out[1] = acc[1];
+      out[2] = acc[2];
+    }
 }
 
 template void arap_rhs<float>(const ArapTopology<float>&, int, const float*, float*);

@@ -5,6 +5,7 @@
 // the sign + when i is the edge's first end i' = F[f][(c+1)%3], − when it is the second j' = F[f][(c+2)%3],
 // R_f0..2 the rotations of the face's corners. A gather per vertex over its incident faces.
 #pragma once
+#include <cstdint>
 
 #include "kernels_ref/arap_local.hpp"
 
@@ -16,5 +17,11 @@ void arap_rhs(const ArapTopology<T>& topo, int B, const T* R, T* rhs);
 // The same with the records at the given strides (see ArapStrides in arap_local.hpp).
 template <class T>
 void arap_rhs(const ArapTopology<T>& topo, int B, const T* R, T* rhs, ArapStrides strides);
+
+// The same right-hand side in the ring form (kernels_ref/arap_topology.hpp, ArapRingData), the Vulkan kernel's:
+//   b_k = Σ_{e = offset[k] .. offset[k+1]−1} R_{j_e} g_e,   rhs: 4 floats per entry (g_e, then j_e by its bits);
+// R with 12 floats per record (rows padded to 4, as arap_local_ring writes them).
+void arap_rhs_ring(int n, int B, const uint32_t* offset, const float* rhs_ring, const float* R, float* rhs,
+                   ArapStrides strides);
 
 }  // namespace ratbody::ref

@@ -1,22 +1,21 @@
 #version 450
 #extension GL_EXT_control_flow_attributes : require
-// ARAP local step, one invocation per (vertex k, frame b): C_k = Σ_{f∋k} Σ_c w_fc (u_i − u_j)(v_i − v_j)ᵀ,
-// R_k = polar3(C_k). Reference: kernels_ref/arap_local.cpp (same loops, same order). Vertex-major records
-// (ratbody::ArapOp): U[(k·frames + b)·3 + d], R[(k·frames + b)·9 + 3r + c]; neighbouring invocations are the
-// frames of one vertex, so they read the same mesh data.
+// ARAP local step in the ring form, one invocation per (vertex k, frame b):
+//   C_k = Σ_{e ∈ ring(k)} (u_j − u_k) a_eᵀ,   R_k = polar3(C_k).
+// Reference: kernels_ref/arap_local.cpp, arap_local_ring (same loop, same order); the ring table is
+// kernels_ref/arap_topology.hpp's (one vec4 per entry: a_e, bits of j). Vertex-major records
+// (ratbody::ArapOp): U[(k·frames + b)·3 + d], R[(k·frames + b)·12 + 4r + c] (rows padded to vec4s); neighbouring invocations are the
+// frames of one vertex, so they read the same ring entries.
 #include "arap_polar3.glsl"
 layout(local_size_x_id = 0) in;
 
-layout(std430, binding = 0) readonly buffer BufF { uint F[]; };
-layout(std430, binding = 1) readonly buffer BufW { float w[]; };
-layout(std430, binding = 2) readonly buffer BufE { float rest_edge[]; };
-layout(std430, binding = 3) readonly buffer BufO { uint vf_offset[]; };
-layout(std430, binding = 4) readonly buffer BufVF { uint vf_face[]; };
-layout(std430, binding = 5) readonly buffer BufU { float U[]; };
-layout(std430, binding = 6) writeonly buffer BufR { float R[]; };
+layout(std430, binding = 0) readonly buffer BufO { uint offset[]; };
+layout(std430, binding = 1) readonly buffer BufT { vec4 table[]; };
+layout(std430, binding = 2) readonly buffer BufU { float U[]; };
+layout(std430, binding = 3) writeonly buffer BufR { vec4 R4[]; };
 
 layout(push_constant) uniform Params {
-  uint n, frames, off_F, off_w, off_e, off_o, off_vf, off_u, off_r;
+  uint n, frames, off_offset, off_table4, off_u, off_r;  // off_r in floats, a multiple of 4
   uint base;  // first (vertex, frame) record of this dispatch
 } p;
 
@@ -29,20 +28,15 @@ void main() {
   const uint g = p.base + gl_GlobalInvocationID.x;
   if (g >= p.n * p.frames) return;
   const uint k = g / p.frames, b = g - k * p.frames;
-  mat3 C = mat3(0.0);  // C[r][s]: row r, column s
-  const uint a0 = vf_offset[p.off_o + k], a1 = vf_offset[p.off_o + k + 1u];
-  for (uint a = a0; a < a1; ++a) {
-    const uint f = vf_face[p.off_vf + a];
-    const vec3 u[3] = vec3[3](pos(F[p.off_F + 3u * f], b), pos(F[p.off_F + 3u * f + 1u], b), pos(F[p.off_F + 3u * f + 2u], b));
-    [[unroll]] for (int c = 0; c < 3; ++c) {
-      const vec3 d = u[(c + 1) % 3] - u[(c + 2) % 3];
-      const float wc = w[p.off_w + 3u * f + uint(c)];
-      const uint e = p.off_e + 9u * f + 3u * uint(c);
-      const vec3 ev = vec3(rest_edge[e], rest_edge[e + 1u], rest_edge[e + 2u]);
-      [[unroll]] for (int r = 0; r < 3; ++r) [[unroll]] for (int s = 0; s < 3; ++s) C[r][s] += wc * d[r] * ev[s];
-    }
+  const vec3 uk = pos(k, b);
+  mat3 C = mat3(0.0);  // used as C[r][s]: row r, column s (polar3's convention)
+  const uint e0 = offset[p.off_offset + k], e1 = offset[p.off_offset + k + 1u];
+  for (uint e = e0; e < e1; ++e) {
+    const vec4 a = table[p.off_table4 + e];
+    const vec3 d = pos(floatBitsToUint(a.w), b) - uk;
+    [[unroll]] for (int r = 0; r < 3; ++r) [[unroll]] for (int s = 0; s < 3; ++s) C[r][s] += d[r] * a[s];
   }
   const mat3 Rk = polar3(C);
-  const uint o = p.off_r + g * 9u;
-  [[unroll]] for (int r = 0; r < 3; ++r) [[unroll]] for (int s = 0; s < 3; ++s) R[o + uint(3 * r + s)] = Rk[r][s];
+  const uint o = p.off_r / 4u + g * 3u;  // rows padded to vec4s: three stores
+  [[unroll]] for (int r = 0; r < 3; ++r) R4[o + uint(r)] = vec4(Rk[r][0], Rk[r][1], Rk[r][2], 0.0);
 }

@@ -11,6 +11,7 @@
 #include <numeric>
 #include <random>
 
+#include "kernels_ref/arap_rhs.hpp"
 #include "kernels_ref/arap_topology.hpp"
 #include "ratbody/error.hpp"
 #include "ratbody/geom/arap.hpp"
@@ -29,23 +30,22 @@ using ratbody::test::random_surface_points;
 
 namespace {
 
-std::vector<uint32_t> words(const std::vector<int>& v) { return {v.begin(), v.end()}; }
 std::vector<float> as_floats(const std::vector<uint32_t>& w) {
   std::vector<float> f(w.size());
   std::memcpy(f.data(), w.data(), w.size() * 4);
   return f;
 }
 
-// A kernel case for arap_local or arap_rhs on a mesh's topology with random per-(vertex, frame) inputs.
+// A kernel case for arap_local or arap_rhs on a mesh's ring with random per-(vertex, frame) inputs.
 KernelCase arap_case(const Mesh& mesh, uint32_t frames, bool local, uint64_t seed) {
   const Eigen::Matrix<double, Eigen::Dynamic, 3, Eigen::RowMajor> Vr = mesh.V;
   const Eigen::Matrix<int, Eigen::Dynamic, 3, Eigen::RowMajor> Fr = mesh.F;
-  const auto topo = ref::arap_topology<float>(mesh.num_vertices(), mesh.num_faces(), Vr.data(), Fr.data());
-  const uint32_t n = topo.n, m = topo.m;
+  const auto ring = ref::arap_ring<float>(mesh.num_vertices(), mesh.num_faces(), Vr.data(), Fr.data());
+  const uint32_t n = ring.n;
   KernelCase kc;
   // U: the rest pose, randomly perturbed, bent and with some vertices collapsed (rank-deficient C);
   // R (for arap_rhs): random matrices, not rotations (the kernel does not assume them).
-  std::vector<float> in = random_vector(size_t(n) * frames * (local ? 3 : 9), seed, -1.0f, 1.0f);
+  std::vector<float> in = random_vector(size_t(n) * frames * (local ? 3 : 12), seed, -1.0f, 1.0f);
   if (local)
     for (uint32_t k = 0; k < n; ++k)
       for (uint32_t b = 0; b < frames; ++b)
@@ -53,15 +53,14 @@ KernelCase arap_case(const Mesh& mesh, uint32_t frames, bool local, uint64_t see
           float& u = in[(size_t(k) * frames + b) * 3 + d];
           u = (b % 3 == 2 && k % 7 == 0) ? 0.0f : float(Vr(k, d) * (1.0 + 0.3 * b) * (d == 2 && b % 2 ? -1 : 1)) + 0.2f * u;
         }
-  kc.inputs = {as_floats(words(topo.F)), topo.w, topo.rest_edge, as_floats(words(topo.vf_offset)),
-               as_floats(words(topo.vf_face)), in};
-  kc.output_size = size_t(n) * frames * (local ? 9 : 3);
+  kc.inputs = {as_floats(ring.offset), ring.local, ring.rhs, in};
+  kc.output_size = size_t(n) * frames * (local ? 12 : 3);
   kc.run = [=](Backend& be, std::vector<Tensor>& t, Tensor& out) {
-    const ArapMeshTensors mt{t[0], t[1], t[2], t[3], t[4]};
+    const ArapRingTensors rt{t[0], t[1], t[2]};
     if (local)
-      be.arap_local({n, m, frames}, mt, t[5], out);
+      be.arap_local({n, frames}, rt, t[3], out);
     else
-      be.arap_rhs({n, m, frames}, mt, t[5], out);
+      be.arap_rhs({n, frames}, rt, t[3], out);
   };
   return kc;
 }
@@ -168,6 +167,44 @@ double batch_error(Backend& be, const Arap& arap, const std::vector<ArapFrame>& 
 }  // namespace
 
 // ---- the kernels against their references -------------------------------------------------------------
+
+// The ring form (what the kernels compute) against the per-face sums of kernels_ref (what geom::Arap uses).
+TEST(arap_ring, matches_per_face_sums) {
+  const Mesh m = bar(7, 3, 4, Eigen::Vector3d(35, 9, 12));
+  const int n = m.num_vertices(), B = 3;
+  const Eigen::Matrix<double, Eigen::Dynamic, 3, Eigen::RowMajor> Vr = m.V;
+  const Eigen::Matrix<int, Eigen::Dynamic, 3, Eigen::RowMajor> Fr = m.F;
+  const auto topo = ref::arap_topology<double>(n, m.num_faces(), Vr.data(), Fr.data());
+  const auto ring = ref::arap_ring<float>(n, m.num_faces(), Vr.data(), Fr.data());
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<double> u(-1, 1);
+  std::vector<double> U(size_t(B) * n * 3), R(size_t(B) * n * 9), Rd(R.size()), bd(U.size());
+  for (int b = 0; b < B; ++b)
+    for (int k = 0; k < n; ++k)
+      for (int d = 0; d < 3; ++d) U[(size_t(b) * n + k) * 3 + d] = Vr(k, d) * (1 + 0.2 * b) + u(rng);
+  for (auto& r : R) r = u(rng);
+  ref::arap_local<double>(topo.view(), B, U.data(), Rd.data());
+  ref::arap_rhs<double>(topo.view(), B, R.data(), bd.data());
+  const std::vector<float> Uf(U.begin(), U.end()), Rf(R.begin(), R.end());
+  // The ring kernels' R has rows padded to 4 floats.
+  std::vector<float> Rr(R.size() / 9 * 12), Rf12(Rr.size(), 0.0f), br(U.size());
+  for (size_t q = 0; q < R.size() / 9; ++q)
+    for (int r = 0; r < 3; ++r)
+      for (int c = 0; c < 3; ++c) Rf12[12 * q + 4 * r + c] = Rf[9 * q + 3 * r + c];
+  const ref::ArapStrides frame_major{size_t(n), 1};
+  ref::arap_local_ring(n, B, ring.offset.data(), ring.local.data(), Uf.data(), Rr.data(), frame_major);
+  ref::arap_rhs_ring(n, B, ring.offset.data(), ring.rhs.data(), Rf12.data(), br.data(), frame_major);
+  double dr = 0, db = 0, bmax = 0;
+  for (size_t q = 0; q < R.size() / 9; ++q)
+    for (int r = 0; r < 3; ++r) {
+      for (int c = 0; c < 3; ++c) dr = std::max(dr, std::abs(Rr[12 * q + 4 * r + c] - Rd[9 * q + 3 * r + c]));
+      EXPECT_EQ(Rr[12 * q + 4 * r + 3], 0.0f);
+    }
+  for (size_t i = 0; i < bd.size(); ++i) db = std::max(db, std::abs(br[i] - bd[i])), bmax = std::max(bmax, std::abs(bd[i]));
+  EXPECT_LT(dr, 1e-4);
+  EXPECT_LT(db, 1e-5 * bmax);
+  EXPECT_GT(bmax, 0.0);
+}
 
 TEST(arap_local, matches_reference) {
   for (uint32_t frames : {1u, 3u, 8u}) {

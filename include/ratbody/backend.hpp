@@ -50,10 +50,10 @@ class Tensor {
   size_t offset_ = 0, size_ = 0;
 };
 
-// The mesh data of the ARAP kernels, uploaded once (kernels_ref/arap_topology.hpp): corners F (3m words),
-// weights w (3m), rest edges (9m), the vertex → face adjacency vf_offset (n + 1 words) and vf_face (3m words).
-struct ArapMeshTensors {
-  Tensor F, w, rest_edge, vf_offset, vf_face;
+// The mesh data of the ARAP kernels, uploaded once (kernels_ref/arap_topology.hpp, ArapRingData): offset
+// (n + 1 words) and two tables of 4 words per ring entry, `local` (a_kj, j) and `rhs` (g_kj, j).
+struct ArapRingTensors {
+  Tensor offset, local, rhs;
 };
 
 class Backend {
@@ -99,8 +99,8 @@ class Backend {
 
   // ARAP local step R = polar(Σ w (u_i − u_j)(v_i − v_j)ᵀ) per vertex and frame, and the global step's
   // right-hand side from R (see ArapOp for the layouts).
-  void arap_local(const ArapOp& op, const ArapMeshTensors& mesh, const Tensor& U, Tensor& R);
-  void arap_rhs(const ArapOp& op, const ArapMeshTensors& mesh, const Tensor& R, Tensor& rhs);
+  void arap_local(const ArapOp& op, const ArapRingTensors& ring, const Tensor& U, Tensor& R);
+  void arap_rhs(const ArapOp& op, const ArapRingTensors& ring, const Tensor& R, Tensor& rhs);
   // x[out_r] = (b[in_r] − Σ val·x[col]) · inv_diag row by row (see ArapSubstOp): the triangular solves of a
   // sparse Cholesky factor with many right-hand sides. rows: 4·op.rows words (offset % 4 == 0), entries: 2 words
   // per entry (offset even), the last row's end equal to the number of entries. x may not overlap b.
@@ -129,8 +129,8 @@ class Backend {
   virtual void run_point_l2(const PointL2Op& op, const Tensor& pred, const Tensor& target, const Tensor& mask,
                             Tensor& dist, Tensor& grad) = 0;
 
-  virtual void run_arap_local(const ArapOp& op, const ArapMeshTensors& mesh, const Tensor& U, Tensor& R) = 0;
-  virtual void run_arap_rhs(const ArapOp& op, const ArapMeshTensors& mesh, const Tensor& R, Tensor& rhs) = 0;
+  virtual void run_arap_local(const ArapOp& op, const ArapRingTensors& ring, const Tensor& U, Tensor& R) = 0;
+  virtual void run_arap_rhs(const ArapOp& op, const ArapRingTensors& ring, const Tensor& R, Tensor& rhs) = 0;
   virtual void run_arap_subst(const ArapSubstOp& op, const Tensor& rows, const Tensor& entries, const Tensor& b,
                               Tensor& x) = 0;
 

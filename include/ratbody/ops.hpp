@@ -80,12 +80,12 @@ struct PointL2Op {
   float scale = 1.0f;
 };
 
-// ARAP local step and right-hand side (kernels_ref/arap_local.hpp, arap_rhs.hpp) for `frames` frames on one
-// mesh of n vertices and m faces, vertex-major: U and rhs are n × frames × 3, R is n × frames × 9 (each a
-// row-major 3×3): the record of (frame b, vertex k) is number k·frames + b. The mesh tensors are those of
-// kernels_ref/arap_topology.hpp (ArapMeshTensors in backend.hpp).
+// ARAP local step and right-hand side in the ring form (kernels_ref/arap_local.hpp, arap_rhs.hpp:
+// arap_local_ring, arap_rhs_ring) for `frames` frames on one mesh of n vertices, vertex-major: U and rhs are
+// n × frames × 3, R is n × frames × 12 (each a row-major 3×3, rows padded to 4 floats, the padding 0): the
+// record of (frame b, vertex k) is number k·frames + b. The mesh data is the ring of kernels_ref/arap_topology.hpp (ArapRingTensors in backend.hpp).
 struct ArapOp {
-  uint32_t n = 0, m = 0, frames = 0;
+  uint32_t n = 0, frames = 0;
 };
 
 // Sparse substitution with k right-hand sides (kernels_ref/arap_subst.hpp): `rows` rows of packed words;

@@ -151,20 +151,20 @@ void Backend::point_l2(const PointL2Op& op, const Tensor& pred, const Tensor& ta
   run_point_l2(op, pred, target, mask, dist, grad);
 }
 
-void Backend::arap_local(const ArapOp& op, const ArapMeshTensors& mesh, const Tensor& U, Tensor& R) {
-  for (const Tensor* t : {&mesh.F, &mesh.w, &mesh.rest_edge, &mesh.vf_offset, &mesh.vf_face, &U, (const Tensor*)&R})
-    check_owned(*t, "arap_local");
-  detail::check_arap("arap_local", op, mesh, U, 3, R, 9);
+void Backend::arap_local(const ArapOp& op, const ArapRingTensors& ring, const Tensor& U, Tensor& R) {
+  for (const Tensor* t : {&ring.offset, &ring.local, &U, (const Tensor*)&R}) check_owned(*t, "arap_local");
+  detail::check_arap("arap_local", op, ring.offset, ring.local, U, 3, R, 12);
+  if (R.offset() % 4 != 0) throw std::invalid_argument("arap_local: R must start at a multiple of 4 floats");
   if (op.n == 0 || op.frames == 0) return;
-  run_arap_local(op, mesh, U, R);
+  run_arap_local(op, ring, U, R);
 }
 
-void Backend::arap_rhs(const ArapOp& op, const ArapMeshTensors& mesh, const Tensor& R, Tensor& rhs) {
-  for (const Tensor* t : {&mesh.F, &mesh.w, &mesh.rest_edge, &mesh.vf_offset, &mesh.vf_face, &R, (const Tensor*)&rhs})
-    check_owned(*t, "arap_rhs");
-  detail::check_arap("arap_rhs", op, mesh, R, 9, rhs, 3);
+void Backend::arap_rhs(const ArapOp& op, const ArapRingTensors& ring, const Tensor& R, Tensor& rhs) {
+  for (const Tensor* t : {&ring.offset, &ring.rhs, &R, (const Tensor*)&rhs}) check_owned(*t, "arap_rhs");
+  detail::check_arap("arap_rhs", op, ring.offset, ring.rhs, R, 12, rhs, 3);
+  if (R.offset() % 4 != 0) throw std::invalid_argument("arap_rhs: R must start at a multiple of 4 floats");
   if (op.n == 0 || op.frames == 0) return;
-  run_arap_rhs(op, mesh, R, rhs);
+  run_arap_rhs(op, ring, R, rhs);
 }
 
 void Backend::arap_subst(const ArapSubstOp& op, const Tensor& rows, const Tensor& entries, const Tensor& b, Tensor& x) {

@@ -89,13 +89,11 @@ inline void check_point_l2(const PointL2Op& op, const Tensor& pred, const Tensor
 }  // namespace ratbody::detail
 
 namespace ratbody::detail {
-inline void check_arap(const char* name, const ArapOp& op, const ArapMeshTensors& mesh, const Tensor& in, uint64_t in_per,
-                       const Tensor& out, uint64_t out_per) {
-  need(mesh.F, uint64_t(3) * op.m, name, "F");
-  need(mesh.w, uint64_t(3) * op.m, name, "w");
-  need(mesh.rest_edge, uint64_t(9) * op.m, name, "rest_edge");
-  need(mesh.vf_offset, uint64_t(op.n) + 1, name, "vf_offset");
-  need(mesh.vf_face, uint64_t(3) * op.m, name, "vf_face");
+inline void check_arap(const char* name, const ArapOp& op, const Tensor& offset, const Tensor& table, const Tensor& in,
+                       uint64_t in_per, const Tensor& out, uint64_t out_per) {
+  need(offset, uint64_t(op.n) + 1, name, "ring offset");
+  if (table.size() % 4 != 0 || table.offset() % 4 != 0)
+    throw std::invalid_argument(std::string(name) + ": the ring table holds 4 words per entry from a multiple of 4");
   need(in, in_per * op.n * op.frames, name, "input");
   need(out, out_per * op.n * op.frames, name, "output");
 }

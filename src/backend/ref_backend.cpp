@@ -77,13 +77,15 @@ class RefBackend final : public Backend {
     ref::point_l2<float>(op.n, op.scale, span(pred), span(target), span(mask), span(dist), span(grad));
   }
 
-  void run_arap_local(const ArapOp& op, const ArapMeshTensors& mesh, const Tensor& U, Tensor& R) override {
-    const MeshView v(op, mesh);
-    ref::arap_local<float>(v.topo, int(op.frames), span(U).data(), span(R).data(), {1, op.frames});
+  void run_arap_local(const ArapOp& op, const ArapRingTensors& ring, const Tensor& U, Tensor& R) override {
+    const std::vector<uint32_t> offset = ring_offsets(op, ring, ring.local, "arap_local");
+    ref::arap_local_ring(int(op.n), int(op.frames), offset.data(), span(ring.local).data(), span(U).data(),
+                         span(R).data(), {1, op.frames});
   }
-  void run_arap_rhs(const ArapOp& op, const ArapMeshTensors& mesh, const Tensor& R, Tensor& rhs) override {
-    const MeshView v(op, mesh);
-    ref::arap_rhs<float>(v.topo, int(op.frames), span(R).data(), span(rhs).data(), {1, op.frames});
+  void run_arap_rhs(const ArapOp& op, const ArapRingTensors& ring, const Tensor& R, Tensor& rhs) override {
+    const std::vector<uint32_t> offset = ring_offsets(op, ring, ring.rhs, "arap_rhs");
+    ref::arap_rhs_ring(int(op.n), int(op.frames), offset.data(), span(ring.rhs).data(), span(R).data(),
+                       span(rhs).data(), {1, op.frames});
   }
   void run_arap_subst(const ArapSubstOp& op, const Tensor& rows, const Tensor& entries, const Tensor& b,
                       Tensor& x) override {
@@ -118,16 +120,18 @@ class RefBackend final : public Backend {
     return w;
   }
 
-  // The kernels_ref view of the mesh tensors (index arrays copied out as ints).
-  struct MeshView {
-    std::vector<uint32_t> F, vf_offset, vf_face;
-    ref::ArapTopology<float> topo;
-    MeshView(const ArapOp& op, const ArapMeshTensors& m)
-        : F(words(m.F)), vf_offset(words(m.vf_offset)), vf_face(words(m.vf_face)) {
-      topo = {int(op.n), int(op.m), reinterpret_cast<const int*>(F.data()), span(m.w).data(), span(m.rest_edge).data(),
-              reinterpret_cast<const int*>(vf_offset.data()), reinterpret_cast<const int*>(vf_face.data())};
-    }
-  };
+  // The ring offsets, checked against the table (entries in range, vertices < n): the device trusts them.
+  static std::vector<uint32_t> ring_offsets(const ArapOp& op, const ArapRingTensors& ring, const Tensor& table,
+                                            const char* name) {
+    std::vector<uint32_t> offset = words(ring.offset);
+    const std::vector<uint32_t> t = words(table);
+    for (uint32_t k = 0; k < op.n; ++k)
+      if (offset[k] > offset[k + 1] || offset[k + 1] > t.size() / 4)
+        throw std::invalid_argument(std::string(name) + ": ring offsets out of order or past the table");
+    for (uint32_t e = offset[0]; e < offset[op.n]; ++e)
+      if (t[4 * e + 3] >= op.n) throw std::invalid_argument(std::string(name) + ": ring entry names a vertex >= n");
+    return offset;
+  }
 
   static std::span<float> span(const Tensor& t) {
     auto* s = static_cast<HostStorage*>(t.storage());

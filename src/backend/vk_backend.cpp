@@ -256,11 +256,11 @@ class VkBackend final : public Backend {
     dispatch_rows(gpu::pipeline(dev_, "point_l2", spec), b, push, op.n);
   }
 
-  void run_arap_local(const ArapOp& op, const ArapMeshTensors& mesh, const Tensor& U, Tensor& R) override {
-    arap_pass("arap_local", op, mesh, U, R);
+  void run_arap_local(const ArapOp& op, const ArapRingTensors& ring, const Tensor& U, Tensor& R) override {
+    arap_pass("arap_local", op, ring.offset, ring.local, U, R);
   }
-  void run_arap_rhs(const ArapOp& op, const ArapMeshTensors& mesh, const Tensor& R, Tensor& rhs) override {
-    arap_pass("arap_rhs", op, mesh, R, rhs);
+  void run_arap_rhs(const ArapOp& op, const ArapRingTensors& ring, const Tensor& R, Tensor& rhs) override {
+    arap_pass("arap_rhs", op, ring.offset, ring.rhs, R, rhs);
   }
 
   void run_arap_subst(const ArapSubstOp& op, const Tensor& rows, const Tensor& entries, const Tensor& b,
@@ -270,7 +270,17 @@ class VkBackend final : public Backend {
     // A sequential walk per column group: on lavapipe a workgroup of one SIMD width lets small batches
     // (few column groups) still spread over the worker threads.
     const uint32_t local = dev_.info.type == "cpu" ? 8 : group_;
-    const uint32_t spec[] = {local, vec4};
+    // Column groups per invocation (one entry load serves tc x loads), as long as there stay at least 32
+    // invocations (4 lavapipe workgroups) to share out. RATBODY_ARAP_SUBST_TC overrides (for tuning).
+    uint32_t tc = 1;
+    if (vec4)
+      for (uint32_t c : {8u, 4u, 2u})
+        if (groups / c >= 32) {
+          tc = c;
+          break;
+        }
+    if (const char* env = std::getenv("RATBODY_ARAP_SUBST_TC"); env && vec4) tc = std::max(1, std::atoi(env));
+    const uint32_t spec[] = {local, vec4, tc};
     auto& pipe = gpu::pipeline(dev_, "arap_subst", spec);
     auto state = std::make_shared<Buffer>(dev_, uint64_t(groups) * 16 + 16);
     struct {
@@ -278,7 +288,7 @@ class VkBackend final : public Backend {
     } push{op.rows, op.k, off(rows) / 4, off(entries) / 2, off(b), off(x), 0, 0, groups};
     const std::shared_ptr<Buffer> bindings[] = {buffer(rows), buffer(entries), buffer(b), buffer(x), state};
     const uint64_t items = entries.size() / 2 + op.rows;  // one per entry, one per row (the finish)
-    const uint32_t gx = ceil_div(groups, local);
+    const uint32_t gx = ceil_div(ceil_div(groups, tc), local);
     if (gx > std::min<uint32_t>(dev_.info.max_workgroup_count[0], 65535))
       throw std::invalid_argument("arap_subst: too many right-hand sides for one dispatch");
     // Chunks of at most kMaxLoopIterations items (limits.glsl; the bisection adds at most 32 iterations).
@@ -313,17 +323,16 @@ class VkBackend final : public Backend {
   }
 
   // arap_local and arap_rhs: one invocation per (vertex, frame), the same bindings and push constants.
-  void arap_pass(const char* kernel, const ArapOp& op, const ArapMeshTensors& mesh, const Tensor& in, Tensor& out) {
+  void arap_pass(const char* kernel, const ArapOp& op, const Tensor& offset, const Tensor& table, const Tensor& in,
+                 Tensor& out) {
     const uint32_t spec[] = {group_};
     auto& pipe = gpu::pipeline(dev_, kernel, spec);
     struct {
-      uint32_t n, frames, off_F, off_w, off_e, off_o, off_vf, off_in, off_out, base;
-    } push{op.n, op.frames, off(mesh.F), off(mesh.w), off(mesh.rest_edge), off(mesh.vf_offset), off(mesh.vf_face),
-           off(in), off(out), 0};
-    const std::shared_ptr<Buffer> bindings[] = {buffer(mesh.F), buffer(mesh.w), buffer(mesh.rest_edge),
-                                                buffer(mesh.vf_offset), buffer(mesh.vf_face), buffer(in), buffer(out)};
+      uint32_t n, frames, off_offset, off_table4, off_in, off_out, base;
+    } push{op.n, op.frames, off(offset), off(table) / 4, off(in), off(out), 0};
+    const std::shared_ptr<Buffer> bindings[] = {buffer(offset), buffer(table), buffer(in), buffer(out)};
     const uint64_t items = uint64_t(op.n) * op.frames;
-    u32(items * 9, "arap records");
+    u32(items * 12, "arap records");
     const uint64_t per = uint64_t(std::min<uint32_t>(dev_.info.max_workgroup_count[0], 65535)) * group_;
     for (uint64_t base = 0; base < items; base += per) {
       push.base = static_cast<uint32_t>(base);

@@ -37,19 +37,17 @@ struct Walk {
   uint32_t count() const { return static_cast<uint32_t>(rows.size() / 4); }
 };
 
-std::vector<uint32_t> as_words(const std::vector<int>& v) { return {v.begin(), v.end()}; }
-
 }  // namespace
 
 struct ArapBatch::Impl {
   Backend& be;
-  int n = 0, m = 0, h = 0, s = 0, kp = 0;  // kp: columns of [G | V | 0], a multiple of 4 (gemm's vec4 path)
+  int n = 0, h = 0, s = 0, kp = 0;  // kp: columns of [G | V | 0], a multiple of 4 (gemm's vec4 path)
   Mesh rest;
   SpMat C, D;
   Eigen::VectorXd soft_w;
   Eigen::MatrixXd Av;  // A v (n×3), v the rest pose: the displacement form's right-hand-side shift
   Eigen::MatrixXd Cv;  // C v (h×3)
-  ArapMeshTensors mesh;
+  ArapRingTensors ring;
   Tensor fwd_rows, fwd_entries, bwd_rows, bwd_entries, G;
   uint32_t fwd_count = 0, bwd_count = 0;
   size_t factor_nnz = 0;
@@ -61,7 +59,6 @@ ArapBatch::ArapBatch(Backend& backend, const Arap& arap) : impl_(std::make_uniqu
   Impl& I = *impl_;
   I.rest = arap.rest();
   I.n = I.rest.num_vertices();
-  I.m = I.rest.num_faces();
   I.C = arap.hard_rows();
   I.D = arap.soft_rows();
   I.h = static_cast<int>(I.C.rows());
@@ -71,15 +68,13 @@ ArapBatch::ArapBatch(Backend& backend, const Arap& arap) : impl_(std::make_uniqu
   I.Av = A * I.rest.V;
   I.Cv = I.C * I.rest.V;
 
-  // Mesh data of the local step and the right-hand side (float, the kernels' layout).
+  // Mesh data of the local step and the right-hand side: the ring form (kernels_ref/arap_topology.hpp).
   const Eigen::Matrix<double, Eigen::Dynamic, 3, Eigen::RowMajor> Vr = I.rest.V;
   const Eigen::Matrix<int, Eigen::Dynamic, 3, Eigen::RowMajor> Fr = I.rest.F;
-  const ref::ArapTopologyData<float> topo = ref::arap_topology<float>(I.n, I.m, Vr.data(), Fr.data());
-  I.mesh.F = backend.tensor_u32(as_words(topo.F));
-  I.mesh.w = backend.tensor(topo.w);
-  I.mesh.rest_edge = backend.tensor(topo.rest_edge);
-  I.mesh.vf_offset = backend.tensor_u32(as_words(topo.vf_offset));
-  I.mesh.vf_face = backend.tensor_u32(as_words(topo.vf_face));
+  const ref::ArapRingData<float> ring = ref::arap_ring<float>(I.n, I.rest.num_faces(), Vr.data(), Fr.data());
+  I.ring.offset = backend.tensor_u32(ring.offset);
+  I.ring.local = backend.tensor(ring.local);
+  I.ring.rhs = backend.tensor(ring.rhs);
 
   // P A Pᵀ = L Lᵀ in double (AMD ordering), stored in float. Pivot r is vertex perm[r].
   Eigen::SimplicialLLT<SpMat, Eigen::Lower, Eigen::AMDOrdering<int>> llt(A);
@@ -134,7 +129,7 @@ ArapBatch::~ArapBatch() = default;
 ArapBatch::ArapBatch(ArapBatch&&) noexcept = default;
 
 int ArapBatch::max_frames_per_pass() const {
-  const double per_frame = 36.0 * impl_->n;  // bytes of R per frame
+  const double per_frame = 48.0 * impl_->n;  // bytes of R per frame
   const int b = static_cast<int>(100.0 * 1024 * 1024 / per_frame);
   if (b >= 1024) return 1024;
   if (b >= 64) return b / 64 * 64;
@@ -167,12 +162,12 @@ std::vector<Eigen::MatrixXd> ArapBatch::solve(const std::vector<ArapFrame>& fram
   const size_t kmax = 3 * static_cast<size_t>(chunk);
   // Work tensors for the largest pass, reused: x = [U; q; E; 0] ((n + kp) × 3B), y = [L⁻¹Pb; t_hard − C v].
   Tensor x = be.tensor((n + I.kp) * kmax), y = be.tensor((n + h) * kmax), rhs = be.tensor(n * kmax),
-         c = be.tensor(n * kmax), R = be.tensor(9 * n * kmax / 3);
+         c = be.tensor(n * kmax), R = be.tensor(12 * n * kmax / 3);
   for (int f0 = 0; f0 < B; f0 += chunk) {
     const int Bc = std::min(chunk, B - f0);
     const uint32_t k = 3 * Bc;
     const size_t nk = size_t(n) * k;
-    Tensor U = x.slice(0, nk), Xtail = x.slice(nk, size_t(I.kp) * k), Rc = R.slice(0, 3 * nk),
+    Tensor U = x.slice(0, nk), Xtail = x.slice(nk, size_t(I.kp) * k), Rc = R.slice(0, 4 * nk),
            rhs_c = rhs.slice(0, nk), c_c = c.slice(0, nk), y_c = y.slice(0, size_t(n + h) * k);
     // Host, double: the frames' constant terms, vertex-major (row i, column 3b + d).
     std::vector<float> host(nk);
@@ -207,10 +202,10 @@ std::vector<Eigen::MatrixXd> ArapBatch::solve(const std::vector<ArapFrame>& fram
       be.write(y_tail, th);
     }
 
-    const ArapOp op{uint32_t(n), uint32_t(I.m), uint32_t(Bc)};
+    const ArapOp op{uint32_t(n), uint32_t(Bc)};
     for (int it = 0; it < iterations; ++it) {
-      be.arap_local(op, I.mesh, U, Rc);
-      be.arap_rhs(op, I.mesh, Rc, rhs_c);
+      be.arap_local(op, I.ring, U, Rc);
+      be.arap_rhs(op, I.ring, Rc, rhs_c);
       be.elementwise(EwOp::add, rhs_c, &c_c, rhs_c);
       be.arap_subst({I.fwd_count, k, uint32_t(n), uint32_t(n)}, I.fwd_rows, I.fwd_entries, rhs_c, y_c);
       Tensor xq = x.slice(0, size_t(n + h) * k);
