@@ -325,14 +325,17 @@ class VkBackend final : public Backend {
   // arap_local and arap_rhs: one invocation per (vertex, frame), the same bindings and push constants.
   void arap_pass(const char* kernel, const ArapOp& op, const Tensor& offset, const Tensor& table, const Tensor& in,
                  Tensor& out) {
-    const uint32_t spec[] = {group_};
+    // Four frames per invocation when their records are vec4-aligned (U of arap_local, rhs of arap_rhs).
+    const Tensor& three = std::string(kernel) == "arap_local" ? in : out;
+    const uint32_t fb = op.frames % 4 == 0 && three.offset() % 4 == 0 ? 4 : 1;
+    const uint32_t spec[] = {group_, fb};
     auto& pipe = gpu::pipeline(dev_, kernel, spec);
     struct {
       uint32_t n, frames, off_offset, off_table4, off_in, off_out, base;
     } push{op.n, op.frames, off(offset), off(table) / 4, off(in), off(out), 0};
     const std::shared_ptr<Buffer> bindings[] = {buffer(offset), buffer(table), buffer(in), buffer(out)};
-    const uint64_t items = uint64_t(op.n) * op.frames;
-    u32(items * 12, "arap records");
+    u32(uint64_t(op.n) * op.frames * 12, "arap records");
+    const uint64_t items = uint64_t(op.n) * op.frames / fb;  // invocations
     const uint64_t per = uint64_t(std::min<uint32_t>(dev_.info.max_workgroup_count[0], 65535)) * group_;
     for (uint64_t base = 0; base < items; base += per) {
       push.base = static_cast<uint32_t>(base);
