@@ -61,18 +61,17 @@ void commit_temporary(const std::string& tmp, const std::string& path) {
   }
 }
 
-void write_file_atomically(const std::string& path, const std::string& bytes) {
+void write_file_atomically(const std::string& path, const std::function<void(std::ostream&)>& body) {
   const std::string tmp = path + ".tmp";
-  {
+  try {
     std::ofstream os(tmp, std::ios::binary | std::ios::trunc);
     if (!os) fail(path, "", "cannot open " + tmp + " for writing");
-    os.write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
+    body(os);
     os.flush();
-    if (!os) {
-      os.close();
-      std::remove(tmp.c_str());
-      fail(path, "", "write failed (disk full?)");
-    }
+    if (!os) fail(path, "", "write failed (disk full?)");
+  } catch (...) {
+    std::remove(tmp.c_str());
+    throw;
   }
   commit_temporary(tmp, path);
 }

@@ -7,6 +7,7 @@
 #include <filesystem>
 #include <limits>
 #include <map>
+#include <ostream>
 #include <set>
 
 #include "io/io_util.hpp"
@@ -60,21 +61,23 @@ void append_float(std::string& out, float v) {
 void write_surface_csv(const std::string& path, const SurfaceTrack& s) {
   check_surface(s, path);
   const size_t N = s.num_points();
-  std::string out = "frame,point,x,y,z\n";
-  out.reserve(out.size() + s.xyz.size() * 10);
-  for (size_t f = 0; f < s.num_frames(); ++f)
-    for (size_t j = 0; j < N; ++j) {
-      if (!s.is_valid(f, j)) continue;
-      out += std::to_string(s.frames[f]);
-      out += ',';
-      out += s.point_names[j];
-      for (int c = 0; c < 3; ++c) {
-        out += ',';
-        append_float(out, s.xyz[(f * N + j) * 3 + c]);
+  detail::write_file_atomically(path, [&](std::ostream& os) {
+    os << "frame,point,x,y,z\n";
+    std::string row;
+    for (size_t f = 0; f < s.num_frames(); ++f)
+      for (size_t j = 0; j < N; ++j) {
+        if (!s.is_valid(f, j)) continue;
+        row = std::to_string(s.frames[f]);
+        row += ',';
+        row += s.point_names[j];
+        for (int c = 0; c < 3; ++c) {
+          row += ',';
+          append_float(row, s.xyz[(f * N + j) * 3 + c]);
+        }
+        row += '\n';
+        os.write(row.data(), static_cast<std::streamsize>(row.size()));
       }
-      out += '\n';
-    }
-  detail::write_file_atomically(path, out);
+  });
 }
 
 SurfaceTrack read_surface_csv(const std::string& path, const std::vector<std::string>& point_names) {

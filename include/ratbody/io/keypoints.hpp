@@ -9,7 +9,14 @@
 //
 // Units are checked: the median body extent (largest distance between two observed points of a frame,
 // median over frames) of a millimetre file is tens to hundreds; a file that looks like metres or centimetres
-// is an InputError saying so, unless the caller states the units (then they are converted to mm).
+// is an InputError saying so, unless the caller states the units (then they are converted to mm). The up
+// axis is checked the same way (+z up; see check_up_axis) unless the caller names the file's up axis.
+//
+//   auto map = io::read_keypoint_map("assets/maps/dannce_mouse22.json");
+//   io::KeypointReadOptions opt;                       // opt.units, opt.up, opt.min_score, opt.track, ...
+//   io::KeypointTrack kp = io::read_keypoints(path, io::KeypointFormat::automatic, map, opt);
+//   for (size_t f = 0; f < kp.num_frames(); ++f)       // kp.frames[f]: the file's frame number
+//     if (kp.is_observed(f, 0)) use(kp.point(f, 0));   // nose, mm, +z up
 //
 // Strict: any problem is a ratbody::InputError whose message starts with the file and names the line and
 // column (CSV), the dataset or variable (HDF5, MAT) or the field (JSON), and what was expected.
