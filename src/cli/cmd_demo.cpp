@@ -1,6 +1,9 @@
-// `ratbody demo`: the main job of `make demo`. For now: the device list and the kernel self-check.
-// (The full pipeline — simulate, train, predict, evaluate — joins it as those parts land.)
+// `ratbody demo`: the main job of `make demo` on built-in data. The device list and the kernel self-check,
+// then the pipeline a lab runs: simulate the small preset, train RatBodyFormer on D1-a, evaluate it on D1-a's
+// test frames against the ARAP initial guess, predict on the test keypoints, and say where everything is.
+#include <chrono>
 #include <cstdio>
+#include <filesystem>
 
 #include "cli/args.hpp"
 #include "cli/command.hpp"
@@ -8,15 +11,57 @@
 
 namespace ratbody::cli {
 namespace {
+namespace fs = std::filesystem;
+
+int step(const char* title, const std::string& name, const std::vector<std::string>& args) {
+  std::printf("\n== %s: ratbody %s", title, name.c_str());
+  for (const auto& a : args) std::printf(" %s", a.c_str());
+  std::printf("\n");
+  std::fflush(stdout);
+  const auto t0 = std::chrono::steady_clock::now();
+  const int rc = commands().at(name).run(args);
+  std::printf("(%s: %.1f s)\n", name.c_str(), std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+  return rc;
+}
+
 int run(const std::vector<std::string>& argv) {
-  Args args("demo", "The main job on built-in data: list devices, self-check the kernels.");
-  args.option("device", "", "index or name substring of the device (default: $RATBODY_DEVICE, else the best)");
-  args.option("seed", "1", "seed of the random inputs");
+  Args args("demo", "The main job on built-in data: devices, kernel self-check, simulate, train, evaluate, predict.");
+  args.option("device", "", "index or name substring of the device (default: $RATBODY_DEVICE, else the best)")
+      .option("seed", "1", "seed of the self-check, the simulation and the training")
+      .option("out", "demo-output", "directory for the dataset, the model and the report")
+      .option("epochs", "40", "training epochs")
+      .option("backend", "vk", "vk or ref");
   if (!args.parse(argv)) return kExitOk;
   print_devices(args.str("device"));
   std::printf("\n");
-  return print_selfcheck(args.str("device"), static_cast<uint64_t>(args.integer("seed"))) ? kExitInternal : kExitOk;
+  if (print_selfcheck(args.str("device"), static_cast<uint64_t>(args.integer("seed")))) return kExitInternal;
+  const fs::path out = args.str("out");
+  const std::string data = (out / "data").string(), model = (out / "model.safetensors").string();
+  const std::string report = (out / "report").string(), pred = (out / "predictions").string();
+  const std::string seed = args.str("seed"), device = args.str("device"), backend = args.str("backend");
+  const auto t0 = std::chrono::steady_clock::now();
+  std::vector<std::string> dev = {"--backend", backend};
+  if (!device.empty()) dev.insert(dev.end(), {"--device", device});
+  auto with = [&](std::vector<std::string> a) {
+    a.insert(a.end(), dev.begin(), dev.end());
+    return a;
+  };
+  int rc = step("1/4 simulate the small preset", "simulate", {"--out", data, "--preset", "small", "--seed", seed});
+  // A compact network (d = 64, 4 heads, 2 + 2 layers) so the demo trains in minutes on two cores.
+  if (!rc)
+    rc = step("2/4 train on D1-a", "train",
+              with({"--data", data, "--split", "D1-a", "--out", model, "--epochs", args.str("epochs"), "--seed", seed,
+                    "--d", "64", "--heads", "4", "--layers", "2", "--hidden", "256", "--ct-every", "10"}));
+  if (!rc) rc = step("3/4 evaluate on D1-a's test frames", "eval", with({"--model", model, "--data", data, "--split", "D1-a", "--report", report}));
+  if (!rc)
+    rc = step("4/4 predict from the dataset's keypoints", "predict",
+              with({"--model", model, "--keypoints", data, "--session", "s07w", "--individual", "rat_7w", "--out", pred, "--meshes"}));
+  if (rc) return rc;
+  std::printf("\ndemo: done in %.0f s. Report: %s/report.md, histogram: %s/histogram.png; predictions: %s\n",
+              std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(), report.c_str(), report.c_str(),
+              pred.c_str());
+  return kExitOk;
 }
-CommandRegistration reg("demo", {"the main job of `make demo`", run});
+CommandRegistration reg("demo", {"the main job of `make demo`: simulate, train, evaluate, predict on built-in data", run});
 }  // namespace
 }  // namespace ratbody::cli
