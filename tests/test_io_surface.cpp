@@ -204,6 +204,9 @@ TEST(IoSurface, BadOwnFilesAreClearErrors) {
   write_text("bad_own/garbled.csv", g);
   msg = error_of([&] { read_surface_csv(dir + "/garbled.csv"); });
   EXPECT_NE(msg.find("garbled.csv:line 8, column 1 (frame): expected an integer frame"), std::string::npos) << msg;
+  write_text("bad_own/twice.csv", text + text.substr(text.find('\n') + 1, text.find('\n', 18) - text.find('\n')));
+  msg = error_of([&] { read_surface_csv(dir + "/twice.csv"); });
+  EXPECT_NE(msg.find("twice.csv:line 26: point 'l0' appears twice in frame 5"), std::string::npos) << msg;
   msg = error_of([&] { read_surface_csv(csv, {"l0", "d1"}); });
   EXPECT_NE(msg.find("line 4, column 2 (point): point 'l2' is not one of the expected names"), std::string::npos) << msg;
 

@@ -9,6 +9,7 @@
 #include <map>
 #include <ostream>
 #include <set>
+#include <unordered_map>
 
 #include "io/io_util.hpp"
 #include "ratbody/geom/mesh_io.hpp"
@@ -86,19 +87,18 @@ SurfaceTrack read_surface_csv(const std::string& path, const std::vector<std::st
   if (lines.empty() || lines[0] != "frame,point,x,y,z")
     fail(path, "line 1", "expected the header 'frame,point,x,y,z'");
   SurfaceTrack s;
-  std::map<std::string, size_t> index;
+  std::unordered_map<std::string, size_t> index;
   const bool fixed = !point_names.empty();
   for (const auto& n : point_names) {
     if (!index.emplace(n, s.point_names.size()).second) throw InputError("read_surface_csv: point name '" + n + "' given twice");
     s.point_names.push_back(n);
   }
   struct Row {
-    size_t frame_index, point;
+    size_t frame_index, point, line;
     float p[3];
   };
   std::vector<Row> rows;
-  std::map<int, size_t> frame_index;
-  std::set<std::pair<int, size_t>> seen;
+  std::unordered_map<int, size_t> frame_index;
   for (size_t i = 1; i < lines.size(); ++i) {
     const size_t ln = i + 1;
     if (lines[i].empty()) {
@@ -130,8 +130,7 @@ SurfaceTrack read_surface_csv(const std::string& path, const std::vector<std::st
     auto [fit, fresh] = frame_index.emplace(fr, s.frames.size());
     if (fresh) s.frames.push_back(fr);
     r.frame_index = fit->second;
-    if (!seen.insert({fr, r.point}).second)
-      fail(path, where_csv(ln, 0), "point '" + fields[1] + "' appears twice in frame " + fields[0]);
+    r.line = ln;
     rows.push_back(r);
   }
   if (s.frames.empty()) fail(path, "", "holds no rows");
@@ -139,6 +138,9 @@ SurfaceTrack read_surface_csv(const std::string& path, const std::vector<std::st
   s.xyz.assign(F * N * 3, std::numeric_limits<float>::quiet_NaN());
   s.valid.assign(F * N, 0);
   for (const auto& r : rows) {
+    if (s.valid[r.frame_index * N + r.point])
+      fail(path, where_csv(r.line, 0), "point '" + s.point_names[r.point] + "' appears twice in frame " +
+                                           std::to_string(s.frames[r.frame_index]));
     s.valid[r.frame_index * N + r.point] = 1;
     for (int c = 0; c < 3; ++c) s.xyz[(r.frame_index * N + r.point) * 3 + c] = r.p[c];
   }
