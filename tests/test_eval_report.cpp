@@ -152,6 +152,9 @@ TEST(EvalSummary, GroupsPerRatPerPointAndOverall) {
     EXPECT_EQ(ms.per_point[1].name, "tail");
     expect_stats(ms.per_point[1].stats, 2, 4 * k, 4 * k, 5.6 * k, 2 * k, 6 * k);
   }
+  EXPECT_EQ(summary_text(s),
+            "A: mean 7.00 mm, median 4.50 mm, p90 15.00 mm (n = 6)\n"
+            "B: mean 14.00 mm, median 9.00 mm, p90 30.00 mm (n = 6)\n");
   EXPECT_EQ(&s.method("B"), &s.methods[1]);
   EXPECT_NE(error_of([&] { s.method("C"); }).find("no method 'C'"), std::string::npos);
 }
@@ -353,6 +356,11 @@ TEST(EvalErrors, BadEvaluationsWriteNothing) {
     Evaluation ev = small();
     ev.add("A", "r2", "nose", 1, 5.0);
     cases.push_back({"duplicate", ev, "method 'A' has more than one sample for rat 'r2', point 'nose', frame 1"});
+  }
+  {
+    Evaluation ev = small();
+    ev.details.push_back({"Backend", "vk"});
+    cases.push_back({"repeated detail", ev, "details key 'Backend' given twice"});
   }
   for (const auto& c : cases) {
     const std::string dir = fresh_dir(std::string("eval_bad_") + c.what);

@@ -179,7 +179,7 @@ std::string histogram_png(const Evaluation& ev, const Summary& s, const Histogra
   text(img, "L2 error (mm)", (x0 + x1) / 2, opt.height - 16, 0.55, kInk, 1);
   bool overflow = false;
   for (size_t m = 0; m < nm; ++m) overflow = overflow || s.methods[m].overall.max >= upper;
-  if (overflow) text(img, "last bin: errors >= " + fixed(upper, xdec) + " mm", x1, opt.height - 16, 0.4, kInk, 2);
+  if (overflow) text(img, "last bin includes errors >= " + fixed(upper, xdec) + " mm", x1, opt.height - 16, 0.4, kInk, 2);
   {
     // Rotated y label: drawn upright on its own canvas, then turned a quarter left.
     const std::string label = "fraction of samples";

@@ -1,6 +1,7 @@
 // Error statistics (mean, median, p90 by linear interpolation) and the Evaluation's checks and grouping.
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <iterator>
 #include <string>
 #include <tuple>
@@ -104,6 +105,12 @@ const MethodSummary& Summary::method(const std::string& name) const {
 }
 
 Summary summarize(const Evaluation& ev) {
+  for (size_t i = 0; i < ev.details.size(); ++i) {
+    const std::string& key = ev.details[i].first;
+    if (key.empty()) throw InputError("evaluation: details entry " + std::to_string(i) + " has an empty key");
+    for (size_t k = 0; k < i; ++k)
+      if (ev.details[k].first == key) throw InputError("evaluation: details key '" + key + "' given twice");
+  }
   const auto& methods = ev.methods();
   if (methods.empty()) throw InputError("evaluation: no methods");
   for (size_t m = 0; m < methods.size(); ++m)
@@ -154,6 +161,18 @@ Summary summarize(const Evaluation& ev) {
         ms.per_point.push_back(
             {ev.points()[p], compute_stats(std::move(by_point[p]), "point '" + ev.points()[p] + "'")});
     out.methods.push_back(std::move(ms));
+  }
+  return out;
+}
+
+std::string summary_text(const Summary& s) {
+  std::string out;
+  char buf[128];
+  for (const auto& m : s.methods) {
+    std::snprintf(buf, sizeof buf, ": mean %.2f mm, median %.2f mm, p90 %.2f mm (n = %zu)\n", m.overall.mean,
+                  m.overall.median, m.overall.p90, m.overall.count);
+    out += m.name;
+    out += buf;
   }
   return out;
 }

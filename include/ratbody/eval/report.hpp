@@ -44,10 +44,12 @@
 //     for (const auto& m : {"RatBodyFormer", "ARAP initial guess"}) ev.add_method(m);  // fixes the order
 //     for (...each sample...) ev.add("RatBodyFormer", rat, point, frame, err_mm);
 //     const ratbody::eval::Summary s = ratbody::eval::write_report(out_dir, ev);
-//     std::printf("mean %.2f mm\n", s.method("RatBodyFormer").overall.mean);
+//     std::fputs(ratbody::eval::summary_text(s).c_str(), stdout);
+//     double mean = s.method("RatBodyFormer").overall.mean;
 //
 // Every failure is an InputError naming what is wrong (no methods, a method without samples, a non-finite or
-// negative error, an empty name, tags that differ between methods, a duplicate tag, an unwritable directory).
+// negative error, an empty name, tags that differ between methods, a duplicate tag, an empty or repeated
+// details key, an unwritable directory).
 #pragma once
 #include <array>
 #include <cstddef>
@@ -126,6 +128,10 @@ struct Summary {
 
 // Checks the evaluation (see "Every failure" above) and computes every statistic.
 Summary summarize(const Evaluation& ev);
+
+// One line per method for a terminal, e.g.
+//   "RatBodyFormer: mean 6.52 mm, median 5.90 mm, p90 11.30 mm (n = 15700)\n"
+std::string summary_text(const Summary& s);
 
 struct Histogram {
   double bin_width = 0.0;                    // mm
