@@ -30,8 +30,8 @@
 // touched, so bad input writes nothing; each is then written to NAME.tmp and renamed onto NAME, so a file is
 // there whole or not at all, and a failed write removes the temporaries (an existing NAME stays as it was):
 //     report.json     every figure: header, definitions, per-method overall / per-rat / per-point statistics,
-//                     histogram bins and fractions; keys in a fixed order, numbers as the shortest decimal that
-//                     reads back to the same double
+//                     histogram bins and fractions; keys in a fixed order, every number printed so
+//                     that it reads back to the same double
 //     report.md       for a person: what was evaluated, an overall table and a per-rat table comparing the
 //                     methods, a per-point table (the worst and best `md_point_rows` points by the first
 //                     method's mean when there are more than twice that many), a link to the histogram
