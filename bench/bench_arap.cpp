@@ -151,6 +151,21 @@ void arap_subst(benchmark::State& state, const char* backend) {
   state.counters["Gentry-rhs/s"] = benchmark::Counter(double(ew.size() / 2) * k * 1e-9, benchmark::Counter::kIsIterationInvariantRate);
 }
 
+// The alternative global step not taken: a dense precomputed solve operator (A⁻¹, n × n floats, 115.6 MB
+// for the rat) applied to the 3B right-hand sides by the project's gemm — one gemm per iteration
+// (2 n² · 3B flops: 11.1 GFLOP at B = 64) against the two arap_subst walks of the sparse factor.
+void arap_dense_alternative(benchmark::State& state) {
+  const uint32_t n = 5376, k = 192;
+  auto be = bench::backend("vk");
+  Tensor Ainv = be->tensor(random_vector(size_t(n) * n, 7)), b = be->tensor(random_vector(size_t(n) * k, 8));
+  Tensor x = be->tensor(size_t(n) * k);
+  for (auto _ : state) {
+    be->gemm({.M = n, .N = k, .K = n}, Ainv, b, x);
+    be->finish();
+  }
+  state.counters["GFLOP/s"] = benchmark::Counter(2.0 * n * n * k * 1e-9, benchmark::Counter::kIsIterationInvariantRate);
+}
+
 void sizes(benchmark::internal::Benchmark* b) { b->Arg(1)->Arg(64)->UseRealTime()->Unit(benchmark::kMillisecond); }
 // B = 1024: one run (tens of seconds on ref and CHOLMOD).
 void large(benchmark::internal::Benchmark* b) { b->Arg(1024)->Iterations(1)->UseRealTime()->Unit(benchmark::kMillisecond); }
@@ -169,3 +184,4 @@ BENCHMARK_CAPTURE(arap_kernel, rhs_vk, "vk", 1)->UseRealTime()->MeasureProcessCP
 BENCHMARK_CAPTURE(arap_kernel, rhs_ref, "ref", 1)->UseRealTime()->MeasureProcessCPUTime()->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(arap_subst, vk, "vk")->UseRealTime()->MeasureProcessCPUTime()->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(arap_subst, ref, "ref")->UseRealTime()->MeasureProcessCPUTime()->Unit(benchmark::kMillisecond);
+BENCHMARK(arap_dense_alternative)->Iterations(1)->UseRealTime()->MeasureProcessCPUTime()->Unit(benchmark::kMillisecond);

@@ -270,12 +270,12 @@ class VkBackend final : public Backend {
     // A sequential walk per column group: on lavapipe a workgroup of one SIMD width lets small batches
     // (few column groups) still spread over the worker threads.
     const uint32_t local = dev_.info.type == "cpu" ? 8 : group_;
-    // Column groups per invocation (one entry load serves tc x loads), as long as there stay at least 32
-    // invocations (4 lavapipe workgroups) to share out. RATBODY_ARAP_SUBST_TC overrides (for tuning).
+    // Column groups per invocation (one entry load serves tc x loads), as long as there stay at least 16
+    // invocations (two lavapipe workgroups of 8, one per worker thread). RATBODY_ARAP_SUBST_TC overrides.
     uint32_t tc = 1;
     if (vec4)
       for (uint32_t c : {8u, 4u, 2u})
-        if (groups / c >= 32) {
+        if (groups / c >= 16) {
           tc = c;
           break;
         }
