@@ -1,8 +1,10 @@
 // ratbody eval: a trained model on a split's test frames against ground-truth markers, with the ARAP initial
-// guess as a baseline; report.json, report.md and histogram.png (include/ratbody/eval/report.hpp).
+// guess and a MAMMAL-style template fit as baselines; report.json, report.md and histogram.png (include/ratbody/eval/report.hpp).
 #include <cstdio>
 #include <ctime>
 #include <filesystem>
+#include <algorithm>
+#include <random>
 #include <set>
 
 #include "cli/args.hpp"
@@ -11,6 +13,7 @@
 #include "ratbody/eval/report.hpp"
 #include "ratbody/model/checkpoint.hpp"
 #include "ratbody/model/fit_rat.hpp"
+#include "ratbody/model/template_fit.hpp"
 #include "ratbody/model/train.hpp"
 
 namespace ratbody::cli {
@@ -29,7 +32,10 @@ int run(const std::vector<std::string>& argv) {
       .option("data", "", "dataset directory (docs/dataset-format.md)")
       .option("split", "", "split name in splits.json; its test frames are evaluated")
       .option("report", "", "report directory (created)")
-      .option("tto-steps", "60", "test-time optimisation steps of C, T for rats the model has not met (0: none)");
+      .option("tto-steps", "60", "test-time optimisation steps of C, T for rats the model has not met (0: none)")
+      .option("keypoint-noise", "0", "add Gaussian noise of this per-axis sigma (mm) to the test keypoints")
+      .option("noise-seed", "1", "seed of --keypoint-noise")
+      .flag("no-template-fit", "leave out the template-fit (MAMMAL-style) baseline");
   add_backend_options(a);
   if (!a.parse(argv)) return kExitOk;
   const std::string model_path = a.required("model"), dir = a.required("data"), split_name = a.required("split");
@@ -44,8 +50,18 @@ int run(const std::vector<std::string>& argv) {
   if (d.keypoint_names != m->canonical().keypoint_names)
     throw BadInput(dir + "/dataset.json: keypoints differ from the model's (" + model_path + ")");
   const auto all = model::dataset_frames(d);
-  const auto test_raw = model::frames_in(all, it->second.test, true);
+  auto test_raw = model::frames_in(all, it->second.test, true);
   if (test_raw.empty()) throw BadInput(dir + ": split " + split_name + " has no labelled test frames");
+  const double noise = a.number("keypoint-noise");
+  if (!(noise >= 0)) throw BadInput("eval: --keypoint-noise must be >= 0");
+  if (noise > 0) {  // every method sees the same noisy keypoints
+    std::mt19937_64 rng(static_cast<uint64_t>(a.integer("noise-seed")));
+    std::normal_distribution<double> g(0, noise);
+    for (auto& f : test_raw)
+      for (Eigen::Index k = 0; k < f.keypoints.rows(); ++k)
+        if (f.observed[k])
+          for (int c = 0; c < 3; ++c) f.keypoints(k, c) += g(rng);
+  }
 
   // Rats the model has not met: C from keypoint lengths, then C, T fitted on their test frames' masks.
   std::set<std::string> new_rats;
@@ -83,17 +99,31 @@ int run(const std::vector<std::string>& argv) {
                                       (skipped ? " (" + std::to_string(skipped) + " skipped: too few keypoints)" : "")});
   const char* kModel = "RatBodyFormer";
   const char* kArap = "ARAP initial guess";
+  const char* kTemplate = "template fit (MAMMAL-style)";
   ev.add_method(kModel);
   ev.add_method(kArap);
   const auto& cm = m->canonical();
+  const bool with_template = !a.on("no-template-fit") && d.calibration;
+  if (with_template) ev.add_method(kTemplate);
+  if (noise > 0) ev.details.push_back({"keypoint noise", std::to_string(noise) + " mm per axis (Gaussian)"});
+  const model::TemplateFit templ(cm);
   for (size_t k = 0; k < test.size(); ++k) {
     const auto& p = test[k];
     const Eigen::MatrixXd initial = p.transform.to_world(p.initial.array().colwise() * cm.rats[p.rat].c_b.array());
     const Eigen::MatrixXd truth = p.transform.to_world(p.target);
+    Eigen::MatrixXd fitted;
+    if (with_template) {
+      // The raw frame of this prepared one (prepare keeps session, individual and frame).
+      const auto& raw = *std::find_if(test_raw.begin(), test_raw.end(), [&](const model::Frame& f) {
+        return f.session == p.session && f.individual == p.individual && f.frame == p.frame;
+      });
+      fitted = templ.points(templ.fit(raw.keypoints, raw.observed, model::frame_silhouettes(dir, *d.calibration, p.session, p.frame)));
+    }
     for (int j = 0; j < cm.N(); ++j) {
       if (!p.target_mask[j]) continue;
       ev.add(kModel, p.individual, cm.point_names[j], p.frame, (pred[k].row(j) - truth.row(j)).norm());
       ev.add(kArap, p.individual, cm.point_names[j], p.frame, (initial.row(j) - truth.row(j)).norm());
+      if (with_template) ev.add(kTemplate, p.individual, cm.point_names[j], p.frame, (fitted.row(j) - truth.row(j)).norm());
     }
   }
   const eval::Summary s = eval::write_report(report_dir, ev);
