@@ -1,9 +1,11 @@
 // Smooth 60 Hz behaviour: a seeded schedule of walking/turning, rearing on the hind feet (the reference pose),
 // curling and grooming, stretching, and sniffing with head sweeps, cross-faded into joint angles (clamped to the
-// joints' ranges) and a root motion on the floor. Each frame is then settled: lowered or raised so its lowest
-// skin point rests on the floor (z = 0), pushed off the wall and its tail curled so every skin point stays in
-// the tube.
+// joints' ranges) and a root motion on the floor (walking, along the tube's wall). Each frame is then settled:
+// the body shifted off the wall, the tail turned joint by joint to follow the wall and lie on the floor, so
+// every skin point stays in the tube; the lowest body point on the floor (z = 0); and the feet put on the
+// floor by a small inverse kinematics of each leg (walking: stance feet pinned where they touched down).
 #pragma once
+#include <array>
 #include <cstdint>
 #include <string>
 #include <vector>
@@ -26,6 +28,9 @@ struct SequenceFrame {
   Pose pose;
   Behaviour behaviour;  // the dominant one
   double t = 0;         // seconds
+  // Walking stance: the paw (front left, front right, back left, back right, as the keypoints) is held where
+  // it stands on the floor until it lifts off.
+  std::array<bool, 4> planted{};
 };
 
 struct Sequence {
