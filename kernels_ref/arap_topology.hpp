@@ -41,7 +41,8 @@ struct ArapRingData {
   std::vector<T> local, rhs;
 };
 
-// Built in double from the rest mesh (V: n×3, F: m×3 row-major), rounded to T.
+// Built in double from the rest mesh (V: n×3, F: m×3 row-major), rounded to T (instantiated for float, the
+// kernels' precision: the vertex index rides in the 4th float by its bits).
 template <class T>
 ArapRingData<T> arap_ring(int n, int m, const double* V, const int* F);
 

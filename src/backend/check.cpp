@@ -1,9 +1,13 @@
 #include "ratbody/check.hpp"
 
+#include <algorithm>
+#include <bit>
 #include <cmath>
+#include <cstring>
 #include <limits>
 #include <random>
 
+#include "kernels_ref/arap_topology.hpp"
 #include "ratbody/gpu/context.hpp"
 
 namespace ratbody {
@@ -163,6 +167,74 @@ std::vector<NamedCase> standard_cases(uint64_t seed) {
       be.point_l2({n, 1.0f / n}, in[0], in[1], in[2], dist, grad);
     };
     cases.push_back({"point_l2", "n=333 masked", 1e-11, std::move(kc)});
+  }
+  // ARAP: the ring kernels on a bumpy grid (frames 4: the four-frame path; 3: one frame per invocation), and
+  // a random substitution walk longer than one dispatch (vec4 and scalar columns).
+  {
+    const int nx = 7, ny = 6, n = nx * ny;
+    std::vector<double> V;
+    std::vector<int> F;
+    for (int y = 0; y < ny; ++y)
+      for (int x = 0; x < nx; ++x) V.insert(V.end(), {3.0 * x, 2.5 * y + 0.3 * x, std::sin(0.7 * x) * std::cos(0.5 * y)});
+    for (int y = 0; y + 1 < ny; ++y)
+      for (int x = 0; x + 1 < nx; ++x) {
+        const int a = y * nx + x;
+        F.insert(F.end(), {a, a + 1, a + nx + 1, a, a + nx + 1, a + nx});
+      }
+    const auto ring = ref::arap_ring<float>(n, int(F.size() / 3), V.data(), F.data());
+    std::vector<float> offset(ring.offset.size());
+    std::memcpy(offset.data(), ring.offset.data(), offset.size() * sizeof(float));
+    for (uint32_t frames : {4u, 3u}) {
+      for (bool local : {true, false}) {
+        KernelCase kc;
+        std::vector<float> in = random_vector(size_t(n) * frames * (local ? 3 : 12), seed + 70 + frames, -1.0f, 1.0f);
+        if (local)  // bent and stretched copies of the grid, jittered
+          for (int k = 0; k < n; ++k)
+            for (uint32_t b = 0; b < frames; ++b)
+              for (int d = 0; d < 3; ++d) {
+                float& u = in[(size_t(k) * frames + b) * 3 + d];
+                u = float(V[3 * k + d] * (1.0 + 0.25 * b) * (d == 2 && b % 2 ? -1 : 1)) + 0.3f * u;
+              }
+        kc.inputs = {offset, ring.local, ring.rhs, in};
+        kc.output_size = size_t(n) * frames * (local ? 12 : 3);
+        kc.run = [=](Backend& be, std::vector<Tensor>& t, Tensor& out) {
+          const ArapRingTensors rt{t[0], t[1], t[2]};
+          if (local)
+            be.arap_local({uint32_t(n), frames}, rt, t[3], out);
+          else
+            be.arap_rhs({uint32_t(n), frames}, rt, t[3], out);
+        };
+        cases.push_back({local ? "arap_local" : "arap_rhs", "42-vertex grid, " + std::to_string(frames) + " frames",
+                         1e-10, std::move(kc)});
+      }
+    }
+    for (uint32_t k : {8u, 3u}) {
+      const uint32_t rows = 2500;
+      std::mt19937_64 rng(seed + 80 + k);
+      std::uniform_real_distribution<float> u(-1, 1);
+      std::vector<uint32_t> order(rows), rw, ew;
+      for (uint32_t r = 0; r < rows; ++r) order[r] = r;
+      std::shuffle(order.begin(), order.end(), rng);
+      for (uint32_t r = 0; r < rows; ++r) {
+        const uint32_t count = r == 0 ? 0 : uint32_t(rng() % std::min<uint32_t>(r + 1, 31));
+        for (uint32_t e = 0; e < count; ++e) {
+          ew.push_back(std::bit_cast<uint32_t>(u(rng) * 0.5f / float(count)));
+          ew.push_back(order[rng() % r]);
+        }
+        rw.insert(rw.end(), {uint32_t(ew.size() / 2), r, order[r], std::bit_cast<uint32_t>(1.0f + 0.5f * u(rng))});
+      }
+      auto floats = [](const std::vector<uint32_t>& w) {
+        std::vector<float> f(w.size());
+        std::memcpy(f.data(), w.data(), w.size() * sizeof(float));
+        return f;
+      };
+      KernelCase kc;
+      kc.inputs = {floats(rw), floats(ew), random_vector(size_t(rows) * k, seed + 90 + k)};
+      kc.output_size = size_t(rows) * k;
+      kc.run = [=](Backend& be, std::vector<Tensor>& t, Tensor& x) { be.arap_subst({rows, k, rows, rows}, t[0], t[1], t[2], x); };
+      const std::string shape = "2500 rows, " + std::to_string(ew.size() / 2) + " entries, k=" + std::to_string(k);
+      cases.push_back({"arap_subst", shape, 1e-10, std::move(kc)});
+    }
   }
   return cases;
 }
