@@ -7,6 +7,11 @@
 //         valid uint8 [F, N] (only when some point is invalid)
 //   PLY   one file per frame, DIR/PREFIX_FRAME.ply (FRAME zero-padded to 6 digits): a point cloud of the valid
 //         points, or a mesh of all N points on the given faces (faces with an invalid corner are left out)
+//
+//   io::SurfaceTrack s{names, kp.frames, xyz /* F×N×3 mm */, {}};
+//   io::write_surface_csv(out + "/surface.csv", s);
+//   io::write_surface_h5(out + "/surface.h5", s);
+//   io::write_surface_ply_meshes(out + "/mesh", "surface", s, faces /* 3 per triangle */);
 #pragma once
 #include <cstddef>
 #include <cstdint>
