@@ -11,6 +11,7 @@
 #include <map>
 #include <set>
 #include <sstream>
+#include <tuple>
 
 #include <opencv2/imgcodecs.hpp>
 
@@ -18,6 +19,8 @@
 #include "ratbody/error.hpp"
 #include "ratbody/sim/dataset.hpp"
 #include "ratbody/sim/simulate.hpp"
+#include "ratbody/geom/mesh_io.hpp"
+#include "sim/individual.hpp"
 
 using namespace ratbody;
 using namespace ratbody::sim;
@@ -250,4 +253,90 @@ TEST(SimDataset, DepthMapsAgreeWithMasks) {
       }
     }
   EXPECT_GT(on, 20);
+}
+
+TEST(SimDataset, KeypointDropoutIsSeededAndFollowsOcclusion) {
+  SimulateOptions o;
+  o.frames = 30;
+  o.seed = 7;
+  o.width = 80, o.height = 60;
+  o.keypoint_dropout = 0.2;
+  const std::string a_dir = scratch("drop_a").string(), b_dir = scratch("drop_b").string();
+  o.out = a_dir;
+  simulate(o);
+  o.out = b_dir;
+  simulate(o);
+  EXPECT_EQ(read_file(fs::path(a_dir) / "keypoints.csv"), read_file(fs::path(b_dir) / "keypoints.csv"));  // seeded
+  Dataset d = read_dataset(a_dir);
+  const size_t all = 2u * 30 * 10;
+  std::map<std::string, int> kept;
+  for (const auto& k : d.keypoints) ++kept[k.keypoint];
+  // Missing rows, not all: at least 20 % and at most 60 % (hidden keypoints go missing more often).
+  EXPECT_LT(d.keypoints.size(), all * 8 / 10);
+  EXPECT_GT(d.keypoints.size(), all * 4 / 10);
+  // The paws, under the body, are hidden from more cameras than the ears on top of the head.
+  EXPECT_LT(kept["paw_back_left"] + kept["paw_back_right"], kept["ear_left"] + kept["ear_right"]);
+  EXPECT_THROW(
+      [] {
+        SimulateOptions bad;
+        bad.out = scratch("drop_bad").string();
+        bad.keypoint_dropout = 1.5;
+        simulate(bad);
+      }(),
+      InputError);
+}
+
+TEST(SimDataset, CanonicalPlyIsTheWeldedTemplateInTheReferencePose) {
+  // A session long enough for a full rear (the reference pose), at a tiny resolution: only the mesh matters.
+  SimulateOptions o;
+  o.seed = 3;
+  o.width = 16, o.height = 16;
+  o.out = scratch("canonical").string();
+  simulate(o);
+  Dataset d = read_dataset(o.out);
+  geom::Mesh m = geom::read_ply((fs::path(o.out) / "canonical.ply").string());
+  const Rig& rig = rodent_rig();
+  // The welded skin: one vertex per distinct bind position, its faces, no open seam (every edge in two faces
+  // or more: the model's skin has a few edges where two folds meet).
+  ASSERT_EQ(m.num_vertices(), static_cast<int>(rig.skin.vertices.size()));
+  ASSERT_EQ(m.num_faces(), static_cast<int>(rig.skin.faces.size()));
+  std::map<std::pair<int, int>, int> edges;
+  for (int f = 0; f < m.num_faces(); ++f) {
+    for (int k = 0; k < 3; ++k) ASSERT_EQ(m.F(f, k), rig.skin.faces[f][k]);
+    for (int k = 0; k < 3; ++k) {
+      int a = m.F(f, k), b = m.F(f, (k + 1) % 3);
+      ++edges[{std::min(a, b), std::max(a, b)}];
+    }
+  }
+  int folds = 0;
+  for (const auto& [e, n] : edges) {
+    ASSERT_GE(n, 2) << "open edge " << e.first << "-" << e.second;
+    folds += n > 2;
+  }
+  EXPECT_LT(folds, 20);
+  std::set<std::tuple<double, double, double>> bind;
+  for (const auto& v : rig.skin.vertices) bind.insert({v.x(), v.y(), v.z()});
+  EXPECT_EQ(bind.size(), rig.skin.vertices.size());
+  if (std::getenv("RATBODY_PRINT_MESH")) std::printf("%zu edges, %d in more than two faces\n", edges.size(), folds);
+  // It is the first marker-bearing rat (7 w) in its reference frame: its keypoints.csv rows there are the
+  // mesh's keypoint vertices (written with three decimals).
+  ASSERT_FALSE(d.individuals.empty());
+  const IndividualRow& rat = d.individuals.front();
+  EXPECT_EQ(rat.age_weeks, 7);
+  ASSERT_GT(rat.reference_frame, 0);  // a full rear was found
+  std::map<std::string, Eigen::Vector3d> kp;
+  for (const auto& k : d.keypoints)
+    if (k.individual == rat.individual && k.session == rat.reference_session && k.frame == rat.reference_frame)
+      kp[k.keypoint] = Eigen::Vector3d(k.x, k.y, k.z);
+  ASSERT_EQ(kp.size(), 10u);
+  const auto& names = keypoint_names();
+  for (size_t i = 0; i < names.size(); ++i) {
+    Eigen::Vector3d v = m.V.row(keypoint_vertices()[i]).transpose();
+    EXPECT_LT((v - kp[names[i]]).norm(), 1e-3) << names[i];
+  }
+  // The reference pose: up on the hind feet, nose high, front paws off the floor.
+  EXPECT_GT(kp["nose"].z(), 100.0);
+  EXPECT_LT(std::max(kp["paw_back_left"].z(), kp["paw_back_right"].z()), 15.0);
+  EXPECT_GT(std::min(kp["paw_front_left"].z(), kp["paw_front_right"].z()), 30.0);
+  EXPECT_GT(m.V.col(2).minCoeff(), -1.5);  // on the floor, not under it
 }

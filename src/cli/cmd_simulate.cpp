@@ -19,6 +19,7 @@ int run(const std::vector<std::string>& argv) {
       .flag("images", "write colour images besides the masks")
       .flag("depth", "write depth maps (OpenEXR, mm along the optical axis, 0 off the rat)")
       .option("keypoint-noise", "0", "per-axis standard deviation of keypoint noise, mm (0: ground truth)")
+      .option("keypoint-dropout", "0", "keypoint detector failures, 0..1: missing with this chance times (1 + share of cameras that do not see it); always when under 2 see it")
       .option("frames", "", "frames per session instead of the preset's")
       .option("contact-sheet", "", "draw the 15 views of this frame of the first session into --out (PNG)");
   if (!a.parse(argv)) return kExitOk;
@@ -39,6 +40,8 @@ int run(const std::vector<std::string>& argv) {
   o.depth = a.on("depth");
   o.keypoint_noise_mm = a.number("keypoint-noise");
   if (o.keypoint_noise_mm < 0) throw BadInput("simulate: --keypoint-noise must be >= 0");
+  o.keypoint_dropout = a.number("keypoint-dropout");
+  if (!(o.keypoint_dropout >= 0 && o.keypoint_dropout <= 1)) throw BadInput("simulate: --keypoint-dropout must be in 0..1");
   if (a.given("frames")) {
     long f = a.integer("frames");
     if (f < 1 || f > 1000000) throw BadInput("simulate: --frames must be in 1..1000000");

@@ -1,6 +1,9 @@
 #include "sim/observe.hpp"
 
+#include <algorithm>
 #include <cmath>
+
+#include "sim/shape.hpp"
 
 namespace ratbody::sim {
 
@@ -34,22 +37,27 @@ FrameObservation observe(const Individual& ind, const Surface& s, const std::vec
   if (opt.colour) colours = rat_colours(ind);
   for (const auto& m : ind.markers) o.marker_truth.push_back(marker_position(ind, m, s.vertices));
   o.marker_cameras.assign(nm, 0);
+  const auto& kv = keypoint_vertices();
+  o.keypoint_cameras.assign(kv.size(), 0);
+  std::vector<Eigen::Vector3d> normals;
+  if (opt.keypoint_dropout > 0) normals = vertex_normals(s.vertices, ind.rig.skin.faces);
+  // Seen by a camera: turned to it, in its image, not behind something nearer (the markers' test).
+  auto seen_by = [](const Camera& cam, const View& v, const Eigen::Vector3d& X, const Eigen::Vector3d& n) {
+    if (n.dot(cam.centre() - X) <= 0) return false;
+    Eigen::Vector2d px;
+    if (!cam.project(X, px)) return false;
+    int x = std::clamp(int(std::lround(px.x())), 0, cam.width - 1), y = std::clamp(int(std::lround(px.y())), 0, cam.height - 1);
+    double depth = cam.to_camera(X).z();
+    // A pixel covers depth / fx mm: allow that much slope besides the bead's own radius.
+    return v.at(x, y) >= depth - (3.0 + 2.0 * depth / cam.fx);
+  };
   for (const auto& cam : cams) {
     View v = render_view(cam, s.vertices, ind.rig.skin.faces, opt.colour ? &colours : nullptr);
+    if (opt.keypoint_dropout > 0)
+      for (size_t k = 0; k < kv.size(); ++k) o.keypoint_cameras[k] += seen_by(cam, v, s.vertices[kv[k]], normals[kv[k]]);
     std::vector<char> seen(nm, 0);
-    Eigen::Vector3d eye = cam.centre();
     for (size_t k = 0; k < nm; ++k) {
-      const Eigen::Vector3d& X = o.marker_truth[k];
-      Eigen::Vector3d n = marker_normal(ind.markers[k], ind, s.vertices);
-      if (n.dot(eye - X) <= 0) continue;  // facing away
-      Eigen::Vector2d px;
-      if (!cam.project(X, px)) continue;
-      int x = int(std::lround(px.x())), y = int(std::lround(px.y()));
-      x = std::clamp(x, 0, cam.width - 1), y = std::clamp(y, 0, cam.height - 1);
-      double depth = cam.to_camera(X).z();
-      // A pixel covers depth / fx mm: allow that much slope besides the bead's own radius.
-      double tol = 3.0 + 2.0 * depth / cam.fx;
-      if (v.at(x, y) < depth - tol) continue;  // something nearer hides it
+      if (!seen_by(cam, v, o.marker_truth[k], marker_normal(ind.markers[k], ind, s.vertices))) continue;
       seen[k] = 1;
       ++o.marker_cameras[k];
     }
@@ -78,6 +86,13 @@ FrameObservation observe(const Individual& ind, const Surface& s, const std::vec
     }
     o.keypoint_measured.push_back(m);
   }
+  o.keypoint_observed.assign(kv.size(), 1);
+  if (opt.keypoint_dropout > 0)  // drawn after the noise, so dropout 0 leaves every other draw as it was
+    for (size_t k = 0; k < kv.size(); ++k) {
+      double hidden = 1.0 - double(o.keypoint_cameras[k]) / double(cams.size());
+      double p = o.keypoint_cameras[k] < 2 ? 1.0 : std::min(1.0, opt.keypoint_dropout * (1.0 + hidden));
+      if (u(rng) < p) o.keypoint_observed[k] = 0;
+    }
   return o;
 }
 

@@ -18,6 +18,10 @@ struct ObserveOptions {
   double marker_noise_mm = 1.0;    // norm of the triangulation error, on average
   double keypoint_noise_mm = 0.0;  // per-axis standard deviation; 0 is ground truth
   double keypoint_outlier_rate = 0.0;  // chance a keypoint is off by a detector swap-like jump (15-30 mm)
+  // Detector failures: a keypoint is missing with probability dropout * (1 + h), h the share of the cameras
+  // that do not see it (hidden behind the body or facing away), and always when fewer than two see it (no
+  // triangulation). 0: every keypoint is observed.
+  double keypoint_dropout = 0.0;
   bool colour = false;
 };
 
@@ -27,6 +31,8 @@ struct FrameObservation {
   std::vector<int> marker_cameras;              // number of cameras that see each marker
   std::vector<Eigen::Vector3d> marker_truth, marker_measured;  // measured valid where marker_cameras >= 2
   std::vector<Eigen::Vector3d> keypoint_truth, keypoint_measured;
+  std::vector<char> keypoint_observed;          // 0: missing in this frame (detector dropout)
+  std::vector<int> keypoint_cameras;            // cameras that see each keypoint (counted only with dropout)
 };
 
 // Vertex colours of a rat (fur, darker tail and paws), for colour images.

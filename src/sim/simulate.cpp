@@ -101,6 +101,7 @@ std::uint64_t mix(std::uint64_t seed, std::uint64_t k) {  // independent seeds p
 
 SimulateSummary simulate(const SimulateOptions& opt) {
   if (opt.out.empty()) throw InputError("--out is required");
+  if (!(opt.keypoint_dropout >= 0 && opt.keypoint_dropout <= 1)) throw InputError("--keypoint-dropout must be in 0..1");
   Preset P = preset(opt);
   auto cams = ratdome_cameras(P.width, P.height);
   Dataset d;
@@ -126,6 +127,7 @@ SimulateSummary simulate(const SimulateOptions& opt) {
     by_age[plan.age].push_back({session, plan.frames});
     ObserveOptions oo;
     oo.keypoint_noise_mm = opt.keypoint_noise_mm;
+    oo.keypoint_dropout = opt.keypoint_dropout;
     oo.colour = opt.images;
     std::mt19937_64 rng(mix(opt.seed, 1000 + plan.age));
     for (int f = 0; f < plan.frames; ++f) {
@@ -143,6 +145,7 @@ SimulateSummary simulate(const SimulateOptions& opt) {
       }
       FrameObservation o = observe(ind, s, cams, oo, rng);
       for (size_t k = 0; k < o.keypoint_measured.size(); ++k) {
+        if (!o.keypoint_observed[k]) continue;  // a detector failure: no row
         const auto& p = o.keypoint_measured[k];
         d.keypoints.push_back({session, f, ind.name, d.keypoint_names[k], p.x(), p.y(), p.z()});
       }

@@ -15,6 +15,9 @@ struct SimulateOptions {
   bool images = false;          // colour images besides masks
   bool depth = false;           // depth maps (OpenEXR, float mm along the optical axis, 0 off the rat)
   double keypoint_noise_mm = 0; // per-axis sigma of keypoint noise (0: ground truth)
+  // Keypoint detector failures, 0..1: a keypoint is missing (no row) with probability dropout * (1 + the share
+  // of cameras that do not see it), and always when fewer than two cameras see it. 0: none missing.
+  double keypoint_dropout = 0;
   int frames = 0;               // 0: the preset's; otherwise frames per session (tests, quick looks)
   std::function<void(double fraction, const std::string& what)> progress;  // may be empty
 };
