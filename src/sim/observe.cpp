@@ -1,7 +1,9 @@
 #include "sim/observe.hpp"
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
+#include <thread>
 
 #include "sim/shape.hpp"
 
@@ -51,8 +53,24 @@ FrameObservation observe(const Individual& ind, const Surface& s, const std::vec
     // A pixel covers depth / fx mm: allow that much slope besides the bead's own radius.
     return v.at(x, y) >= depth - (3.0 + 2.0 * depth / cam.fx);
   };
-  for (const auto& cam : cams) {
-    View v = render_view(cam, s.vertices, ind.rig.skin.faces, opt.colour ? &colours : nullptr);
+  // The views are independent: render them on the machine's cores (a view's pixels do not depend on how
+  // many threads there are, so the bytes stay the same).
+  std::vector<View> views(cams.size());
+  {
+    std::atomic<size_t> next{0};
+    auto work = [&] {
+      for (size_t c; (c = next++) < cams.size();)
+        views[c] = render_view(cams[c], s.vertices, ind.rig.skin.faces, opt.colour ? &colours : nullptr);
+    };
+    unsigned n = std::clamp(std::thread::hardware_concurrency(), 1u, 8u);
+    std::vector<std::thread> pool;
+    for (unsigned t = 1; t < n && t < cams.size(); ++t) pool.emplace_back(work);
+    work();
+    for (auto& t : pool) t.join();
+  }
+  for (size_t ci = 0; ci < cams.size(); ++ci) {
+    const Camera& cam = cams[ci];
+    View v = std::move(views[ci]);
     if (opt.keypoint_dropout > 0)
       for (size_t k = 0; k < kv.size(); ++k) o.keypoint_cameras[k] += seen_by(cam, v, s.vertices[kv[k]], normals[kv[k]]);
     std::vector<char> seen(nm, 0);
