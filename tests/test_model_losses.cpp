@@ -53,6 +53,15 @@ TEST(ModelLosses, position_consistency_is_zero_on_the_reference_and_any_similari
   EXPECT_GT(pc.loss(random_points(40, 2)), 0.1);
 }
 
+TEST(ModelLosses, position_consistency_handles_points_that_share_a_place) {
+  // Two rats' markers can land on the same place of S̃: every point still gets a proper triangle.
+  Eigen::MatrixXd ref(40, 3);
+  ref << random_points(20, 8), random_points(20, 8);
+  const auto pc = model::PositionConsistency::build(ref);
+  EXPECT_LT(pc.loss(ref), 1e-12);
+  EXPECT_TRUE(pc.eta.allFinite() && pc.weights.allFinite());
+}
+
 TEST(ModelLosses, position_consistency_gradient_matches_central_differences) {
   const auto pc = model::PositionConsistency::build(random_points(30, 3));
   const Eigen::MatrixXd x = random_points(30, 4);  // far from the reference: every term has a gradient

@@ -1,6 +1,7 @@
 // ratbody train: train RatBodyFormer on a split of a dataset (docs/model.md).
 #include <cstdio>
 #include <filesystem>
+#include <random>
 #include <set>
 
 #include "cli/args.hpp"
@@ -36,6 +37,9 @@ int run(const std::vector<std::string>& argv) {
       .option("layers", "3", "encoder and decoder layers (each)")
       .option("hidden", "512", "feed-forward hidden width")
       .option("arap-iterations", "10", "ARAP iterations of the initial guess")
+      .option("augment-noise", "0", "add copies of the training frames with Gaussian keypoint noise up to this sigma (mm)")
+      .option("augment-copies", "2", "noisy copies per training frame (sigma k/copies x --augment-noise, k = 1..copies)")
+      .flag("no-rotate", "ablation: do not turn frames to face +x (θ = 0; centring and scale stay)")
       .flag("resume", "resume from OUT.train (same options) and end as an uninterrupted run would");
   add_backend_options(a);
   if (!a.parse(argv)) return kExitOk;
@@ -63,6 +67,7 @@ int run(const std::vector<std::string>& argv) {
   mc.network.hidden = positive("hidden", 65536);
   mc.network.seed = o.seed;
   mc.arap_iterations = positive("arap-iterations", 1000);
+  mc.rotate = !a.on("no-rotate");
   if (mc.network.d % mc.network.heads) throw BadInput("train: --d must be a multiple of --heads");
 
   const sim::Dataset d = sim::read_dataset(dir);
@@ -76,6 +81,24 @@ int run(const std::vector<std::string>& argv) {
   const auto train_raw = model::frames_in(all, split.train, true), val_raw = model::frames_in(all, split.val, true);
   std::set<std::string> rats;
   for (const auto& f : train_raw) rats.insert(f.individual);
+  // Keypoint-noise augmentation: the targets stay, the keypoints (and so the initial guess) are perturbed.
+  const double aug = a.number("augment-noise");
+  const long copies = a.integer("augment-copies");
+  if (!(aug >= 0) || copies < 0 || copies > 100) throw BadInput("train: --augment-noise must be >= 0, --augment-copies in [0, 100]");
+  std::vector<model::Frame> train_all = train_raw;
+  if (aug > 0) {
+    std::mt19937_64 rng(o.seed * 7919 + 17);
+    for (long k = 1; k <= copies; ++k) {
+      std::normal_distribution<double> g(0, aug * double(k) / double(copies));
+      for (const auto& f : train_raw) {
+        model::Frame c = f;
+        for (Eigen::Index i = 0; i < c.keypoints.rows(); ++i)
+          if (c.observed[i])
+            for (int x = 0; x < 3; ++x) c.keypoints(i, x) += g(rng);
+        train_all.push_back(std::move(c));
+      }
+    }
+  }
   std::printf("train: %s split %s: %zu labelled training frames (%zu rats), %zu validation frames\n", dir.c_str(),
               split_name.c_str(), train_raw.size(), rats.size(), val_raw.size());
 
@@ -85,7 +108,8 @@ int run(const std::vector<std::string>& argv) {
               canonical.surface.num_vertices(), canonical.K(), canonical.N(), canonical.unit_mm);
   model::RatBodyFormer m(*be, std::move(canonical), mc);
   int skipped = 0, skipped_val = 0;
-  const auto train_frames = m.prepare(train_raw, &skipped);
+  const auto train_frames = m.prepare(train_all, &skipped);
+  if (aug > 0) std::printf("train: %zu noisy copies added (sigma up to %.1f mm)\n", train_all.size() - train_raw.size(), aug);
   // Validation frames of rats the model has no parameters for cannot be scored during training.
   std::vector<model::Frame> val_known;
   for (const auto& f : val_raw)

@@ -122,7 +122,7 @@ void save_checkpoint(const std::string& path, RatBodyFormer& model, const Traini
   f.metadata["config"] = json{{"d", nc.d}, {"heads", nc.heads}, {"hidden", nc.hidden}, {"encoder_layers", nc.encoder_layers},
                               {"decoder_layers", nc.decoder_layers}, {"seed", nc.seed},
                               {"eigenfunctions", cm.encoding.eigenfunctions}, {"frequencies", cm.encoding.frequencies},
-                              {"arap_iterations", model.config().arap_iterations}}
+                              {"arap_iterations", model.config().arap_iterations}, {"rotate", model.config().rotate}}
                              .dump();
   f.metadata["keypoint_names"] = json(cm.keypoint_names).dump();
   f.metadata["point_names"] = json(cm.point_names).dump();
@@ -164,6 +164,8 @@ std::unique_ptr<RatBodyFormer> load_checkpoint(const std::string& path, Backend&
   mc.network.encoder_layers = get("encoder_layers"), mc.network.decoder_layers = get("decoder_layers");
   mc.network.seed = get("seed");
   mc.arap_iterations = static_cast<int>(get("arap_iterations"));
+  if (!c.contains("rotate") || !c["rotate"].is_boolean()) r.fail("config.rotate must be true or false");
+  mc.rotate = c["rotate"].get<bool>();
   CanonicalModel cm;
   cm.encoding.eigenfunctions = static_cast<int>(get("eigenfunctions"));
   cm.encoding.frequencies = static_cast<int>(get("frequencies"));

@@ -32,17 +32,22 @@ PositionConsistency PositionConsistency::build(const Eigen::MatrixXd& X) {
     std::iota(order.begin(), order.end(), 0);
     auto d2 = [&](int i) { return (X.row(i) - X.row(j)).squaredNorm(); };
     std::sort(order.begin(), order.end(), [&](int a, int b) { return d2(a) != d2(b) ? d2(a) < d2(b) : a < b; });
-    // The two nearest others, then the nearest third that makes a triangle of reasonable shape (area not
-    // tiny against its longest edge), so the normal is well defined.
-    const int a = order[1], b = order[2];
-    int c = -1;
-    for (int k = 3; k < N && c < 0; ++k) {
-      const Eigen::Vector3d xa = X.row(a), xb = X.row(b), xc = X.row(order[k]);
-      const double area2 = (xb - xa).cross(xc - xa).norm();
-      const double e = std::max({(xb - xa).norm(), (xc - xa).norm(), (xc - xb).norm()});
-      if (area2 > 0.1 * e * e && e > 1e-9 * extent) c = order[k];
-    }
-    if (c < 0) throw InputError("position consistency: point " + std::to_string(j) + " has no three neighbours that span a triangle");
+    // The nearest other point a, the nearest b apart from a, then the nearest c that makes a triangle of
+    // reasonable shape (area not tiny against its longest edge), so the normal is well defined. Points of
+    // different rats may share a place on S̃: those are skipped as b and c. The shape bound is relaxed only
+    // when no triangle meets it.
+    const double tol = 1e-6 * extent;
+    int a = order[1], b = -1, c = -1;
+    for (int k = 2; k < N && b < 0; ++k)
+      if ((X.row(order[k]) - X.row(a)).norm() > tol) b = order[k];
+    for (double shape : {0.1, 0.01, 1e-4})
+      for (int k = 2; k < N && c < 0 && b >= 0; ++k) {
+        if (order[k] == b) continue;
+        const Eigen::Vector3d xa = X.row(a), xb = X.row(b), xc = X.row(order[k]);
+        const double area2 = (xb - xa).cross(xc - xa).norm();
+        const double e = std::max({(xb - xa).norm(), (xc - xa).norm(), (xc - xb).norm()});
+        if (area2 > shape * e * e && std::min((xc - xa).norm(), (xc - xb).norm()) > tol) c = order[k];
+      }
     const Eigen::Vector3d xa = X.row(a), xb = X.row(b), xc = X.row(c), xj = X.row(j);
     // Solve xj = xa + u (xb − xa) + v (xc − xa) + η m in least squares (exact: the columns span R³).
     Eigen::Matrix3d A;

@@ -45,6 +45,7 @@ std::vector<PreparedFrame> RatBodyFormer::prepare(const std::vector<Frame>& fram
       ++skip;
       continue;
     }
+    if (!config_.rotate) t->theta = 0;
     PreparedFrame p;
     p.session = f.session, p.individual = f.individual, p.frame = f.frame, p.rat = rat;
     p.transform = *t;

@@ -26,6 +26,7 @@ namespace ratbody::model {
 struct ModelConfig {
   nn::NetworkConfig network;  // token_features is set from the encoding
   int arap_iterations = 10;   // of the initial guess
+  bool rotate = true;         // turn each frame to face +x (false: the normalisation ablation, θ = 0)
 };
 
 // One frame ready for the network (model units).

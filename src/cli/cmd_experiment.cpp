@@ -1,0 +1,155 @@
+// ratbody experiment paper: the paper's experiments on the simulator's data (issue 6, docs/RESULTS.md):
+// D1-a..d and D2-a..b trained and evaluated against the ARAP initial guess and the template fit; on D1-a also
+// keypoint noise of 3 and 8 mm and the normalisation ablation; D3 (unseen ages) where the preset has it.
+// Writes OUT/RESULTS.md with a table per experiment, and every report (with its histogram) under OUT/.
+#include <chrono>
+#include <cstdio>
+#include <ctime>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <sstream>
+
+#include "cli/args.hpp"
+#include "cli/command.hpp"
+#include "ratbody/error.hpp"
+#include "ratbody/sim/dataset.hpp"
+
+namespace ratbody::cli {
+namespace {
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+int call(const std::string& name, const std::vector<std::string>& args) {
+  std::printf("\n== ratbody %s", name.c_str());
+  for (const auto& a : args) std::printf(" %s", a.c_str());
+  std::printf("\n");
+  std::fflush(stdout);
+  return commands().at(name).run(args);
+}
+
+// Method name → overall figures of a report.json.
+std::map<std::string, json> read_report(const fs::path& dir) {
+  std::ifstream f(dir / "report.json");
+  if (!f) throw InputError((dir / "report.json").string() + ": missing after eval");
+  const json j = json::parse(f);
+  std::map<std::string, json> out;
+  for (const auto& m : j.at("methods")) out[m.at("name").get<std::string>()] = m.at("overall");
+  return out;
+}
+
+std::string mm(const json& o, const char* key) {
+  char b[32];
+  std::snprintf(b, sizeof b, "%.2f", o.at(key).get<double>());
+  return b;
+}
+
+int run(const std::vector<std::string>& argv) {
+  Args a("experiment", "Run the paper's experiments on simulated data and write OUT/RESULTS.md.");
+  a.option("out", "", "output directory")
+      .option("preset", "paper", "simulator preset: paper (all five rats) or small (D1 and D2 only)")
+      .option("data", "", "use this dataset instead of simulating one")
+      .option("seed", "1", "seed of the simulation and the training")
+      .option("epochs", "40", "training epochs per split")
+      .option("network", "compact", "compact (d 64, 4 heads, 2+2 layers, FFN 256) or full (d 128, 8 heads, 3+3, FFN 512)")
+      .option("backend", "vk", "vk or ref");
+  // `ratbody experiment paper ...`: the experiment set is the first word (only "paper" exists).
+  std::vector<std::string> rest = argv;
+  if (!rest.empty() && rest[0] == "paper") rest.erase(rest.begin());
+  else if (!rest.empty() && rest[0].rfind("--", 0) != 0) throw BadInput("experiment: unknown experiment set '" + rest[0] + "' (known: paper)");
+  if (!a.parse(rest)) return kExitOk;
+  const fs::path out = a.required("out");
+  fs::create_directories(out);
+  const auto t0 = std::chrono::steady_clock::now();
+  std::string data = a.str("data");
+  if (data.empty()) {
+    data = (out / "data").string();
+    if (int rc = call("simulate", {"--out", data, "--preset", a.str("preset"), "--seed", a.str("seed")})) return rc;
+  }
+  const sim::Dataset d = sim::read_dataset(data);
+  std::vector<std::string> net = a.str("network") == "full"
+                                     ? std::vector<std::string>{"--d", "128", "--heads", "8", "--layers", "3", "--hidden", "512"}
+                                     : std::vector<std::string>{"--d", "64", "--heads", "4", "--layers", "2", "--hidden", "256"};
+  if (a.str("network") != "full" && a.str("network") != "compact") throw BadInput("experiment: --network must be compact or full");
+  auto train = [&](const std::string& split, const std::string& name, std::vector<std::string> extra) {
+    std::vector<std::string> args = {"--data", data, "--split", split, "--out", (out / (name + ".safetensors")).string(),
+                                     "--epochs", a.str("epochs"), "--seed", a.str("seed"), "--ct-every", "10",
+                                     "--backend", a.str("backend")};
+    args.insert(args.end(), net.begin(), net.end());
+    args.insert(args.end(), extra.begin(), extra.end());
+    return call("train", args);
+  };
+  auto evaluate = [&](const std::string& split, const std::string& model, const std::string& report, std::vector<std::string> extra) {
+    std::vector<std::string> args = {"--model", (out / (model + ".safetensors")).string(), "--data", data, "--split", split,
+                                     "--report", (out / report).string(), "--backend", a.str("backend")};
+    args.insert(args.end(), extra.begin(), extra.end());
+    if (int rc = call("eval", args)) throw std::runtime_error("experiment: eval failed (exit " + std::to_string(rc) + ")");
+    return read_report(out / report);
+  };
+  const char* kModel = "RatBodyFormer";
+  const char* kArap = "ARAP initial guess";
+  const char* kTemplate = "template fit (MAMMAL-style)";
+  std::ostringstream md;
+  md << "# The paper's experiments on simulated data\n\n`ratbody experiment paper --out " << out.string() << " --preset "
+     << a.str("preset") << " --epochs " << a.str("epochs") << " --network " << a.str("network") << " --seed " << a.str("seed")
+     << "` (backend " << a.str("backend") << ", dataset " << data << ").\n\nMean / median / 90th percentile L2 error in mm "
+     << "over every labelled marker observation of the split's test frames.\n\n";
+
+  // D1 and D2: one model per split.
+  md << "## D1 (one rat) and D2 (two rats)\n\n| split | RatBodyFormer | ARAP initial guess | template fit | model / ARAP |\n"
+     << "|---|---|---|---|---|\n";
+  std::map<std::string, std::map<std::string, json>> results;
+  for (const char* split : {"D1-a", "D1-b", "D1-c", "D1-d", "D2-a", "D2-b"}) {
+    if (!d.splits.count(split)) continue;
+    if (int rc = train(split, split, {})) return rc;
+    auto r = evaluate(split, split, std::string("report_") + split, {});
+    results[split] = r;
+    auto cell = [&](const char* m) {
+      return r.count(m) ? mm(r[m], "mean_mm") + " / " + mm(r[m], "median_mm") + " / " + mm(r[m], "p90_mm") : std::string("–");
+    };
+    char ratio[32];
+    std::snprintf(ratio, sizeof ratio, "%.2f", r[kModel].at("mean_mm").get<double>() / r[kArap].at("mean_mm").get<double>());
+    md << "| " << split << " | " << cell(kModel) << " | " << cell(kArap) << " | " << cell(kTemplate) << " | " << ratio << " |\n";
+  }
+  // Keypoint noise and the normalisation ablation on D1-a.
+  if (results.count("D1-a")) {
+    md << "\n## Keypoint noise (D1-a; Gaussian noise per axis added to the test keypoints)\n\n"
+       << "| noise | RatBodyFormer | ARAP initial guess | template fit | model: rise over 0 mm |\n|---|---|---|---|---|\n";
+    const double base = results["D1-a"][kModel].at("mean_mm").get<double>();
+    for (const char* n : {"0", "3", "8"}) {
+      auto r = std::string(n) == "0" ? results["D1-a"] : evaluate("D1-a", "D1-a", std::string("report_D1-a_noise") + n, {"--keypoint-noise", n});
+      char rise[32];
+      std::snprintf(rise, sizeof rise, "%+.2f", r[kModel].at("mean_mm").get<double>() - base);
+      md << "| " << n << " mm | " << mm(r[kModel], "mean_mm") << " | " << mm(r[kArap], "mean_mm") << " | "
+         << (r.count(kTemplate) ? mm(r[kTemplate], "mean_mm") : "–") << " | " << rise << " mm |\n";
+    }
+    md << "\n## Normalisation ablation (D1-a)\n\n| model | mean | median | p90 |\n|---|---|---|---|\n";
+    if (int rc = train("D1-a", "D1-a_no_rotate", {"--no-rotate"})) return rc;
+    auto r = evaluate("D1-a", "D1-a_no_rotate", "report_D1-a_no_rotate", {});
+    md << "| with normalisation (face to +x) | " << mm(results["D1-a"][kModel], "mean_mm") << " | "
+       << mm(results["D1-a"][kModel], "median_mm") << " | " << mm(results["D1-a"][kModel], "p90_mm") << " |\n"
+       << "| without the rotation (θ = 0) | " << mm(r[kModel], "mean_mm") << " | " << mm(r[kModel], "median_mm") << " | "
+       << mm(r[kModel], "p90_mm") << " |\n";
+  }
+  if (d.splits.count("D3"))
+    md << "\n## D3 (unseen ages)\n\nNot measured: the simulator gives the 5 and 14 week rats no bead markers (as in the "
+          "paper's capture), so their test frames have no 3D ground truth for `ratbody eval` to score.\n";
+  else
+    md << "\n## D3 (unseen ages)\n\nNot in this preset (only `--preset paper` has the 5, 9 and 14 week rats).\n";
+  const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  md << "\nWall time " << int(secs / 60) << " min " << int(secs) % 60 << " s. Each report (report.md, histogram.png) is in "
+     << out.string() << "/report_*.\n";
+  const fs::path results_md = out / "RESULTS.md";
+  {
+    std::ofstream f(results_md.string() + ".tmp");
+    f << md.str();
+  }
+  fs::rename(results_md.string() + ".tmp", results_md);
+  std::printf("\nexperiment: wrote %s\n%s", results_md.c_str(), md.str().c_str());
+  return kExitOk;
+}
+
+const CommandRegistration registration("experiment", {"the paper's experiments on simulated data, into RESULTS.md", run});
+
+}  // namespace
+}  // namespace ratbody::cli
