@@ -47,11 +47,13 @@ int run(const std::vector<std::string>& argv) {
     return a;
   };
   int rc = step("1/4 simulate the small preset", "simulate", {"--out", data, "--preset", "small", "--seed", seed});
-  // A compact network (d = 64, 4 heads, 2 + 2 layers) so the demo trains in minutes on two cores.
+  // A compact network (d = 64, 4 heads, 2 + 2 layers) so the demo trains in minutes on two cores; two copies of
+  // each training frame with keypoint noise (up to 8 mm) make it robust to a detector's errors.
   if (!rc)
     rc = step("2/4 train on D1-a", "train",
               with({"--data", data, "--split", "D1-a", "--out", model, "--epochs", args.str("epochs"), "--seed", seed,
-                    "--d", "64", "--heads", "4", "--layers", "2", "--hidden", "256", "--ct-every", "10"}));
+                    "--d", "64", "--heads", "4", "--layers", "2", "--hidden", "256", "--ct-every", "10",
+                    "--augment-noise", "8"}));
   if (!rc) rc = step("3/4 evaluate on D1-a's test frames", "eval", with({"--model", model, "--data", data, "--split", "D1-a", "--report", report}));
   if (!rc)
     rc = step("4/4 predict from the dataset's keypoints", "predict",

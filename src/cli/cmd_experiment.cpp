@@ -73,7 +73,7 @@ int run(const std::vector<std::string>& argv) {
   if (a.str("network") != "full" && a.str("network") != "compact") throw BadInput("experiment: --network must be compact or full");
   auto train = [&](const std::string& split, const std::string& name, std::vector<std::string> extra) {
     std::vector<std::string> args = {"--data", data, "--split", split, "--out", (out / (name + ".safetensors")).string(),
-                                     "--epochs", a.str("epochs"), "--seed", a.str("seed"), "--ct-every", "10",
+                                     "--epochs", a.str("epochs"), "--seed", a.str("seed"), "--ct-every", "10", "--augment-noise", "8",
                                      "--backend", a.str("backend")};
     args.insert(args.end(), net.begin(), net.end());
     args.insert(args.end(), extra.begin(), extra.end());
@@ -92,7 +92,7 @@ int run(const std::vector<std::string>& argv) {
   std::ostringstream md;
   md << "# The paper's experiments on simulated data\n\n`ratbody experiment paper --out " << out.string() << " --preset "
      << a.str("preset") << " --epochs " << a.str("epochs") << " --network " << a.str("network") << " --seed " << a.str("seed")
-     << "` (backend " << a.str("backend") << ", dataset " << data << ").\n\nMean / median / 90th percentile L2 error in mm "
+     << "` (training: every frame plus two copies with keypoint noise up to 8 mm; backend " << a.str("backend") << ", dataset " << data << ").\n\nMean / median / 90th percentile L2 error in mm "
      << "over every labelled marker observation of the split's test frames.\n\n";
 
   // D1 and D2: one model per split.

@@ -28,7 +28,7 @@ int run(const std::vector<std::string>& argv) {
       .option("out", "", "model file (safetensors); the training checkpoint is OUT.train")
       .option("epochs", "100", "epochs")
       .option("batch", "16", "frames per optimiser step")
-      .option("lr", "0.001", "peak learning rate (warm-up, then cosine decay)")
+      .option("lr", "0.0005", "peak learning rate (warm-up, then cosine decay)")
       .option("seed", "1", "seed of the initialisation and the shuffling")
       .option("ct-every", "50", "epochs between rounds of C, T on L_s + L_p (0: never)")
       .option("lambda-p", "0.1", "weight of L_p")
