@@ -1,6 +1,8 @@
 // The `ratbody` command: every subcommand has --help, exit codes tell bad input (2) from failure (1),
 // and `ratbody devices` names the chosen device.
 #include <gtest/gtest.h>
+
+#include "support/run_cli.hpp"
 #include <sys/wait.h>
 
 #include <array>
@@ -10,25 +12,9 @@
 
 namespace {
 
-struct Result {
-  int code;
-  std::string out;  // stdout and stderr
-};
-
-Result run(const std::string& args) {
-  // With the validation layer on: any message it prints shows in the output and fails the test.
-  std::string cmd = "RATBODY_VALIDATION=1 " + std::string(RATBODY_CLI_PATH) + " " + args + " 2>&1";
-  FILE* p = popen(cmd.c_str(), "r");
-  Result r{-1, ""};
-  if (!p) return r;
-  std::array<char, 4096> buf;
-  size_t n;
-  while ((n = fread(buf.data(), 1, buf.size(), p)) > 0) r.out.append(buf.data(), n);
-  int status = pclose(p);
-  r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  EXPECT_EQ(r.out.find("Vulkan validation"), std::string::npos) << args << ": " << r.out;
-  return r;
-}
+using Result = ratbody::test::CliResult;
+using ratbody::test::run_cli;
+Result run(const std::string& args) { return run_cli(args); }
 
 std::vector<std::string> subcommands() {
   // `ratbody --help` lists "  NAME  summary" lines after "commands:".

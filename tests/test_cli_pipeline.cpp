@@ -2,6 +2,8 @@
 // real keypoint fixture in ../shared/fixtures with the map the project ships for its skeleton; the outputs
 // are read back. Bad input: exit code 2, a message naming the file, and nothing written.
 #include <gtest/gtest.h>
+
+#include "support/run_cli.hpp"
 #include <sys/wait.h>
 
 #include <array>
@@ -16,24 +18,9 @@ namespace ratbody {
 namespace {
 namespace fs = std::filesystem;
 
-struct Result {
-  int code;
-  std::string out;
-};
-
-Result run(const std::string& args) {
-  const std::string cmd = "RATBODY_VALIDATION=1 " + std::string(RATBODY_CLI_PATH) + " " + args + " 2>&1";
-  FILE* p = popen(cmd.c_str(), "r");
-  Result r{-1, ""};
-  if (!p) return r;
-  std::array<char, 4096> buf;
-  size_t n;
-  while ((n = fread(buf.data(), 1, buf.size(), p)) > 0) r.out.append(buf.data(), n);
-  const int status = pclose(p);
-  r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  EXPECT_EQ(r.out.find("Vulkan validation"), std::string::npos) << args << ": " << r.out;
-  return r;
-}
+using Result = ratbody::test::CliResult;
+using ratbody::test::run_cli;
+Result run(const std::string& args) { return run_cli(args); }
 
 // One tiny model for the whole binary: trained for 3 epochs on a short simulated dataset.
 const std::string& model_path() {
