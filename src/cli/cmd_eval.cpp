@@ -75,15 +75,11 @@ int run(const std::vector<std::string>& argv) {
     std::printf("eval: %s is new to the model: C = %.3f from keypoint lengths", rat.c_str(), m->canonical().rats.back().c_b(0));
     if (tto > 0 && d.calibration) {
       const auto prepared = m->prepare(frames);
-      std::vector<const model::PreparedFrame*> ptrs;
-      std::vector<std::vector<model::SilhouetteView>> views;
-      for (const auto& p : prepared) {
-        auto v = model::frame_silhouettes(dir, *d.calibration, p.session, p.frame);
-        if (!v.empty()) ptrs.push_back(&p), views.push_back(std::move(v));
-      }
       model::FitOptions fo;
       fo.steps = static_cast<int>(tto);
-      const auto fr = model::fit_rat_params(*m, static_cast<int>(m->canonical().rats.size()) - 1, ptrs, views, fo);
+      const int rat_index = static_cast<int>(m->canonical().rats.size()) - 1;
+      const auto set = model::load_fit_set(prepared, rat_index, fo.max_frames, dir, *d.calibration);
+      const auto fr = model::fit_rat_params(*m, rat_index, set.frames, set.views, fo);
       std::printf("; test-time optimisation on %d frames: L_s %.2f -> %.2f px", fr.frames, fr.silhouette_before, fr.silhouette_after);
     }
     std::printf("\n");

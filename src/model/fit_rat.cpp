@@ -1,9 +1,26 @@
 #include "ratbody/model/fit_rat.hpp"
 
 #include <Eigen/Geometry>
+#include <algorithm>
 #include <cmath>
+#include <set>
 
 namespace ratbody::model {
+
+FitSet load_fit_set(const std::vector<PreparedFrame>& frames, int rat, int max_frames, const std::string& dir,
+                    const sim::Calibration& calibration) {
+  std::vector<const PreparedFrame*> unique;
+  std::set<std::pair<std::string, int>> seen;
+  for (const auto& f : frames)
+    if (f.rat == rat && seen.insert({f.session, f.frame}).second) unique.push_back(&f);
+  FitSet set;
+  const size_t step = std::max<size_t>(1, unique.size() / std::max(1, max_frames));
+  for (size_t i = 0; i < unique.size() && set.frames.size() < size_t(max_frames); i += step) {
+    auto v = frame_silhouettes(dir, calibration, unique[i]->session, unique[i]->frame);
+    if (!v.empty()) set.frames.push_back(unique[i]), set.views.push_back(std::move(v));
+  }
+  return set;
+}
 
 FitReport fit_rat_params(RatBodyFormer& model, int rat, const std::vector<const PreparedFrame*>& all_frames,
                          const std::vector<std::vector<SilhouetteView>>& all_views, const FitOptions& o) {

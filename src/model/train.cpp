@@ -95,15 +95,11 @@ TrainResult train(RatBodyFormer& model, const std::vector<PreparedFrame>& train_
     result.best_epoch = st.best_epoch;
   }
 
-  // Frames with masks for the C, T rounds (read once).
-  std::vector<const PreparedFrame*> fit_frames;
-  std::vector<std::vector<SilhouetteView>> fit_views;
-  if (o.ct_every > 0 && !o.dataset_dir.empty() && o.calibration) {
-    for (const auto& f : train_frames) {
-      auto v = frame_silhouettes(o.dataset_dir, *o.calibration, f.session, f.frame);
-      if (!v.empty()) fit_frames.push_back(&f), fit_views.push_back(std::move(v));
-    }
-  }
+  // Each rat's frames and masks for the C, T rounds (read once, a bounded number).
+  std::vector<FitSet> fit_sets;
+  if (o.ct_every > 0 && !o.dataset_dir.empty() && o.calibration)
+    for (size_t r = 0; r < model.canonical().rats.size(); ++r)
+      fit_sets.push_back(load_fit_set(train_frames, static_cast<int>(r), o.fit.max_frames, o.dataset_dir, *o.calibration));
 
   const int n = static_cast<int>(train_frames.size());
   const int steps_per_epoch = (n + o.batch - 1) / o.batch;
@@ -113,10 +109,11 @@ TrainResult train(RatBodyFormer& model, const std::vector<PreparedFrame>& train_
     const auto t0 = std::chrono::steady_clock::now();
     EpochReport rep;
     rep.epoch = epoch + 1, rep.epochs = o.epochs;
-    if (o.ct_every > 0 && epoch > 0 && epoch % o.ct_every == 0 && !fit_frames.empty()) {
+    if (o.ct_every > 0 && epoch > 0 && epoch % o.ct_every == 0 && !fit_sets.empty()) {
       rep.fitted = true;
-      for (size_t r = 0; r < model.canonical().rats.size(); ++r) {
-        const FitReport fr = fit_rat_params(model, static_cast<int>(r), fit_frames, fit_views, o.fit);
+      for (size_t r = 0; r < fit_sets.size(); ++r) {
+        if (fit_sets[r].frames.empty()) continue;
+        const FitReport fr = fit_rat_params(model, static_cast<int>(r), fit_sets[r].frames, fit_sets[r].views, o.fit);
         rep.fit_silhouette_before += fr.silhouette_before, rep.fit_silhouette_after += fr.silhouette_after;
       }
     }

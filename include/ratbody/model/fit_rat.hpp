@@ -25,6 +25,16 @@ struct FitReport {
   double consistency_before = 0, consistency_after = 0;  // L_p, mm
 };
 
+// The frames a round uses, with their silhouettes: up to `max_frames` frames of `rat`, one per (session,
+// frame) (noisy training copies share their masks), evenly spaced among those whose masks exist. Only these
+// masks are read: a paper-preset rat has thousands of frames of 15 views, far too many to hold.
+struct FitSet {
+  std::vector<const PreparedFrame*> frames;
+  std::vector<std::vector<SilhouetteView>> views;
+};
+FitSet load_fit_set(const std::vector<PreparedFrame>& frames, int rat, int max_frames, const std::string& dataset_dir,
+                    const sim::Calibration& calibration);
+
 // frames: prepared frames of one rat (rat index `rat`); views[i]: the silhouettes of frames[i] (frames with no
 // views are skipped). Updates model.canonical().rats[rat].c_b, t_b (rounded to float, so checkpoints hold
 // them exactly).
