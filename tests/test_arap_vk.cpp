@@ -18,8 +18,7 @@
 #include "ratbody/geom/arap_batch.hpp"
 #include "ratbody/geom/closest_point.hpp"
 #include "ratbody/geom/primitives.hpp"
-#include "sim/assets.hpp"
-#include "sim/skin.hpp"
+#include "support/welded_rat.hpp"
 #include "support/kernel_harness.hpp"
 #include "support/surface_points.hpp"
 
@@ -98,26 +97,8 @@ KernelCase subst_case(uint32_t rows, uint32_t k, uint32_t max_entries, uint64_t 
   return kc;
 }
 
-Mesh welded_rat() {
-  const sim::WeldedSkin w = sim::weld(sim::read_skn(sim::rodent_skin(), "rodent_walker_skin.skn"));
-  Mesh m;
-  m.V.resize(static_cast<Eigen::Index>(w.vertices.size()), 3);
-  m.F.resize(static_cast<Eigen::Index>(w.faces.size()), 3);
-  for (size_t i = 0; i < w.vertices.size(); ++i) m.V.row(i) = 1000.0 * w.vertices[i].transpose();  // m → mm
-  for (size_t f = 0; f < w.faces.size(); ++f) m.F.row(f) << w.faces[f][0], w.faces[f][1], w.faces[f][2];
-  return m;
-}
-
-// The ten keypoints of tests/test_geom_rat.cpp: the surface points nearest to anatomical places (mm).
-std::vector<SurfacePoint> rat_keypoints(const Mesh& m) {
-  const std::vector<Eigen::Vector3d> anat = {{160, 0, 80},    {128, 12, 96},   {128, -12, 96},  {100, 18, 108},
-                                             {100, -18, 108}, {88.8, 43, 1.4}, {88.8, -43, 1.4}, {-43, 41, 1},
-                                             {-43, -41, 1},   {-62, 0, 72}};
-  const ClosestPointTree tree(m);
-  std::vector<SurfacePoint> out;
-  for (const auto& p : anat) out.push_back(tree.query(p).where);
-  return out;
-}
+using test::rat_keypoints;
+using test::welded_rat;
 
 // Frame f: the first seven rat keypoints turned nose-up by an angle that depends on f, plus a shift.
 std::vector<ArapFrame> rearing_frames(const Mesh& m, const std::vector<SurfacePoint>& kp, int count) {
