@@ -111,11 +111,11 @@ void arap_kernel(benchmark::State& state, const char* backend, int which) {
   const Eigen::Matrix<int, Eigen::Dynamic, 3, Eigen::RowMajor> Fr = m.F;
   const auto ring = ref::arap_ring<float>(n, nf, Vr.data(), Fr.data());
   const ArapRingTensors mt{be->tensor_u32(ring.offset), be->tensor(ring.local), be->tensor(ring.rhs)};
-  std::vector<float> U(size_t(n) * B * 3), R(size_t(n) * B * 12);
+  std::vector<float> U(size_t(n) * B * 3), R(size_t(n) * B * 6);
   for (uint32_t k = 0; k < n; ++k)
     for (int b = 0; b < B; ++b)
       for (int d = 0; d < 3; ++d) U[(size_t(k) * B + b) * 3 + d] = float(Vr(k, d) * (1 + 0.01 * b));
-  for (size_t i = 0; i < R.size(); ++i) R[i] = (i % 12) % 5 == 0 ? 1.0f : 0.0f;  // identities, rows padded
+  for (size_t i = 0; i < R.size(); ++i) R[i] = i % 6 == 0 || i % 6 == 4 ? 1.0f : 0.0f;  // identities' rows 0, 1
   Tensor tU = be->tensor(U), tR = be->tensor(R), rhs = be->tensor(U.size());
   const ArapOp op{n, uint32_t(B)};
   for (auto _ : state) {

@@ -53,11 +53,8 @@ void arap_local_ring(int n, int B, const uint32_t* offset, const float* local, c
       }
       float Rk[9];
       polar3(C, Rk);
-      float* out = R + 12 * (b * st.frame + k * st.vertex);
-      for (int r = 0; r < 3; ++r) {
-        for (int c = 0; c < 3; ++c) out[4 * r + c] = Rk[3 * r + c];
-        out[4 * r + 3] = 0.0f;
-      }
+      float* out = R + 6 * (b * st.frame + k * st.vertex);
+      for (int q = 0; q < 6; ++q) out[q] = Rk[q];  // rows 0 and 1
     }
 }
 

@@ -43,8 +43,9 @@ void arap_local(const ArapTopology<T>& topo, int B, const T* U, T* R, ArapStride
 
 // The same local step in the ring form (kernels_ref/arap_topology.hpp, ArapRingData), the Vulkan kernel's:
 //   C_k = Σ_{e = offset[k] .. offset[k+1]−1} (u_{j_e} − u_k) a_eᵀ,   R_k = polar3(C_k),
-// local: 4 floats per entry (a_e, then j_e by its bits). R here has 12 floats per record: the rows of R_k,
-// each padded to 4 (R[12 q + 4 r + c], the padding 0), so that a kernel reads or writes a row as one vec4.
+// local: 4 floats per entry (a_e, then j_e by its bits). R here has 6 floats per record: the first two rows of
+// R_k (R[6 q + 3 r + c], r < 2); the third is their cross product, so the right-hand side, which reads a
+// rotation once per ring entry, loads half of what a full matrix would cost.
 void arap_local_ring(int n, int B, const uint32_t* offset, const float* local, const float* U, float* R,
                      ArapStrides strides);
 

@@ -47,8 +47,11 @@ void arap_rhs_ring(int n, int B, const uint32_t* offset, const float* ring, cons
       float acc[3] = {0, 0, 0};
       for (uint32_t e = offset[k]; e < offset[k + 1]; ++e) {
         const float* g = ring + 4 * e;
-        const float* Rj = R + 12 * (b * st.frame + std::bit_cast<uint32_t>(g[3]) * st.vertex);
-        for (int r = 0; r < 3; ++r) acc[r] += Rj[4 * r] * g[0] + Rj[4 * r + 1] * g[1] + Rj[4 * r + 2] * g[2];
+        const float* Rj = R + 6 * (b * st.frame + std::bit_cast<uint32_t>(g[3]) * st.vertex);
+        const float r2[3] = {Rj[1] * Rj[5] - Rj[2] * Rj[4], Rj[2] * Rj[3] - Rj[0] * Rj[5], Rj[0] * Rj[4] - Rj[1] * Rj[3]};
+        acc[0] += Rj[0] * g[0] + Rj[1] * g[1] + Rj[2] * g[2];
+        acc[1] += Rj[3] * g[0] + Rj[4] * g[1] + Rj[5] * g[2];
+        acc[2] += r2[0] * g[0] + r2[1] * g[1] + r2[2] * g[2];
       }
       float* out = rhs + 3 * (b * st.frame + k * st.vertex);
       out[0] = acc[0];

@@ -20,7 +20,7 @@ void arap_rhs(const ArapTopology<T>& topo, int B, const T* R, T* rhs, ArapStride
 
 // The same right-hand side in the ring form (kernels_ref/arap_topology.hpp, ArapRingData), the Vulkan kernel's:
 //   b_k = Σ_{e = offset[k] .. offset[k+1]−1} R_{j_e} g_e,   rhs: 4 floats per entry (g_e, then j_e by its bits);
-// R with 12 floats per record (rows padded to 4, as arap_local_ring writes them).
+// R with 6 floats per record, rows 0 and 1 (as arap_local_ring writes them); row 2 = row 0 × row 1.
 void arap_rhs_ring(int n, int B, const uint32_t* offset, const float* rhs_ring, const float* R, float* rhs,
                    ArapStrides strides);
 

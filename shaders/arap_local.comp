@@ -4,7 +4,7 @@
 //   C_k = Σ_{e ∈ ring(k)} (u_j − u_k) a_eᵀ,   R_k = polar3(C_k).
 // Reference: kernels_ref/arap_local.cpp, arap_local_ring (same loop, same order); the ring table is
 // kernels_ref/arap_topology.hpp's (one vec4 per entry: a_e, bits of j). Vertex-major records
-// (ratbody::ArapOp): U[(k·frames + b)·3 + d], R[(k·frames + b)·12 + 4r + c] (rows padded to vec4s).
+// (ratbody::ArapOp): U[(k·frames + b)·3 + d], R[(k·frames + b)·6 + 3r + c], rows r = 0, 1 only.
 // With FB = 4 an invocation takes four consecutive frames of one vertex: their 12 coordinates of a vertex are
 // three vec4 loads, and one ring-entry load serves four frames (on lavapipe the cost is per load instruction).
 #include "arap_polar3.glsl"
@@ -56,9 +56,18 @@ void main() {
       [[unroll]] for (int r = 0; r < 3; ++r) [[unroll]] for (int s = 0; s < 3; ++s) C[f][r][s] += d[r] * a[s];
     }
   }
-  for (uint f = 0u; f < FB; ++f) {
-    const mat3 Rk = polar3(C[f]);
-    const uint o = p.off_r / 4u + (k * p.frames + b0 + f) * 3u;  // rows padded to vec4s: three stores
-    [[unroll]] for (int r = 0; r < 3; ++r) R4[o + uint(r)] = vec4(Rk[r][0], Rk[r][1], Rk[r][2], 0.0);
+  mat3 Rk[4];
+  [[unroll]] for (uint f = 0u; f < FB; ++f) Rk[f] = polar3(C[f]);
+  if (FB == 4u) {  // four frames' 24 floats: six vec4 stores
+    const uint o = (p.off_r + (k * p.frames + b0) * 6u) / 4u;
+    R4[o] = vec4(Rk[0][0], Rk[0][1].x);
+    R4[o + 1u] = vec4(Rk[0][1].yz, Rk[1][0].xy);
+    R4[o + 2u] = vec4(Rk[1][0].z, Rk[1][1]);
+    R4[o + 3u] = vec4(Rk[2][0], Rk[2][1].x);
+    R4[o + 4u] = vec4(Rk[2][1].yz, Rk[3][0].xy);
+    R4[o + 5u] = vec4(Rk[3][0].z, Rk[3][1]);
+  } else {
+    const uint o = p.off_r + (k * p.frames + b0) * 6u;
+    [[unroll]] for (uint q = 0u; q < 6u; ++q) R4[(o + q) >> 2][(o + q) & 3u] = Rk[0][q / 3u][q % 3u];
   }
 }

@@ -1,16 +1,19 @@
 #version 450
 #extension GL_EXT_control_flow_attributes : require
 // Right-hand side of the ARAP global step in the ring form, one invocation per (vertex k, FB frames):
-//   b_k = Σ_{e ∈ ring(k)} R_j g_e.
+//   b_k = Σ_{e ∈ ring(k)} R_j g_e,   R_j's rows 0 and 1 read (6 floats), row 2 their cross product.
 // Reference: kernels_ref/arap_rhs.cpp, arap_rhs_ring (same loop, same order); ring table as in
 // arap_local.comp (one vec4 per entry: g_e, bits of j). Vertex-major records as in arap_local.comp; with
-// FB = 4 one ring-entry load serves four frames and the 12 outputs are three vec4 stores.
+// FB = 4 one ring-entry load serves four frames, their 24 rotation floats are six vec4 loads and the 12
+// outputs are three vec4 stores.
 layout(local_size_x_id = 0) in;
 layout(constant_id = 1) const uint FB = 1;  // frames per invocation: 1, or 4 (frames and off_b multiples of 4)
 
 layout(std430, binding = 0) readonly buffer BufO { uint offset[]; };
 layout(std430, binding = 1) readonly buffer BufT { vec4 table[]; };
 layout(std430, binding = 2) readonly buffer BufR { vec4 R4[]; };
+
+float R1(uint i) { return R4[i >> 2][i & 3u]; }
 layout(std430, binding = 3) writeonly buffer BufB { vec4 rhs4[]; };
 
 layout(push_constant) uniform Params {
@@ -26,12 +29,25 @@ void main() {
   const uint e0 = offset[p.off_offset + k], e1 = offset[p.off_offset + k + 1u];
   for (uint e = e0; e < e1; ++e) {
     const vec4 t = table[p.off_table4 + e];
-    const uint r = p.off_r / 4u + (floatBitsToUint(t.w) * p.frames + b0) * 3u;  // three padded rows per frame
+    const uint r = p.off_r + (floatBitsToUint(t.w) * p.frames + b0) * 6u;
+    vec3 row0[4], row1[4];
+    if (FB == 4u) {
+      const vec4 q0 = R4[r / 4u], q1 = R4[r / 4u + 1u], q2 = R4[r / 4u + 2u];
+      const vec4 q3 = R4[r / 4u + 3u], q4 = R4[r / 4u + 4u], q5 = R4[r / 4u + 5u];
+      row0[0] = q0.xyz;               row1[0] = vec3(q0.w, q1.xy);
+      row0[1] = vec3(q1.zw, q2.x);    row1[1] = q2.yzw;
+      row0[2] = q3.xyz;               row1[2] = vec3(q3.w, q4.xy);
+      row0[3] = vec3(q4.zw, q5.x);    row1[3] = q5.yzw;
+    } else {
+      row0[0] = vec3(R1(r), R1(r + 1u), R1(r + 2u));
+      row1[0] = vec3(R1(r + 3u), R1(r + 4u), R1(r + 5u));
+    }
     [[unroll]] for (uint f = 0u; f < FB; ++f) {
-      const vec4 r0 = R4[r + 3u * f], r1 = R4[r + 3u * f + 1u], r2 = R4[r + 3u * f + 2u];
-      acc[f].x += r0.x * t.x + r0.y * t.y + r0.z * t.z;
-      acc[f].y += r1.x * t.x + r1.y * t.y + r1.z * t.z;
-      acc[f].z += r2.x * t.x + r2.y * t.y + r2.z * t.z;
+      const vec3 a = row0[f], b = row1[f];
+      const vec3 c = vec3(a.y * b.z - a.z * b.y, a.z * b.x - a.x * b.z, a.x * b.y - a.y * b.x);
+      acc[f].x += a.x * t.x + a.y * t.y + a.z * t.z;
+      acc[f].y += b.x * t.x + b.y * t.y + b.z * t.z;
+      acc[f].z += c.x * t.x + c.y * t.y + c.z * t.z;
     }
   }
   const uint o = p.off_b + (k * p.frames + b0) * 3u;

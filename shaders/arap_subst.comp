@@ -5,10 +5,12 @@
 // vec4 of columns with VEC4, else one column). Each invocation walks the rows in order (a sequential
 // solve per column group: the parallelism is the number of right-hand sides).
 //
-// The walk is split into dispatches of at most kMaxLoopIterations "items" (limits.glsl): row r owns items
-// [end_{r−1} + r, end_r + r], one per entry and one that finishes the row, so rows without entries cost an
-// item too. A dispatch finds the row of its first item by bisection and continues a row cut by the previous
-// dispatch from the partial sum that dispatch left in `state`.
+// The walk is split into dispatches by "items" (limits.glsl counts every loop iteration): row r owns the
+// items [end_{r−1} + r, end_r + r], one per entry and one that finishes it. A dispatch walks, whole, the rows
+// whose first item lies in [t0, t1), found by bisection; a row is never cut, so the host keeps t1 − t0 at
+// most kMaxLoopIterations, which leaves room for the last row's entries and the bisection.
+// Rows are walked by two nested loops with uniform bounds, so the finishing loads and stores run once per row
+// (a single loop over items with a branch per item cost lavapipe both sides' memory operations every item).
 #extension GL_EXT_control_flow_attributes : require
 #include "limits.glsl"
 layout(local_size_x_id = 0) in;
@@ -21,7 +23,6 @@ layout(std430, binding = 0) readonly buffer BufRows { uvec4 rows4[]; };
 layout(std430, binding = 1) readonly buffer BufEnt { uvec2 ent2[]; };
 layout(std430, binding = 2) readonly buffer BufB { vec4 b4[]; };
 layout(std430, binding = 3) buffer BufX { vec4 x4[]; };
-layout(std430, binding = 4) buffer BufS { vec4 state[]; };
 
 layout(push_constant) uniform Params {
   uint nrows, k, off_rows4, off_ent2, off_b, off_x;  // offsets: rows in uvec4s, entries in uvec2s, b, x in floats
@@ -53,33 +54,24 @@ void store_x(uint row, uint g, vec4 v) {
 void main() {
   const uint g0 = gl_GlobalInvocationID.x * TC;  // first column group of this invocation
   if (g0 >= p.groups) return;
-  // The row of item t0: the first r with end_r + r >= t0 (finish items increase strictly with r).
-  uint lo = 0u, hi = p.nrows - 1u;
+  // The first row r whose first item end_{r−1} + r is at least t0 (first items increase strictly with r).
+  uint lo = 0u, hi = p.nrows;
   while (lo < hi) {
     const uint mid = (lo + hi) / 2u;
-    if (rows4[p.off_rows4 + mid].x + mid >= p.t0) hi = mid; else lo = mid + 1u;
+    if ((mid == 0u ? 0u : rows4[p.off_rows4 + mid - 1u].x) + mid >= p.t0) hi = mid; else lo = mid + 1u;
   }
-  uint r = lo;
-  uvec4 rec = rows4[p.off_rows4 + r];
-  const uint first = (r == 0u ? 0u : rows4[p.off_rows4 + r - 1u].x) + r;  // the first item of row r
-  const bool resume = p.t0 > first;
-  [[unroll]] for (uint c = 0u; c < TC; ++c) acc[c] = resume && g0 + c < p.groups ? state[g0 + c] : vec4(0.0);
-  for (uint t = p.t0; t < p.t1; ++t) {
-    if (t < rec.x + r) {  // an entry of row r: entry index t − r
-      const uvec2 e = ent2[p.off_ent2 + t - r];
-      const float v = uintBitsToFloat(e.x);
+  uint e = lo == 0u ? 0u : rows4[p.off_rows4 + lo - 1u].x;  // the first entry of row lo
+  for (uint r = lo; r < p.nrows && e + r < p.t1; ++r) {
+    const uvec4 rec = rows4[p.off_rows4 + r];
+    [[unroll]] for (uint c = 0u; c < TC; ++c) acc[c] = vec4(0.0);
+    for (; e < rec.x; ++e) {
+      const uvec2 en = ent2[p.off_ent2 + e];
+      const float v = uintBitsToFloat(en.x);
       [[unroll]] for (uint c = 0u; c < TC; ++c)
-        if (g0 + c < p.groups) acc[c] += v * load_x(e.y, g0 + c);
-    } else {  // row r is complete
-      const float inv_diag = uintBitsToFloat(rec.w);
-      [[unroll]] for (uint c = 0u; c < TC; ++c)
-        if (g0 + c < p.groups) store_x(rec.z, g0 + c, (load_b(rec.y, g0 + c) - acc[c]) * inv_diag);
-      [[unroll]] for (uint c = 0u; c < TC; ++c) acc[c] = vec4(0.0);
-      ++r;
-      if (r < p.nrows) rec = rows4[p.off_rows4 + r];
+        if (g0 + c < p.groups) acc[c] += v * load_x(en.y, g0 + c);
     }
+    const float inv_diag = uintBitsToFloat(rec.w);
+    [[unroll]] for (uint c = 0u; c < TC; ++c)
+      if (g0 + c < p.groups) store_x(rec.z, g0 + c, (load_b(rec.y, g0 + c) - acc[c]) * inv_diag);
   }
-  // A row cut by the end of this dispatch continues in the next.
-  [[unroll]] for (uint c = 0u; c < TC; ++c)
-    if (g0 + c < p.groups) state[g0 + c] = acc[c];
 }

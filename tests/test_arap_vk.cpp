@@ -43,8 +43,8 @@ KernelCase arap_case(const Mesh& mesh, uint32_t frames, bool local, uint64_t see
   const uint32_t n = ring.n;
   KernelCase kc;
   // U: the rest pose, randomly perturbed, bent and with some vertices collapsed (rank-deficient C);
-  // R (for arap_rhs): random matrices, not rotations (the kernel does not assume them).
-  std::vector<float> in = random_vector(size_t(n) * frames * (local ? 3 : 12), seed, -1.0f, 1.0f);
+  // R (for arap_rhs): the first two rows of random matrices, not rotations (the kernel does not assume them).
+  std::vector<float> in = random_vector(size_t(n) * frames * (local ? 3 : 6), seed, -1.0f, 1.0f);
   if (local)
     for (uint32_t k = 0; k < n; ++k)
       for (uint32_t b = 0; b < frames; ++b)
@@ -53,7 +53,7 @@ KernelCase arap_case(const Mesh& mesh, uint32_t frames, bool local, uint64_t see
           u = (b % 3 == 2 && k % 7 == 0) ? 0.0f : float(Vr(k, d) * (1.0 + 0.3 * b) * (d == 2 && b % 2 ? -1 : 1)) + 0.2f * u;
         }
   kc.inputs = {as_floats(ring.offset), ring.local, ring.rhs, in};
-  kc.output_size = size_t(n) * frames * (local ? 12 : 3);
+  kc.output_size = size_t(n) * frames * (local ? 6 : 3);
   kc.run = [=](Backend& be, std::vector<Tensor>& t, Tensor& out) {
     const ArapRingTensors rt{t[0], t[1], t[2]};
     if (local)
@@ -163,24 +163,25 @@ TEST(arap_ring, matches_per_face_sums) {
   for (int b = 0; b < B; ++b)
     for (int k = 0; k < n; ++k)
       for (int d = 0; d < 3; ++d) U[(size_t(b) * n + k) * 3 + d] = Vr(k, d) * (1 + 0.2 * b) + u(rng);
-  for (auto& r : R) r = u(rng);
+  // Random rotations: the ring form reads two rows and forms the third as their cross product.
+  for (size_t q = 0; q < R.size() / 9; ++q) {
+    const Eigen::Matrix3d Q = Eigen::Quaterniond(Eigen::Vector4d(u(rng), u(rng), u(rng), u(rng)).normalized()).toRotationMatrix();
+    for (int r = 0; r < 3; ++r)
+      for (int c = 0; c < 3; ++c) R[9 * q + 3 * r + c] = Q(r, c);
+  }
   ref::arap_local<double>(topo.view(), B, U.data(), Rd.data());
   ref::arap_rhs<double>(topo.view(), B, R.data(), bd.data());
   const std::vector<float> Uf(U.begin(), U.end()), Rf(R.begin(), R.end());
-  // The ring kernels' R has rows padded to 4 floats.
-  std::vector<float> Rr(R.size() / 9 * 12), Rf12(Rr.size(), 0.0f), br(U.size());
+  // The ring kernels' R holds the first two rows of each rotation.
+  std::vector<float> Rr(R.size() / 9 * 6), Rf6(Rr.size()), br(U.size());
   for (size_t q = 0; q < R.size() / 9; ++q)
-    for (int r = 0; r < 3; ++r)
-      for (int c = 0; c < 3; ++c) Rf12[12 * q + 4 * r + c] = Rf[9 * q + 3 * r + c];
+    for (int i = 0; i < 6; ++i) Rf6[6 * q + i] = Rf[9 * q + i];
   const ref::ArapStrides frame_major{size_t(n), 1};
   ref::arap_local_ring(n, B, ring.offset.data(), ring.local.data(), Uf.data(), Rr.data(), frame_major);
-  ref::arap_rhs_ring(n, B, ring.offset.data(), ring.rhs.data(), Rf12.data(), br.data(), frame_major);
+  ref::arap_rhs_ring(n, B, ring.offset.data(), ring.rhs.data(), Rf6.data(), br.data(), frame_major);
   double dr = 0, db = 0, bmax = 0;
   for (size_t q = 0; q < R.size() / 9; ++q)
-    for (int r = 0; r < 3; ++r) {
-      for (int c = 0; c < 3; ++c) dr = std::max(dr, std::abs(Rr[12 * q + 4 * r + c] - Rd[9 * q + 3 * r + c]));
-      EXPECT_EQ(Rr[12 * q + 4 * r + 3], 0.0f);
-    }
+    for (int i = 0; i < 6; ++i) dr = std::max(dr, std::abs(Rr[6 * q + i] - Rd[9 * q + i]));
   for (size_t i = 0; i < bd.size(); ++i) db = std::max(db, std::abs(br[i] - bd[i])), bmax = std::max(bmax, std::abs(bd[i]));
   EXPECT_LT(dr, 1e-4);
   EXPECT_LT(db, 1e-5 * bmax);

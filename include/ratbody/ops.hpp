@@ -82,7 +82,7 @@ struct PointL2Op {
 
 // ARAP local step and right-hand side in the ring form (kernels_ref/arap_local.hpp, arap_rhs.hpp:
 // arap_local_ring, arap_rhs_ring) for `frames` frames on one mesh of n vertices, vertex-major: U and rhs are
-// n × frames × 3, R is n × frames × 12 (each a row-major 3×3, rows padded to 4 floats, the padding 0): the
+// n × frames × 3, R is n × frames × 6 (the first two rows of each rotation; the third is their cross product): the
 // record of (frame b, vertex k) is number k·frames + b. The mesh data is the ring of kernels_ref/arap_topology.hpp (ArapRingTensors in backend.hpp).
 struct ArapOp {
   uint32_t n = 0, frames = 0;

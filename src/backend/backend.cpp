@@ -153,7 +153,7 @@ void Backend::point_l2(const PointL2Op& op, const Tensor& pred, const Tensor& ta
 
 void Backend::arap_local(const ArapOp& op, const ArapRingTensors& ring, const Tensor& U, Tensor& R) {
   for (const Tensor* t : {&ring.offset, &ring.local, &U, (const Tensor*)&R}) check_owned(*t, "arap_local");
-  detail::check_arap("arap_local", op, ring.offset, ring.local, U, 3, R, 12);
+  detail::check_arap("arap_local", op, ring.offset, ring.local, U, 3, R, 6);
   if (R.offset() % 4 != 0) throw std::invalid_argument("arap_local: R must start at a multiple of 4 floats");
   if (op.n == 0 || op.frames == 0) return;
   run_arap_local(op, ring, U, R);
@@ -161,7 +161,7 @@ void Backend::arap_local(const ArapOp& op, const ArapRingTensors& ring, const Te
 
 void Backend::arap_rhs(const ArapOp& op, const ArapRingTensors& ring, const Tensor& R, Tensor& rhs) {
   for (const Tensor* t : {&ring.offset, &ring.rhs, &R, (const Tensor*)&rhs}) check_owned(*t, "arap_rhs");
-  detail::check_arap("arap_rhs", op, ring.offset, ring.rhs, R, 12, rhs, 3);
+  detail::check_arap("arap_rhs", op, ring.offset, ring.rhs, R, 6, rhs, 3);
   if (R.offset() % 4 != 0) throw std::invalid_argument("arap_rhs: R must start at a multiple of 4 floats");
   if (op.n == 0 || op.frames == 0) return;
   run_arap_rhs(op, ring, R, rhs);

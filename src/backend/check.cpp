@@ -187,7 +187,7 @@ std::vector<NamedCase> standard_cases(uint64_t seed) {
     for (uint32_t frames : {4u, 3u}) {
       for (bool local : {true, false}) {
         KernelCase kc;
-        std::vector<float> in = random_vector(size_t(n) * frames * (local ? 3 : 12), seed + 70 + frames, -1.0f, 1.0f);
+        std::vector<float> in = random_vector(size_t(n) * frames * (local ? 3 : 6), seed + 70 + frames, -1.0f, 1.0f);
         if (local)  // bent and stretched copies of the grid, jittered
           for (int k = 0; k < n; ++k)
             for (uint32_t b = 0; b < frames; ++b)
@@ -196,7 +196,7 @@ std::vector<NamedCase> standard_cases(uint64_t seed) {
                 u = float(V[3 * k + d] * (1.0 + 0.25 * b) * (d == 2 && b % 2 ? -1 : 1)) + 0.3f * u;
               }
         kc.inputs = {offset, ring.local, ring.rhs, in};
-        kc.output_size = size_t(n) * frames * (local ? 12 : 3);
+        kc.output_size = size_t(n) * frames * (local ? 6 : 3);
         kc.run = [=](Backend& be, std::vector<Tensor>& t, Tensor& out) {
           const ArapRingTensors rt{t[0], t[1], t[2]};
           if (local)

@@ -282,16 +282,16 @@ class VkBackend final : public Backend {
     if (const char* env = std::getenv("RATBODY_ARAP_SUBST_TC"); env && vec4) tc = std::max(1, std::atoi(env));
     const uint32_t spec[] = {local, vec4, tc};
     auto& pipe = gpu::pipeline(dev_, "arap_subst", spec);
-    auto state = std::make_shared<Buffer>(dev_, uint64_t(groups) * 16 + 16);
     struct {
       uint32_t nrows, k, off_rows4, off_ent2, off_b, off_x, t0, t1, groups;
     } push{op.rows, op.k, off(rows) / 4, off(entries) / 2, off(b), off(x), 0, 0, groups};
-    const std::shared_ptr<Buffer> bindings[] = {buffer(rows), buffer(entries), buffer(b), buffer(x), state};
+    const std::shared_ptr<Buffer> bindings[] = {buffer(rows), buffer(entries), buffer(b), buffer(x)};
     const uint64_t items = entries.size() / 2 + op.rows;  // one per entry, one per row (the finish)
     const uint32_t gx = ceil_div(ceil_div(groups, tc), local);
     if (gx > std::min<uint32_t>(dev_.info.max_workgroup_count[0], 65535))
       throw std::invalid_argument("arap_subst: too many right-hand sides for one dispatch");
-    // Chunks of at most kMaxLoopIterations items (limits.glsl; the bisection adds at most 32 iterations).
+    // Chunks of at most kMaxLoopIterations items (limits.glsl): a chunk walks the rows that start in it, so it
+    // may run past t1 by the last row's entries; that and the bisection stay far below the driver's limit.
     for (uint64_t t0 = 0; t0 < items; t0 += kMaxLoopIterations) {
       push.t0 = u32(t0, "arap_subst items");
       push.t1 = u32(std::min<uint64_t>(items, t0 + kMaxLoopIterations), "arap_subst items");

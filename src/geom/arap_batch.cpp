@@ -129,7 +129,7 @@ ArapBatch::~ArapBatch() = default;
 ArapBatch::ArapBatch(ArapBatch&&) noexcept = default;
 
 int ArapBatch::max_frames_per_pass() const {
-  const double per_frame = 48.0 * impl_->n;  // bytes of R per frame
+  const double per_frame = 24.0 * impl_->n;  // bytes of R per frame (two rows of each rotation)
   const int b = static_cast<int>(100.0 * 1024 * 1024 / per_frame);
   if (b >= 1024) return 1024;
   if (b >= 64) return b / 64 * 64;
@@ -162,12 +162,12 @@ std::vector<Eigen::MatrixXd> ArapBatch::solve(const std::vector<ArapFrame>& fram
   const size_t kmax = 3 * static_cast<size_t>(chunk);
   // Work tensors for the largest pass, reused: x = [U; q; E; 0] ((n + kp) × 3B), y = [L⁻¹Pb; t_hard − C v].
   Tensor x = be.tensor((n + I.kp) * kmax), y = be.tensor((n + h) * kmax), rhs = be.tensor(n * kmax),
-         c = be.tensor(n * kmax), R = be.tensor(12 * n * kmax / 3);
+         c = be.tensor(n * kmax), R = be.tensor(2 * n * kmax);
   for (int f0 = 0; f0 < B; f0 += chunk) {
     const int Bc = std::min(chunk, B - f0);
     const uint32_t k = 3 * Bc;
     const size_t nk = size_t(n) * k;
-    Tensor U = x.slice(0, nk), Xtail = x.slice(nk, size_t(I.kp) * k), Rc = R.slice(0, 4 * nk),
+    Tensor U = x.slice(0, nk), Xtail = x.slice(nk, size_t(I.kp) * k), Rc = R.slice(0, 2 * nk),
            rhs_c = rhs.slice(0, nk), c_c = c.slice(0, nk), y_c = y.slice(0, size_t(n + h) * k);
     // Host, double: the frames' constant terms, vertex-major (row i, column 3b + d).
     std::vector<float> host(nk);

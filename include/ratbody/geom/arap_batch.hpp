@@ -43,7 +43,7 @@ class ArapBatch {
   std::vector<Eigen::MatrixXd> solve(const std::vector<ArapFrame>& frames, int iterations,
                                      const std::vector<Eigen::MatrixXd>& init = {});
 
-  // Frames per pass: R (n × B × 12 floats) stays within ~100 MiB, under lavapipe's 128 MiB per binding.
+  // Frames per pass: R (n × B × 6 floats) stays within ~100 MiB, under lavapipe's 128 MiB per binding.
   int max_frames_per_pass() const;
   // Off-diagonal entries of the float Cholesky factor (each is read twice per iteration and right-hand side).
   size_t factor_entries() const;
