@@ -8,6 +8,7 @@
 #include "cli/backend_choice.hpp"
 #include "cli/command.hpp"
 #include "ratbody/geom/mesh_io.hpp"
+#include "ratbody/model/template_canonical.hpp"
 #include "ratbody/model/train.hpp"
 
 namespace ratbody::cli {
@@ -75,8 +76,6 @@ int run(const std::vector<std::string>& argv) {
   if (it == d.splits.end()) throw BadInput(dir + "/splits.json: no split named '" + split_name + "'");
   const sim::Split& split = it->second;
   const std::string mesh_path = (std::filesystem::path(dir) / "canonical.ply").string();
-  if (!std::filesystem::exists(mesh_path))
-    throw BadInput(mesh_path + ": missing; training needs the canonical surface (the template fallback is not built yet)");
   const auto all = model::dataset_frames(d);
   const auto train_raw = model::frames_in(all, split.train, true), val_raw = model::frames_in(all, split.val, true);
   std::set<std::string> rats;
@@ -103,7 +102,18 @@ int run(const std::vector<std::string>& argv) {
               split_name.c_str(), train_raw.size(), rats.size(), val_raw.size());
 
   auto be = backend_from(a, "train");
-  auto canonical = model::build_canonical(d, all, geom::read_mesh(mesh_path), {rats.begin(), rats.end()});
+  geom::Mesh surface;
+  if (std::filesystem::exists(mesh_path)) {
+    surface = geom::read_mesh(mesh_path);
+  } else {
+    // No canonical.ply (a lab's own capture, usually): the shipped rat template fitted to a reference frame.
+    auto t = model::template_canonical(d, all, {rats.begin(), rats.end()});
+    std::printf("train: no %s: S̃ is the rat template in the reference pose, fitted to %s's reference frame (%s frame %d: "
+                "%d keypoints, %d beads, x%.3f)\n",
+                mesh_path.c_str(), t.individual.c_str(), t.session.c_str(), t.frame, t.keypoints_used, t.markers_used, t.scale);
+    surface = std::move(t.surface);
+  }
+  auto canonical = model::build_canonical(d, all, surface, {rats.begin(), rats.end()});
   std::printf("train: canonical surface %d vertices, %d keypoints, %d surface points, 1 unit = %.1f mm\n",
               canonical.surface.num_vertices(), canonical.K(), canonical.N(), canonical.unit_mm);
   model::RatBodyFormer m(*be, std::move(canonical), mc);

@@ -58,9 +58,10 @@ struct CanonicalOptions {
 };
 
 // Builds the model's canonical side from a dataset: S̃ = canonical_mesh (mm, world: a rat's reference-frame
-// surface, as `ratbody simulate` writes canonical.ply), p̃ = the closest points of S̃ to the keypoints of the
-// individual whose reference frame lies on it, then every individual with labelled markers among `rats` aligned
-// to S̃ (geom::align_to_canonical) from the labelled frame nearest to its reference frame, giving b̃ and
+// surface, as `ratbody simulate` writes canonical.ply, or the rat template fitted to a reference frame:
+// template_canonical.hpp), p̃ = the closest points of S̃ to the keypoints of the individual whose reference
+// frame lies on it, then every individual with labelled markers among `rats` aligned to S̃
+// (geom::align_to_canonical) from the labelled frame nearest to its reference frame, giving b̃ and
 // C_P = C_B = 1 / (alignment scale); markers not triangulated in that frame are placed from the nearest labelled
 // frames that have them (each aligned the same way). InputError naming what is missing (no rat with markers, no labelled frame
 // near a reference frame, S̃ not matching any rat's reference keypoints).

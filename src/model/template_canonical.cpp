@@ -1,0 +1,148 @@
+#include "ratbody/model/template_canonical.hpp"
+
+#include <Eigen/Dense>
+#include <algorithm>
+
+#include "ratbody/error.hpp"
+#include "ratbody/geom/align_to_canonical.hpp"
+#include "sim/behaviour.hpp"
+#include "sim/individual.hpp"
+
+namespace ratbody::model {
+namespace {
+
+// The template's rat: a 9-week rat (the middle of the ages the paper trains on; the similarity rescales it
+// anyway) with a fixed seed, so every dataset without canonical.ply gets the same template.
+constexpr int kTemplateAgeWeeks = 9;
+constexpr std::uint64_t kTemplateSeed = 20241213;
+// Long enough for the first full rear (the schedule walks for at most 3.3 s, then rears).
+constexpr int kTemplateFrames = 360;
+
+RatTemplate make_template() {
+  const sim::Individual ind = sim::make_individual(kTemplateAgeWeeks, 0, kTemplateSeed);
+  sim::SequenceOptions so;
+  so.frames = kTemplateFrames;
+  so.seed = kTemplateSeed;
+  const sim::Sequence seq = sim::make_sequence(ind, so);
+  // The simulator falls back to frame 0 (walking) when a session holds no full rear: not a reference pose.
+  if (seq.reference_frame <= 0) throw std::logic_error("template: the template's behaviour sequence holds no full rear");
+  const auto& fr = seq.frames[static_cast<size_t>(seq.reference_frame)];
+  const sim::Surface s = sim::pose_surface(ind, fr.pose, fr.t);
+  RatTemplate t;
+  const auto& faces = ind.rig.skin.faces;
+  t.surface.V.resize(static_cast<Eigen::Index>(s.vertices.size()), 3);
+  t.surface.F.resize(static_cast<Eigen::Index>(faces.size()), 3);
+  for (size_t i = 0; i < s.vertices.size(); ++i) t.surface.V.row(static_cast<Eigen::Index>(i)) = s.vertices[i].transpose();
+  for (size_t f = 0; f < faces.size(); ++f)
+    for (int k = 0; k < 3; ++k) t.surface.F(static_cast<Eigen::Index>(f), k) = faces[f][k];
+  // Keypoints are skin vertices: as surface points, a corner of a face that holds the vertex.
+  t.keypoint_names = sim::keypoint_names();
+  for (int v : sim::keypoint_vertices()) {
+    geom::SurfacePoint p{-1, Eigen::Vector3d::Zero()};
+    for (Eigen::Index f = 0; f < t.surface.F.rows() && p.face < 0; ++f)
+      for (int k = 0; k < 3; ++k)
+        if (t.surface.F(f, k) == v) p.face = static_cast<int>(f), p.bary(k) = 1;
+    if (p.face < 0) throw std::logic_error("template: keypoint vertex " + std::to_string(v) + " is in no face");
+    t.keypoints.push_back(p);
+  }
+  return t;
+}
+
+// The inverse of x ↦ s R x + t, applied to rows.
+Eigen::MatrixXd apply_inverse(const geom::Similarity& sim, const Eigen::MatrixXd& X) {
+  return ((X.rowwise() - sim.translation.transpose()) * sim.rotation) / sim.scale;
+}
+
+}  // namespace
+
+const RatTemplate& rat_template() {
+  static const RatTemplate t = make_template();
+  return t;
+}
+
+TemplateCanonical fit_template(const RatTemplate& t, const std::vector<std::string>& names, const Eigen::MatrixXd& keypoints,
+                               const Eigen::MatrixXd& markers, const TemplateCanonicalOptions& o) {
+  // The dataset's keypoints that the template has, by name; the others get their p̃ from closest points later.
+  geom::CanonicalSurface cs{t.surface, {}};
+  std::vector<Eigen::Index> rows;
+  for (size_t i = 0; i < names.size(); ++i) {
+    const auto it = std::find(t.keypoint_names.begin(), t.keypoint_names.end(), names[i]);
+    if (it == t.keypoint_names.end()) continue;
+    cs.keypoints.push_back(t.keypoints[static_cast<size_t>(it - t.keypoint_names.begin())]);
+    rows.push_back(static_cast<Eigen::Index>(i));
+  }
+  if (rows.size() < 3)
+    throw InputError("dataset.json: keypoints: the rat template knows only " + std::to_string(rows.size()) +
+                     " of these names (it needs 3 of nose, eye_left, eye_right, ear_left, ear_right, paw_front_left, "
+                     "paw_front_right, paw_back_left, paw_back_right, tail_base); give the dataset a canonical.ply");
+  Eigen::MatrixXd P(static_cast<Eigen::Index>(rows.size()), 3);
+  for (size_t k = 0; k < rows.size(); ++k) P.row(static_cast<Eigen::Index>(k)) = keypoints.row(rows[k]);
+
+  // Why fit rather than relax build_canonical: build_canonical takes p̃ as the closest points of S̃ to the
+  // reference keypoints and requires them to lie on it. A template only scaled onto the data has them several
+  // mm off (other pose, other rat), and the closest point of a paw or an ear can then be a place on the chest
+  // or the head beside it. With the keypoints hard, p̃ are the template's own anatomical points, exactly on
+  // S̃, and the requirement holds as it does for a canonical.ply; the beads (soft) bring the body surface onto
+  // this rat, so its markers' places b̃ are closest points on a surface they nearly lie on.
+  // align_to_canonical brings the rat into the template's frame and deforms the template there; ARAP is
+  // equivariant under similarities (both energy terms scale by s²), so mapping the deformed template back
+  // is the same as deforming a template scaled and placed on the data.
+  geom::AlignmentOptions ao;
+  ao.outer_iterations = o.rounds;
+  ao.arap_iterations = o.arap_iterations;
+  const Eigen::MatrixXd B = o.use_markers ? markers : Eigen::MatrixXd(0, 3);
+  const geom::Alignment a = geom::align_to_canonical(cs, P, B, ao);
+
+  TemplateCanonical out;
+  out.surface = {apply_inverse(a.similarity, a.deformed), t.surface.F};
+  out.keypoints_used = static_cast<int>(rows.size());
+  out.markers_used = static_cast<int>(B.rows());
+  out.scale = 1.0 / a.similarity.scale;
+  const Eigen::MatrixXd mapped = a.similarity.apply(P);
+  for (size_t k = 0; k < rows.size(); ++k)
+    out.similarity_residual_mm +=
+        (geom::surface_point_position(t.surface.V, t.surface.F, cs.keypoints[k]) - mapped.row(static_cast<Eigen::Index>(k)).transpose()).norm() *
+        out.scale / static_cast<double>(rows.size());
+  return out;
+}
+
+TemplateCanonical template_canonical(const sim::Dataset& d, const std::vector<Frame>& frames, const std::vector<std::string>& rats,
+                                     const TemplateCanonicalOptions& o) {
+  // The training rats first (their reference frame is then S̃ itself, as with a canonical.ply of one of them).
+  std::vector<const sim::IndividualRow*> order;
+  for (const auto& name : rats)
+    for (const auto& r : d.individuals)
+      if (r.individual == name) order.push_back(&r);
+  for (const auto& r : d.individuals)
+    if (std::find(order.begin(), order.end(), &r) == order.end()) order.push_back(&r);
+  for (const sim::IndividualRow* r : order) {
+    const auto f = std::find_if(frames.begin(), frames.end(), [&](const Frame& x) {
+      return x.session == r->reference_session && x.individual == r->individual && x.frame == r->reference_frame;
+    });
+    if (f == frames.end() || f->observed_count() != static_cast<int>(f->observed.size())) continue;
+    // Every bead triangulated in that frame, labelled or not: a closest-point target needs no identity.
+    std::vector<Eigen::RowVector3d> beads;
+    for (const auto& m : d.markers)
+      if (m.session == f->session && m.frame == f->frame && m.individual == f->individual) beads.emplace_back(m.x, m.y, m.z);
+    Eigen::MatrixXd B(static_cast<Eigen::Index>(beads.size()), 3);
+    for (size_t j = 0; j < beads.size(); ++j) B.row(static_cast<Eigen::Index>(j)) = beads[j];
+    TemplateCanonical out = fit_template(rat_template(), d.keypoint_names, f->keypoints, B, o);
+    out.individual = r->individual;
+    out.session = r->reference_session;
+    out.frame = r->reference_frame;
+    return out;
+  }
+  std::string seen;
+  for (size_t i = 0; i < order.size() && i < 4; ++i) {
+    const auto f = std::find_if(frames.begin(), frames.end(), [&](const Frame& x) {
+      return x.session == order[i]->reference_session && x.individual == order[i]->individual && x.frame == order[i]->reference_frame;
+    });
+    seen += (i ? ", " : "") + order[i]->individual + " " + order[i]->reference_session + " frame " +
+            std::to_string(order[i]->reference_frame) + ": " + std::to_string(f == frames.end() ? 0 : f->observed_count());
+  }
+  throw InputError("individuals.csv: reference_frame: no individual's reference frame has all " + std::to_string(d.keypoint_names.size()) +
+                   " keypoints in keypoints.csv (" + seen + (order.size() > 4 ? ", ..." : "") +
+                   "); without canonical.ply the rat template needs one such frame to be placed on the data");
+}
+
+}  // namespace ratbody::model
