@@ -16,6 +16,7 @@
 #include "ratbody/geom/arap.hpp"
 #include "ratbody/geom/arap_batch.hpp"
 #include "ratbody/geom/closest_point.hpp"
+#include "kernels_ref/arap_subst.hpp"
 #include "kernels_ref/arap_topology.hpp"
 #include "sim/assets.hpp"
 #include "sim/skin.hpp"
@@ -141,10 +142,11 @@ void arap_subst(benchmark::State& state, const char* backend) {
     rw.insert(rw.end(), {uint32_t(ew.size() / 2), r, r, std::bit_cast<uint32_t>(1.0f)});
   }
   auto be = bench::backend(backend);
-  Tensor trows = be->tensor_u32(rw), tent = be->tensor_u32(ew), b = be->tensor(random_vector(size_t(rows) * k, 1));
-  Tensor x = be->tensor(size_t(rows) * k);
+  const ref::ArapSubstBlocks bl = ref::arap_subst_blocks(rows, rw.data(), ew.data(), rows);
+  Tensor trows = be->tensor_u32(bl.block_words), tent = be->tensor_u32(bl.entry_words);
+  Tensor b = be->tensor(random_vector(size_t(rows) * k, 1)), x = be->tensor(size_t(rows) * k);
   for (auto _ : state) {
-    be->arap_subst({rows, k, rows, rows}, trows, tent, b, x);
+    be->arap_subst({bl.blocks, k, rows, rows}, trows, tent, b, x);
     be->finish();
   }
   state.counters["entries"] = double(ew.size() / 2);

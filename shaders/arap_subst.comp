@@ -1,36 +1,36 @@
 #version 450
-// Sparse substitution with many right-hand sides (the triangular solves of the ARAP global step).
-// Reference: kernels_ref/arap_subst.cpp. Row r of `rows` (uvec4: entry end, in row, out row, inv_diag bits)
-// computes x[out][c] = (b[in][c] − Σ_e val_e x[col_e][c]) · inv_diag for this invocation's columns c (one
-// vec4 of columns with VEC4, else one column). Each invocation walks the rows in order (a sequential
-// solve per column group: the parallelism is the number of right-hand sides).
+// Sparse substitution with many right-hand sides (the triangular solves of the ARAP global step), in the
+// blocked form of kernels_ref/arap_subst.hpp (the reference, arap_subst): blocks of 4 rows, each listing
+// the union of the columns its rows read from earlier blocks with 4 values, and the entries between its
+// own rows apart. Each invocation walks the blocks in order for its columns (one vec4 of columns with VEC4,
+// else one column; the parallelism is the number of right-hand sides): per union column one x load serves
+// the 4 rows, and the rows of a block finish from registers.
 //
-// The walk is split into dispatches by "items" (limits.glsl counts every loop iteration): row r owns the
-// items [end_{r−1} + r, end_r + r], one per entry and one that finishes it. A dispatch walks, whole, the rows
-// whose first item lies in [t0, t1), found by bisection; a row is never cut, so the host keeps t1 − t0 at
-// most kMaxLoopIterations, which leaves room for the last row's entries and the bisection.
-// Rows are walked by two nested loops with uniform bounds, so the finishing loads and stores run once per row
-// (a single loop over items with a branch per item cost lavapipe both sides' memory operations every item).
+// The walk is split into dispatches by "items" (limits.glsl counts every loop iteration): block q owns the
+// items [end_{q−1} + q, end_q + q], one per union entry and one that finishes it. A dispatch walks, whole,
+// the blocks whose first item lies in [t0, t1), found by bisection; the host keeps t1 − t0 at most
+// kMaxLoopIterations, which leaves room for the last block's entries and the bisection.
 #extension GL_EXT_control_flow_attributes : require
 #include "limits.glsl"
 layout(local_size_x_id = 0) in;
 layout(constant_id = 1) const bool VEC4 = false;
-// With VEC4, each invocation owns TC consecutive vec4s of columns: one entry load serves TC x loads (on
-// lavapipe the cost is per load instruction).
+// With VEC4, each invocation owns TC consecutive vec4s of columns: one entry load serves TC x loads.
 layout(constant_id = 2) const uint TC = 1;
 
-layout(std430, binding = 0) readonly buffer BufRows { uvec4 rows4[]; };
-layout(std430, binding = 1) readonly buffer BufEnt { uvec2 ent2[]; };
+layout(std430, binding = 0) readonly buffer BufBlocks { uvec4 blocks4[]; };  // 6 uvec4 per block
+layout(std430, binding = 1) readonly buffer BufEnt { uvec4 ent4[]; };        // 2 uvec4 per union entry
 layout(std430, binding = 2) readonly buffer BufB { vec4 b4[]; };
 layout(std430, binding = 3) buffer BufX { vec4 x4[]; };
 
 layout(push_constant) uniform Params {
-  uint nrows, k, off_rows4, off_ent2, off_b, off_x;  // offsets: rows in uvec4s, entries in uvec2s, b, x in floats
+  uint nblocks, k, off_blocks4, off_ent4, off_b, off_x;  // offsets: blocks, entries in uvec4s; b, x in floats
   uint t0, t1;       // the items of this dispatch
   uint groups;       // column groups: vec4s of columns with VEC4, else columns
 } p;
 
-vec4 acc[TC];  // a global: arrays sized by specialization constants are not passed to functions
+// Globals: arrays sized by specialization constants are not passed to functions.
+vec4 acc[4 * TC];  // acc[i·TC + t]: row i of the block, column group t
+vec4 xr[4 * TC];   // the block's finished rows, for the rows after them
 
 vec4 load_x(uint row, uint g) {
   if (VEC4) return x4[(p.off_x + row * p.k) / 4u + g];
@@ -50,28 +50,49 @@ void store_x(uint row, uint g, vec4 v) {
     x4[i >> 2][i & 3u] = v.x;
   }
 }
+uint block_end(uint q) { return q == 0u ? 0u : blocks4[p.off_blocks4 + 6u * (q - 1u)].x; }
 
 void main() {
   const uint g0 = gl_GlobalInvocationID.x * TC;  // first column group of this invocation
   if (g0 >= p.groups) return;
-  // The first row r whose first item end_{r−1} + r is at least t0 (first items increase strictly with r).
-  uint lo = 0u, hi = p.nrows;
+  // The first block q whose first item end_{q−1} + q is at least t0 (first items increase strictly with q).
+  uint lo = 0u, hi = p.nblocks;
   while (lo < hi) {
     const uint mid = (lo + hi) / 2u;
-    if ((mid == 0u ? 0u : rows4[p.off_rows4 + mid - 1u].x) + mid >= p.t0) hi = mid; else lo = mid + 1u;
+    if (block_end(mid) + mid >= p.t0) hi = mid; else lo = mid + 1u;
   }
-  uint e = lo == 0u ? 0u : rows4[p.off_rows4 + lo - 1u].x;  // the first entry of row lo
-  for (uint r = lo; r < p.nrows && e + r < p.t1; ++r) {
-    const uvec4 rec = rows4[p.off_rows4 + r];
-    [[unroll]] for (uint c = 0u; c < TC; ++c) acc[c] = vec4(0.0);
-    for (; e < rec.x; ++e) {
-      const uvec2 en = ent2[p.off_ent2 + e];
-      const float v = uintBitsToFloat(en.x);
-      [[unroll]] for (uint c = 0u; c < TC; ++c)
-        if (g0 + c < p.groups) acc[c] += v * load_x(en.y, g0 + c);
+  uint e = block_end(lo);
+  for (uint q = lo; q < p.nblocks && e + q < p.t1; ++q) {
+    const uint o = p.off_blocks4 + 6u * q;
+    const uvec4 head = blocks4[o], in_rows = blocks4[o + 1u], out_rows = blocks4[o + 2u];
+    const vec4 inv_diag = uintBitsToFloat(blocks4[o + 3u]);
+    const vec4 l0 = uintBitsToFloat(blocks4[o + 4u]);  // L10, L20, L21, L30
+    const vec2 l1 = uintBitsToFloat(blocks4[o + 5u].xy);  // L31, L32
+    [[unroll]] for (uint a = 0u; a < 4u * TC; ++a) acc[a] = vec4(0.0);
+    for (; e < head.x; ++e) {
+      const vec4 v = uintBitsToFloat(ent4[p.off_ent4 + 2u * e]);
+      const uint col = ent4[p.off_ent4 + 2u * e + 1u].x;
+      [[unroll]] for (uint t = 0u; t < TC; ++t)
+        if (g0 + t < p.groups) {
+          const vec4 xv = load_x(col, g0 + t);
+          acc[t] += v.x * xv;
+          acc[TC + t] += v.y * xv;
+          acc[2u * TC + t] += v.z * xv;
+          acc[3u * TC + t] += v.w * xv;
+        }
     }
-    const float inv_diag = uintBitsToFloat(rec.w);
-    [[unroll]] for (uint c = 0u; c < TC; ++c)
-      if (g0 + c < p.groups) store_x(rec.z, g0 + c, (load_b(rec.y, g0 + c) - acc[c]) * inv_diag);
+    // The rows in order; row i subtracts the block's earlier rows j < i (L_ij) from registers.
+    const float L[6] = float[6](l0.x, l0.y, l0.z, l0.w, l1.x, l1.y);
+    [[unroll]] for (uint i = 0u; i < 4u; ++i)
+      if (i < head.y) {
+        [[unroll]] for (uint t = 0u; t < TC; ++t)
+          if (g0 + t < p.groups) {
+            vec4 v = load_b(in_rows[i], g0 + t) - acc[i * TC + t];
+            [[unroll]] for (uint j = 0u; j < i; ++j) v -= L[i * (i - 1u) / 2u + j] * xr[j * TC + t];
+            v *= inv_diag[i];
+            xr[i * TC + t] = v;
+            store_x(out_rows[i], g0 + t, v);
+          }
+      }
   }
 }

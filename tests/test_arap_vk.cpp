@@ -8,10 +8,12 @@
 #include <Eigen/Geometry>
 #include <bit>
 #include <cstdio>
+#include <cstdlib>
 #include <numeric>
 #include <random>
 
 #include "kernels_ref/arap_rhs.hpp"
+#include "kernels_ref/arap_subst.hpp"
 #include "kernels_ref/arap_topology.hpp"
 #include "ratbody/error.hpp"
 #include "ratbody/geom/arap.hpp"
@@ -84,11 +86,12 @@ KernelCase subst_case(uint32_t rows, uint32_t k, uint32_t max_entries, uint64_t 
     rw.insert(rw.end(), {uint32_t(ew.size() / 2), in[r], out[r], std::bit_cast<uint32_t>(1.0f + 0.5f * u(rng))});
   }
   KernelCase kc;
-  kc.inputs = {as_floats(rw), as_floats(ew), random_vector(size_t(rows) * k + pad, seed + 1)};
+  const ref::ArapSubstBlocks bl = ref::arap_subst_blocks(rows, rw.data(), ew.data(), rows);
+  kc.inputs = {as_floats(bl.block_words), as_floats(bl.entry_words), random_vector(size_t(rows) * k + pad, seed + 1)};
   kc.output_size = size_t(rows) * k + pad;
-  kc.run = [=](Backend& be, std::vector<Tensor>& t, Tensor& x) {
+  kc.run = [=, blocks = bl.blocks](Backend& be, std::vector<Tensor>& t, Tensor& x) {
     Tensor b = t[2].slice(pad, size_t(rows) * k), xs = x.slice(pad, size_t(rows) * k);
-    be.arap_subst({rows, k, rows, rows}, t[0], t[1], b, xs);
+    be.arap_subst({blocks, k, rows, rows}, t[0], t[1], b, xs);
     if (pad) {  // the skipped head of x is left as it is: give it a value so the NaN check looks at the rest
       Tensor head = x.slice(0, pad);
       be.fill(head, 0.5f);
@@ -198,6 +201,16 @@ TEST(arap_local, matches_reference) {
   ratbody::test::expect_matches_reference(bar_case, 1e-10, "arap_local bar");
 }
 
+// Eight frames per invocation (the tuning override of the vk backend; four is the default).
+TEST(arap_ring, eight_frames_per_invocation_match_reference) {
+  setenv("RATBODY_ARAP_FB", "8", 1);
+  for (bool local : {true, false}) {
+    const KernelCase kc = arap_case(icosphere(2, 10.0), 16, local, 40 + local);
+    ratbody::test::expect_matches_reference(kc, 1e-10, local ? "arap_local FB=8" : "arap_rhs FB=8");
+  }
+  unsetenv("RATBODY_ARAP_FB");
+}
+
 TEST(arap_rhs, matches_reference) {
   for (uint32_t frames : {1u, 4u, 7u}) {
     const KernelCase kc = arap_case(icosphere(2, 10.0), frames, false, 20 + frames);
@@ -207,11 +220,13 @@ TEST(arap_rhs, matches_reference) {
 }
 
 TEST(arap_subst, matches_reference) {
-  // vec4 and scalar columns; a walk longer than one dispatch (rows cut between dispatches); an offset.
+  // vec4 and scalar columns; a walk longer than one dispatch; an offset; k large enough for 2, 4, 8 and 16
+  // column vec4s per invocation (the vk backend picks by k).
   struct S {
     uint32_t rows, k, max_entries, pad;
   };
-  for (const S& c : {S{50, 8, 6, 0}, S{37, 3, 5, 0}, S{3000, 12, 40, 0}, S{2000, 5, 30, 2}, S{400, 16, 9, 4}}) {
+  for (const S& c : {S{50, 8, 6, 0}, S{37, 3, 5, 0}, S{3000, 12, 40, 0}, S{2000, 5, 30, 2}, S{400, 16, 9, 4}, S{150, 128, 5, 0},
+                    S{200, 256, 7, 0}, S{257, 512, 9, 4}, S{300, 4096, 12, 0}}) {
     const KernelCase kc = subst_case(c.rows, c.k, c.max_entries, c.rows + c.k);
     const std::string label = "arap_subst rows=" + std::to_string(c.rows) + " k=" + std::to_string(c.k);
     ratbody::test::expect_matches_reference(kc, 1e-10, label);
@@ -220,16 +235,62 @@ TEST(arap_subst, matches_reference) {
 }
 
 TEST(arap_subst, rejects_overlap_and_misaligned_words) {
+  // One block of one row that reads nothing: x[0] = b[0].
+  std::vector<uint32_t> block(ref::kSubstBlockWords, 0u);
+  block[1] = 1;
+  block[12] = std::bit_cast<uint32_t>(1.0f);
   for (auto& be : ratbody::test::both_backends()) {
-    Tensor rows = be->tensor_u32(std::vector<uint32_t>{0, 0, 0, std::bit_cast<uint32_t>(1.0f)});
+    Tensor rows = be->tensor_u32(block);
     Tensor entries = be->tensor(0), x = be->tensor(8);
     Tensor b = x.slice(2, 4), xs = x.slice(4, 4);
     EXPECT_THROW(be->arap_subst({1, 4, 1, 1}, rows, entries, b, xs), std::invalid_argument) << be->name();
-    Tensor rows2 = be->tensor(8);
-    Tensor r1 = rows2.slice(1, 4);
+    Tensor rows2 = be->tensor(ref::kSubstBlockWords + 4);
+    Tensor r1 = rows2.slice(1, ref::kSubstBlockWords);
     Tensor bb = be->tensor(4), xx = be->tensor(4);
     EXPECT_THROW(be->arap_subst({1, 4, 1, 1}, r1, entries, bb, xx), std::invalid_argument) << be->name();
+    Tensor entries_odd = be->tensor(ref::kSubstEntryWords - 1);
+    EXPECT_THROW(be->arap_subst({1, 4, 1, 1}, rows, entries_odd, bb, xx), std::invalid_argument) << be->name();
+    be->arap_subst({1, 4, 1, 1}, rows, entries, bb, xx);  // the same call, well formed, runs
   }
+}
+
+// The blocked form (what both backends run) computes the walk of the row form it was built from.
+TEST(arap_subst, blocked_form_equals_row_walk) {
+  for (uint32_t rows : {1u, 3u, 4u, 5u, 9u, 301u}) {
+    std::mt19937_64 rng(rows);
+    std::uniform_real_distribution<float> u(-1, 1);
+    std::vector<uint32_t> out(rows), rw, ew;
+    std::iota(out.begin(), out.end(), 0u);
+    std::shuffle(out.begin(), out.end(), rng);
+    for (uint32_t r = 0; r < rows; ++r) {
+      const uint32_t count = r == 0 ? 0 : uint32_t(rng() % std::min(r + 1, 12u));
+      for (uint32_t e = 0; e < count; ++e) {
+        ew.push_back(std::bit_cast<uint32_t>(u(rng) * 0.5f / float(count)));
+        ew.push_back(out[rng() % r]);  // repeats allowed: the block sums them
+      }
+      rw.insert(rw.end(), {uint32_t(ew.size() / 2), uint32_t(rng() % rows), out[r], std::bit_cast<uint32_t>(1.0f + 0.5f * u(rng))});
+    }
+    const uint32_t k = 3;
+    const std::vector<float> b = ratbody::random_vector(size_t(rows) * k, rows + 7);
+    std::vector<float> want(b.size(), std::nanf("")), got(b.size(), std::nanf(""));
+    ref::arap_subst_rows(rows, k, rw.data(), ew.data(), b.data(), want.data());
+    const ref::ArapSubstBlocks bl = ref::arap_subst_blocks(rows, rw.data(), ew.data(), rows);
+    EXPECT_EQ(bl.blocks, (rows + ref::kSubstBlock - 1) / ref::kSubstBlock);
+    ref::arap_subst(bl.blocks, k, bl.block_words.data(), bl.entry_words.data(), b.data(), got.data());
+    EXPECT_LE(ratbody::normalised_error(got, want), 1e-12) << rows << " rows";
+  }
+}
+
+TEST(arap_subst, blocked_form_rejects_bad_walks) {
+  const uint32_t one = std::bit_cast<uint32_t>(1.0f), half = std::bit_cast<uint32_t>(0.5f);
+  // Row 0 reads x[1], which row 1 writes only after it.
+  const std::vector<uint32_t> late_rows = {1, 0, 0, one, 1, 1, 1, one}, late_entries = {half, 1};
+  EXPECT_THROW(ref::arap_subst_blocks(2, late_rows.data(), late_entries.data(), 2), std::invalid_argument);
+  // Two rows write x[0].
+  const std::vector<uint32_t> twice_rows = {0, 0, 0, one, 0, 1, 0, one};
+  EXPECT_THROW(ref::arap_subst_blocks(2, twice_rows.data(), late_entries.data(), 2), std::invalid_argument);
+  // A row writes past x.
+  EXPECT_THROW(ref::arap_subst_blocks(2, late_rows.data(), late_entries.data(), 1), std::invalid_argument);
 }
 
 // ---- ArapBatch against the CHOLMOD reference -------------------------------------------------------------

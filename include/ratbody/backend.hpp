@@ -102,9 +102,10 @@ class Backend {
   void arap_local(const ArapOp& op, const ArapRingTensors& ring, const Tensor& U, Tensor& R);
   void arap_rhs(const ArapOp& op, const ArapRingTensors& ring, const Tensor& R, Tensor& rhs);
   // x[out_r] = (b[in_r] − Σ val·x[col]) · inv_diag row by row (see ArapSubstOp): the triangular solves of a
-  // sparse Cholesky factor with many right-hand sides. rows: 4·op.rows words (offset % 4 == 0), entries: 2 words
-  // per entry (offset even), the last row's end equal to the number of entries. x may not overlap b.
-  void arap_subst(const ArapSubstOp& op, const Tensor& rows, const Tensor& entries, const Tensor& b, Tensor& x);
+  // sparse Cholesky factor with many right-hand sides, in the blocked form of kernels_ref/arap_subst.hpp.
+  // blocks: 24·op.blocks words, entries: 8 words per union entry (offsets % 4 == 0), the last block's end equal
+  // to the number of entries. x may not overlap b.
+  void arap_subst(const ArapSubstOp& op, const Tensor& blocks, const Tensor& entries, const Tensor& b, Tensor& x);
 
   // Wait until all submitted work is done.
   virtual void finish() = 0;

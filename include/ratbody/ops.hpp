@@ -88,11 +88,12 @@ struct ArapOp {
   uint32_t n = 0, frames = 0;
 };
 
-// Sparse substitution with k right-hand sides (kernels_ref/arap_subst.hpp): `rows` rows of packed words;
-// b and x are row-major with k columns and at least b_rows, x_rows rows. Row and column indices in the
-// packed words are trusted (not checked on the device): they must be < b_rows (in) and < x_rows (out, col).
+// Sparse substitution with k right-hand sides (kernels_ref/arap_subst.hpp) in blocked form: `blocks` blocks
+// of packed words (ref::arap_subst_blocks makes them from the row form); b and x are row-major with k columns
+// and at least b_rows, x_rows rows. Row and column indices in the packed words are trusted (not checked on
+// the device): they must be < b_rows (in) and < x_rows (out, col).
 struct ArapSubstOp {
-  uint32_t rows = 0, k = 0, b_rows = 0, x_rows = 0;
+  uint32_t blocks = 0, k = 0, b_rows = 0, x_rows = 0;
 };
 
 }  // namespace ratbody

@@ -170,7 +170,7 @@ void Backend::arap_rhs(const ArapOp& op, const ArapRingTensors& ring, const Tens
 void Backend::arap_subst(const ArapSubstOp& op, const Tensor& rows, const Tensor& entries, const Tensor& b, Tensor& x) {
   for (const Tensor* t : {&rows, &entries, &b, (const Tensor*)&x}) check_owned(*t, "arap_subst");
   detail::check_arap_subst(op, rows, entries, b, x);
-  if (op.rows == 0 || op.k == 0) return;
+  if (op.blocks == 0 || op.k == 0) return;
   run_arap_subst(op, rows, entries, b, x);
 }
 

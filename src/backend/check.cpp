@@ -7,6 +7,7 @@
 #include <limits>
 #include <random>
 
+#include "kernels_ref/arap_subst.hpp"
 #include "kernels_ref/arap_topology.hpp"
 #include "ratbody/gpu/context.hpp"
 
@@ -229,9 +230,12 @@ std::vector<NamedCase> standard_cases(uint64_t seed) {
         return f;
       };
       KernelCase kc;
-      kc.inputs = {floats(rw), floats(ew), random_vector(size_t(rows) * k, seed + 90 + k)};
+      const ref::ArapSubstBlocks bl = ref::arap_subst_blocks(rows, rw.data(), ew.data(), rows);
+      kc.inputs = {floats(bl.block_words), floats(bl.entry_words), random_vector(size_t(rows) * k, seed + 90 + k)};
       kc.output_size = size_t(rows) * k;
-      kc.run = [=](Backend& be, std::vector<Tensor>& t, Tensor& x) { be.arap_subst({rows, k, rows, rows}, t[0], t[1], t[2], x); };
+      kc.run = [=, blocks = bl.blocks](Backend& be, std::vector<Tensor>& t, Tensor& x) {
+        be.arap_subst({blocks, k, rows, rows}, t[0], t[1], t[2], x);
+      };
       const std::string shape = "2500 rows, " + std::to_string(ew.size() / 2) + " entries, k=" + std::to_string(k);
       cases.push_back({"arap_subst", shape, 1e-10, std::move(kc)});
     }

@@ -100,12 +100,12 @@ inline void check_arap(const char* name, const ArapOp& op, const Tensor& offset,
 
 inline void check_arap_subst(const ArapSubstOp& op, const Tensor& rows, const Tensor& entries, const Tensor& b,
                              const Tensor& x) {
-  need(rows, uint64_t(4) * op.rows, "arap_subst", "rows");
+  need(rows, uint64_t(24) * op.blocks, "arap_subst", "blocks");
   need(b, uint64_t(op.b_rows) * op.k, "arap_subst", "b");
   need(x, uint64_t(op.x_rows) * op.k, "arap_subst", "x");
-  if (entries.size() % 2 != 0) throw std::invalid_argument("arap_subst: entries must hold 2 words per entry");
-  if (rows.offset() % 4 != 0 || entries.offset() % 2 != 0)
-    throw std::invalid_argument("arap_subst: rows must start at a multiple of 4 words, entries at an even word");
+  if (entries.size() % 8 != 0) throw std::invalid_argument("arap_subst: entries must hold 8 words per entry");
+  if (rows.offset() % 4 != 0 || entries.offset() % 4 != 0)
+    throw std::invalid_argument("arap_subst: blocks and entries must start at a multiple of 4 words");
   if (b.storage() == x.storage() && b.offset() < x.offset() + x.size() && x.offset() < b.offset() + b.size())
     throw std::invalid_argument("arap_subst: x overlaps b");
 }

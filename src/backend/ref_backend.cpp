@@ -89,18 +89,21 @@ class RefBackend final : public Backend {
   }
   void run_arap_subst(const ArapSubstOp& op, const Tensor& rows, const Tensor& entries, const Tensor& b,
                       Tensor& x) override {
-    const std::vector<uint32_t> rw = words(rows), ew = words(entries);
+    const std::vector<uint32_t> bw = words(rows), ew = words(entries);
     // Indices are checked here (the device trusts them; ArapSubstOp): a bad one would read out of bounds.
+    const size_t count = ew.size() / ref::kSubstEntryWords;
     uint32_t prev = 0;
-    for (uint32_t r = 0; r < op.rows; ++r) {
-      if (rw[4 * r] < prev || rw[4 * r] > ew.size() / 2 || rw[4 * r + 1] >= op.b_rows || rw[4 * r + 2] >= op.x_rows)
-        throw std::invalid_argument("arap_subst: row " + std::to_string(r) + " has an index out of range");
-      prev = rw[4 * r];
+    for (uint32_t q = 0; q < op.blocks; ++q) {
+      const uint32_t* w = bw.data() + size_t(ref::kSubstBlockWords) * q;
+      bool ok = w[0] >= prev && w[0] <= count && w[1] >= 1 && w[1] <= ref::kSubstBlock;
+      for (uint32_t i = 0; ok && i < w[1]; ++i) ok = w[4 + i] < op.b_rows && w[8 + i] < op.x_rows;
+      if (!ok) throw std::invalid_argument("arap_subst: block " + std::to_string(q) + " has an index out of range");
+      prev = w[0];
     }
-    if (prev != ew.size() / 2) throw std::invalid_argument("arap_subst: the last row must end at the last entry");
-    for (size_t e = 1; e < ew.size(); e += 2)
-      if (ew[e] >= op.x_rows) throw std::invalid_argument("arap_subst: an entry's column is out of range");
-    ref::arap_subst(op.rows, op.k, rw.data(), ew.data(), span(b).data(), span(x).data());
+    if (prev != count) throw std::invalid_argument("arap_subst: the last block must end at the last entry");
+    for (size_t e = 0; e < count; ++e)
+      if (ew[ref::kSubstEntryWords * e + 4] >= op.x_rows) throw std::invalid_argument("arap_subst: an entry's column is out of range");
+    ref::arap_subst(op.blocks, op.k, bw.data(), ew.data(), span(b).data(), span(x).data());
   }
 
   void finish() override {}

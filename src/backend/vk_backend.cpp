@@ -270,11 +270,13 @@ class VkBackend final : public Backend {
     // A sequential walk per column group: on lavapipe a workgroup of one SIMD width lets small batches
     // (few column groups) still spread over the worker threads.
     const uint32_t local = dev_.info.type == "cpu" ? 8 : group_;
-    // Column groups per invocation (one entry load serves tc x loads), as long as there stay at least 16
-    // invocations (two lavapipe workgroups of 8, one per worker thread). RATBODY_ARAP_SUBST_TC overrides.
+    // Column groups per invocation, as many as leave at least 16 invocations (two lavapipe workgroups of 8,
+    // one per worker thread): on lavapipe a loop iteration's fixed cost (the entry's loads, the loop's mask
+    // bookkeeping) is shared by tc x loads. Measured on the rat's forward walk, k = 2304, loaded 2-core VM
+    // (process CPU per walk): tc = 2, 4, 8, 12, 16 took 527, 251, 98, 60, 55 ms. RATBODY_ARAP_SUBST_TC overrides.
     uint32_t tc = 1;
     if (vec4)
-      for (uint32_t c : {8u, 4u, 2u})
+      for (uint32_t c : {16u, 8u, 4u, 2u})
         if (groups / c >= 16) {
           tc = c;
           break;
@@ -283,15 +285,15 @@ class VkBackend final : public Backend {
     const uint32_t spec[] = {local, vec4, tc};
     auto& pipe = gpu::pipeline(dev_, "arap_subst", spec);
     struct {
-      uint32_t nrows, k, off_rows4, off_ent2, off_b, off_x, t0, t1, groups;
-    } push{op.rows, op.k, off(rows) / 4, off(entries) / 2, off(b), off(x), 0, 0, groups};
+      uint32_t nblocks, k, off_blocks4, off_ent4, off_b, off_x, t0, t1, groups;
+    } push{op.blocks, op.k, off(rows) / 4, off(entries) / 4, off(b), off(x), 0, 0, groups};
     const std::shared_ptr<Buffer> bindings[] = {buffer(rows), buffer(entries), buffer(b), buffer(x)};
-    const uint64_t items = entries.size() / 2 + op.rows;  // one per entry, one per row (the finish)
+    const uint64_t items = entries.size() / 8 + op.blocks;  // one per union entry, one per block (the finish)
     const uint32_t gx = ceil_div(ceil_div(groups, tc), local);
     if (gx > std::min<uint32_t>(dev_.info.max_workgroup_count[0], 65535))
       throw std::invalid_argument("arap_subst: too many right-hand sides for one dispatch");
-    // Chunks of at most kMaxLoopIterations items (limits.glsl): a chunk walks the rows that start in it, so it
-    // may run past t1 by the last row's entries; that and the bisection stay far below the driver's limit.
+    // Chunks of at most kMaxLoopIterations items (limits.glsl): a chunk walks the blocks that start in it, so it
+    // may run past t1 by the last block's entries; that and the bisection stay far below the driver's limit.
     for (uint64_t t0 = 0; t0 < items; t0 += kMaxLoopIterations) {
       push.t0 = u32(t0, "arap_subst items");
       push.t1 = u32(std::min<uint64_t>(items, t0 + kMaxLoopIterations), "arap_subst items");
@@ -325,9 +327,13 @@ class VkBackend final : public Backend {
   // arap_local and arap_rhs: one invocation per (vertex, frame), the same bindings and push constants.
   void arap_pass(const char* kernel, const ArapOp& op, const Tensor& offset, const Tensor& table, const Tensor& in,
                  Tensor& out) {
-    // Four frames per invocation when their records are vec4-aligned (U of arap_local, rhs of arap_rhs).
+    // Four frames per invocation when their records are vec4-aligned (U of arap_local, rhs of arap_rhs): one
+    // ring-entry load and one loop iteration serve them all. Eight measured no faster (rat, B = 1024, loaded
+    // VM: 80 against 84 frames per CPU-second). RATBODY_ARAP_FB overrides (tuning).
     const Tensor& three = std::string(kernel) == "arap_local" ? in : out;
-    const uint32_t fb = op.frames % 4 == 0 && three.offset() % 4 == 0 ? 4 : 1;
+    uint32_t fb = three.offset() % 4 == 0 && op.frames % 4 == 0 ? 4 : 1;
+    if (const char* env = std::getenv("RATBODY_ARAP_FB"); env && fb > 1 && op.frames % std::atoi(env) == 0)
+      fb = std::max(1, std::atoi(env));
     const uint32_t spec[] = {group_, fb};
     auto& pipe = gpu::pipeline(dev_, kernel, spec);
     struct {

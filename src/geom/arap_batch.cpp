@@ -12,6 +12,7 @@
 #include <cstring>
 #include <string>
 
+#include "kernels_ref/arap_subst.hpp"
 #include "kernels_ref/arap_topology.hpp"
 #include "ratbody/backend.hpp"
 #include "ratbody/error.hpp"
@@ -48,8 +49,8 @@ struct ArapBatch::Impl {
   Eigen::MatrixXd Av;  // A v (n×3), v the rest pose: the displacement form's right-hand-side shift
   Eigen::MatrixXd Cv;  // C v (h×3)
   ArapRingTensors ring;
-  Tensor fwd_rows, fwd_entries, bwd_rows, bwd_entries, G;
-  uint32_t fwd_count = 0, bwd_count = 0;
+  Tensor fwd_blocks, fwd_entries, bwd_blocks, bwd_entries, G;
+  uint32_t fwd_count = 0, bwd_count = 0;  // blocks of each walk
   size_t factor_nnz = 0;
 
   explicit Impl(Backend& b) : be(b) {}
@@ -105,12 +106,15 @@ ArapBatch::ArapBatch(Backend& backend, const Arap& arap) : impl_(std::make_uniqu
     bwd.end_row(I.n + q, I.n + q, 1.0);
   }
   I.factor_nnz = fwd.entries.size() / 2;
-  I.fwd_count = fwd.count();
-  I.bwd_count = bwd.count();
-  I.fwd_rows = backend.tensor_u32(fwd.rows);
-  I.fwd_entries = backend.tensor_u32(fwd.entries);
-  I.bwd_rows = backend.tensor_u32(bwd.rows);
-  I.bwd_entries = backend.tensor_u32(bwd.entries);
+  // The kernels run the walks in blocks of rows (kernels_ref/arap_subst.hpp).
+  const ref::ArapSubstBlocks fb = ref::arap_subst_blocks(fwd.count(), fwd.rows.data(), fwd.entries.data(), uint32_t(I.n));
+  const ref::ArapSubstBlocks bb = ref::arap_subst_blocks(bwd.count(), bwd.rows.data(), bwd.entries.data(), uint32_t(I.n + I.h));
+  I.fwd_count = fb.blocks;
+  I.bwd_count = bb.blocks;
+  I.fwd_blocks = backend.tensor_u32(fb.block_words);
+  I.fwd_entries = backend.tensor_u32(fb.entry_words);
+  I.bwd_blocks = backend.tensor_u32(bb.block_words);
+  I.bwd_entries = backend.tensor_u32(bb.entry_words);
 
   // [G | V | 0] (n × kp), G = W_h S⁻¹ with W_h = A⁻¹ Cᵀ, S = C W_h: the hard constraints' correction.
   I.kp = (I.h + 3 + 3) / 4 * 4;
@@ -207,9 +211,9 @@ std::vector<Eigen::MatrixXd> ArapBatch::solve(const std::vector<ArapFrame>& fram
       be.arap_local(op, I.ring, U, Rc);
       be.arap_rhs(op, I.ring, Rc, rhs_c);
       be.elementwise(EwOp::add, rhs_c, &c_c, rhs_c);
-      be.arap_subst({I.fwd_count, k, uint32_t(n), uint32_t(n)}, I.fwd_rows, I.fwd_entries, rhs_c, y_c);
+      be.arap_subst({I.fwd_count, k, uint32_t(n), uint32_t(n)}, I.fwd_blocks, I.fwd_entries, rhs_c, y_c);
       Tensor xq = x.slice(0, size_t(n + h) * k);
-      be.arap_subst({I.bwd_count, k, uint32_t(n + h), uint32_t(n + h)}, I.bwd_rows, I.bwd_entries, y_c, xq);
+      be.arap_subst({I.bwd_count, k, uint32_t(n + h), uint32_t(n + h)}, I.bwd_blocks, I.bwd_entries, y_c, xq);
       // U = d + [G | V | 0] · [q; E; 0]
       be.gemm({.M = uint32_t(n), .N = k, .K = uint32_t(I.kp), .beta = 1.0f}, I.G, Xtail, U);
     }
