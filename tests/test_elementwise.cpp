@@ -82,3 +82,28 @@ TEST(elementwise, slices_at_unaligned_offsets) {
     EXPECT_LE(normalised_error(outs[0], outs[1]), 1e-10) << "offset " << off;
   }
 }
+
+TEST(elementwise, ref_gelu_matches_scalar_functions) {
+  // The reference runs GELU in blocks through a vectorised tanh (at most 4 double ulp, not correctly
+  // rounded) and in chunks on several threads; each element must still be its scalar formula (ref::gelu,
+  // ref::gelu_grad in double) rounded to float: within one float ulp plus what 4 ulp of tanh can move the
+  // result (|df/dtanh| 4 2^-53; that term matters where 1 + tanh cancels, far out on the negative side).
+  auto be = ratbody::test::ref_backend();
+  const size_t n = 100003;  // several chunks and a ragged tail
+  auto x = random_vector(n, 8, -6.0f, 6.0f), dy = random_vector(n, 9);
+  Tensor tx = be->tensor(x), tdy = be->tensor(dy), y = be->tensor(n), g = be->tensor(n);
+  be->elementwise(EwOp::gelu, tx, nullptr, y);
+  be->elementwise(EwOp::gelu_bwd, tx, &tdy, g);
+  const auto yv = be->read(y), gv = be->read(g);
+  auto ulp = [](float v) { return std::max(std::nextafter(v, INFINITY) - v, v - std::nextafter(v, -INFINITY)); };
+  const double t_err = 4 * std::ldexp(1.0, -53), c = std::sqrt(2 / M_PI);
+  size_t bad = 0;
+  for (size_t i = 0; i < n; ++i) {
+    const double xi = x[i], t = std::tanh(c * (xi + 0.044715 * xi * xi * xi));
+    const double dy_dt = 0.5 * std::abs(xi), dg_dt = 0.5 + std::abs(xi * t) * c * (1 + 3 * 0.044715 * xi * xi);
+    const float want_y = float(ref::gelu(xi)), want_g = float(dy[i] * ref::gelu_grad(xi));
+    bad += !(std::abs(yv[i] - want_y) <= ulp(want_y) + dy_dt * t_err);
+    bad += !(std::abs(gv[i] - want_g) <= ulp(want_g) + std::abs(dy[i]) * dg_dt * t_err);
+  }
+  EXPECT_EQ(bad, 0u);
+}

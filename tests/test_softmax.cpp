@@ -97,3 +97,23 @@ TEST(softmax, bad_mask_is_a_clear_error) {
     EXPECT_THROW(be->softmax({3, 10, 1.0f, 1}, x, &k, y), std::invalid_argument);  // keep too small
   }
 }
+
+TEST(softmax, ref_float_matches_double_formula) {
+  // The backend's reference runs exp in float on blocks of rows and threads; against the same formula in
+  // double (softmax<double>) it must agree to float rounding: the exponent's argument is rounded to float
+  // (relative error |arg| 2^-24 in exp, |arg| <= 2 * 0.7 * 8 here) and expf is within a few ulp.
+  for (bool masked : {false, true}) {
+    const uint32_t rows = 2000, cols = 157, per_mask = 8;
+    const auto x = random_vector(size_t(rows) * cols, 21, -8, 8), keep = keep_flags(size_t(rows / per_mask) * cols, 22);
+    auto be = ratbody::test::ref_backend();
+    Tensor tx = be->tensor(x), tk = be->tensor(keep), ty = be->tensor(x.size());
+    be->softmax({rows, cols, 0.7f, per_mask}, tx, masked ? &tk : nullptr, ty);
+    const auto got = be->read(ty);
+    const std::vector<double> xd(x.begin(), x.end()), kd(keep.begin(), keep.end());
+    std::vector<double> want(x.size());
+    ref::softmax<double>(rows, cols, 0.7, per_mask, xd, masked ? std::span<const double>(kd) : std::span<const double>{}, want);
+    size_t bad = 0;
+    for (size_t i = 0; i < want.size(); ++i) bad += !(std::abs(got[i] - want[i]) <= 2e-6 * want[i] + 1e-30);
+    EXPECT_EQ(bad, 0u) << (masked ? "masked" : "unmasked");
+  }
+}

@@ -1,8 +1,15 @@
 // The `ref` backend: host memory and the plain references of kernels_ref/.
 #include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
 #include <cstring>
+#include <map>
+#include <memory>
+#include <mutex>
 #include <stdexcept>
 #include <string>
+#include <unordered_map>
 
 #include "kernels_ref/adamw.hpp"
 #include "kernels_ref/arap_local.hpp"
@@ -19,13 +26,88 @@
 namespace ratbody {
 namespace {
 
+// Freed large host buffers, kept by size for the next allocation of the same size: the network allocates
+// the same tensors every pass, and the fresh pages of a large allocation cost a page fault each (a tenth of
+// an inference pass at 64 frames). At most kIdleBytes wait here; the rest is freed.
+class BufferCache {
+ public:
+  static constexpr size_t kMinFloats = size_t(1) << 16, kIdleBytes = size_t(1) << 30;
+
+  static BufferCache& get() {
+    static BufferCache* c = new BufferCache;  // never destroyed: storages may outlive static destructors
+    return *c;
+  }
+  std::unique_ptr<float[]> take(size_t n) {
+    if (n >= kMinFloats) {
+      std::lock_guard lock(m_);
+      if (auto it = free_.find(n); it != free_.end()) {
+        std::unique_ptr<float[]> p = std::move(it->second);
+        free_.erase(it);
+        idle_ -= n * sizeof(float);
+        return p;
+      }
+    }
+    return std::unique_ptr<float[]>(new float[n]);  // uninitialised, as Backend::tensor(n) promises
+  }
+  void give(std::unique_ptr<float[]> p, size_t n) {
+    if (n < kMinFloats) return;
+    std::lock_guard lock(m_);
+    if (idle_ + n * sizeof(float) > kIdleBytes) return;
+    idle_ += n * sizeof(float);
+    free_.emplace(n, std::move(p));
+  }
+
+ private:
+  std::mutex m_;
+  std::unordered_multimap<size_t, std::unique_ptr<float[]>> free_;
+  size_t idle_ = 0;
+};
+
 struct HostStorage : detail::Storage {
-  std::vector<float> data;
+  explicit HostStorage(size_t n) : data(BufferCache::get().take(n)) {}
+  ~HostStorage() override { BufferCache::get().give(std::move(data), size); }
+  std::unique_ptr<float[]> data;
+};
+
+// RATBODY_PROFILE=1: wall time per operation (gemm per shape), printed to stderr when the backend goes.
+class Profile {
+ public:
+  Profile() : on_(std::getenv("RATBODY_PROFILE") && std::string(std::getenv("RATBODY_PROFILE")) == "1") {}
+  ~Profile() {
+    if (!on_ || rows_.empty()) return;
+    std::vector<std::pair<double, std::string>> v;
+    double total = 0;
+    for (auto& [k, t] : rows_) v.push_back({t.first, k + " x" + std::to_string(t.second)}), total += t.first;
+    std::sort(v.rbegin(), v.rend());
+    std::fprintf(stderr, "ref profile: %.1f ms in operations\n", total * 1e3);
+    for (auto& [t, k] : v) std::fprintf(stderr, "  %8.1f ms %5.1f%%  %s\n", t * 1e3, 100 * t / total, k.c_str());
+  }
+  bool on() const { return on_; }
+  void add(const std::string& key, double seconds) {
+    auto& r = rows_[key];
+    r.first += seconds;
+    ++r.second;
+  }
+
+ private:
+  bool on_;
+  std::map<std::string, std::pair<double, long>> rows_;
 };
 
 class RefBackend final : public Backend {
  public:
   std::string name() const override { return "ref"; }
+
+  // Times the rest of the enclosing scope under `key` when profiling.
+  struct Timed {
+    Profile& p;
+    std::string key;
+    std::chrono::steady_clock::time_point t0 = std::chrono::steady_clock::now();
+    ~Timed() {
+      if (p.on()) p.add(key, std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+    }
+  };
+  Timed timed(const char* op) { return {profile_, profile_.on() ? op : ""}; }
 
   void run_write(Tensor& t, std::span<const float> v) override {
     std::copy(v.begin(), v.end(), span(t).begin());
@@ -35,19 +117,27 @@ class RefBackend final : public Backend {
     std::copy(s.begin(), s.end(), v.begin());
   }
   void run_fill(Tensor& t, float value) override {
+    const Timed timer = timed("fill");
     auto s = span(t);
     std::fill(s.begin(), s.end(), value);
   }
   void run_copy(const Tensor& src, Tensor& dst) override {
+    const Timed timer = timed("copy");
     std::memmove(span(dst).data(), span(src).data(), src.size() * sizeof(float));
   }
   void run_gemm(const GemmOp& op, const Tensor& a, const Tensor& b, Tensor& c, const Tensor* bias) override {
+    Timed t{profile_, profile_.on() ? "gemm " + std::to_string(op.M) + "x" + std::to_string(op.N) + "x" +
+                                          std::to_string(op.K) + (op.trans_a ? " At" : "") + (op.trans_b ? " Bt" : "") +
+                                          " batch " + std::to_string(op.batch)
+                                    : ""};
     ref::gemm(op, span(a), span(b), span(c), bias ? span(*bias) : std::span<float>{});
   }
   void run_elementwise(EwOp op, const Tensor& a, const Tensor* b, Tensor& y, float alpha) override {
+    const Timed timer = timed(op == EwOp::gelu ? "gelu" : op == EwOp::gelu_bwd ? "gelu_bwd" : "elementwise");
     ref::elementwise(op, span(a), b ? span(*b) : std::span<float>{}, span(y), alpha);
   }
   void run_reduce_sum(ReduceAxis axis, uint32_t rows, uint32_t cols, const Tensor& x, Tensor& y) override {
+    const Timed timer = timed("reduce_sum");
     if (axis == ReduceAxis::rows)
       ref::reduce_rows(rows, cols, span(x), span(y));
     else
@@ -55,20 +145,25 @@ class RefBackend final : public Backend {
   }
   void run_layernorm(const LayerNormOp& op, const Tensor& x, const Tensor& gamma, const Tensor& beta, Tensor& y,
                  Tensor& mean, Tensor& rstd) override {
+    const Timed timer = timed("layernorm");
     ref::layernorm<float>(op.rows, op.cols, op.eps, span(x), span(gamma), span(beta), span(y), span(mean), span(rstd));
   }
   void run_layernorm_backward(const LayerNormOp& op, const Tensor& x, const Tensor& gamma, const Tensor& mean,
                           const Tensor& rstd, const Tensor& dy, Tensor& dx, Tensor& dgamma, Tensor& dbeta) override {
+    const Timed timer = timed("layernorm_backward");
     ref::layernorm_backward<float>(op.rows, op.cols, span(x), span(gamma), span(mean), span(rstd), span(dy), span(dx),
                                    span(dgamma), span(dbeta));
   }
   void run_softmax(const SoftmaxOp& op, const Tensor& x, const Tensor* keep, Tensor& y) override {
+    const Timed timer = timed("softmax");
     ref::softmax<float>(op.rows, op.cols, op.scale, op.rows_per_mask, span(x), keep ? span(*keep) : std::span<float>{}, span(y));
   }
   void run_softmax_backward(const SoftmaxOp& op, const Tensor& y, const Tensor& dy, Tensor& dx) override {
+    const Timed timer = timed("softmax_backward");
     ref::softmax_backward<float>(op.rows, op.cols, op.scale, span(y), span(dy), span(dx));
   }
   void run_adamw(const AdamWOp& op, Tensor& param, const Tensor& grad, Tensor& m, Tensor& v) override {
+    const Timed timer = timed("adamw");
     ref::adamw(op, span(param), span(grad), span(m), span(v));
   }
 
@@ -110,12 +205,14 @@ class RefBackend final : public Backend {
 
  protected:
   std::shared_ptr<detail::Storage> allocate(size_t n) override {
-    auto s = std::make_shared<HostStorage>();
-    s->data.resize(n);
+    auto s = std::make_shared<HostStorage>(n);
+    s->size = n;
     return s;
   }
 
  private:
+  Profile profile_;
+
   // 32-bit words stored by their bits in a float tensor, copied out (no aliasing of float storage as int).
   static std::vector<uint32_t> words(const Tensor& t) {
     std::vector<uint32_t> w(t.size());
@@ -138,7 +235,7 @@ class RefBackend final : public Backend {
 
   static std::span<float> span(const Tensor& t) {
     auto* s = static_cast<HostStorage*>(t.storage());
-    return std::span<float>(s->data.data() + t.offset(), t.size());
+    return std::span<float>(s->data.get() + t.offset(), t.size());
   }
 };
 
