@@ -22,14 +22,15 @@ RatBodyFormer::RatBodyFormer(Backend& be, CanonicalModel canonical, const ModelC
     if (p.name == "head.weight" || p.name == "head.bias") be_.fill(*p.value, 0.0f);
 }
 
-const geom::Arap& RatBodyFormer::arap_for(const std::vector<bool>& observed) {
+RatBodyFormer::ArapSolver& RatBodyFormer::arap_for(const std::vector<bool>& observed) {
   auto it = arap_.find(observed);
-  if (it != arap_.end()) return *it->second;
+  if (it != arap_.end()) return it->second;
   geom::ArapConstraints c;
   for (int i = 0; i < canonical_.K(); ++i)
     if (observed[i]) c.hard.push_back(canonical_.keypoint_places[i]);
-  auto a = std::make_unique<geom::Arap>(canonical_.surface, c);
-  return *arap_.emplace(observed, std::move(a)).first->second;
+  ArapSolver s;
+  s.arap = std::make_unique<geom::Arap>(canonical_.surface, c);
+  return arap_.emplace(observed, std::move(s)).first->second;
 }
 
 std::vector<PreparedFrame> RatBodyFormer::prepare(const std::vector<Frame>& frames, int* skipped) {
@@ -70,13 +71,16 @@ std::vector<PreparedFrame> RatBodyFormer::prepare(const std::vector<Frame>& fram
   return out;
 }
 
+// Frames of one observed set from which the initial guess is solved on the backend rather than by CHOLMOD.
+constexpr size_t kBatchedArapFrames = 16;
+
 void RatBodyFormer::refresh(std::vector<PreparedFrame>& frames) {
   const CanonicalModel& cm = canonical_;
   // Group frames by their observed set: one factorisation each, then one batched solve per group.
   std::map<std::vector<bool>, std::vector<size_t>> groups;
   for (size_t i = 0; i < frames.size(); ++i) groups[frames[i].observed].push_back(i);
   for (const auto& [observed, ids] : groups) {
-    const geom::Arap& arap = arap_for(observed);
+    ArapSolver& solver = arap_for(observed);
     std::vector<geom::ArapFrame> targets;
     for (size_t i : ids) {
       PreparedFrame& p = frames[i];
@@ -87,7 +91,16 @@ void RatBodyFormer::refresh(std::vector<PreparedFrame>& frames) {
         if (observed[k]) af.hard_targets.row(h++) = p.keypoints.row(k) / rp.c_p(k);
       targets.push_back(std::move(af));
     }
-    const auto solved = arap.solve(targets, config_.arap_iterations);
+    // Many frames go through the batched solver on the model's backend (geom::ArapBatch: float, to ~1e-6 of
+    // the surface's size from the double reference); a few through CHOLMOD, which is faster for them (the
+    // batched walk's parallelism is the frames: bench/RESULTS.md, "ARAP").
+    std::vector<Eigen::MatrixXd> solved;
+    if (ids.size() >= kBatchedArapFrames) {
+      if (!solver.batch) solver.batch = std::make_unique<geom::ArapBatch>(be_, *solver.arap);
+      solved = solver.batch->solve(targets, config_.arap_iterations);
+    } else {
+      solved = solver.arap->solve(targets, config_.arap_iterations);
+    }
     for (size_t g = 0; g < ids.size(); ++g) {
       PreparedFrame& p = frames[ids[g]];
       p.initial.resize(cm.N(), 3);

@@ -17,6 +17,7 @@
 
 #include "ratbody/backend.hpp"
 #include "ratbody/geom/arap.hpp"
+#include "ratbody/geom/arap_batch.hpp"
 #include "ratbody/model/canonical.hpp"
 #include "ratbody/model/frames.hpp"
 #include "ratbody/nn/network.hpp"
@@ -73,12 +74,18 @@ class RatBodyFormer {
   std::vector<Eigen::MatrixXd> predict_world(const std::vector<PreparedFrame>& frames, int chunk = 64);
 
  private:
-  const geom::Arap& arap_for(const std::vector<bool>& observed);
+  // The ARAP of one observed set: its CHOLMOD factorisation and, made when first needed, its batched solver
+  // on the model's backend.
+  struct ArapSolver {
+    std::unique_ptr<geom::Arap> arap;
+    std::unique_ptr<geom::ArapBatch> batch;
+  };
+  ArapSolver& arap_for(const std::vector<bool>& observed);
   Backend& be_;
   CanonicalModel canonical_;
   ModelConfig config_;
   std::unique_ptr<nn::Network> network_;
-  std::map<std::vector<bool>, std::unique_ptr<geom::Arap>> arap_;  // one factorisation per observed set
+  std::map<std::vector<bool>, ArapSolver> arap_;  // one per observed set
 };
 
 }  // namespace ratbody::model
