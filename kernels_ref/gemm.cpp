@@ -1,6 +1,7 @@
 #include "kernels_ref/gemm.hpp"
 
 #include <algorithm>
+#include <cstring>
 #include <vector>
 
 #include "kernels_ref/parallel.hpp"
@@ -37,14 +38,21 @@ void pack(const Mat& m, uint32_t r0, uint32_t rows, uint32_t k0, uint32_t kc, fl
   for (uint32_t p = 0; p < rows; p += W, out += size_t(W) * kc) {
     const uint32_t w = std::min(W, rows - p);
     const float* base = m.p + (r0 + p) * m.rs + k0 * m.cs;
-    if (m.rs == 1) {  // the W rows of a column are adjacent
+    if (m.rs == 1 && w == W) {  // the W rows of a column are adjacent: one run of W floats per column
+      for (uint32_t k = 0; k < kc; ++k) std::memcpy(out + k * W, base + k * m.cs, W * sizeof(float));  // inlined: fixed size
+    } else if (m.rs == 1) {
       for (uint32_t k = 0; k < kc; ++k)
         for (uint32_t i = 0; i < W; ++i) out[k * W + i] = i < w ? base[k * m.cs + i] : 0.0f;
     } else {  // a row's columns are adjacent (cs = 1): read the w rows side by side, as w streams
       const float* row[W];
       for (uint32_t i = 0; i < W; ++i) row[i] = base + std::min(i, w - 1) * m.rs;
-      for (uint32_t k = 0; k < kc; ++k)
-        for (uint32_t i = 0; i < W; ++i) out[k * W + i] = i < w ? row[i][k] : 0.0f;
+      if (w == W) {
+        for (uint32_t k = 0; k < kc; ++k)
+          for (uint32_t i = 0; i < W; ++i) out[k * W + i] = row[i][k];
+      } else {
+        for (uint32_t k = 0; k < kc; ++k)
+          for (uint32_t i = 0; i < W; ++i) out[k * W + i] = i < w ? row[i][k] : 0.0f;
+      }
     }
   }
 }

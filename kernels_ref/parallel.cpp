@@ -31,8 +31,10 @@ class Pool {
     for (auto& w : workers_) w.join();
   }
 
-  // False when another thread's job holds the pool (the caller then runs its tasks itself). Returns only
-  // once every worker has checked out of this job, so none can touch it after it ends.
+  // False when another thread's job holds the pool (the caller then runs its tasks itself). The caller
+  // takes tasks too; once none are left it closes the job (a worker that wakes later leaves it alone) and
+  // waits only for the workers that joined it. So a worker that the scheduler keeps off the CPU (a loaded
+  // machine) never holds up the caller.
   bool run(size_t n, const std::function<void(size_t)>& fn) {
     std::unique_lock busy(busy_, std::try_to_lock);
     if (!busy.owns_lock()) return false;
@@ -41,14 +43,16 @@ class Pool {
       fn_ = &fn;
       n_ = n;
       next_ = 0;
-      left_ = workers_.size();
+      active_ = 0;
+      open_ = true;
       error_ = nullptr;
       ++generation_;
     }
     wake_.notify_all();
     take_tasks(fn, n);
     std::unique_lock lock(m_);
-    done_.wait(lock, [&] { return left_ == 0; });
+    open_ = false;
+    done_.wait(lock, [&] { return active_ == 0; });
     if (error_) std::rethrow_exception(error_);
     return true;
   }
@@ -64,12 +68,14 @@ class Pool {
         wake_.wait(lock, [&] { return stop_ || generation_ != seen; });
         if (stop_) return;
         seen = generation_;
+        if (!open_) continue;
         fn = fn_;
         n = n_;
+        ++active_;
       }
       take_tasks(*fn, n);
       std::lock_guard lock(m_);
-      if (--left_ == 0) done_.notify_all();
+      if (--active_ == 0) done_.notify_all();
     }
   }
 
@@ -91,7 +97,8 @@ class Pool {
   std::condition_variable wake_, done_;
   const std::function<void(size_t)>* fn_ = nullptr;
   std::atomic<size_t> next_{0};
-  size_t n_ = 0, left_ = 0;
+  size_t n_ = 0, active_ = 0;
+  bool open_ = false;
   uint64_t generation_ = 0;
   bool stop_ = false;
   std::exception_ptr error_;
