@@ -8,12 +8,15 @@
 
 #include "ratbody/geom/laplace_beltrami.hpp"
 #include "ratbody/geom/primitives.hpp"
+#include "ratbody/model/batch_losses.hpp"
+#include "ratbody/model/losses.hpp"
 #include "ratbody/model/normalisation.hpp"
 #include "ratbody/model/position_consistency.hpp"
 #include "ratbody/model/positional_encoding.hpp"
 #include "ratbody/model/silhouette_loss.hpp"
 #include "support/files.hpp"
 #include "support/surface_points.hpp"
+#include "support/vk_fixture.hpp"
 
 namespace ratbody {
 namespace {
@@ -82,6 +85,51 @@ model::PinholeCamera test_camera() {
   c.R = Eigen::AngleAxisd(0.3, Eigen::Vector3d(0.2, 1, 0.1).normalized()).toRotationMatrix();
   c.t = Eigen::Vector3d(5, -3, 400);
   return c;
+}
+
+// The batch losses on each backend are the per-frame host losses (marker_loss, PositionConsistency::loss)
+// summed over the frames, and their gradients the weighted per-frame gradients.
+TEST(ModelLosses, batch_losses_on_the_backends_equal_the_per_frame_losses) {
+  const int N = 30, B = 5;
+  std::mt19937_64 rng(21);
+  std::normal_distribution<double> g(0, 1);
+  Eigen::MatrixXd reference(N, 3);
+  for (int j = 0; j < N; ++j) reference.row(j) << 3 * g(rng), g(rng), g(rng);
+  const auto pc = model::PositionConsistency::build(reference);
+  std::vector<model::PreparedFrame> frames(B);
+  std::vector<Eigen::MatrixXd> x(B);
+  for (int f = 0; f < B; ++f) {
+    x[f] = 1.1 * reference + 0.2 * Eigen::MatrixXd::NullaryExpr(N, 3, [&] { return g(rng); });
+    frames[f].target = Eigen::MatrixXd::Zero(N, 3);
+    frames[f].target_mask.assign(N, false);
+    for (int j = 0; j < N; ++j)
+      if (f != 3 && (j + f) % 3 != 0) {  // frame 3 has no targets
+        frames[f].target_mask[j] = true;
+        frames[f].target.row(j) = reference.row(j) + 0.3 * Eigen::RowVector3d(g(rng), g(rng), g(rng));
+      }
+  }
+  const double w3 = 0.7, wp = 0.4;
+  double want3 = 0, wantp = 0;
+  std::vector<Eigen::MatrixXd> want(B);
+  for (int f = 0; f < B; ++f) {
+    Eigen::MatrixXd g3, gp;
+    want3 += model::marker_loss(frames[f], x[f], &g3);
+    wantp += pc.loss(x[f], &gp);
+    want[f] = w3 * g3 + wp * gp;
+  }
+  std::vector<const model::PreparedFrame*> ptrs;
+  for (const auto& f : frames) ptrs.push_back(&f);
+  for (auto& be : test::both_backends()) {
+    model::BatchLosses losses(*be, pc);
+    std::vector<Eigen::MatrixXd> grads;
+    const model::BatchLossValues v = losses.evaluate(ptrs, x, w3, wp, grads);
+    EXPECT_NEAR(v.l3d, want3, 1e-5 * want3) << be->name();
+    EXPECT_NEAR(v.lp, wantp, 1e-5 * wantp) << be->name();
+    EXPECT_GT(wantp, 1e-3);
+    ASSERT_EQ(grads.size(), size_t(B));
+    for (int f = 0; f < B; ++f) EXPECT_LT((grads[f] - want[f]).cwiseAbs().maxCoeff(), 1e-5) << be->name() << " frame " << f;
+    EXPECT_THROW(losses.evaluate(ptrs, std::vector<Eigen::MatrixXd>(B - 1, x[0]), w3, wp, grads), InputError);
+  }
 }
 
 TEST(ModelLosses, projection_jacobian_matches_central_differences) {

@@ -56,6 +56,12 @@ struct ArapRingTensors {
   Tensor offset, local, rhs;
 };
 
+// The tables of L_p, uploaded once (kernels_ref/position_consistency.hpp, PositionConsistencyTables):
+// neighbours (3 words per point), coef (4 floats per point), user_offset (n + 1 words), users (words).
+struct PositionConsistencyTensors {
+  Tensor neighbours, coef, user_offset, users;
+};
+
 class Backend {
  public:
   virtual ~Backend() = default;
@@ -99,6 +105,9 @@ class Backend {
 
   // ARAP local step R = polar(Σ w (u_i − u_j)(v_i − v_j)ᵀ) per vertex and frame, and the global step's
   // right-hand side from R (see ArapOp for the layouts).
+  // L_p per point and its gradient (see PositionConsistencyOp).
+  void position_consistency(const PositionConsistencyOp& op, const PositionConsistencyTensors& tables, const Tensor& x,
+                            Tensor& dist, Tensor& grad);
   void arap_local(const ArapOp& op, const ArapRingTensors& ring, const Tensor& U, Tensor& R);
   void arap_rhs(const ArapOp& op, const ArapRingTensors& ring, const Tensor& R, Tensor& rhs);
   // x[out_r] = (b[in_r] − Σ val·x[col]) · inv_diag row by row (see ArapSubstOp): the triangular solves of a
@@ -130,6 +139,8 @@ class Backend {
   virtual void run_point_l2(const PointL2Op& op, const Tensor& pred, const Tensor& target, const Tensor& mask,
                             Tensor& dist, Tensor& grad) = 0;
 
+  virtual void run_position_consistency(const PositionConsistencyOp& op, const PositionConsistencyTensors& tables,
+                                        const Tensor& x, Tensor& dist, Tensor& grad) = 0;
   virtual void run_arap_local(const ArapOp& op, const ArapRingTensors& ring, const Tensor& U, Tensor& R) = 0;
   virtual void run_arap_rhs(const ArapOp& op, const ArapRingTensors& ring, const Tensor& R, Tensor& rhs) = 0;
   virtual void run_arap_subst(const ArapSubstOp& op, const Tensor& rows, const Tensor& entries, const Tensor& b,

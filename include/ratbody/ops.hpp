@@ -80,6 +80,16 @@ struct PointL2Op {
   float scale = 1.0f;
 };
 
+// L_p, the position-consistency loss (kernels_ref/position_consistency.hpp; the model's side is
+// src/model/position_consistency), for `frames` frames of n points, x frames × n × 3: per point j with
+// neighbours (a, b, c) and coefficients (w_a, w_b, w_c, η),
+//   r_j = x_j − Σ_k w_k x_k − η m,  m = n / √‖n‖,  n = (x_b − x_a) × (x_c − x_a),  dist_j = ‖r_j‖ (frames × n),
+// and grad = scale · ∂(Σ_j dist_j)/∂x (frames × n × 3), summed per point over its users list (no atomics).
+struct PositionConsistencyOp {
+  uint32_t frames = 0, n = 0;
+  float scale = 1.0f;
+};
+
 // ARAP local step and right-hand side in the ring form (kernels_ref/arap_local.hpp, arap_rhs.hpp:
 // arap_local_ring, arap_rhs_ring) for `frames` frames on one mesh of n vertices, vertex-major: U and rhs are
 // n × frames × 3, R is n × frames × 6 (the first two rows of each rotation; the third is their cross product): the

@@ -151,6 +151,16 @@ void Backend::point_l2(const PointL2Op& op, const Tensor& pred, const Tensor& ta
   run_point_l2(op, pred, target, mask, dist, grad);
 }
 
+void Backend::position_consistency(const PositionConsistencyOp& op, const PositionConsistencyTensors& tables,
+                                   const Tensor& x, Tensor& dist, Tensor& grad) {
+  for (const Tensor* t : {&tables.neighbours, &tables.coef, &tables.user_offset, &tables.users, &x, (const Tensor*)&dist,
+                          (const Tensor*)&grad})
+    check_owned(*t, "position_consistency");
+  detail::check_position_consistency(op, tables, x, dist, grad);
+  if (op.frames == 0 || op.n == 0) return;
+  run_position_consistency(op, tables, x, dist, grad);
+}
+
 void Backend::arap_local(const ArapOp& op, const ArapRingTensors& ring, const Tensor& U, Tensor& R) {
   for (const Tensor* t : {&ring.offset, &ring.local, &U, (const Tensor*)&R}) check_owned(*t, "arap_local");
   detail::check_arap("arap_local", op, ring.offset, ring.local, U, 3, R, 6);

@@ -1,6 +1,7 @@
 #include "ratbody/check.hpp"
 
 #include <algorithm>
+#include <array>
 #include <bit>
 #include <cmath>
 #include <cstring>
@@ -9,6 +10,7 @@
 
 #include "kernels_ref/arap_subst.hpp"
 #include "kernels_ref/arap_topology.hpp"
+#include "kernels_ref/position_consistency.hpp"
 #include "ratbody/gpu/context.hpp"
 
 namespace ratbody {
@@ -168,6 +170,33 @@ std::vector<NamedCase> standard_cases(uint64_t seed) {
       be.point_l2({n, 1.0f / n}, in[0], in[1], in[2], dist, grad);
     };
     cases.push_back({"point_l2", "n=333 masked", 1e-11, std::move(kc)});
+  }
+  {
+    // L_p on 157 points (the demo model's count), 8 frames: neighbours j+1, j+3, j+7 (mod n), random weights.
+    const uint32_t n = 157, frames = 8;
+    std::vector<std::array<int, 3>> nb(n);
+    for (uint32_t j = 0; j < n; ++j) nb[j] = {int((j + 1) % n), int((j + 3) % n), int((j + 7) % n)};
+    const std::vector<float> wf = random_vector(4 * n, seed + 65, -0.5f, 1.5f);
+    std::vector<double> w(3 * n), eta(n);
+    for (uint32_t j = 0; j < n; ++j) {
+      for (int q = 0; q < 3; ++q) w[3 * j + q] = wf[4 * j + q];
+      eta[j] = 0.3 * wf[4 * j + 3];
+    }
+    const auto t = ref::position_consistency_tables(n, nb, w, eta);
+    auto floats = [](const std::vector<uint32_t>& v) {
+      std::vector<float> f(v.size());
+      std::memcpy(f.data(), v.data(), v.size() * sizeof(float));
+      return f;
+    };
+    KernelCase kc;
+    kc.inputs = {floats(t.neighbours), t.coef, floats(t.user_offset), floats(t.users),
+                 random_vector(size_t(3) * n * frames, seed + 66, -2, 2)};
+    kc.output_size = size_t(4) * n * frames;  // dist | grad
+    kc.run = [=](Backend& be, std::vector<Tensor>& in, Tensor& out) {
+      Tensor dist = out.slice(0, size_t(n) * frames), grad = out.slice(size_t(n) * frames, size_t(3) * n * frames);
+      be.position_consistency({frames, n, 1.0f / n}, {in[0], in[1], in[2], in[3]}, in[4], dist, grad);
+    };
+    cases.push_back({"position_consistency", "157 points, 8 frames", 1e-10, std::move(kc)});
   }
   // ARAP: the ring kernels on a bumpy grid (frames 4: the four-frame path; 3: one frame per invocation), and
   // a random substitution walk longer than one dispatch (vec4 and scalar columns).

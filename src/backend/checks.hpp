@@ -98,6 +98,19 @@ inline void check_arap(const char* name, const ArapOp& op, const Tensor& offset,
   need(out, out_per * op.n * op.frames, name, "output");
 }
 
+inline void check_position_consistency(const PositionConsistencyOp& op, const PositionConsistencyTensors& t,
+                                       const Tensor& x, const Tensor& dist, const Tensor& grad) {
+  const char* k = "position_consistency";
+  need(t.neighbours, uint64_t(3) * op.n, k, "neighbours");
+  need(t.coef, uint64_t(4) * op.n, k, "coef");
+  need(t.user_offset, uint64_t(op.n) + 1, k, "user_offset");
+  need(t.users, uint64_t(4) * op.n, k, "users");  // each point's own term and three neighbour roles
+  need(x, uint64_t(3) * op.n * op.frames, k, "x");
+  need(dist, uint64_t(op.n) * op.frames, k, "dist");
+  need(grad, uint64_t(3) * op.n * op.frames, k, "grad");
+  if (t.coef.offset() % 4 != 0) throw std::invalid_argument("position_consistency: coef must start at a multiple of 4 floats");
+}
+
 inline void check_arap_subst(const ArapSubstOp& op, const Tensor& rows, const Tensor& entries, const Tensor& b,
                              const Tensor& x) {
   need(rows, uint64_t(24) * op.blocks, "arap_subst", "blocks");

@@ -18,6 +18,7 @@
 #include "kernels_ref/elementwise.hpp"
 #include "kernels_ref/layernorm.hpp"
 #include "kernels_ref/point_l2.hpp"
+#include "kernels_ref/position_consistency.hpp"
 #include "kernels_ref/softmax.hpp"
 #include "kernels_ref/gemm.hpp"
 #include "kernels_ref/reduce.hpp"
@@ -170,6 +171,23 @@ class RefBackend final : public Backend {
   void run_point_l2(const PointL2Op& op, const Tensor& pred, const Tensor& target, const Tensor& mask, Tensor& dist,
                 Tensor& grad) override {
     ref::point_l2<float>(op.n, op.scale, span(pred), span(target), span(mask), span(dist), span(grad));
+  }
+
+  void run_position_consistency(const PositionConsistencyOp& op, const PositionConsistencyTensors& t, const Tensor& x,
+                                Tensor& dist, Tensor& grad) override {
+    const std::vector<uint32_t> nb = words(t.neighbours), offset = words(t.user_offset), users = words(t.users);
+    // Indices are checked here (the device trusts them): a bad one would read out of bounds.
+    for (uint32_t v : nb)
+      if (v >= op.n) throw std::invalid_argument("position_consistency: a neighbour index is out of range");
+    for (uint32_t i = 0; i < op.n; ++i)
+      if (offset[i] > offset[i + 1] || offset[i + 1] > users.size())
+        throw std::invalid_argument("position_consistency: user_offset is not ascending within users");
+    for (uint32_t u : users)
+      if (u >= 4 * op.n) throw std::invalid_argument("position_consistency: a user index is out of range");
+    std::vector<float> terms(size_t(op.frames) * op.n * 16);
+    ref::position_consistency_terms<float>(op.frames, op.n, nb.data(), span(t.coef).data(), span(x).data(), op.scale,
+                                           span(dist).data(), terms.data());
+    ref::position_consistency_gather<float>(op.frames, op.n, offset.data(), users.data(), terms.data(), span(grad).data());
   }
 
   void run_arap_local(const ArapOp& op, const ArapRingTensors& ring, const Tensor& U, Tensor& R) override {

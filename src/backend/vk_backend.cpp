@@ -256,6 +256,25 @@ class VkBackend final : public Backend {
     dispatch_rows(gpu::pipeline(dev_, "point_l2", spec), b, push, op.n);
   }
 
+  void run_position_consistency(const PositionConsistencyOp& op, const PositionConsistencyTensors& t, const Tensor& x,
+                                Tensor& dist, Tensor& grad) override {
+    // The four gradient contributions of every term, then their sums per point (no atomics).
+    auto terms = std::make_shared<Buffer>(dev_, uint64_t(op.frames) * op.n * 16 * sizeof(float) + 16);
+    const uint32_t spec[] = {group_};
+    const uint32_t count = u32(uint64_t(op.frames) * op.n, "position_consistency points");
+    struct {
+      uint32_t frames, n, off_nb, off_coef4, off_x, off_d, row0;
+      float scale;
+    } push{op.frames, op.n, off(t.neighbours), off(t.coef) / 4, off(x), off(dist), 0, op.scale};
+    const std::shared_ptr<Buffer> b[] = {buffer(t.neighbours), buffer(t.coef), buffer(x), buffer(dist), terms};
+    dispatch_rows(gpu::pipeline(dev_, "position_consistency", spec), b, push, count);
+    struct {
+      uint32_t frames, n, off_offset, off_users, off_g, row0;
+    } gpush{op.frames, op.n, off(t.user_offset), off(t.users), off(grad), 0};
+    const std::shared_ptr<Buffer> g[] = {buffer(t.user_offset), buffer(t.users), terms, buffer(grad)};
+    dispatch_rows(gpu::pipeline(dev_, "position_consistency_gather", spec), g, gpush, count);
+  }
+
   void run_arap_local(const ArapOp& op, const ArapRingTensors& ring, const Tensor& U, Tensor& R) override {
     arap_pass("arap_local", op, ring.offset, ring.local, U, R);
   }

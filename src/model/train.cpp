@@ -9,6 +9,7 @@
 #include <random>
 
 #include "ratbody/error.hpp"
+#include "ratbody/model/batch_losses.hpp"
 #include "ratbody/nn/adamw.hpp"
 
 namespace ratbody::model {
@@ -101,6 +102,7 @@ TrainResult train(RatBodyFormer& model, const std::vector<PreparedFrame>& train_
     for (size_t r = 0; r < model.canonical().rats.size(); ++r)
       fit_sets.push_back(load_fit_set(train_frames, static_cast<int>(r), o.fit.max_frames, o.dataset_dir, *o.calibration));
 
+  BatchLosses losses(be, model.canonical().consistency);
   const int n = static_cast<int>(train_frames.size());
   const int steps_per_epoch = (n + o.batch - 1) / o.batch;
   const double unit = model.canonical().unit_mm;
@@ -127,14 +129,10 @@ TrainResult train(RatBodyFormer& model, const std::vector<PreparedFrame>& train_
       RatBodyFormer::Batch b;
       for (int k = s * o.batch; k < std::min(n, (s + 1) * o.batch); ++k) b.frames.push_back(&train_frames[order[k]]);
       const auto x = model.forward(b);
-      std::vector<Eigen::MatrixXd> dx(x.size());
+      std::vector<Eigen::MatrixXd> dx;
       const double B = double(x.size());
-      for (size_t k = 0; k < x.size(); ++k) {
-        Eigen::MatrixXd g3, gp;
-        sum3 += marker_loss(*b.frames[k], x[k], &g3);
-        sump += model.canonical().consistency.loss(x[k], &gp);
-        dx[k] = (g3 + o.lambda_p * gp) / B;
-      }
+      const BatchLossValues lv = losses.evaluate(b.frames, x, 1.0 / B, o.lambda_p / B, dx);  // on the backend
+      sum3 += lv.l3d, sump += lv.lp;
       model.backward(b, dx);
       rep.lr = learning_rate(o, epoch, s, steps_per_epoch);
       adam.step(be, float(rep.lr));

@@ -1,0 +1,57 @@
+#include "ratbody/model/batch_losses.hpp"
+
+#include <string>
+
+#include "kernels_ref/position_consistency.hpp"
+#include "ratbody/error.hpp"
+
+namespace ratbody::model {
+
+BatchLosses::BatchLosses(Backend& be, const PositionConsistency& pc) : be_(be), n_(pc.size()) {
+  std::vector<double> w(3 * size_t(n_)), eta(n_);
+  for (int j = 0; j < n_; ++j) {
+    for (int q = 0; q < 3; ++q) w[3 * j + q] = pc.weights(j, q);
+    eta[j] = pc.eta(j);
+  }
+  const auto t = ref::position_consistency_tables(uint32_t(n_), pc.neighbours, w, eta);
+  tables_ = {be.tensor_u32(t.neighbours), be.tensor(t.coef), be.tensor_u32(t.user_offset), be.tensor_u32(t.users)};
+}
+
+BatchLossValues BatchLosses::evaluate(const std::vector<const PreparedFrame*>& frames, const std::vector<Eigen::MatrixXd>& x,
+                                      double w3, double wp, std::vector<Eigen::MatrixXd>& grads) {
+  const size_t B = frames.size(), N = size_t(n_);
+  if (x.size() != B) throw InputError("batch losses: " + std::to_string(x.size()) + " predictions for " + std::to_string(B) + " frames");
+  BatchLossValues v;
+  grads.assign(B, Eigen::MatrixXd::Zero(n_, 3));
+  if (B == 0) return v;
+  std::vector<float> xs(B * N * 3), target(B * N * 3, 0.0f), mask(B * N, 0.0f);
+  for (size_t f = 0; f < B; ++f) {
+    if (x[f].rows() != n_ || x[f].cols() != 3) throw InputError("batch losses: a prediction is not " + std::to_string(n_) + "x3");
+    for (size_t j = 0; j < N; ++j)
+      for (int d = 0; d < 3; ++d) {
+        xs[(f * N + j) * 3 + d] = float(x[f](j, d));
+        if (frames[f]->target_mask[j]) target[(f * N + j) * 3 + d] = float(frames[f]->target(j, d));
+      }
+    for (size_t j = 0; j < N; ++j) mask[f * N + j] = frames[f]->target_mask[j] ? 1.0f : 0.0f;
+  }
+  const uint32_t n = uint32_t(N), count = uint32_t(B * N);
+  Tensor tx = be_.tensor(xs), tt = be_.tensor(target), tm = be_.tensor(mask);
+  Tensor d3 = be_.tensor(count), g3 = be_.tensor(3 * size_t(count)), dp = be_.tensor(count), gp = be_.tensor(3 * size_t(count));
+  be_.point_l2({count, 1.0f}, tx, tt, tm, d3, g3);  // per frame scaled below by 1 / its number of targets
+  be_.position_consistency({uint32_t(B), n, 1.0f / float(n)}, tables_, tx, dp, gp);
+  const std::vector<float> h_d3 = be_.read(d3), h_g3 = be_.read(g3), h_dp = be_.read(dp), h_gp = be_.read(gp);
+  for (size_t f = 0; f < B; ++f) {
+    const int targets = frames[f]->targets();
+    double s3 = 0, sp = 0;
+    for (size_t j = 0; j < N; ++j) s3 += h_d3[f * N + j], sp += h_dp[f * N + j];
+    v.l3d += targets > 0 ? s3 / targets : 0.0;
+    v.lp += sp / double(N);
+    const double k3 = targets > 0 ? w3 / targets : 0.0;
+    for (size_t j = 0; j < N; ++j)
+      for (int d = 0; d < 3; ++d)
+        grads[f](j, d) = k3 * h_g3[(f * N + j) * 3 + d] + wp * h_gp[(f * N + j) * 3 + d];
+  }
+  return v;
+}
+
+}  // namespace ratbody::model
