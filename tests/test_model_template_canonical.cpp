@@ -45,12 +45,19 @@ TEST(ModelTemplateCanonical, template_is_the_closed_welded_skin_standing_on_its_
   const auto& n = t.keypoint_names;
   const Eigen::RowVector3d nose = P.row(index_of(n, "nose")), tail = P.row(index_of(n, "tail_base"));
   const double floor = t.surface.V.col(2).minCoeff();
-  // Rearing: the hind paws on the floor, the nose high above the tail base (body axis well above 30°).
-  EXPECT_LT(P(index_of(n, "paw_back_left"), 2) - floor, 10.0);
-  EXPECT_LT(P(index_of(n, "paw_back_right"), 2) - floor, 10.0);
+  // Rearing: the hind paws near the floor (within a tenth of the nose's height), the front paws lifted well
+  // above them, the nose high above the tail base (body axis well above 30°).
+  const double height = nose(2) - floor;
+  for (const char* paw : {"paw_back_left", "paw_back_right"}) {
+    EXPECT_LT(P(index_of(n, paw), 2) - floor, 0.1 * height) << paw;
+    for (const char* front : {"paw_front_left", "paw_front_right"})
+      EXPECT_GT(P(index_of(n, front), 2) - P(index_of(n, paw), 2), 0.3 * height) << front << " over " << paw;
+  }
   const double rise = std::asin((nose(2) - tail(2)) / (nose - tail).norm()) * 180 / M_PI;
-  std::printf("template: %d vertices, nose %.1f mm above the tail base, body axis %.0f deg above horizontal\n",
-              t.surface.num_vertices(), nose(2) - tail(2), rise);
+  std::printf("template: %d vertices, nose %.1f mm above the floor and %.1f above the tail base, body axis %.0f deg above "
+              "horizontal, hind paws %.1f and %.1f mm above the floor\n",
+              t.surface.num_vertices(), height, nose(2) - tail(2), rise, P(index_of(n, "paw_back_left"), 2) - floor,
+              P(index_of(n, "paw_back_right"), 2) - floor);
   EXPECT_GT(rise, 30.0);
 }
 
@@ -91,7 +98,7 @@ TEST(ModelTemplateCanonical, fitted_template_holds_the_reference_keypoints_at_th
   EXPECT_EQ(t.individual, "rat_7w");
   EXPECT_EQ(t.frame, ind.reference_frame);
   EXPECT_EQ(t.keypoints_used, 10);
-  EXPECT_GT(t.markers_used, 30) << "the frame's beads shape it";
+  EXPECT_EQ(t.markers_used, 0) << "keypoints only by default";
   ASSERT_EQ(t.surface.num_vertices(), model::rat_template().surface.num_vertices());
   geom::validate_mesh(t.surface, "fitted template");
 
@@ -128,18 +135,19 @@ TEST(ModelTemplateCanonical, fitted_template_holds_the_reference_keypoints_at_th
   EXPECT_GT(body.size(), 3000u);
   EXPECT_LT(gap, 2.0);
 
-  // The beads pull the body onto the rat: without them the beads lie farther from S̃.
-  model::TemplateCanonicalOptions keypoints_only;
-  keypoints_only.use_markers = false;
-  const auto k = model::template_canonical(s.d, s.all, {"rat_7w"}, keypoints_only);
+  // With use_markers the frame's beads pull the body onto the rat: they lie nearer S̃ than without.
+  model::TemplateCanonicalOptions with_beads;
+  with_beads.use_markers = true;
+  const auto k = model::template_canonical(s.d, s.all, {"rat_7w"}, with_beads);
   // Every bead triangulated in the reference frame (labelled or not), as the fit used them.
   std::vector<Eigen::RowVector3d> rows;
   for (const auto& m : s.d.markers)
     if (m.session == ref->session && m.frame == ref->frame && m.individual == ref->individual) rows.emplace_back(m.x, m.y, m.z);
   Eigen::MatrixXd beads(static_cast<Eigen::Index>(rows.size()), 3);
   for (size_t r = 0; r < rows.size(); ++r) beads.row(static_cast<Eigen::Index>(r)) = rows[r];
-  ASSERT_EQ(beads.rows(), t.markers_used);
-  const double with = mean_distance(t.surface, beads), without = mean_distance(k.surface, beads);
+  ASSERT_EQ(beads.rows(), k.markers_used);
+  ASSERT_GT(beads.rows(), 30);
+  const double with = mean_distance(k.surface, beads), without = mean_distance(t.surface, beads);
   std::printf("fit: the reference frame's beads %.2f mm from S̃ (keypoints only: %.2f mm)\n", with, without);
   EXPECT_LT(with, 0.7 * without);
 

@@ -82,8 +82,7 @@ TemplateCanonical fit_template(const RatTemplate& t, const std::vector<std::stri
   // reference keypoints and requires them to lie on it. A template only scaled onto the data has them several
   // mm off (other pose, other rat), and the closest point of a paw or an ear can then be a place on the chest
   // or the head beside it. With the keypoints hard, p̃ are the template's own anatomical points, exactly on
-  // S̃, and the requirement holds as it does for a canonical.ply; the beads (soft) bring the body surface onto
-  // this rat, so its markers' places b̃ are closest points on a surface they nearly lie on.
+  // S̃, and the requirement holds as it does for a canonical.ply.
   // align_to_canonical brings the rat into the template's frame and deforms the template there; ARAP is
   // equivariant under similarities (both energy terms scale by s²), so mapping the deformed template back
   // is the same as deforming a template scaled and placed on the data.
