@@ -5,7 +5,8 @@
 //   inference: frames per second for batches of 1, 64 and 1024 (run 64 frames at a time: the decoder's
 //   attention probabilities for 1024 frames would not fit one 128 MiB storage buffer), after one untimed
 //   single-frame pass (as the peer).
-// The same network in PyTorch: bench/peer_torch.py.
+// The CPU column is process CPU time (every thread: ref's pool, lavapipe's workers), steadier than wall time
+// on a shared machine. The same network in PyTorch: bench/peer_torch.py.
 //   ratbody_bench --benchmark_filter=network
 #include <benchmark/benchmark.h>
 
@@ -78,7 +79,7 @@ void network_inference(benchmark::State& state, const char* backend) {
 
 }  // namespace
 
-BENCHMARK_CAPTURE(network_train_step, vk, "vk")->Arg(64)->UseRealTime()->Unit(benchmark::kMillisecond)->Iterations(2);
-BENCHMARK_CAPTURE(network_train_step, ref, "ref")->Arg(64)->UseRealTime()->Unit(benchmark::kMillisecond)->Iterations(2);
-BENCHMARK_CAPTURE(network_inference, vk, "vk")->Arg(1)->Arg(64)->Arg(1024)->UseRealTime()->Unit(benchmark::kMillisecond)->Iterations(1);
-BENCHMARK_CAPTURE(network_inference, ref, "ref")->Arg(1)->Arg(64)->Arg(1024)->UseRealTime()->Unit(benchmark::kMillisecond)->Iterations(1);
+BENCHMARK_CAPTURE(network_train_step, vk, "vk")->Arg(64)->UseRealTime()->MeasureProcessCPUTime()->Unit(benchmark::kMillisecond)->Iterations(2);
+BENCHMARK_CAPTURE(network_train_step, ref, "ref")->Arg(64)->UseRealTime()->MeasureProcessCPUTime()->Unit(benchmark::kMillisecond)->Iterations(2);
+BENCHMARK_CAPTURE(network_inference, vk, "vk")->Arg(1)->Arg(64)->Arg(1024)->UseRealTime()->MeasureProcessCPUTime()->Unit(benchmark::kMillisecond)->Iterations(1);
+BENCHMARK_CAPTURE(network_inference, ref, "ref")->Arg(1)->Arg(64)->Arg(1024)->UseRealTime()->MeasureProcessCPUTime()->Unit(benchmark::kMillisecond)->Iterations(1);

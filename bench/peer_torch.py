@@ -1,8 +1,9 @@
 #!/usr/bin/python3
 """The peer of bench/bench_nn_network.cpp: the same network (docs/model.md) in PyTorch, on the CPU with
 OpenBLAS and 2 threads, at the same sizes. Prints one line per measurement:
-    peer_torch train_step batch=64 seconds=... frames_per_s=...
-    peer_torch inference batch=B seconds=... frames_per_s=...
+    peer_torch train_step batch=64 seconds=... frames_per_s=... cpu_seconds=...
+    peer_torch inference batch=B seconds=... frames_per_s=... cpu_seconds=...
+(cpu_seconds: process CPU time of all threads, as the CPU column of ratbody_bench's network rows.)
 Run with Debian's python3 and python3-torch (make bench installs it):  /usr/bin/python3 bench/peer_torch.py
 """
 import math
@@ -94,22 +95,22 @@ def main():
     b = 64
     fp, fb, target = torch.randn(b, K, FEAT), torch.randn(b, N, FEAT), torch.randn(b, N, 3)
     for it in range(3):  # the first step warms up
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         opt.zero_grad()
         loss = (net(fp, fb) - target).norm(dim=-1).mean()
         loss.backward()
         opt.step()
-        dt = time.perf_counter() - t0
-    print(f"peer_torch train_step batch={b} seconds={dt:.4f} frames_per_s={b / dt:.2f}")
+        dt, dc = time.perf_counter() - t0, time.process_time() - c0
+    print(f"peer_torch train_step batch={b} seconds={dt:.4f} frames_per_s={b / dt:.2f} cpu_seconds={dc:.4f}")
     with torch.no_grad():
         for b in (1, 64, 1024):
             fp, fb = torch.randn(b, K, FEAT), torch.randn(b, N, FEAT)
             net(fp[:1], fb[:1])
-            t0 = time.perf_counter()
+            t0, c0 = time.perf_counter(), time.process_time()
             for s in range(0, b, 64):
                 net(fp[s:s + 64], fb[s:s + 64])
-            dt = time.perf_counter() - t0
-            print(f"peer_torch inference batch={b} seconds={dt:.4f} frames_per_s={b / dt:.2f}")
+            dt, dc = time.perf_counter() - t0, time.process_time() - c0
+            print(f"peer_torch inference batch={b} seconds={dt:.4f} frames_per_s={b / dt:.2f} cpu_seconds={dc:.4f}")
     return 0
 
 

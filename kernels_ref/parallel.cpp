@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <atomic>
+#include <chrono>
 #include <condition_variable>
 #include <cstdlib>
 #include <exception>
@@ -50,8 +51,19 @@ class Pool {
     }
     wake_.notify_all();
     take_tasks(fn, n);
+    {
+      std::lock_guard lock(m_);
+      open_ = false;
+    }
+    // The workers that joined finish their last tasks about now: poll briefly before sleeping.
+    const auto until = std::chrono::steady_clock::now() + std::chrono::microseconds(200);
+    for (int i = 0; active_.load(std::memory_order_acquire) != 0; ++i) {
+#if defined(__x86_64__)
+      __builtin_ia32_pause();
+#endif
+      if (i % 64 == 63 && std::chrono::steady_clock::now() > until) break;
+    }
     std::unique_lock lock(m_);
-    open_ = false;
     done_.wait(lock, [&] { return active_ == 0; });
     if (error_) std::rethrow_exception(error_);
     return true;
@@ -61,6 +73,16 @@ class Pool {
   void work() {
     uint64_t seen = 0;
     for (;;) {
+      // Operations come back to back: poll for the next job for a short while (about 0.2 ms) before
+      // sleeping, so that the worker is there when it comes (waking a sleeper costs tens of microseconds, and
+      // on a loaded machine the caller would often finish alone first).
+      const auto until = std::chrono::steady_clock::now() + std::chrono::microseconds(200);
+      for (int i = 0; generation_.load(std::memory_order_acquire) == seen; ++i) {
+#if defined(__x86_64__)
+        __builtin_ia32_pause();
+#endif
+        if (i % 64 == 63 && std::chrono::steady_clock::now() > until) break;
+      }
       const std::function<void(size_t)>* fn;
       size_t n;
       {
@@ -97,9 +119,10 @@ class Pool {
   std::condition_variable wake_, done_;
   const std::function<void(size_t)>* fn_ = nullptr;
   std::atomic<size_t> next_{0};
-  size_t n_ = 0, active_ = 0;
+  size_t n_ = 0;
+  std::atomic<size_t> active_{0};
   bool open_ = false;
-  uint64_t generation_ = 0;
+  std::atomic<uint64_t> generation_{0};
   bool stop_ = false;
   std::exception_ptr error_;
 };
