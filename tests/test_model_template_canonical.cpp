@@ -98,7 +98,7 @@ TEST(ModelTemplateCanonical, fitted_template_holds_the_reference_keypoints_at_th
   EXPECT_EQ(t.individual, "rat_7w");
   EXPECT_EQ(t.frame, ind.reference_frame);
   EXPECT_EQ(t.keypoints_used, 10);
-  EXPECT_EQ(t.markers_used, 0) << "keypoints only by default";
+  EXPECT_GT(t.markers_used, 30) << "the frame's beads shape it";
   ASSERT_EQ(t.surface.num_vertices(), model::rat_template().surface.num_vertices());
   geom::validate_mesh(t.surface, "fitted template");
 
@@ -135,19 +135,19 @@ TEST(ModelTemplateCanonical, fitted_template_holds_the_reference_keypoints_at_th
   EXPECT_GT(body.size(), 3000u);
   EXPECT_LT(gap, 2.0);
 
-  // With use_markers the frame's beads pull the body onto the rat: they lie nearer S̃ than without.
-  model::TemplateCanonicalOptions with_beads;
-  with_beads.use_markers = true;
-  const auto k = model::template_canonical(s.d, s.all, {"rat_7w"}, with_beads);
+  // The beads pull the body onto the rat: with the keypoints alone they lie farther from S̃.
+  model::TemplateCanonicalOptions keypoints_only;
+  keypoints_only.use_markers = false;
+  const auto k = model::template_canonical(s.d, s.all, {"rat_7w"}, keypoints_only);
+  EXPECT_EQ(k.markers_used, 0);
   // Every bead triangulated in the reference frame (labelled or not), as the fit used them.
   std::vector<Eigen::RowVector3d> rows;
   for (const auto& m : s.d.markers)
     if (m.session == ref->session && m.frame == ref->frame && m.individual == ref->individual) rows.emplace_back(m.x, m.y, m.z);
   Eigen::MatrixXd beads(static_cast<Eigen::Index>(rows.size()), 3);
   for (size_t r = 0; r < rows.size(); ++r) beads.row(static_cast<Eigen::Index>(r)) = rows[r];
-  ASSERT_EQ(beads.rows(), k.markers_used);
-  ASSERT_GT(beads.rows(), 30);
-  const double with = mean_distance(k.surface, beads), without = mean_distance(t.surface, beads);
+  ASSERT_EQ(beads.rows(), t.markers_used);
+  const double with = mean_distance(t.surface, beads), without = mean_distance(k.surface, beads);
   std::printf("fit: the reference frame's beads %.2f mm from S̃ (keypoints only: %.2f mm)\n", with, without);
   EXPECT_LT(with, 0.7 * without);
 

@@ -109,8 +109,8 @@ int run(const std::vector<std::string>& argv) {
     // No canonical.ply (a lab's own capture, usually): the shipped rat template fitted to a reference frame.
     auto t = model::template_canonical(d, all, {rats.begin(), rats.end()});
     std::printf("train: no %s: S̃ is the rat template in the reference pose, fitted to %s's reference frame (%s frame %d: "
-                "%d keypoints, scale %.3f, %.1f mm keypoint residual after the similarity)\n",
-                mesh_path.c_str(), t.individual.c_str(), t.session.c_str(), t.frame, t.keypoints_used, t.scale,
+                "%d keypoints, %d beads, scale %.3f, %.1f mm keypoint residual after the similarity)\n",
+                mesh_path.c_str(), t.individual.c_str(), t.session.c_str(), t.frame, t.keypoints_used, t.markers_used, t.scale,
                 t.similarity_residual_mm);
     surface = std::move(t.surface);
   }

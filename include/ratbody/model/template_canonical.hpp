@@ -1,8 +1,8 @@
 // The template fallback of the canonical surface S̃ (issue 4, item 5): a dataset without canonical.ply gets
 // the shipped dm_control rat (its welded skin) in the simulator's reference pose — standing on the hind feet,
 // the first full rear of a seeded behaviour sequence — fitted onto one rat's reference frame: Umeyama
-// similarity from the keypoints, then ARAP with the keypoints hard (optionally the frame's triangulated beads
-// soft; geom::align_to_canonical), mapped back into the world. The result is what canonical.ply would be: mm,
+// similarity from the keypoints, then ARAP with the keypoints hard and the frame's triangulated beads soft
+// (geom::align_to_canonical), mapped back into the world. The result is what canonical.ply would be: mm,
 // world frame, the reference-frame keypoints on it, ready for build_canonical.
 #pragma once
 #include <string>
@@ -27,9 +27,10 @@ const RatTemplate& rat_template();
 struct TemplateCanonicalOptions {
   int rounds = 5;            // closest-point rounds of the beads (geom::AlignmentOptions::outer_iterations)
   int arap_iterations = 10;  // per round
-  // The reference frame's beads (any label) as soft targets. Off: S̃ is shared by all rats, and build_canonical
-  // aligns every rat's beads to it anyway; measured, fitting it to one rat's beads did not help (docs/model.md).
-  bool use_markers = false;
+  // The reference frame's beads (any label) as soft targets: they give S̃ the rat's body, not only its
+  // keypoints. Measured (docs/model.md): the ARAP initial guess about 1.7 mm better, back to canonical.ply's;
+  // the trained model within seed noise. false: keypoints only.
+  bool use_markers = true;
 };
 
 struct TemplateCanonical {
