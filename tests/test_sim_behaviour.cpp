@@ -3,9 +3,11 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <functional>
 #include <map>
 #include <set>
 #include <tuple>
@@ -83,7 +85,7 @@ void the_rat_stays_in_the_tube_and_on_the_floor(int age, int frames = 720, std::
                     r.ind.shape.trunk_weight[i] == 0;
         (tail ? ztail : zbody) = std::min(tail ? ztail : zbody, v[i].z());
       }
-      inside += rmax < 149.5;  // the 300 mm tube, less half a millimetre
+      inside += rmax < 150.0;  // the skin's widest point inside the 300 mm tube's wall
       worst = std::max(worst, rmax);
       // The body stands on the floor (fur and breathing move it a little); the tail lies on it or above it.
       ASSERT_GT(zbody, -1.5) << "age " << age << " frame " << f;
@@ -96,65 +98,143 @@ void the_rat_stays_in_the_tube_and_on_the_floor(int age, int frames = 720, std::
 }
 
 void feet_rest_on_the_floor(int age) {
-  // Paw keypoints sit on the paw's skin a few mm above the sole.
+  // Measured at each paw's lowest skin point (the keypoint sits on the paw a few mm above the sole, and more
+  // where the paw is pitched, as in a rear). A paw in a step lifts about 0.04 of the body length.
   {
     const SimRun& r = run(age);
+    std::array<std::vector<int>, 4> paws;
+    for (int i = 0; i < 4; ++i) paws[i] = paw_vertices(r.ind, i);
+    std::array<std::vector<int>, 2> shins;  // lower legs, left and right
+    for (size_t k = 0; k < r.ind.rig.skin.vertices.size(); ++k) {
+      const auto& w = r.ind.rig.skin.weights[k];
+      auto top = std::max_element(w.begin(), w.end(), [](const auto& a, const auto& b) { return a.second < b.second; });
+      const std::string& body = r.ind.rig.skin.bone_body[top->first];
+      if (body == "lower_leg_L") shins[0].push_back(static_cast<int>(k));
+      if (body == "lower_leg_R") shins[1].push_back(static_cast<int>(k));
+    }
+    auto lowest_of = [](const std::vector<int>& ids) {
+      return [&ids](const std::vector<Eigen::Vector3d>& v) {
+        double z = 1e9;
+        for (int k : ids) z = std::min(z, v[k].z());
+        return z;
+      };
+    };
+    std::array<std::function<double(const std::vector<Eigen::Vector3d>&)>, 2> heel = {lowest_of(shins[0]), lowest_of(shins[1])};
     const auto& kv = keypoint_vertices();
     int walk = 0, walk_planted = 0, planted = 0;
     for (size_t f = 0; f < r.surfaces.size(); ++f) {
       const auto& v = r.surfaces[f].vertices;
-      double front = std::min(v[kv[5]].z(), v[kv[6]].z()), back = std::min(v[kv[7]].z(), v[kv[8]].z());
+      std::array<double, 4> low;
+      for (int i = 0; i < 4; ++i) {
+        low[i] = 1e9;
+        for (int k : paws[i]) low[i] = std::min(low[i], v[k].z());
+      }
+      double back = std::min(low[2], low[3]);
       Behaviour b = r.seq.frames[f].behaviour;
-      // The hind feet carry the rat in every behaviour.
-      EXPECT_LT(back, 12.0) << "age " << age << " frame " << f << " " << behaviour_name(b);
-      planted += back < 12.0;
-      // Up on the hind feet (not on the way up, where the gait still fades out): both feet on the floor.
+      // The hind feet carry the rat in every behaviour: one of them (its paw, or its heel when the rat sits
+      // back on it) is on the floor.
+      back = std::min({back, heel[0](v), heel[1](v)});
+      EXPECT_LT(back, 2.0) << "age " << age << " frame " << f << " " << behaviour_name(b);
+      planted += back < 2.0;
+      // Up on the hind feet (not on the way up, where the gait still fades out): both feet on the floor, or
+      // one of them shifting in a step (a paw lifts at most a tenth of the body length).
       if (b == Behaviour::Rear && v[kv[0]].z() > 0.75 * r.ind.length_mm)
-        EXPECT_LT(std::max(v[kv[7]].z(), v[kv[8]].z()), 15.0) << "age " << age << " frame " << f;
-      if (b == Behaviour::Walk) walk_planted += front < 12.0, ++walk;
+        EXPECT_LT(std::max(low[2], low[3]), 0.1 * r.ind.length_mm) << "age " << age << " frame " << f;
+      if (b == Behaviour::Walk) walk_planted += std::min(v[kv[5]].z(), v[kv[6]].z()) < 12.0, ++walk;  // a front keypoint low
     }
     EXPECT_GT(planted, static_cast<int>(r.surfaces.size()) * 9 / 10) << "age " << age;
     EXPECT_GT(walk_planted, walk * 9 / 10) << "age " << age;  // walking on all fours (swing phases lift a paw)
   }
 }
 
-void stance_feet_stay_put_on_the_floor(int age) {
-  // Walking, a paw in stance is held where it touched down: its keypoint does not slide, and the paw's lowest
-  // skin point is on the floor (fur noise and breathing move the skin a little). Late in a stance a leg can
-  // run out of reach (a joint at its limit), so the bounds are on most frames and on the worst.
-  const SimRun& r = run(age);
+void stance_feet_stay_put_on_the_floor(int age, int frames = 720, std::uint64_t seed = 11) {
+  // In every behaviour a paw in stance bears weight: it does not slide on the floor (its keypoint stays within
+  // 3 mm of where the stance began: skin and fur move a little over the bone, a paw on acrylic does not
+  // move) and it is on the floor (the paw's lowest skin point within 2 mm of it: fur-scale noise). And the paws
+  // that bear weight are in stance most of the time once a behaviour is under way: the hind paws whenever the
+  // rat is not walking, the front paws too when it is down on all fours (sniffing, stretching); walking, each
+  // paw a good part of a stride (the gait holds a paw down about a third of it).
+  const SimRun& r = run(age, frames, seed);
   const auto& kv = keypoint_vertices();
-  int walk = 0;
-  std::vector<double> slides, heights;
-  for (size_t f = 0; f < r.surfaces.size(); ++f) walk += r.seq.frames[f].behaviour == Behaviour::Walk;
+  // Under way: at least half a second (the cross-fade between behaviours) from the frames of another one.
+  const int n = static_cast<int>(r.surfaces.size()), fade = 30;
+  std::vector<char> under_way(n, 0);
+  for (int f = 0; f < n; ++f) {
+    bool same = true;
+    for (int g = std::max(0, f - fade); g <= std::min(n - 1, f + fade); ++g) same &= r.seq.frames[g].behaviour == r.seq.frames[f].behaviour;
+    under_way[f] = same;
+  }
+  std::map<std::string, std::array<int, 4>> planted, total;
   for (int foot = 0; foot < 4; ++foot) {
     auto paw = paw_vertices(r.ind, foot);
     ASSERT_FALSE(paw.empty());
     Eigen::Vector2d start(0, 0);
-    for (size_t f = 0; f < r.surfaces.size(); ++f) {
+    for (int f = 0; f < n; ++f) {
+      const std::string b = behaviour_name(r.seq.frames[f].behaviour);
+      total[b][foot] += under_way[f];
       if (!r.seq.frames[f].planted[foot]) continue;
+      planted[b][foot] += under_way[f];
       const auto& v = r.surfaces[f].vertices;
       if (f == 0 || !r.seq.frames[f - 1].planted[foot]) start = v[kv[5 + foot]].head<2>();
-      slides.push_back((v[kv[5 + foot]].head<2>() - start).norm());
-      double low = 1e9;
+      double slide = (v[kv[5 + foot]].head<2>() - start).norm(), low = 1e9;
       for (int i : paw) low = std::min(low, v[i].z());
-      heights.push_back(std::abs(low));
+      ASSERT_LE(slide, 3.0) << "age " << age << " seed " << seed << " frame " << f << " " << b << " paw " << foot;
+      ASSERT_LE(std::abs(low), 2.0) << "age " << age << " seed " << seed << " frame " << f << " " << b << " paw " << foot;
     }
   }
-  ASSERT_GT(slides.size(), static_cast<size_t>(walk));  // a walking foot is in stance a third of the time: 4 feet
-  auto quantile = [](std::vector<double> x, double q) {
-    std::sort(x.begin(), x.end());
-    return x[static_cast<size_t>(q * (x.size() - 1))];
-  };
-  EXPECT_LT(quantile(slides, 0.5), 1.5) << "age " << age;   // mm from where the stance began
-  EXPECT_LT(quantile(slides, 0.9), 4.0) << "age " << age;
-  EXPECT_LT(quantile(slides, 1.0), 12.0) << "age " << age;
-  EXPECT_LT(quantile(heights, 0.95), 1.5) << "age " << age;  // mm off the floor
-  EXPECT_LT(quantile(heights, 1.0), 4.0) << "age " << age;
-  if (std::getenv("RATBODY_PRINT_FEET"))
-    std::printf("age %d: %zu stance paw-frames; slide median %.2f, 90%% %.2f, max %.2f mm; height 95%% %.2f, max %.2f mm\n", age,
-                slides.size(), quantile(slides, 0.5), quantile(slides, 0.9), quantile(slides, 1.0), quantile(heights, 0.95),
-                quantile(heights, 1.0));
+  for (const auto& [b, count] : total)
+    for (int foot = 0; foot < 4; ++foot) {
+      if (count[foot] < 30) continue;  // too little of it to say
+      double share = double(planted[b][foot]) / count[foot];
+      if (std::getenv("RATBODY_PRINT_FEET"))
+        std::printf("age %d seed %d %s paw %d: planted in %.0f %% of %d frames\n", age, int(seed), b.c_str(), foot, 100 * share, count[foot]);
+      bool hind = foot >= 2;
+      if (b == "walk") EXPECT_GT(share, 0.2) << "age " << age << " seed " << seed << " walk paw " << foot;
+      // Not walking, a paw steps now and then (0.15 s) as the body carries it off: at most one step in 0.6 s.
+      // (Stretching, the front legs reach forward and do not always reach the floor: not asked of them.)
+      else if (hind || b == "sniff") EXPECT_GE(share, 0.75) << "age " << age << " seed " << seed << " " << b << " paw " << foot;
+    }
+}
+
+// Vertebrae beyond a share of the tail's length (along the tail in the rest pose), base to tip.
+std::vector<int> tail_beyond(const Individual& ind, double share) {
+  const auto& sk = ind.rig.skeleton;
+  Pose rest;
+  rest.q.assign(sk.joints.size(), 0.0);
+  auto w = forward_kinematics(sk, rest);
+  std::vector<int> chain;
+  for (size_t b = 0; b < sk.bodies.size(); ++b)
+    if (sk.bodies[b].name.rfind("vertebra_C", 0) == 0) chain.push_back(static_cast<int>(b));
+  std::vector<double> s(chain.size(), 0.0);
+  for (size_t k = 1; k < chain.size(); ++k) s[k] = s[k - 1] + (w[chain[k]].translation() - w[chain[k - 1]].translation()).norm();
+  std::vector<int> out;
+  for (size_t k = 0; k < chain.size(); ++k)
+    if (s[k] >= share * s.back()) out.push_back(chain[k]);
+  return out;
+}
+
+void the_tail_lies_on_the_floor(int age, int frames = 720, std::uint64_t seed = 11) {
+  // A rat's tail lies on the floor and rises only near its base. The model's tail base stands 60-100 mm high
+  // (its pelvis height) and its caudal joints bend 15 degrees at most, so about half the tail carries it down:
+  // beyond 60 % of its length every vertebra is within 15 mm of the floor in 95 % of frames, and beyond half
+  // of it no vertebra is ever above 40 mm (a tail stood up the tube's wall reached 219 mm).
+  const SimRun& r = run(age, frames, seed);
+  auto far = tail_beyond(r.ind, 0.6), half = tail_beyond(r.ind, 0.5);
+  ASSERT_GT(far.size(), 5u);
+  int low = 0;
+  double highest = 0;
+  for (size_t f = 0; f < r.surfaces.size(); ++f) {
+    double zf = 0, zh = 0;
+    for (int b : far) zf = std::max(zf, r.surfaces[f].bodies[b].translation().z());
+    for (int b : half) zh = std::max(zh, r.surfaces[f].bodies[b].translation().z());
+    low += zf <= 15.0;
+    highest = std::max(highest, zh);
+  }
+  EXPECT_GE(low, static_cast<int>(0.95 * r.surfaces.size())) << "age " << age << " seed " << seed;
+  EXPECT_LE(highest, 40.0) << "age " << age << " seed " << seed;
+  if (std::getenv("RATBODY_PRINT_TAIL"))
+    std::printf("age %d seed %d: far tail within 15 mm in %d of %zu frames; half tail at most %.1f mm\n", age, int(seed), low,
+                r.surfaces.size(), highest);
 }
 
 void motion_is_smooth_at_60hz(int age) {
@@ -183,7 +263,11 @@ void the_reference_frame_is_a_rear_on_the_hind_feet(int age) {
   const auto& v = r.surfaces[f].vertices;
   const auto& kv = keypoint_vertices();
   EXPECT_GT(v[kv[0]].z(), 0.6 * r.ind.length_mm);       // nose high up
-  EXPECT_LT(std::max(v[kv[7]].z(), v[kv[8]].z()), 15.0);  // on the hind feet
+  for (int foot : {2, 3}) {  // on the hind feet: each paw's lowest skin point on the floor
+    double low = 1e9;
+    for (int k : paw_vertices(r.ind, foot)) low = std::min(low, v[k].z());
+    EXPECT_LT(low, 2.0) << "paw " << foot;
+  }
   EXPECT_GT(std::min(v[kv[5]].z(), v[kv[6]].z()), 30.0);  // front paws off the floor
 }
 
@@ -195,6 +279,7 @@ TEST(SimBehaviour, SessionOf7WeekRat) {
   the_rat_stays_in_the_tube_and_on_the_floor(7);
   feet_rest_on_the_floor(7);
   stance_feet_stay_put_on_the_floor(7);
+  the_tail_lies_on_the_floor(7);
   motion_is_smooth_at_60hz(7);
   the_reference_frame_is_a_rear_on_the_hind_feet(7);
 }
@@ -205,18 +290,24 @@ TEST(SimBehaviour, SessionOf11WeekRat) {
   the_rat_stays_in_the_tube_and_on_the_floor(11);
   feet_rest_on_the_floor(11);
   stance_feet_stay_put_on_the_floor(11);
+  the_tail_lies_on_the_floor(11);
   motion_is_smooth_at_60hz(11);
   the_reference_frame_is_a_rear_on_the_hind_feet(11);
 }
 
-// The youngest, the middle and the oldest rat, two seeds each (the 14 week rat, 240 mm and a tail as long,
-// has the least room).
+// Every age, two seeds each, and one long session of the oldest rat (240 mm and a tail as long: the least
+// room): in the tube, the tail on the floor, the feet put, the joints in range.
 TEST(SimBehaviour, EveryAgeStaysInTheTube) {
-  for (int age : {5, 9, 14})
+  for (int age : {5, 7, 9, 11, 14})
     for (std::uint64_t seed : {21u, 22u}) {
-      the_rat_stays_in_the_tube_and_on_the_floor(age, 360, seed);
-      joint_angles_stay_in_their_ranges(age, 360, seed);
+      the_rat_stays_in_the_tube_and_on_the_floor(age, 480, seed);
+      the_tail_lies_on_the_floor(age, 480, seed);
+      stance_feet_stay_put_on_the_floor(age, 480, seed);
+      joint_angles_stay_in_their_ranges(age, 480, seed);
     }
+  the_rat_stays_in_the_tube_and_on_the_floor(14, 1200, 23);
+  the_tail_lies_on_the_floor(14, 1200, 23);
+  joint_angles_stay_in_their_ranges(14, 1200, 23);
 }
 
 TEST(SimBehaviour, SameSeedSameSequence) {

@@ -7,7 +7,9 @@
 #include <random>
 
 #include "sim/enclosing_circle.hpp"
+#include "sim/foot_contact.hpp"
 #include "sim/skinning.hpp"
+#include "sim/tail_solve.hpp"
 
 namespace ratbody::sim {
 
@@ -26,7 +28,6 @@ namespace {
 
 constexpr double kFade = 0.45;  // seconds of cross-fade between behaviours
 constexpr double kDrapeStep = 0.04;  // radians a caudal joint may turn per frame to drape the tail
-constexpr double kTailStep = 0.03;  // radians a caudal joint may turn per frame to keep the tail in the tube
 
 double smoothstep(double x) {
   x = std::clamp(x, 0.0, 1.0);
@@ -91,8 +92,9 @@ void walk(Targets& T, const Segment& s, double u) {
   T.add("hip_R_extend", 0.18 * a);
   T.add("knee_L", 0.35 * std::max(0.0, std::cos(ph + M_PI)));
   T.add("knee_R", 0.35 * std::max(0.0, std::cos(ph)));
-  T.add("ankle_L", 0.3 + 0.25 * b);
-  T.add("ankle_R", 0.3 + 0.25 * a);
+  // The ankle less straight than it was (0.3): a crouched walk, the hindquarters and the tail base lower.
+  T.add("ankle_L", 0.1 + 0.22 * b);
+  T.add("ankle_R", 0.1 + 0.22 * a);
   T.add("shoulder_L", 0.16 * a);
   T.add("shoulder_R", 0.16 * b);
   T.add("elbow_L", -0.35 * std::max(0.0, std::cos(ph)));
@@ -113,7 +115,8 @@ void rear(Targets& T, const Segment& s, double u, double dur) {
   T.pitch = e * (1.05 + 0.1 * s.amp);
   spine(T, e * 0.35, sway, 0.0);
   neck(T, e * 0.25 + 0.1 * std::sin(0.9 * u), 0.3 * std::sin(0.6 * u + s.phase), 0.0);
-  T.add_pair("hip_L_extend", e * 0.95);
+  // The hip short of its range (1.05): the contact solve needs room to keep both hind paws where they stand.
+  T.add_pair("hip_L_extend", e * 0.75);
   T.add_pair("knee_L", e * 0.2);
   T.add_pair("ankle_L", e * 0.5);
   T.add_pair("shoulder_L", e * -0.5);
@@ -128,9 +131,11 @@ void groom(Targets& T, const Segment& s, double u) {
   T.pitch = 0.55;
   spine(T, -0.45, 0.15 * std::sin(0.8 * u), 0.1 * std::sin(0.5 * u));
   neck(T, -0.45 + 0.06 * stroke, 0.25 * std::sin(0.7 * u + s.phase), 0.15 * std::sin(0.9 * u));
+  // Haunches down: the knee and ankle bent (the model's knee and ankle straighten the leg when positive), so
+  // the rump, not stiff hind legs, carries the sitting rat and the tail base comes down to the floor.
   T.add_pair("hip_L_extend", 0.4);
-  T.add_pair("knee_L", 0.5);
-  T.add_pair("ankle_L", 0.9);
+  T.add_pair("knee_L", -0.4);
+  T.add_pair("ankle_L", 0.0);
   T.add_pair("shoulder_L", -0.9 + 0.25 * stroke);
   T.add_pair("elbow_L", -1.0 + 0.2 * stroke);
   T.add_pair("wrist_L", 1.2);
@@ -229,37 +234,6 @@ Sequence make_sequence(const Individual& ind, const SequenceOptions& opt) {
       if (ind.rig.skin.bone_body[b].rfind("vertebra_C", 0) == 0) w += x;
     is_tail[v] = w > 0.5;
   }
-  // Tail skin points in the frame of the body that moves them most: the tail solve moves them rigidly with it
-  // (close to skinning for joints of at most 15 degrees; the skinned surface is checked after).
-  struct TailPoint {
-    int body;
-    Eigen::Vector3d local;
-  };
-  std::vector<TailPoint> tail_points;
-  for (size_t v = 0; v < is_tail.size(); ++v) {
-    if (!is_tail[v] || v % 2) continue;  // every other vertex: the tail's rings are dense
-    const auto& w = ind.rig.skin.weights[v];
-    auto top = std::max_element(w.begin(), w.end(), [](const auto& a, const auto& b) { return a.second < b.second; });
-    int b = ind.rig.bone_body[top->first];
-    tail_points.push_back({b, rest_world[b].inverse() * ind.rig.skin.vertices[v]});
-  }
-  // How far from the axis the tail's skin reaches beyond body `from`, and how low and how high it is there (the
-  // tail is one chain: later bodies are further along it).
-  struct Reach {
-    double r = 0, zmin = 1e9, zmax = -1e9;
-  };
-  auto tail_reach = [&](const std::vector<Eigen::Isometry3d>& world, int from) {
-    Reach e;
-    double r2 = 0;
-    for (const auto& p : tail_points)
-      if (p.body >= from) {
-        Eigen::Vector3d x = world[p.body] * p.local;
-        r2 = std::max(r2, x.x() * x.x() + x.y() * x.y());
-        e.zmin = std::min(e.zmin, x.z()), e.zmax = std::max(e.zmax, x.z());
-      }
-    e.r = std::sqrt(r2);
-    return e;
-  };
   const double limit = opt.tube_radius_mm - 3.0;  // girth, breathing and fur add a little on top of skinning
   auto place = [&](const Eigen::Vector2d& P, double z, double heading, double pitch) {
     return Eigen::Isometry3d(Eigen::Translation3d(P.x(), P.y(), z) * Eigen::AngleAxisd(heading, Eigen::Vector3d::UnitZ()) *
@@ -509,8 +483,7 @@ Sequence make_sequence(const Individual& ind, const SequenceOptions& opt) {
   }
 
   // Pass 3: settle every frame. (a) The body (not the tail) inside the tube: a rigid shift found per frame,
-  // smoothed over time, then topped up. (b) The tail follows the wall: from its base to its tip, each caudal
-  // "_bend" joint turns, by at most kTailStep a frame, as far as keeps the tail from there on inside the tube.
+  // smoothed over time, then topped up. (b) The tail lies on the floor and curls along the wall (tail_solve).
   // (c) Whatever the tail could not bring in is a last rigid shift (smoothed, topped up) of the whole rat.
   // (d) The lowest body point goes on the floor.
   auto smooth_shifts = [&](const std::vector<Eigen::Vector2d>& s, int f) {
@@ -552,259 +525,89 @@ Sequence make_sequence(const Individual& ind, const SequenceOptions& opt) {
     pose.root.pretranslate(Eigen::Vector3d(0, 0, -zbody));
   };
   for (auto& fr : seq.frames) settle_height(fr.pose);
-  {  // (b) the tail along the wall and on the floor
-    std::vector<int> tail_joints;  // base to tip, bends and extends as the chain has them
-    for (int j = 0; j < nj; ++j)
-      if (sk.joints[j].name.rfind("vertebra_C", 0) == 0) tail_joints.push_back(j);
-    std::vector<char> bend(nj, 0);
-    for (int j : tail_bend) bend[j] = 1;
-    std::vector<std::vector<double>> curled(opt.frames);
-    for (int f = 0; f < opt.frames; ++f) curled[f] = seq.frames[f].pose.q;
-    // One frame: each tail joint, base to tip, takes the best of 9 values within kTailStep of where it was
-    // (`prev`); `prev2` (the frame before that) gives its speed.
-    auto solve = [&](int f, const std::vector<double>& prev, const std::vector<double>* prev2, int rounds) {
+  // (b) The tail on the floor, curled along the wall where it must (see tail_solve.hpp), frame by frame from
+  // the last frame's tail; the behaviour's curl is what the sideways joints lean to.
+  const TailChain chain = make_tail_chain(ind.rig, is_tail);
+  const std::vector<std::vector<double>> wishes = [&] {
+    std::vector<std::vector<double>> w;
+    for (const auto& fr : seq.frames) w.push_back(fr.pose.q);
+    return w;
+  }();
+  auto solve_tails = [&](int first_iterations) {
+    std::vector<std::vector<double>> solved(opt.frames);
+    for (int f = 0; f < opt.frames; ++f) {
       Pose& pose = seq.frames[f].pose;
-      pose.q = curled[f];
-      for (int j : tail_joints) pose.q[j] = prev[j];
-      for (int round = 0; round < rounds; ++round)
-        for (int j : tail_joints) {
-          int from = sk.joints[j].body;
-          const double lo = sk.joints[j].lo, hi = sk.joints[j].hi;
-          const double was = pose.q[j];
-          // A tail pushed under the floor (the body pitching up fast) may turn faster to come out.
-          double step = kTailStep;
-          if (tail_reach(forward_kinematics(sk, pose), from).zmin < 0) step *= 3;
-          double best = was, best_score = 1e18;
-          for (int k = 0; k <= 8; ++k) {
-            double q = std::clamp(was + step * (k - 4) / 4.0, lo, hi);
-            pose.q[j] = q;
-            auto world = forward_kinematics(sk, pose);
-            Reach e = tail_reach(world, from);
-            // Inside the tube first; then lying on the floor (under it is worse than above; up the wall only
-            // as far as the tube needs); then, for a bend, near the curl the behaviour asked for, for an extend
-            // near where it was; last, a joint keeps its speed (no chatter from frame to frame).
-            const double skin_floor = 1.5;  // the lowest tail skin just above the floor (a rising body drags it down a little)
-            double score = 100.0 * std::max(0.0, e.r - (limit - 1.0)) + std::abs(e.zmin - skin_floor) +
-                           40.0 * std::max(0.0, skin_floor - e.zmin) + 0.5 * std::max(0.0, e.zmax - world[from].translation().z()) +
-                           0.5 * std::abs(q - (bend[j] ? curled[f][j] : prev[j]));
-            if (prev2) score += 2.0 * std::abs(q - (2 * prev[j] - (*prev2)[j]));
-            if (score < best_score) best_score = score, best = q;
-          }
-          pose.q[j] = best;
-        }
-    };
-    // A tail solved forward from the first frame can start stood up the wall (no room on the floor there) and
-    // stay so. So first sweep back in time from the last frame, and start the forward sweep where that one
-    // ended: the tail comes into the first frame from a later one where it lay down.
-    auto sweep = [&](int first, int last, int dir, std::vector<double> prev) {
-      std::vector<double> prev2;
-      for (int f = first;; f += dir) {
-        solve(f, prev, prev2.empty() ? nullptr : &prev2, f == first ? 30 : 2);
-        prev2 = prev;
-        prev = seq.frames[f].pose.q;
-        if (f == last) break;
+      TailGoal g;
+      g.tube_radius = limit;
+      g.wish = &wishes[f];
+      if (f > 0) {
+        g.prev = &solved[f - 1];
+        for (int j : chain.joints) pose.q[j] = solved[f - 1][j];
       }
-      return prev;
-    };
-    std::vector<double> start = sweep(opt.frames - 1, 0, -1, curled[opt.frames - 1]);
-    sweep(0, opt.frames - 1, +1, start);
-  }
-
-
-
-
-  for (auto& fr : seq.frames) settle_height(fr.pose);  // the tail moved: the lowest body point may have too
-
-  // Pass 4: feet on the floor. A foot in stance (walking: its gait phase; otherwise the hind feet always and
-  // the front paws unless the rat is up) has its paw keypoint brought, by damped least squares on its leg's
-  // joints (clamped to their ranges), to the height where the foot's lowest skin point touches the floor;
-  // walking, it is also pinned where it touched down until it lifts off. Contact fades in and out with the
-  // gait, so a foot lands and lifts without a jump.
-  struct Foot {
-    int paw;                   // keypoint vertex
-    std::vector<int> joints;   // the leg joints the solve turns
-    std::vector<int> sole;     // skin vertices of the paw (the lowest touches the floor)
-    int body = -1;             // the hand or foot: its pitch is kept
+      if (f > 1) g.prev2 = &solved[f - 2];
+      g.iterations = f == 0 ? first_iterations : 10;
+      solve_tail(sk, chain, pose, g);
+      solved[f] = pose.q;
+    }
   };
-  std::vector<Foot> feet;
-  {
-    const auto& kv = keypoint_vertices();
-    // The wrist or ankle last: it keeps the paw's pitch (or the toes would tip into the floor).
-    // The shoulder blade too: a front leg in late stance reaches back beyond what the elbow alone allows.
-    const std::vector<std::vector<const char*>> leg = {{"scapula_L_extend", "scapula_L_abduct", "shoulder_L", "elbow_L", "wrist_L"},
-                                                       {"scapula_R_extend", "scapula_R_abduct", "shoulder_R", "elbow_R", "wrist_R"},
-                                                       {"hip_L_abduct", "hip_L_extend", "knee_L", "ankle_L"},
-                                                       {"hip_R_abduct", "hip_R_extend", "knee_R", "ankle_R"}};
-    const char* paw[4][2] = {{"hand_L", "finger_L"}, {"hand_R", "finger_R"}, {"foot_L", "toe_L"}, {"foot_R", "toe_R"}};
-    for (int i = 0; i < 4; ++i) {
-      Foot ft;
-      ft.paw = kv[5 + i];
-      for (const char* n : leg[i])
-        if (sk.joint(n) >= 0) ft.joints.push_back(sk.joint(n));
-      int b0 = sk.body(paw[i][0]), b1 = sk.body(paw[i][1]);
-      ft.body = b0;
-      for (size_t v = 0; v < ind.rig.skin.vertices.size(); ++v) {
-        const auto& w = ind.rig.skin.weights[v];
-        auto top = std::max_element(w.begin(), w.end(), [](const auto& a, const auto& b) { return a.second < b.second; });
-        int b = ind.rig.bone_body[top->first];
-        if (b == b0 || b == b1) ft.sole.push_back(static_cast<int>(v));
-      }
-      feet.push_back(ft);
+  // (c) Whatever the tail could not bring in: a rigid shift of the whole rat (smoothed, topped up), and the
+  // lowest body point on the floor.
+  auto shift_in = [&] {
+    std::fill(shift.begin(), shift.end(), Eigen::Vector2d::Zero());
+    for (int f = 0; f < opt.frames; ++f)
+      fit_shift(skin_vertices(ind.rig.skin, ind.rig.bone_body, forward_kinematics(sk, seq.frames[f].pose)), shift[f], limit);
+    for (int f = 0; f < opt.frames; ++f) {
+      auto& fr = seq.frames[f];
+      Eigen::Vector2d d = smooth_shifts(shift, f);
+      auto v = skin_vertices(ind.rig.skin, ind.rig.bone_body, forward_kinematics(sk, fr.pose));
+      for (auto& p : v) p.head<2>() += d;
+      Eigen::Vector2d top;
+      fit_shift(v, top, limit);  // when nothing fits, this centres the rat (it sticks out the least)
+      d += top;
+      for (auto& p : v) p.head<2>() += top;
+      // The body, not the tail, decides the height: the tail cannot hold the rat up.
+      double zbody = 1e9;
+      for (size_t i = 0; i < v.size(); ++i)
+        if (!is_tail[i]) zbody = std::min(zbody, v[i].z());
+      fr.pose.root.pretranslate(Eigen::Vector3d(d.x(), d.y(), -zbody));
     }
-  }
-  std::vector<Eigen::Isometry3d> unbind(ind.rig.skin.bind_pos.size());
-  for (size_t b = 0; b < unbind.size(); ++b)
-    unbind[b] = (Eigen::Translation3d(ind.rig.skin.bind_pos[b]) * ind.rig.skin.bind_quat[b]).inverse();
-  auto skin_point = [&](int v, const std::vector<Eigen::Isometry3d>& world) {  // one vertex, skinned
-    Eigen::Vector3d p = Eigen::Vector3d::Zero();
-    for (const auto& [b, w] : ind.rig.skin.weights[v]) p += w * (world[ind.rig.bone_body[b]] * (unbind[b] * ind.rig.skin.vertices[v]));
-    return p;
   };
-  // Where each paw keypoint would be without contact, and how far above the floor its paw's lowest point is.
-  const int nf = opt.frames;
-  std::vector<std::array<Eigen::Vector3d, 4>> free_paw(nf);
-  std::vector<std::array<double, 4>> free_lift(nf);
-  for (int f = 0; f < nf; ++f) {
-    auto world = forward_kinematics(sk, seq.frames[f].pose);
-    for (int i = 0; i < 4; ++i) {
-      free_paw[f][i] = skin_point(feet[i].paw, world);
-      double lowest = 1e9;
-      for (int v : feet[i].sole) lowest = std::min(lowest, skin_point(v, world).z());
-      free_lift[f][i] = lowest;
-    }
-  }
-  // Walking goals. Stance (the gait's swing indicator < 0): the paw stays where it is at mid-stance, on the
-  // floor. Swing: from one stance's place to the next one's (smoothstep in time), lifted as the gait lifts it.
-  std::vector<std::array<Eigen::Vector3d, 4>> walk_goal(nf);
-  for (int i = 0; i < 4; ++i) {
-    // Stance: where the gait has the paw low, in the lower 30 % of its heights over the stride around it (the
-    // gait's own lift decides, so the solve holds the paw where the leg already nearly is).
-    std::vector<char> stance(nf);
-    for (int f = 0; f < nf; ++f) {
-      double lo = 1e9, hi = -1e9;
-      for (int g = std::max(0, f - 10); g <= std::min(nf - 1, f + 10); ++g)
-        lo = std::min(lo, free_lift[g][i]), hi = std::max(hi, free_lift[g][i]);
-      stance[f] = free_lift[f][i] <= lo + 0.3 * (hi - lo);
-      seq.frames[f].planted[i] = stance[f] && gait_w[f] > 0.999;
-    }
-    std::vector<std::pair<int, int>> runs;  // stance runs [first, last]
-    for (int f = 0; f < nf; ++f)
-      if (stance[f] && (f == 0 || !stance[f - 1])) {
-        int g = f;
-        while (g + 1 < nf && stance[g + 1]) ++g;
-        runs.push_back({f, g});
-      }
-    auto floor_goal = [&](int f, const Eigen::Vector2d& xy) {
-      return Eigen::Vector3d(xy.x(), xy.y(), free_paw[f][i].z() - free_lift[f][i]);
-    };
-    auto place_of = [&](const std::pair<int, int>& r) { return Eigen::Vector2d(free_paw[(r.first + r.second) / 2][i].head<2>()); };
-    // Before the first stance and after the last, the paw moves as the gait has it, offset to meet the stance.
-    for (int f = 0; f < nf; ++f) walk_goal[f][i] = free_paw[f][i];
-    if (!runs.empty()) {
-      Eigen::Vector2d first = place_of(runs.front()) - free_paw[runs.front().first][i].head<2>();
-      Eigen::Vector2d last = place_of(runs.back()) - free_paw[runs.back().second][i].head<2>();
-      for (int f = 0; f < runs.front().first; ++f) walk_goal[f][i].head<2>() += first;
-      for (int f = runs.back().second + 1; f < nf; ++f) walk_goal[f][i].head<2>() += last;
-    }
-    for (size_t k = 0; k < runs.size(); ++k) {
-      Eigen::Vector2d here = place_of(runs[k]);
-      for (int f = runs[k].first; f <= runs[k].second; ++f) walk_goal[f][i] = floor_goal(f, here);
-      int s0 = runs[k].second + 1, s1 = k + 1 < runs.size() ? runs[k + 1].first - 1 : -1;
-      if (s1 < 0) continue;
-      Eigen::Vector2d next = place_of(runs[k + 1]);
-      for (int f = s0; f <= s1; ++f) {
-        double u = (f - s0 + 1.0) / (s1 - s0 + 2.0);
-        Eigen::Vector2d xy = here + smoothstep(u) * (next - here);
-        walk_goal[f][i] = Eigen::Vector3d(xy.x(), xy.y(), free_paw[f][i].z() - (1 - std::sin(M_PI * u)) * free_lift[f][i]);
-      }
-    }
-  }
-  // The task of a leg: its paw keypoint (mm) and its paw's pitch (the z of the hand's or foot's x axis, times
-  // kPitchMm so that both are in mm).
-  constexpr double kPitchMm = 8.0;  // the paw's place first, its pitch as near as the leg allows
-  auto task = [&](int i, const std::vector<Eigen::Isometry3d>& world) {
-    Eigen::Vector4d t;
-    t.head<3>() = skin_point(feet[i].paw, world);
-    t[3] = kPitchMm * world[feet[i].body].linear()(2, 0);
-    return t;
-  };
-  std::vector<double> correction(nj, 0.0);  // the last frame's solve minus its behaviour: where this one starts
-  for (int f = 0; f < nf; ++f) {
-    Pose& pose = seq.frames[f].pose;
-    auto world0 = forward_kinematics(sk, pose);
-    const std::vector<double> behaviour_q = pose.q;
-    std::array<Eigen::Vector4d, 4> goal;
-    std::array<bool, 4> active = {false, false, false, false};
-    for (int i = 0; i < 4; ++i) {
-      // Not walking: the hind feet carry the rat, the front paws are down unless it is up on its hind feet.
-      double down = i >= 2 ? 1.0 : ground_w[f];
-      Eigen::Vector3d rest = free_paw[f][i];
-      rest.z() -= down * free_lift[f][i];
-      goal[i] = task(i, world0);  // the pitch stays as the behaviour has it
-      goal[i].head<3>() = gait_w[f] * walk_goal[f][i] + (1 - gait_w[f]) * rest;
-      active[i] = (goal[i].head<3>() - free_paw[f][i]).norm() > 0.02;
-    }
-    for (int i = 0; i < 4; ++i)
-      if (active[i])
-        for (int j : feet[i].joints) {
-          const auto& jt = sk.joints[j];
-          pose.q[j] = jt.limited ? std::clamp(pose.q[j] + correction[j], jt.lo, jt.hi) : pose.q[j] + correction[j];
-        }
-    // Damped least squares, the four legs at once (they share no joint): J by forward differences.
-    for (int it = 0; it < 8; ++it) {
-      auto world = forward_kinematics(sk, pose);
-      std::array<Eigen::Vector4d, 4> at, err;
-      bool any = false;
-      for (int i = 0; i < 4; ++i) {
-        at[i] = task(i, world);
-        err[i] = goal[i] - at[i];
-        any |= active[i] && err[i].norm() > 0.02;
-      }
-      if (!any) break;
-      std::array<Eigen::Matrix<double, 4, Eigen::Dynamic>, 4> J;
-      for (int i = 0; i < 4; ++i) J[i].resize(4, static_cast<Eigen::Index>(feet[i].joints.size()));
-      for (int k = 0; k < 5; ++k) {
-        Pose probe = pose;
-        for (int i = 0; i < 4; ++i)
-          if (k < static_cast<int>(feet[i].joints.size())) probe.q[feet[i].joints[k]] += 1e-4;
-        auto w2 = forward_kinematics(sk, probe);
-        for (int i = 0; i < 4; ++i)
-          if (k < static_cast<int>(feet[i].joints.size())) J[i].col(k) = (task(i, w2) - at[i]) / 1e-4;
-      }
-      for (int i = 0; i < 4; ++i) {
-        if (!active[i]) continue;
-        const double lambda = 2.0;  // mm: keeps the step small where the leg is nearly straight
-        Eigen::VectorXd dq = J[i].transpose() * (J[i] * J[i].transpose() + lambda * lambda * Eigen::Matrix4d::Identity()).ldlt().solve(err[i]);
-        for (int k = 0; k < static_cast<int>(feet[i].joints.size()); ++k) {
-          const auto& jt = sk.joints[feet[i].joints[k]];
-          double q = pose.q[feet[i].joints[k]] + std::clamp(dq[k], -0.2, 0.2);
-          pose.q[feet[i].joints[k]] = jt.limited ? std::clamp(q, jt.lo, jt.hi) : q;
-        }
-      }
-    }
-    for (int j = 0; j < nj; ++j) correction[j] = pose.q[j] - behaviour_q[j];
+  // Where the tail had no room (a rear at the wall), the shift moved the rat in: the tail is solved again
+  // there, from where it was, and what it still lacks shifted once more.
+  solve_tails(60);
+  shift_in();
+  solve_tails(10);
+  shift_in();
 
-  }
-
-
-  std::fill(shift.begin(), shift.end(), Eigen::Vector2d::Zero());
-  for (int f = 0; f < opt.frames; ++f)
-    fit_shift(skin_vertices(ind.rig.skin, ind.rig.bone_body, forward_kinematics(sk, seq.frames[f].pose)), shift[f], limit);
-  for (int f = 0; f < opt.frames; ++f) {
-    auto& fr = seq.frames[f];
-    Eigen::Vector2d d = smooth_shifts(shift, f);
+  // Pass 4: the feet (see foot_contact.hpp). They come last: a shift of the rat after them would slide them.
+  put_feet_on_the_floor(ind, seq.frames, ContactInputs{gait_w, ground_w, limit});
+  // Resting on the floor: a body point the legs put under it lifts the rat; a rat that touches it nowhere
+  // (paws lifted off at once) comes down until its body or its tail does. Not the plain lowest body point on
+  // the floor: that would push the tail, lying on the floor, under it where the paws lifted off.
+  for (auto& fr : seq.frames) {
     auto v = skin_vertices(ind.rig.skin, ind.rig.bone_body, forward_kinematics(sk, fr.pose));
-    for (auto& p : v) p.head<2>() += d;
-    Eigen::Vector2d top;
-    fit_shift(v, top, limit);  // when nothing fits, this centres the rat (it sticks out the least)
-    d += top;
-    for (auto& p : v) p.head<2>() += top;
-    // The body, not the tail, decides the height: the tail cannot hold the rat up (it was draped on the floor
-    // in pass 1; curling it since may have moved it a little).
-    double zbody = 1e9;
-    for (size_t i = 0; i < v.size(); ++i)
+    double zbody = 1e9, zall = 1e9;
+    for (size_t i = 0; i < v.size(); ++i) {
+      zall = std::min(zall, v[i].z());
       if (!is_tail[i]) zbody = std::min(zbody, v[i].z());
-    fr.pose.root.pretranslate(Eigen::Vector3d(d.x(), d.y(), -zbody));
+    }
+    double dz = zbody < 0 ? -zbody : zall > 0 ? -zall : 0.0;
+    fr.pose.root.pretranslate(Eigen::Vector3d(0, 0, dz));
+  }
+  // The reference pose stands on both hind feet: a rear frame near the first full one where neither is in a step.
+  if (seq.reference_frame >= 0) {
+    const int r0 = seq.reference_frame;
+    for (int k = 0; k <= 60; ++k) {
+      int cand[2] = {r0 + k, r0 - k};
+      bool found = false;
+      for (int g : cand)
+        if (g >= 0 && g < opt.frames && seq.frames[g].behaviour == Behaviour::Rear && seq.frames[g].planted[2] &&
+            seq.frames[g].planted[3] && std::abs(pitches[g] - pitches[r0]) < 0.05) {
+          seq.reference_frame = g, found = true;
+          break;
+        }
+      if (found) break;
+    }
   }
   if (seq.reference_frame < 0) seq.reference_frame = 0;
   return seq;

@@ -1,9 +1,9 @@
 // Smooth 60 Hz behaviour: a seeded schedule of walking/turning, rearing on the hind feet (the reference pose),
 // curling and grooming, stretching, and sniffing with head sweeps, cross-faded into joint angles (clamped to the
 // joints' ranges) and a root motion on the floor (walking, along the tube's wall). Each frame is then settled:
-// the body shifted off the wall, the tail turned joint by joint to follow the wall and lie on the floor, so
-// every skin point stays in the tube; the lowest body point on the floor (z = 0); and the feet put on the
-// floor by a small inverse kinematics of each leg (walking: stance feet pinned where they touched down).
+// the body shifted off the wall; the tail solved to lie on the floor and curl along the wall (tail_solve.hpp),
+// so every skin point stays in the tube; the lowest body point on the floor (z = 0); and the feet put on the
+// floor in every behaviour by a small inverse kinematics of each leg (foot_contact.hpp: stance paws pinned).
 #pragma once
 #include <array>
 #include <cstdint>
@@ -28,8 +28,9 @@ struct SequenceFrame {
   Pose pose;
   Behaviour behaviour;  // the dominant one
   double t = 0;         // seconds
-  // Walking stance: the paw (front left, front right, back left, back right, as the keypoints) is held where
-  // it stands on the floor until it lifts off.
+  // Stance, in every behaviour: the paw (front left, front right, back left, back right, as the keypoints) is
+  // held where it stands on the floor (within 1.5 mm of where it was put down, its lowest point within 1.5 mm
+  // of the floor) until it lifts off.
   std::array<bool, 4> planted{};
 };
 
