@@ -28,6 +28,15 @@ double normalised_error(std::span<const float> a, std::span<const float> b) {
   return num / den;
 }
 
+namespace {
+// Index words carried by their bits in a float tensor (Backend::tensor_u32's layout), for KernelCase inputs.
+std::vector<float> word_floats(const std::vector<uint32_t>& w) {
+  std::vector<float> f(w.size());
+  std::memcpy(f.data(), w.data(), w.size() * sizeof(float));
+  return f;
+}
+}  // namespace
+
 std::vector<float> random_vector(size_t n, uint64_t seed, float lo, float hi) {
   std::mt19937_64 rng(seed);
   std::uniform_real_distribution<float> u(lo, hi);
@@ -183,13 +192,8 @@ std::vector<NamedCase> standard_cases(uint64_t seed) {
       eta[j] = 0.3 * wf[4 * j + 3];
     }
     const auto t = ref::position_consistency_tables(n, nb, w, eta);
-    auto floats = [](const std::vector<uint32_t>& v) {
-      std::vector<float> f(v.size());
-      std::memcpy(f.data(), v.data(), v.size() * sizeof(float));
-      return f;
-    };
     KernelCase kc;
-    kc.inputs = {floats(t.neighbours), t.coef, floats(t.user_offset), floats(t.users),
+    kc.inputs = {word_floats(t.neighbours), t.coef, word_floats(t.user_offset), word_floats(t.users),
                  random_vector(size_t(3) * n * frames, seed + 66, -2, 2)};
     kc.output_size = size_t(4) * n * frames;  // dist | grad
     kc.run = [=](Backend& be, std::vector<Tensor>& in, Tensor& out) {
@@ -212,8 +216,7 @@ std::vector<NamedCase> standard_cases(uint64_t seed) {
         F.insert(F.end(), {a, a + 1, a + nx + 1, a, a + nx + 1, a + nx});
       }
     const auto ring = ref::arap_ring<float>(n, int(F.size() / 3), V.data(), F.data());
-    std::vector<float> offset(ring.offset.size());
-    std::memcpy(offset.data(), ring.offset.data(), offset.size() * sizeof(float));
+    const std::vector<float> offset = word_floats(ring.offset);
     for (uint32_t frames : {4u, 3u}) {
       for (bool local : {true, false}) {
         KernelCase kc;
@@ -253,14 +256,9 @@ std::vector<NamedCase> standard_cases(uint64_t seed) {
         }
         rw.insert(rw.end(), {uint32_t(ew.size() / 2), r, order[r], std::bit_cast<uint32_t>(1.0f + 0.5f * u(rng))});
       }
-      auto floats = [](const std::vector<uint32_t>& w) {
-        std::vector<float> f(w.size());
-        std::memcpy(f.data(), w.data(), w.size() * sizeof(float));
-        return f;
-      };
       KernelCase kc;
       const ref::ArapSubstBlocks bl = ref::arap_subst_blocks(rows, rw.data(), ew.data(), rows);
-      kc.inputs = {floats(bl.block_words), floats(bl.entry_words), random_vector(size_t(rows) * k, seed + 90 + k)};
+      kc.inputs = {word_floats(bl.block_words), word_floats(bl.entry_words), random_vector(size_t(rows) * k, seed + 90 + k)};
       kc.output_size = size_t(rows) * k;
       kc.run = [=, blocks = bl.blocks](Backend& be, std::vector<Tensor>& t, Tensor& x) {
         be.arap_subst({blocks, k, rows, rows}, t[0], t[1], t[2], x);

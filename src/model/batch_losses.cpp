@@ -35,11 +35,17 @@ BatchLossValues BatchLosses::evaluate(const std::vector<const PreparedFrame*>& f
     for (size_t j = 0; j < N; ++j) mask[f * N + j] = frames[f]->target_mask[j] ? 1.0f : 0.0f;
   }
   const uint32_t n = uint32_t(N), count = uint32_t(B * N);
-  Tensor tx = be_.tensor(xs), tt = be_.tensor(target), tm = be_.tensor(mask);
-  Tensor d3 = be_.tensor(count), g3 = be_.tensor(3 * size_t(count)), dp = be_.tensor(count), gp = be_.tensor(3 * size_t(count));
-  be_.point_l2({count, 1.0f}, tx, tt, tm, d3, g3);  // per frame scaled below by 1 / its number of targets
-  be_.position_consistency({uint32_t(B), n, 1.0f / float(n)}, tables_, tx, dp, gp);
-  const std::vector<float> h_d3 = be_.read(d3), h_g3 = be_.read(g3), h_dp = be_.read(dp), h_gp = be_.read(gp);
+  if (frames_ != B) {
+    frames_ = B;
+    x_ = be_.tensor(3 * size_t(count)), target_ = be_.tensor(3 * size_t(count)), mask_ = be_.tensor(count);
+    d3_ = be_.tensor(count), g3_ = be_.tensor(3 * size_t(count)), dp_ = be_.tensor(count), gp_ = be_.tensor(3 * size_t(count));
+  }
+  be_.write(x_, xs);
+  be_.write(target_, target);
+  be_.write(mask_, mask);
+  be_.point_l2({count, 1.0f}, x_, target_, mask_, d3_, g3_);  // per frame scaled below by 1 / its number of targets
+  be_.position_consistency({uint32_t(B), n, 1.0f / float(n)}, tables_, x_, dp_, gp_);
+  const std::vector<float> h_d3 = be_.read(d3_), h_g3 = be_.read(g3_), h_dp = be_.read(dp_), h_gp = be_.read(gp_);
   for (size_t f = 0; f < B; ++f) {
     const int targets = frames[f]->targets();
     double s3 = 0, sp = 0;

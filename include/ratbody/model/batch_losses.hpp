@@ -28,6 +28,9 @@ class BatchLosses {
   Backend& be_;
   int n_ = 0;
   PositionConsistencyTensors tables_;
+  // Work tensors of the last batch size, reused while it stays (every step of an epoch but the last).
+  size_t frames_ = 0;
+  Tensor x_, target_, mask_, d3_, g3_, dp_, gp_;
 };
 
 }  // namespace ratbody::model
