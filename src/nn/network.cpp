@@ -52,7 +52,7 @@ void Network::forward(Backend& be, const Shape& s, const Tensor& f_p, const Tens
 }
 
 void Network::backward(Backend& be, const Shape& s, const Tensor& f_p, const Tensor& f_b, const Tensor* keep,
-                       const Cache& c, const Tensor& ddelta) {
+                       const Cache& c, const Tensor& ddelta, Tensor* df_p, Tensor* df_b) {
   const uint32_t d = config_.d, rk = s.batch * s.keypoints, rn = s.batch * s.points;
   Tensor dy = be.tensor(size_t(rn) * d), dq = be.tensor(size_t(rn) * d);
   head_.backward(be, rn, c.y, ddelta, &dy);
@@ -66,7 +66,7 @@ void Network::backward(Backend& be, const Shape& s, const Tensor& f_p, const Ten
     be.elementwise(EwOp::add, dmem, &dmem_i, dmem);
     dq = dq_in;
   }
-  embed_b_.backward(be, rn, f_b, dq, nullptr);
+  embed_b_.backward(be, rn, f_b, dq, df_b);
   Tensor dx = be.tensor(size_t(rk) * d);
   ln_e_.backward(be, rk, c.memory_pre, c.ln_e, dmem, dx);
   for (size_t i = encoder_.size(); i-- > 0;) {
@@ -74,7 +74,7 @@ void Network::backward(Backend& be, const Shape& s, const Tensor& f_p, const Ten
     encoder_[i].backward(be, s.batch, s.keypoints, c.enc_in[i], keep, c.enc[i], dx, dx_in);
     dx = dx_in;
   }
-  embed_p_.backward(be, rk, f_p, dx, nullptr);
+  embed_p_.backward(be, rk, f_p, dx, df_p);
 }
 
 namespace {

@@ -48,9 +48,12 @@ class Network {
   // f_p: batch x K x F, f_b: batch x N x F, keep: batch x K flags or null; delta: batch x N x 3.
   void forward(Backend& be, const Shape& s, const Tensor& f_p, const Tensor& f_b, const Tensor* keep, Tensor& delta,
                Cache& cache);
-  // Writes every parameter's gradient for the loss whose gradient with respect to delta is ddelta.
+  // Writes every parameter's gradient for the loss whose gradient with respect to delta is ddelta, and, where
+  // given, the gradients with respect to the inputs: df_p (batch x K x F) and df_b (batch x N x F), written (not
+  // added to). They are the first Linear layers' input gradients (dy W, one GEMM each: deterministic, no
+  // atomics). A keypoint that keep masks gets an exact zero row (it reaches delta only as a masked key).
   void backward(Backend& be, const Shape& s, const Tensor& f_p, const Tensor& f_b, const Tensor* keep,
-                const Cache& cache, const Tensor& ddelta);
+                const Cache& cache, const Tensor& ddelta, Tensor* df_p = nullptr, Tensor* df_b = nullptr);
 
   std::vector<Parameter> parameters();
 
