@@ -109,6 +109,12 @@ class Backend {
   void position_consistency(const PositionConsistencyOp& op, const PositionConsistencyTensors& tables, const Tensor& x,
                             Tensor& dist, Tensor& grad);
   void arap_local(const ArapOp& op, const ArapRingTensors& ring, const Tensor& U, Tensor& R);
+  // L_s per frame (sum, count) and ∂(mean)/∂x (see SilhouetteLossOp); cameras frames × views × 28 floats (from a
+  // multiple of 4), dt the distance transforms the records point into.
+  void silhouette_loss(const SilhouetteLossOp& op, const Tensor& cameras, const Tensor& dt, const Tensor& x,
+                       Tensor& loss, Tensor& grad);
+  // Sinusoids of per-token coordinates into columns of a strided destination (see PositionalEncodingOp).
+  void positional_encoding(const PositionalEncodingOp& op, const Tensor& coords, Tensor& dst);
   void arap_rhs(const ArapOp& op, const ArapRingTensors& ring, const Tensor& R, Tensor& rhs);
   // x[out_r] = (b[in_r] − Σ val·x[col]) · inv_diag row by row (see ArapSubstOp): the triangular solves of a
   // sparse Cholesky factor with many right-hand sides, in the blocked form of kernels_ref/arap_subst.hpp.
@@ -142,6 +148,9 @@ class Backend {
   virtual void run_position_consistency(const PositionConsistencyOp& op, const PositionConsistencyTensors& tables,
                                         const Tensor& x, Tensor& dist, Tensor& grad) = 0;
   virtual void run_arap_local(const ArapOp& op, const ArapRingTensors& ring, const Tensor& U, Tensor& R) = 0;
+  virtual void run_silhouette_loss(const SilhouetteLossOp& op, const Tensor& cameras, const Tensor& dt,
+                                   const Tensor& x, Tensor& loss, Tensor& grad) = 0;
+  virtual void run_positional_encoding(const PositionalEncodingOp& op, const Tensor& coords, Tensor& dst) = 0;
   virtual void run_arap_rhs(const ArapOp& op, const ArapRingTensors& ring, const Tensor& R, Tensor& rhs) = 0;
   virtual void run_arap_subst(const ArapSubstOp& op, const Tensor& rows, const Tensor& entries, const Tensor& b,
                               Tensor& x) = 0;

@@ -90,6 +90,27 @@ struct PositionConsistencyOp {
   float scale = 1.0f;
 };
 
+// L_s, the silhouette loss (kernels_ref/silhouette_loss.hpp; the model's side is src/model/silhouette_loss), for
+// `frames` frames of n points seen by `views` cameras each, x frames × n × 3 (world mm). Camera record (b, v)
+// (kSilhouetteCameraFloats floats at (b views + v) · 28, layout in kernels_ref/silhouette_loss.hpp) holds the
+// Anipose/OpenCV camera, its image size and where its distance transform starts in the dt tensor (a record
+// of width 0 is an empty slot). Per frame: loss[2 b] = Σ D_v(π_v(x_j)) over the (point, view) pairs in front
+// of the camera, loss[2 b + 1] = their number, and grad = ∂(sum / count)/∂x (0 when count is 0). Sums in a
+// fixed order (per point over views, then per frame over points in 64 strided partial sums and a tree).
+inline constexpr uint32_t kSilhouetteCameraFloats = 28;
+struct SilhouetteLossOp {
+  uint32_t frames = 0, n = 0, views = 0;
+};
+
+// Sinusoidal positional encoding (kernels_ref/positional_encoding.hpp; docs/model.md, "Positional features"):
+// coords holds `tokens` rows of E = `coords` values φ̂ (packed); destination row r (r < rows, row stride
+// `stride` floats) receives the features of token r % tokens at columns column … column + 2·L·E − 1:
+// feature 2 (l E + i) = sin(2^l π φ̂_i), 2 (l E + i) + 1 = cos(2^l π φ̂_i), l < L = `frequencies`. Forward only.
+struct PositionalEncodingOp {
+  uint32_t tokens = 0, coords = 0, frequencies = 0, rows = 0, stride = 0, column = 0;
+  uint32_t features() const { return 2 * coords * frequencies; }
+};
+
 // ARAP local step and right-hand side in the ring form (kernels_ref/arap_local.hpp, arap_rhs.hpp:
 // arap_local_ring, arap_rhs_ring) for `frames` frames on one mesh of n vertices, vertex-major: U and rhs are
 // n × frames × 3, R is n × frames × 6 (the first two rows of each rotation; the third is their cross product): the

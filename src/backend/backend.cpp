@@ -161,6 +161,21 @@ void Backend::position_consistency(const PositionConsistencyOp& op, const Positi
   run_position_consistency(op, tables, x, dist, grad);
 }
 
+void Backend::silhouette_loss(const SilhouetteLossOp& op, const Tensor& cameras, const Tensor& dt, const Tensor& x,
+                              Tensor& loss, Tensor& grad) {
+  for (const Tensor* t : {&cameras, &dt, &x, (const Tensor*)&loss, (const Tensor*)&grad}) check_owned(*t, "silhouette_loss");
+  detail::check_silhouette_loss(op, cameras, dt, x, loss, grad);
+  if (op.frames == 0) return;
+  run_silhouette_loss(op, cameras, dt, x, loss, grad);
+}
+
+void Backend::positional_encoding(const PositionalEncodingOp& op, const Tensor& coords, Tensor& dst) {
+  for (const Tensor* t : {&coords, (const Tensor*)&dst}) check_owned(*t, "positional_encoding");
+  detail::check_positional_encoding(op, coords, dst);
+  if (op.rows == 0 || op.features() == 0) return;
+  run_positional_encoding(op, coords, dst);
+}
+
 void Backend::arap_local(const ArapOp& op, const ArapRingTensors& ring, const Tensor& U, Tensor& R) {
   for (const Tensor* t : {&ring.offset, &ring.local, &U, (const Tensor*)&R}) check_owned(*t, "arap_local");
   detail::check_arap("arap_local", op, ring.offset, ring.local, U, 3, R, 6);

@@ -11,6 +11,7 @@
 #include "kernels_ref/arap_subst.hpp"
 #include "kernels_ref/arap_topology.hpp"
 #include "kernels_ref/position_consistency.hpp"
+#include "kernels_ref/silhouette_loss.hpp"
 #include "ratbody/gpu/context.hpp"
 
 namespace ratbody {
@@ -201,6 +202,57 @@ std::vector<NamedCase> standard_cases(uint64_t seed) {
       be.position_consistency({frames, n, 1.0f / n}, {in[0], in[1], in[2], in[3]}, in[4], dist, grad);
     };
     cases.push_back({"position_consistency", "157 points, 8 frames", 1e-10, std::move(kc)});
+  }
+  {
+    // L_s: 157 points (sigma 150 mm about the origin: partly outside the images, a few behind the cameras),
+    // 6 frames of 5 views 40 x 30 px (the last frame's last slot empty), cameras 400 mm away with distortion;
+    // distance transforms of a box.
+    const uint32_t n = 157, frames = 6, views = 5, W = 40, H = 30;
+    std::mt19937_64 rng(seed + 100);
+    std::uniform_real_distribution<double> u(-1, 1);
+    std::vector<float> cams, dt;
+    for (uint32_t r = 0; r < frames * views; ++r) {
+      float rec[kSilhouetteCameraFloats];
+      if (r == frames * views - 1) {
+        ref::silhouette_empty_record(rec);
+      } else {
+        const double ax[3] = {u(rng), u(rng), u(rng)}, ang = 3.0 * u(rng);
+        const double an = std::sqrt(ax[0] * ax[0] + ax[1] * ax[1] + ax[2] * ax[2]);
+        const double k[3] = {ax[0] / an, ax[1] / an, ax[2] / an}, c = std::cos(ang), s = std::sin(ang);
+        const double R[9] = {c + k[0] * k[0] * (1 - c),        k[0] * k[1] * (1 - c) - k[2] * s, k[0] * k[2] * (1 - c) + k[1] * s,
+                             k[1] * k[0] * (1 - c) + k[2] * s, c + k[1] * k[1] * (1 - c),        k[1] * k[2] * (1 - c) - k[0] * s,
+                             k[2] * k[0] * (1 - c) - k[1] * s, k[2] * k[1] * (1 - c) + k[0] * s, c + k[2] * k[2] * (1 - c)};
+        const double K[9] = {36, 0.2, 19.5, 0, 37, 14.5, 0, 0, 1}, d[5] = {-0.1, 0.01, 0.001, -0.001, 0.002};
+        const double t[3] = {5 * u(rng), 5 * u(rng), 400 + 20 * u(rng)};
+        ref::silhouette_camera_record(K, d, R, t, W, H, uint32_t(dt.size()), rec);
+        const double x0 = 10 + 8 * u(rng), y0 = 8 + 5 * u(rng);
+        for (uint32_t y = 0; y < H; ++y)
+          for (uint32_t x = 0; x < W; ++x) {
+            const double dx = std::max({x0 - x, 0.0, x - x0 - 12}), dy = std::max({y0 - y, 0.0, y - y0 - 8});
+            dt.push_back(float(std::sqrt(dx * dx + dy * dy)));
+          }
+      }
+      cams.insert(cams.end(), rec, rec + kSilhouetteCameraFloats);
+    }
+    std::vector<float> x = random_vector(size_t(3) * n * frames, seed + 101, -260.0f, 260.0f);
+    KernelCase kc;
+    kc.inputs = {cams, dt, x};
+    kc.output_size = size_t(frames) * (2 + 3 * n);  // loss | grad
+    kc.run = [=](Backend& be, std::vector<Tensor>& in, Tensor& out) {
+      Tensor loss = out.slice(0, 2 * frames), grad = out.slice(2 * frames, size_t(3) * n * frames);
+      be.silhouette_loss({frames, n, views}, in[0], in[1], in[2], loss, grad);
+    };
+    cases.push_back({"silhouette_loss", "157 points, 6 frames x 5 views", 1e-10, std::move(kc)});
+  }
+  {
+    // The model's positional features: 157 tokens of 16 coordinates, 2 frequencies, into columns 3..66 of 67.
+    const PositionalEncodingOp op{157, 16, 2, 157 * 4, 67, 3};
+    KernelCase kc;
+    kc.inputs = {random_vector(size_t(157) * 16, seed + 110, -1.0f, 1.0f)};
+    kc.output_size = size_t(op.rows) * op.stride;
+    kc.output_init = random_vector(kc.output_size, seed + 111);
+    kc.run = [=](Backend& be, std::vector<Tensor>& in, Tensor& out) { be.positional_encoding(op, in[0], out); };
+    cases.push_back({"positional_enc", "157 tokens x 4, E 16, L 2", 1e-10, std::move(kc)});
   }
   // ARAP: the ring kernels on a bumpy grid (frames 4: the four-frame path; 3: one frame per invocation), and
   // a random substitution walk longer than one dispatch (vec4 and scalar columns).

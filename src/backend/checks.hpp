@@ -123,3 +123,42 @@ inline void check_arap_subst(const ArapSubstOp& op, const Tensor& rows, const Te
     throw std::invalid_argument("arap_subst: x overlaps b");
 }
 }  // namespace ratbody::detail
+
+namespace ratbody::detail {
+// Limits of the silhouette kernels: the per-frame pass loops over a frame's points 64 at a time (once, then over their 3 n gradients) and the
+// per-point pass over its views (limits.glsl).
+inline constexpr uint32_t kSilhouetteMaxPoints = 1u << 19, kSilhouetteMaxViews = 1024;
+
+inline void check_silhouette_loss(const SilhouetteLossOp& op, const Tensor& cameras, const Tensor& dt, const Tensor& x,
+                                  const Tensor& loss, const Tensor& grad) {
+  const char* k = "silhouette_loss";
+  if (op.frames > 0 && (op.n == 0 || op.views == 0))
+    throw std::invalid_argument("silhouette_loss: n and views must be positive");
+  if (op.n > kSilhouetteMaxPoints)
+    throw std::invalid_argument("silhouette_loss: at most " + std::to_string(kSilhouetteMaxPoints) + " points per frame, got " +
+                                std::to_string(op.n));
+  if (op.views > kSilhouetteMaxViews)
+    throw std::invalid_argument("silhouette_loss: at most " + std::to_string(kSilhouetteMaxViews) + " views per frame, got " +
+                                std::to_string(op.views));
+  need(cameras, uint64_t(kSilhouetteCameraFloats) * op.frames * op.views, k, "cameras");
+  if (cameras.offset() % 4 != 0) throw std::invalid_argument("silhouette_loss: cameras must start at a multiple of 4 floats");
+  need(dt, op.frames ? 4 : 0, k, "dt");  // at least one 2 x 2 image
+  need(x, uint64_t(3) * op.n * op.frames, k, "x");
+  need(loss, uint64_t(2) * op.frames, k, "loss");
+  need(grad, uint64_t(3) * op.n * op.frames, k, "grad");
+  if (uint64_t(op.frames) * op.n * 3 > 0xffffffffull) throw std::invalid_argument("silhouette_loss: x exceeds 32-bit indexing");
+}
+
+inline void check_positional_encoding(const PositionalEncodingOp& op, const Tensor& coords, const Tensor& dst) {
+  const char* k = "positional_encoding";
+  if (op.rows > 0 && (op.tokens == 0 || op.coords == 0 || op.frequencies == 0))
+    throw std::invalid_argument("positional_encoding: tokens, coords and frequencies must be positive");
+  if (op.frequencies > 24) throw std::invalid_argument("positional_encoding: at most 24 frequencies (2^l stays exact)");
+  if (uint64_t(op.column) + op.features() > op.stride)
+    throw std::invalid_argument("positional_encoding: column " + std::to_string(op.column) + " + " +
+                                std::to_string(op.features()) + " features exceed the stride " + std::to_string(op.stride));
+  need(coords, uint64_t(op.tokens) * op.coords, k, "coords");
+  if (op.rows > 0) need(dst, uint64_t(op.rows - 1) * op.stride + op.column + op.features(), k, "dst");
+  if (uint64_t(op.rows) * op.stride > 0xffffffffull) throw std::invalid_argument("positional_encoding: dst exceeds 32-bit indexing");
+}
+}  // namespace ratbody::detail

@@ -19,6 +19,8 @@
 #include "kernels_ref/layernorm.hpp"
 #include "kernels_ref/point_l2.hpp"
 #include "kernels_ref/position_consistency.hpp"
+#include "kernels_ref/positional_encoding.hpp"
+#include "kernels_ref/silhouette_loss.hpp"
 #include "kernels_ref/softmax.hpp"
 #include "kernels_ref/gemm.hpp"
 #include "kernels_ref/reduce.hpp"
@@ -188,6 +190,30 @@ class RefBackend final : public Backend {
     ref::position_consistency_terms<float>(op.frames, op.n, nb.data(), span(t.coef).data(), span(x).data(), op.scale,
                                            span(dist).data(), terms.data());
     ref::position_consistency_gather<float>(op.frames, op.n, offset.data(), users.data(), terms.data(), span(grad).data());
+  }
+
+  void run_silhouette_loss(const SilhouetteLossOp& op, const Tensor& cameras, const Tensor& dt, const Tensor& x,
+                           Tensor& loss, Tensor& grad) override {
+    const float* c = span(cameras).data();
+    // The records are checked here (the device trusts them): a bad size or offset would read out of bounds.
+    for (size_t r = 0; r < size_t(op.frames) * op.views; ++r) {
+      const float* rec = c + r * kSilhouetteCameraFloats;
+      const uint64_t W = ref::silhouette_word(rec + 22), H = ref::silhouette_word(rec + 23), o = ref::silhouette_word(rec + 24);
+      if (W == 0) continue;
+      if (W < 2 || H < 2 || o + W * H > dt.size())
+        throw std::invalid_argument("silhouette_loss: camera record " + std::to_string(r) + " (frame " +
+                                    std::to_string(r / op.views) + ", view " + std::to_string(r % op.views) + "): a " +
+                                    std::to_string(W) + "x" + std::to_string(H) + " image at " + std::to_string(o) +
+                                    " does not fit in dt (" + std::to_string(dt.size()) + " floats; at least 2x2)");
+    }
+    std::vector<float> sums(size_t(op.frames) * op.n * 2);
+    ref::silhouette_point_sums<float>(op.frames, op.n, op.views, c, span(dt).data(), span(x).data(), sums.data(),
+                                      span(grad).data());
+    ref::silhouette_frame_sums<float>(op.frames, op.n, sums.data(), span(loss).data(), span(grad).data());
+  }
+
+  void run_positional_encoding(const PositionalEncodingOp& op, const Tensor& coords, Tensor& dst) override {
+    ref::positional_encoding(op, span(coords).data(), span(dst).data());
   }
 
   void run_arap_local(const ArapOp& op, const ArapRingTensors& ring, const Tensor& U, Tensor& R) override {

@@ -275,6 +275,39 @@ class VkBackend final : public Backend {
     dispatch_rows(gpu::pipeline(dev_, "position_consistency_gather", spec), g, gpush, count);
   }
 
+  void run_silhouette_loss(const SilhouetteLossOp& op, const Tensor& cameras, const Tensor& dt, const Tensor& x,
+                           Tensor& loss, Tensor& grad) override {
+    // Per (frame, point) over the views, then per frame over the points (a workgroup of 64 each; no atomics).
+    auto sums = std::make_shared<Buffer>(dev_, uint64_t(op.frames) * op.n * 2 * sizeof(float) + 16);
+    const uint32_t spec[] = {group_};
+    const uint32_t count = u32(uint64_t(op.frames) * op.n, "silhouette_loss points");
+    struct {
+      uint32_t frames, n, views, off_cam4, off_dt, off_x, off_g, row0;
+    } push{op.frames, op.n, op.views, off(cameras) / 4, off(dt), off(x), off(grad), 0};
+    const std::shared_ptr<Buffer> b[] = {buffer(cameras), buffer(dt), buffer(x), sums, buffer(grad)};
+    dispatch_rows(gpu::pipeline(dev_, "silhouette_loss", spec), b, push, count);
+    struct {
+      uint32_t frames, n, off_l, off_g, frame0;
+    } rpush{op.frames, op.n, off(loss), off(grad), 0};
+    const std::shared_ptr<Buffer> r[] = {sums, buffer(loss), buffer(grad)};
+    auto& reduce = gpu::pipeline(dev_, "silhouette_loss_reduce", {});
+    const uint32_t per = std::min<uint32_t>(dev_.info.max_workgroup_count[0], 65535);
+    for (uint32_t f0 = 0; f0 < op.frames; f0 += per) {
+      rpush.frame0 = f0;
+      rec_.dispatch(reduce, r, &rpush, sizeof rpush, std::min(per, op.frames - f0));
+    }
+  }
+
+  void run_positional_encoding(const PositionalEncodingOp& op, const Tensor& coords, Tensor& dst) override {
+    const uint32_t spec[] = {group_};
+    struct {
+      uint32_t tokens, E, L, rows, stride, column, off_phi, off_y, row0;
+    } push{op.tokens, op.coords, op.frequencies, op.rows, op.stride, op.column, off(coords), off(dst), 0};
+    const std::shared_ptr<Buffer> b[] = {buffer(coords), buffer(dst)};
+    dispatch_rows(gpu::pipeline(dev_, "positional_encoding", spec), b, push,
+                  u32(uint64_t(op.rows) * op.coords * op.frequencies, "positional_encoding items"));
+  }
+
   void run_arap_local(const ArapOp& op, const ArapRingTensors& ring, const Tensor& U, Tensor& R) override {
     arap_pass("arap_local", op, ring.offset, ring.local, U, R);
   }

@@ -18,6 +18,11 @@ struct PositionalEncodingConfig {
   int features() const { return 2 * eigenfunctions * frequencies; }
 };
 
+// φ̂ of every point (one row of E per point): the input of the positional_encoding kernel
+// (Backend::positional_encoding), which the model uses; positional_features below is its double definition.
+Eigen::MatrixXd positional_coordinates(const Eigen::MatrixXd& eigenvectors, const Eigen::MatrixXi& faces,
+                                       const std::vector<geom::SurfacePoint>& points, const PositionalEncodingConfig& c);
+
 // eigenvectors: n×k per-vertex Laplace–Beltrami eigenfunctions (k ≥ E + 1; column 0 is φ_0).
 // Returns one row of features per point.
 Eigen::MatrixXd positional_features(const Eigen::MatrixXd& eigenvectors, const Eigen::MatrixXi& faces,
