@@ -82,6 +82,8 @@ void CanonicalModel::derive() {
   const auto lb = geom::laplace_beltrami_basis(surface, encoding.eigenfunctions + 1);
   features_p = positional_features(lb.eigenvectors, surface.F, keypoint_places, encoding);
   features_b = positional_features(lb.eigenvectors, surface.F, point_places, encoding);
+  coords_p = positional_coordinates(lb.eigenvectors, surface.F, keypoint_places, encoding);
+  coords_b = positional_coordinates(lb.eigenvectors, surface.F, point_places, encoding);
   p_tilde.resize(K(), 3);
   b_tilde.resize(N(), 3);
   for (int i = 0; i < K(); ++i) p_tilde.row(i) = geom::surface_point_position(surface.V, surface.F, keypoint_places[i]).transpose();

@@ -122,16 +122,25 @@ std::vector<Eigen::MatrixXd> RatBodyFormer::forward(Batch& b) {
       keep[size_t(f) * K + i] = p.observed[i] ? 1.0f : 0.0f;
       for (int a = 0; a < 3; ++a)
         row[a] = p.observed[i] ? float(p.keypoints(i, a) / rp.c_p(i) - (cm.p_tilde(i, a) + rp.t_p(i, a))) : 0.0f;
-      for (int c = 0; c < F - 3; ++c) row[3 + c] = float(cm.features_p(i, c));
     }
     for (int j = 0; j < N; ++j) {
       float* row = &fb[(size_t(f) * N + j) * F];
       for (int a = 0; a < 3; ++a) row[a] = float(p.initial(j, a) - (cm.b_tilde(j, a) + rp.t_b(j, a)));
-      for (int c = 0; c < F - 3; ++c) row[3 + c] = float(cm.features_b(j, c));
     }
   }
   b.f_p = be_.tensor(fp);
   b.f_b = be_.tensor(fb);
+  // Columns 3 … F − 1: the positional features of each token, encoded on the backend from φ̂ (the kernel
+  // positional_encoding; cm.features_p, features_b are their double definition).
+  const auto encode = [&](const Eigen::MatrixXd& coords, int tokens, Tensor& dst) {
+    const Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> phi = coords.cast<float>();
+    const Tensor t = be_.tensor(std::span<const float>(phi.data(), phi.size()));
+    const PositionalEncodingOp op{uint32_t(tokens), uint32_t(cm.encoding.eigenfunctions), uint32_t(cm.encoding.frequencies),
+                                  uint32_t(B * tokens), uint32_t(F), 3};
+    be_.positional_encoding(op, t, dst);
+  };
+  encode(cm.coords_p, K, b.f_p);
+  encode(cm.coords_b, N, b.f_b);
   b.keep = be_.tensor(keep);
   b.delta = be_.tensor(size_t(B) * N * 3);
   const nn::Network::Shape s{uint32_t(B), uint32_t(K), uint32_t(N)};

@@ -34,6 +34,7 @@ struct CanonicalModel {
   Eigen::MatrixXd p_tilde, b_tilde;         // K×3, N×3 (model units)
   PositionalEncodingConfig encoding;
   Eigen::MatrixXd features_p, features_b;   // K×F, N×F
+  Eigen::MatrixXd coords_p, coords_b;       // K×E, N×E: φ̂, which the model encodes on its backend
   PositionConsistency consistency;          // L_p on the N points
   HeadingRoles roles;
   std::vector<RatParams> rats;              // the rats the model has met (training, test-time optimisation)
