@@ -19,8 +19,13 @@
 #include "ratbody/error.hpp"
 #include "ratbody/sim/dataset.hpp"
 #include "ratbody/sim/simulate.hpp"
+#include "ratbody/geom/closest_point.hpp"
 #include "ratbody/geom/mesh_io.hpp"
+#include "sim/behaviour.hpp"
+#include "sim/dome.hpp"
 #include "sim/individual.hpp"
+#include "sim/observe.hpp"
+#include "sim/seeds.hpp"
 
 using namespace ratbody;
 using namespace ratbody::sim;
@@ -339,4 +344,240 @@ TEST(SimDataset, CanonicalPlyIsTheWeldedTemplateInTheReferencePose) {
   EXPECT_LT(std::max(kp["paw_back_left"].z(), kp["paw_back_right"].z()), 15.0);
   EXPECT_GT(std::min(kp["paw_front_left"].z(), kp["paw_front_right"].z()), 30.0);
   EXPECT_GT(m.V.col(2).minCoeff(), -1.5);  // on the floor, not under it
+}
+
+namespace {
+
+geom::Mesh posed_mesh(const Individual& ind, const Surface& s) {
+  geom::Mesh m;
+  m.V.resize(static_cast<Eigen::Index>(s.vertices.size()), 3);
+  m.F.resize(static_cast<Eigen::Index>(ind.rig.skin.faces.size()), 3);
+  for (size_t i = 0; i < s.vertices.size(); ++i) m.V.row(static_cast<Eigen::Index>(i)) = s.vertices[i].transpose();
+  for (size_t i = 0; i < ind.rig.skin.faces.size(); ++i)
+    for (int k = 0; k < 3; ++k) m.F(static_cast<Eigen::Index>(i), k) = ind.rig.skin.faces[i][k];
+  return m;
+}
+
+// The rat and session `simulate` makes for this age (the same seeds, sim/seeds.hpp).
+struct PresetRat {
+  Individual ind;
+  Sequence seq;
+};
+PresetRat preset_rat(std::uint64_t seed, int age, int markers, int frames) {
+  PresetRat r{make_individual(age, markers, mix_seed(seed, kSeedIndividual + age)), {}};
+  SequenceOptions so;
+  so.frames = frames;
+  so.seed = mix_seed(seed, kSeedBehaviour + age);
+  r.seq = make_sequence(r.ind, so);
+  return r;
+}
+
+// The `paper` preset over 12 frames (the fewest its 12-part splits allow) at a tiny resolution: every rat,
+// truth_markers.csv for the 5 and 14 w rats.
+constexpr int kPaperFrames = 12;
+const fs::path& paper_dataset() {
+  static fs::path dir = [] {
+    fs::path d = scratch("paper3");
+    SimulateOptions o;
+    o.out = d.string();
+    o.preset = "paper";
+    o.frames = kPaperFrames;
+    o.width = 64, o.height = 48;
+    o.seed = 5;
+    SimulateSummary sum = simulate(o);
+    EXPECT_GT(sum.truth_marker_rows, 0);
+    return d;
+  }();
+  return dir;
+}
+
+}  // namespace
+
+TEST(SimDataset, TruthMarkersAreWrittenForTheRatsWithoutBeadsOnly) {
+  // The small preset has no rat without beads: no file.
+  EXPECT_FALSE(fs::exists(small_dataset() / kTruthMarkersFile));
+  EXPECT_TRUE(read_truth_markers(small_dataset().string(), read_dataset(small_dataset().string())).empty());
+  const fs::path& d = paper_dataset();
+  Dataset ds = read_dataset(d.string());
+  auto truth = read_truth_markers(d.string(), ds);
+  ASSERT_FALSE(truth.empty());
+  // The points are the beaded rats' markers by the model's names; they are on the 5 and 14 w rats, in every
+  // frame, and seen like beads (most of them: trunk beads, 15 cameras).
+  std::set<std::string> names;  // every marker of the beaded rats, as the model names its points
+  for (int age : {7, 9, 11}) {
+    Individual src = make_individual(age, paper_marker_count(age), mix_seed(5, kSeedIndividual + age));
+    for (const auto& m : src.markers) names.insert(src.name + "/" + m.id);
+  }
+  EXPECT_EQ(names.size(), 58u + 33 + 66);
+  for (const auto& m : ds.markers)
+    EXPECT_TRUE(m.individual == "rat_7w" || m.individual == "rat_9w" || m.individual == "rat_11w") << m.individual;
+  std::map<std::string, int> rows_of;
+  std::set<std::string> sources;
+  std::set<std::pair<std::string, int>> frames;
+  for (const auto& t : truth) {
+    ASSERT_TRUE(t.individual == "rat_5w" || t.individual == "rat_14w") << t.individual;
+    EXPECT_EQ(t.session, t.individual == "rat_5w" ? "s05w" : "s14w");
+    sources.insert(t.marker.substr(0, t.marker.find('/')));
+    EXPECT_TRUE(names.count(t.marker)) << t.marker;
+    ++rows_of[t.individual];
+    frames.insert({t.individual, t.frame});
+  }
+  EXPECT_EQ(sources, (std::set<std::string>{"rat_7w", "rat_9w", "rat_11w"}));
+  EXPECT_EQ(frames.size(), 2u * kPaperFrames);  // every frame of each
+  for (const char* rat : {"rat_5w", "rat_14w"}) {
+    EXPECT_GT(rows_of[rat], kPaperFrames * (58 + 33 + 66) / 2) << rat;  // most are seen by two cameras or more
+    EXPECT_LT(rows_of[rat], kPaperFrames * (58 + 33 + 66)) << rat;      // some are hidden (ventral, under the body)
+  }
+  // Never drawn into the data: no marker rows, no beads for the 5 and 14 w rats.
+  for (const auto& m : ds.markers) EXPECT_NE(m.session, "s05w");
+}
+
+TEST(SimDataset, TruthMarkersLieOnTheUnbeadedRatsPosedSkin) {
+  // The rows of the 5 w rat against its posed surface (the same rat and session as simulate's): each within
+  // the triangulation error of the skin (~1 mm in norm, a third of it along the normal on average).
+  const fs::path& d = paper_dataset();
+  auto truth = read_truth_markers(d.string(), read_dataset(d.string()));
+  PresetRat r = preset_rat(5, 5, 0, kPaperFrames);
+  double sum = 0, worst = 0;
+  int n = 0;
+  for (int f = 0; f < kPaperFrames; f += 3) {
+    const auto& fr = r.seq.frames[f];
+    geom::ClosestPointTree tree(posed_mesh(r.ind, pose_surface(r.ind, fr.pose, fr.t)));
+    for (const auto& t : truth) {
+      if (t.individual != "rat_5w" || t.frame != f) continue;
+      double dist = tree.query(Eigen::Vector3d(t.x, t.y, t.z)).distance;
+      sum += dist, worst = std::max(worst, dist), ++n;
+    }
+  }
+  ASSERT_GT(n, 200);
+  if (std::getenv("RATBODY_PRINT_TRUTH")) std::printf("5 w truth rows to the posed skin: mean %.3f mm, worst %.3f mm, %d rows\n", sum / n, worst, n);
+  EXPECT_LT(sum / n, 0.8);  // the normal component of a 1 mm error: |N(0, 0.63)| averages 0.5 mm
+  EXPECT_LT(worst, 4.0);
+  // Far from any other rat's surface of the same frame: they are the 5 w rat's, not copied from the 7 w rat.
+  PresetRat other = preset_rat(5, 7, 58, 1);
+  geom::ClosestPointTree tree7(posed_mesh(other.ind, pose_surface(other.ind, other.seq.frames[0].pose, 0)));
+  double far = 0;
+  int m = 0;
+  for (const auto& t : truth)
+    if (t.individual == "rat_5w" && t.frame == 0) far += tree7.query(Eigen::Vector3d(t.x, t.y, t.z)).distance, ++m;
+  if (std::getenv("RATBODY_PRINT_TRUTH")) std::printf("5 w truth rows to the 7 w rat's skin: mean %.3f mm\n", far / m);
+  EXPECT_GT(far / m, 5.0);
+}
+
+TEST(SimDataset, ABeadedRatsOwnMarkersObservedAsTruthAreItsMarkersCsv) {
+  // The same (face, barycentric) places observed as virtual points on the rat that carries them: seen in the
+  // same frames as its beads of markers.csv (the same camera test), at the same places up to two draws of
+  // the ~1 mm error.
+  const fs::path& d = small_dataset();  // seed 7, 36 frames, 160x120
+  Dataset ds = read_dataset(d.string());
+  PresetRat r = preset_rat(7, 7, 58, 36);
+  std::vector<Marker> points = r.ind.markers;
+  for (auto& m : points) m.id = r.ind.name + "/" + m.id;
+  auto cams = ratdome_cameras(160, 120);
+  ObserveOptions oo;
+  oo.virtual_points = &points;
+  std::mt19937_64 obs(1), truth_rng(2);
+  std::map<std::pair<int, std::string>, Eigen::Vector3d> csv;
+  for (const auto& m : ds.markers)
+    if (m.individual == "rat_7w" && m.label == "manual") csv[{m.frame, m.marker}] = Eigen::Vector3d(m.x, m.y, m.z);
+  double sum = 0, worst = 0;
+  int n = 0;
+  for (int f = 0; f < 36; f += 4) {  // the manual frames
+    const auto& fr = r.seq.frames[f];
+    FrameObservation o = observe(r.ind, pose_surface(r.ind, fr.pose, fr.t), cams, oo, obs);
+    auto measured = measure_virtual_points(o, oo.marker_noise_mm, truth_rng);
+    ASSERT_EQ(measured.size(), r.ind.markers.size());
+    for (size_t k = 0; k < points.size(); ++k) {
+      EXPECT_EQ(o.virtual_cameras[k], o.marker_cameras[k]);
+      EXPECT_EQ(o.virtual_truth[k], o.marker_truth[k]);
+      auto it = csv.find({f, r.ind.markers[k].id});
+      EXPECT_EQ(it != csv.end(), o.virtual_cameras[k] >= 2) << "frame " << f << " " << r.ind.markers[k].id;
+      if (it == csv.end()) continue;
+      double e = (measured[k] - it->second).norm();
+      sum += e, worst = std::max(worst, e), ++n;
+    }
+  }
+  ASSERT_GT(n, 200);
+  if (std::getenv("RATBODY_PRINT_TRUTH")) std::printf("7 w own markers as truth vs markers.csv: mean %.3f mm, worst %.3f mm, %d rows\n", sum / n, worst, n);
+  EXPECT_NEAR(sum / n, 1.41, 0.3);  // the difference of two errors of 1 mm mean norm: sqrt(2) mm
+  EXPECT_LT(worst, 6.0);
+}
+
+TEST(SimDataset, VirtualPointsChangeNothingElseOfAnObservation) {
+  PresetRat r = preset_rat(3, 7, 58, 1);
+  Surface s = pose_surface(r.ind, r.seq.frames[0].pose, 0);
+  std::vector<Marker> points = preset_rat(3, 11, 66, 1).ind.markers;
+  auto cams = ratdome_cameras(80, 60);
+  ObserveOptions plain, with;
+  plain.colour = with.colour = true;
+  plain.keypoint_noise_mm = with.keypoint_noise_mm = 1.0;
+  with.virtual_points = &points;
+  std::mt19937_64 a(4), b(4);
+  FrameObservation x = observe(r.ind, s, cams, plain, a), y = observe(r.ind, s, cams, with, b);
+  EXPECT_EQ(a(), b());  // the same draws
+  EXPECT_EQ(x.marker_measured, y.marker_measured);
+  EXPECT_EQ(x.marker_cameras, y.marker_cameras);
+  EXPECT_EQ(x.keypoint_measured, y.keypoint_measured);
+  for (size_t c = 0; c < cams.size(); ++c) {
+    EXPECT_EQ(x.views[c].mask, y.views[c].mask);
+    EXPECT_EQ(x.views[c].rgb, y.views[c].rgb);  // never drawn
+  }
+  EXPECT_TRUE(x.virtual_truth.empty());
+  EXPECT_EQ(y.virtual_truth.size(), points.size());
+}
+
+TEST(SimDataset, TruthMarkersRoundTripAndAMalformedOneNamesFileLineAndField) {
+  fs::path good = scratch("truth_good");
+  Dataset h;
+  h.keypoint_names = {"nose", "tail_base"};
+  h.individuals = {{"r1", 7, "S1", 0}, {"r5", 5, "S5", 0}};
+  h.keypoints = {{"S1", 0, "r1", "nose", 1, 2, 3}, {"S5", 0, "r5", "nose", 1, 2, 3}, {"S5", 1, "r5", "nose", 1, 2, 3}};
+  h.markers = {{"S1", 0, "r1", "m1", 0, 1, 2, "manual"}};
+  write_dataset(good.string(), h);
+  std::vector<TruthMarkerRow> rows = {{"S5", 0, "r5", "r1/m1", 1.5, -2.25, 3.125}, {"S5", 0, "r5", "r1/m2", 0, 0, -0.0004},
+                                      {"S5", 1, "r5", "r1/m1", 100, 200, 300}};
+  write_truth_markers(good.string(), rows);
+  EXPECT_EQ(read_file(good / kTruthMarkersFile),
+            "session,frame,individual,marker,x,y,z\nS5,0,r5,r1/m1,1.500,-2.250,3.125\nS5,0,r5,r1/m2,0.000,0.000,0.000\n"
+            "S5,1,r5,r1/m1,100.000,200.000,300.000\n");
+  auto back = read_truth_markers(good.string(), read_dataset(good.string()));
+  ASSERT_EQ(back.size(), 3u);
+  EXPECT_EQ(back[0].marker, "r1/m1");
+  EXPECT_EQ(back[2].frame, 1);
+  EXPECT_DOUBLE_EQ(back[0].y, -2.25);
+  EXPECT_DOUBLE_EQ(back[2].z, 300);
+  write_truth_markers(good.string(), back);
+  auto again = read_truth_markers(good.string(), read_dataset(good.string()));
+  EXPECT_EQ(again.size(), back.size());
+  int n = 0;
+  auto expect_error = [&](const std::string& from, const std::string& to, const std::string& needle) {
+    fs::path bad = scratch("truth_bad" + std::to_string(n++));
+    fs::copy(good, bad, fs::copy_options::recursive);
+    std::string s = read_file(bad / kTruthMarkersFile);
+    size_t at = s.find(from);
+    ASSERT_NE(at, std::string::npos) << from;
+    s.replace(at, from.size(), to);
+    spit(bad / kTruthMarkersFile, s);
+    Dataset ds = read_dataset(bad.string());
+    try {
+      read_truth_markers(bad.string(), ds);
+      ADD_FAILURE() << "no error: " << needle;
+    } catch (const InputError& e) {
+      std::string what = e.what();
+      EXPECT_NE(what.find((bad / kTruthMarkersFile).string() + ":"), std::string::npos) << what;
+      EXPECT_NE(what.find(needle), std::string::npos) << what;
+    }
+  };
+  expect_error("session,frame", "sesion,frame", "truth_markers.csv:1: header");
+  expect_error("S5,0,r5,r1/m2,0.000", "S5,0,r5,r1/m2,zero", "truth_markers.csv:3: x: 'zero' is not a number");
+  expect_error("S5,0,r5,r1/m2,0.000,0.000,0.000", "S5,0,r5,r1/m2,0.000,0.000", "truth_markers.csv:3: 6 fields");
+  expect_error("S5,1,r5", "S5,-1,r5", "truth_markers.csv:4: frame");
+  expect_error("S5,1,r5", "S9,1,r5", "truth_markers.csv:4: session: 'S9'");
+  expect_error("S5,1,r5", "S5,1,r6", "truth_markers.csv:4: individual: 'r6'");
+  expect_error("r1/m2", "m2", "truth_markers.csv:3: marker: 'm2' is not <individual>/<marker id>");
+  expect_error("r1/m2", "r1/", "truth_markers.csv:3: marker: 'r1/'");
+  expect_error("r1/m2", "r7/m2", "truth_markers.csv:3: marker: individual 'r7'");
+  expect_error("r1/m2", "r1/m1", "truth_markers.csv:3: marker: 'r1/m1' appears twice in this frame");
+  expect_error("S5,1,r5,r1/m1", "S5,1,,r1/m1", "truth_markers.csv:4: individual is empty");
+  expect_error("300.000\n", "300.000\n\n", "truth_markers.csv:5: empty line");
 }

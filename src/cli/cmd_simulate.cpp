@@ -64,6 +64,9 @@ int run(const std::vector<std::string>& argv) {
   sim::SimulateSummary s = sim::simulate(o);
   std::printf("wrote %s: %d individuals, %d frames, %d keypoint rows, %d marker rows, %d masks, %d images, %d depth maps\n",
               o.out.c_str(), s.individuals, s.frames, s.keypoint_rows, s.marker_rows, s.masks, s.images, s.depths);
+  if (s.truth_marker_rows > 0)
+    std::printf("  and %d truth marker rows (truth_markers.csv: where the beaded rats' markers are on the rats without beads)\n",
+                s.truth_marker_rows);
   return kExitOk;
 }
 

@@ -292,4 +292,40 @@ Dataset read_dataset(const std::string& dir) {
   return d;
 }
 
+void write_truth_markers(const std::string& dir, const std::vector<TruthMarkerRow>& rows) {
+  fs::create_directories(dir);
+  std::string t = "session,frame,individual,marker,x,y,z\n";
+  for (const auto& r : rows)
+    t += r.session + "," + std::to_string(r.frame) + "," + r.individual + "," + r.marker + "," + num(r.x) + "," + num(r.y) + "," +
+         num(r.z) + "\n";
+  write_file(fs::path(dir) / kTruthMarkersFile, t);
+}
+
+std::vector<TruthMarkerRow> read_truth_markers(const std::string& dir, const Dataset& d) {
+  std::vector<TruthMarkerRow> out;
+  const fs::path p = fs::path(dir) / kTruthMarkersFile;
+  if (!fs::exists(p)) return out;
+  std::set<std::string> individuals, sessions;
+  for (const auto& i : d.individuals) individuals.insert(i.individual);
+  for (const auto& k : d.keypoints) sessions.insert(k.session);
+  for (const auto& m : d.markers) sessions.insert(m.session);
+  Csv c = Csv::read(p, "session,frame,individual,marker,x,y,z");
+  std::set<std::tuple<std::string, int, std::string, std::string>> seen;
+  for (size_t r = 0; r < c.rows.size(); ++r) {
+    TruthMarkerRow row{c.name(r, 0, "session"), c.integer(r, 1, "frame"), c.name(r, 2, "individual"), c.name(r, 3, "marker"),
+                       c.number(r, 4, "x"), c.number(r, 5, "y"), c.number(r, 6, "z")};
+    if (!sessions.count(row.session)) c.fail(r, "session: '" + row.session + "' has no rows in keypoints.csv or markers.csv");
+    if (!individuals.count(row.individual)) c.fail(r, "individual: '" + row.individual + "' is not in individuals.csv");
+    const size_t slash = row.marker.find('/');
+    if (slash == std::string::npos || slash == 0 || slash + 1 == row.marker.size())
+      c.fail(r, "marker: '" + row.marker + "' is not <individual>/<marker id>");
+    if (!individuals.count(row.marker.substr(0, slash)))
+      c.fail(r, "marker: individual '" + row.marker.substr(0, slash) + "' of '" + row.marker + "' is not in individuals.csv");
+    if (!seen.insert({row.session, row.frame, row.individual, row.marker}).second)
+      c.fail(r, "marker: '" + row.marker + "' appears twice in this frame");
+    out.push_back(std::move(row));
+  }
+  return out;
+}
+
 }  // namespace ratbody::sim

@@ -31,6 +31,22 @@ std::vector<Eigen::Vector3f> rat_colours(const Individual& ind) {
   return c;
 }
 
+namespace {
+double triangulation_sigma(double mean_norm_mm) { return mean_norm_mm / std::sqrt(8.0 / M_PI); }
+}  // namespace
+
+std::vector<Eigen::Vector3d> measure_virtual_points(const FrameObservation& o, double noise_mm, std::mt19937_64& rng) {
+  std::normal_distribution<double> g(0, 1);
+  const double sigma = triangulation_sigma(noise_mm);
+  std::vector<Eigen::Vector3d> out;
+  out.reserve(o.virtual_truth.size());
+  for (const auto& X : o.virtual_truth) {
+    Eigen::Vector3d e(g(rng), g(rng), g(rng));
+    out.push_back(X + sigma * e);
+  }
+  return out;
+}
+
 FrameObservation observe(const Individual& ind, const Surface& s, const std::vector<Camera>& cams,
                          const ObserveOptions& opt, std::mt19937_64& rng) {
   FrameObservation o;
@@ -39,6 +55,10 @@ FrameObservation observe(const Individual& ind, const Surface& s, const std::vec
   if (opt.colour) colours = rat_colours(ind);
   for (const auto& m : ind.markers) o.marker_truth.push_back(marker_position(ind, m, s.vertices));
   o.marker_cameras.assign(nm, 0);
+  if (opt.virtual_points) {
+    for (const auto& m : *opt.virtual_points) o.virtual_truth.push_back(marker_position(ind, m, s.vertices));
+    o.virtual_cameras.assign(opt.virtual_points->size(), 0);
+  }
   const auto& kv = keypoint_vertices();
   o.keypoint_cameras.assign(kv.size(), 0);
   std::vector<Eigen::Vector3d> normals;
@@ -79,6 +99,9 @@ FrameObservation observe(const Individual& ind, const Surface& s, const std::vec
       seen[k] = 1;
       ++o.marker_cameras[k];
     }
+    if (opt.virtual_points)  // before any bead is drawn: as the beads are tested
+      for (size_t k = 0; k < opt.virtual_points->size(); ++k)
+        o.virtual_cameras[k] += seen_by(cam, v, o.virtual_truth[k], marker_normal((*opt.virtual_points)[k], ind, s.vertices));
     if (opt.colour)
       for (size_t k = 0; k < nm; ++k)
         if (seen[k]) draw_bead(v, cam, o.marker_truth[k], 2.75, bead_rgb(ind.markers[k].colour), 3.0);
@@ -87,7 +110,7 @@ FrameObservation observe(const Individual& ind, const Surface& s, const std::vec
   }
   // Triangulation error: isotropic Gaussian whose norm averages marker_noise_mm (sigma = mean / sqrt(8/pi)).
   std::normal_distribution<double> g(0, 1);
-  double sigma = opt.marker_noise_mm / std::sqrt(8.0 / M_PI);
+  double sigma = triangulation_sigma(opt.marker_noise_mm);
   for (size_t k = 0; k < nm; ++k) {
     Eigen::Vector3d e(g(rng), g(rng), g(rng));
     o.marker_measured.push_back(o.marker_truth[k] + sigma * e);

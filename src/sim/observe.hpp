@@ -23,6 +23,10 @@ struct ObserveOptions {
   // triangulation). 0: every keypoint is observed.
   double keypoint_dropout = 0.0;
   bool colour = false;
+  // Virtual points (simulator-only ground truth, truth_markers.csv): places (face, barycentric) on the skin
+  // seen exactly as beads are (the same camera test), but never drawn and given no noise here, so the
+  // views and every random draw of `rng` stay as they are without them. May be null.
+  const std::vector<Marker>* virtual_points = nullptr;
 };
 
 struct FrameObservation {
@@ -33,6 +37,8 @@ struct FrameObservation {
   std::vector<Eigen::Vector3d> keypoint_truth, keypoint_measured;
   std::vector<char> keypoint_observed;          // 0: missing in this frame (detector dropout)
   std::vector<int> keypoint_cameras;            // cameras that see each keypoint (counted only with dropout)
+  std::vector<Eigen::Vector3d> virtual_truth;   // ObserveOptions::virtual_points on this surface
+  std::vector<int> virtual_cameras;             // cameras that see each of them
 };
 
 // Vertex colours of a rat (fur, darker tail and paws), for colour images.
@@ -41,5 +47,9 @@ std::array<std::uint8_t, 3> bead_rgb(const std::string& colour);
 
 FrameObservation observe(const Individual& ind, const Surface& surface, const std::vector<Camera>& cams,
                          const ObserveOptions& opt, std::mt19937_64& rng);
+
+// Triangulated positions of the virtual points of `o`, with the beads' error (norm averaging noise_mm), drawn
+// from `rng` (a stream of their own): one draw of three per point, seen or not, in order.
+std::vector<Eigen::Vector3d> measure_virtual_points(const FrameObservation& o, double noise_mm, std::mt19937_64& rng);
 
 }  // namespace ratbody::sim

@@ -16,6 +16,7 @@
 #include "sim/behaviour.hpp"
 #include "sim/dome.hpp"
 #include "sim/observe.hpp"
+#include "sim/seeds.hpp"
 
 namespace ratbody::sim {
 namespace fs = std::filesystem;
@@ -90,12 +91,7 @@ void write_exr(const std::string& path, int w, int h, const float* data) {
   fs::rename(tmp, path);
 }
 
-std::uint64_t mix(std::uint64_t seed, std::uint64_t k) {  // independent seeds per rat and purpose
-  std::uint64_t z = seed * 0x9E3779B97F4A7C15ull + k * 0xBF58476D1CE4E5B9ull + 0x94D049BB133111EBull;
-  z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
-  z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
-  return z ^ (z >> 31);
-}
+std::uint64_t mix(std::uint64_t seed, std::uint64_t k) { return mix_seed(seed, k); }  // sim/seeds.hpp
 
 }  // namespace
 
@@ -114,14 +110,30 @@ SimulateSummary simulate(const SimulateOptions& opt) {
   for (const auto& r : P.rats) total += r.frames;
   std::vector<std::pair<std::string, int>> by_age[20];
   bool canonical_written = false;
+  // Ground truth for the rats without beads (truth_markers.csv): the marker-bearing rats' markers, named as
+  // the model names its points ("rat_7w/d00"), at their places on the shared skin topology. Made from the
+  // same seeds as the rats themselves, observed with a random stream of their own: nothing else changes.
+  std::vector<Marker> truth_points;
+  std::vector<TruthMarkerRow> truth_rows;
+  bool any_unmarked = false;
+  for (const auto& r : P.rats) any_unmarked |= r.manual_stride == 0;
+  if (any_unmarked)
+    for (const auto& r : P.rats) {
+      if (!r.manual_stride) continue;
+      Individual src = make_individual(r.age, paper_marker_count(r.age), mix(opt.seed, kSeedIndividual + r.age));
+      for (Marker m : src.markers) {
+        m.id = src.name + "/" + m.id;
+        truth_points.push_back(std::move(m));
+      }
+    }
   for (size_t ri = 0; ri < P.rats.size(); ++ri) {
     const RatPlan& plan = P.rats[ri];
-    Individual ind = make_individual(plan.age, plan.manual_stride ? paper_marker_count(plan.age) : 0, mix(opt.seed, 10 + plan.age));
+    Individual ind = make_individual(plan.age, plan.manual_stride ? paper_marker_count(plan.age) : 0, mix(opt.seed, kSeedIndividual + plan.age));
     std::string session = session_of(plan.age);
     if (opt.progress) opt.progress(double(done) / total, "behaviour of " + ind.name);
     SequenceOptions so;
     so.frames = plan.frames;
-    so.seed = mix(opt.seed, 100 + plan.age);
+    so.seed = mix(opt.seed, kSeedBehaviour + plan.age);
     Sequence seq = make_sequence(ind, so);
     d.individuals.push_back({ind.name, double(plan.age), session, seq.reference_frame});
     by_age[plan.age].push_back({session, plan.frames});
@@ -129,7 +141,10 @@ SimulateSummary simulate(const SimulateOptions& opt) {
     oo.keypoint_noise_mm = opt.keypoint_noise_mm;
     oo.keypoint_dropout = opt.keypoint_dropout;
     oo.colour = opt.images;
-    std::mt19937_64 rng(mix(opt.seed, 1000 + plan.age));
+    std::mt19937_64 rng(mix(opt.seed, kSeedObserve + plan.age));
+    std::mt19937_64 truth_rng(mix(opt.seed, kSeedTruth + plan.age));  // truth_markers.csv only
+    const bool truth = !plan.manual_stride && !truth_points.empty();
+    if (truth) oo.virtual_points = &truth_points;
     for (int f = 0; f < plan.frames; ++f) {
       const auto& fr = seq.frames[f];
       Surface s = pose_surface(ind, fr.pose, fr.t);
@@ -148,6 +163,12 @@ SimulateSummary simulate(const SimulateOptions& opt) {
         if (!o.keypoint_observed[k]) continue;  // a detector failure: no row
         const auto& p = o.keypoint_measured[k];
         d.keypoints.push_back({session, f, ind.name, d.keypoint_names[k], p.x(), p.y(), p.z()});
+      }
+      if (truth) {
+        auto measured = measure_virtual_points(o, oo.marker_noise_mm, truth_rng);
+        for (size_t m = 0; m < truth_points.size(); ++m)
+          if (o.virtual_cameras[m] >= 2)  // triangulated, as a bead would be
+            truth_rows.push_back({session, f, ind.name, truth_points[m].id, measured[m].x(), measured[m].y(), measured[m].z()});
       }
       if (plan.manual_stride) {
         bool manual = f % plan.manual_stride == 0;
@@ -202,8 +223,10 @@ SimulateSummary simulate(const SimulateOptions& opt) {
     d.splits["D3"] = s;
   }
   write_dataset(opt.out, d);
+  if (any_unmarked && !truth_points.empty()) write_truth_markers(opt.out, truth_rows);
   sum.keypoint_rows = static_cast<int>(d.keypoints.size());
   sum.marker_rows = static_cast<int>(d.markers.size());
+  sum.truth_marker_rows = static_cast<int>(truth_rows.size());
   if (opt.progress) opt.progress(1.0, "done");
   return sum;
 }
@@ -215,10 +238,10 @@ void contact_sheet(const SimulateOptions& opt, int frame, const std::string& png
     throw InputError("--contact-sheet: frame " + std::to_string(frame) + " is outside 0.." + std::to_string(plan.frames - 1));
   int w = opt.width > 0 ? opt.width : 320, h = opt.width > 0 ? opt.height : 240;
   auto cams = ratdome_cameras(w, h);
-  Individual ind = make_individual(plan.age, paper_marker_count(plan.age), mix(opt.seed, 10 + plan.age));
+  Individual ind = make_individual(plan.age, paper_marker_count(plan.age), mix(opt.seed, kSeedIndividual + plan.age));
   SequenceOptions so;
   so.frames = frame + 1;
-  so.seed = mix(opt.seed, 100 + plan.age);
+  so.seed = mix(opt.seed, kSeedBehaviour + plan.age);
   Sequence seq = make_sequence(ind, so);
   const auto& fr = seq.frames[frame];
   Surface s = pose_surface(ind, fr.pose, fr.t);

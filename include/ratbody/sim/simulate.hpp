@@ -24,6 +24,7 @@ struct SimulateOptions {
 
 struct SimulateSummary {
   int individuals = 0, sessions = 0, frames = 0, keypoint_rows = 0, marker_rows = 0, masks = 0, images = 0, depths = 0;
+  int truth_marker_rows = 0;  // truth_markers.csv (rats without beads; 0 and no file when there are none)
 };
 
 SimulateSummary simulate(const SimulateOptions& opt);
