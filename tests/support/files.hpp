@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <iterator>
@@ -12,11 +13,21 @@
 
 namespace ratbody::test {
 
-// A path in this test process's own scratch folder (one per process, so parallel ctest runs never meet).
+// This test process's own scratch folder (one per process, so parallel ctest runs never meet), removed when
+// the process ends unless RATBODY_KEEP_TEST_FILES is set (to look at what a failing test wrote).
+struct ScratchDir {
+  std::filesystem::path dir = std::filesystem::temp_directory_path() / ("ratbody_test_" + std::to_string(::getpid()));
+  ~ScratchDir() {
+    std::error_code ec;
+    if (!std::getenv("RATBODY_KEEP_TEST_FILES")) std::filesystem::remove_all(dir, ec);
+  }
+};
+
+// A path in the scratch folder.
 inline std::string temp_path(const std::string& name) {
-  const auto dir = std::filesystem::temp_directory_path() / ("ratbody_test_" + std::to_string(::getpid()));
-  std::filesystem::create_directories(dir);
-  return (dir / name).string();
+  static const ScratchDir scratch;
+  std::filesystem::create_directories(scratch.dir);
+  return (scratch.dir / name).string();
 }
 
 // Writes `text` to temp_path(name) and returns the path.
