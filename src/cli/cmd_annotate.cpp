@@ -1,0 +1,140 @@
+// ratbody annotate: semi-automatic annotation (docs/annotation.md). A model trained on the manual labels
+// predicts the unlabelled frames of a split's train_semi_auto ranges; each frame's anonymous beads are matched
+// to the predictions (Hungarian method, gated, ambiguous matches left out) and labelled semi_auto. The output
+// is a complete dataset folder: DIR's files as they are, markers.csv with the new labels, masks/, images/ and
+// depth/ as links to DIR's, so `ratbody train --data OUT` and `ratbody eval --data OUT` read it unchanged.
+#include <unistd.h>
+
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include "cli/args.hpp"
+#include "cli/backend_choice.hpp"
+#include "cli/command.hpp"
+#include "ratbody/capture/semi_auto.hpp"
+#include "ratbody/model/checkpoint.hpp"
+
+namespace ratbody::cli {
+namespace {
+namespace fs = std::filesystem;
+
+std::string slurp(const fs::path& p) {
+  std::ifstream f(p, std::ios::binary);
+  if (!f) throw BadInput(p.string() + ": cannot open");
+  std::stringstream ss;
+  ss << f.rdbuf();
+  return ss.str();
+}
+
+// markers.csv of `out` from DIR's text: only the changed rows are rewritten (their marker and label fields),
+// every other byte stays as the lab wrote it (numbers keep their digits).
+std::string relabelled_markers(const fs::path& csv, const sim::Dataset& in, const sim::Dataset& out) {
+  const std::string text = slurp(csv);
+  std::vector<std::string> lines;
+  for (size_t a = 0; a < text.size();) {
+    size_t b = text.find('\n', a);
+    if (b == std::string::npos) b = text.size();
+    lines.push_back(text.substr(a, b - a));
+    a = b + 1;
+  }
+  if (lines.size() != in.markers.size() + 1)
+    throw std::runtime_error(csv.string() + ": " + std::to_string(lines.size()) + " lines for " + std::to_string(in.markers.size()) +
+                             " rows");
+  std::string s = lines[0] + "\n";
+  for (size_t r = 0; r < in.markers.size(); ++r) {
+    const auto& a = in.markers[r];
+    const auto& b = out.markers[r];
+    std::string& line = lines[r + 1];
+    if (a.label != b.label || a.marker != b.marker) {
+      std::vector<std::string> f;
+      std::stringstream ls(line);
+      for (std::string x; std::getline(ls, x, ',');) f.push_back(x);
+      if (!line.empty() && line.back() == ',') f.push_back("");
+      if (f.size() != 8) throw std::runtime_error(csv.string() + ":" + std::to_string(r + 2) + ": not 8 fields");
+      f[3] = b.marker, f[7] = b.label;
+      line = f[0];
+      for (size_t k = 1; k < f.size(); ++k) line += "," + f[k];
+    }
+    s += line + "\n";
+  }
+  return s;
+}
+
+void write_text(const fs::path& p, const std::string& text) {
+  std::ofstream f(p, std::ios::binary);
+  f << text;
+  f.close();
+  if (!f) throw BadInput(p.string() + ": cannot write");
+}
+
+int run(const std::vector<std::string>& argv) {
+  Args a("annotate",
+         "Semi-automatic annotation: label the unlabelled beads of a split's train_semi_auto frames with a trained model "
+         "(Hungarian matching to its predictions) and write the dataset with them as a new folder (docs/annotation.md).");
+  a.option("model", "", "model file from `ratbody train` (trained on the manual labels)")
+      .option("data", "", "dataset directory (docs/dataset-format.md)")
+      .option("split", "", "split name in splits.json; its train_semi_auto frames are annotated")
+      .option("out", "", "output dataset directory (must not exist, or be empty)")
+      .option("gate", "8", "mm: a bead is never given a marker predicted farther than this")
+      .option("margin", "2", "mm: leave a match out when another labelling of the frame is worse by less than this (0: keep all)");
+  add_backend_options(a);
+  if (!a.parse(argv)) return kExitOk;
+  const std::string model_path = a.required("model"), dir = a.required("data"), split = a.required("split");
+  const fs::path out = a.required("out");
+  capture::SemiAutoOptions o;
+  o.gate_mm = a.number("gate");
+  o.margin_mm = a.number("margin");
+  if (!(o.gate_mm >= 0 && o.gate_mm < 1e6)) throw BadInput("annotate: --gate must be in [0, 1e6) mm");
+  if (!(o.margin_mm >= 0 && o.margin_mm < 1e6)) throw BadInput("annotate: --margin must be in [0, 1e6) mm");
+  if (fs::exists(out) && !(fs::is_directory(out) && fs::is_empty(out)))
+    throw BadInput("annotate: --out " + out.string() + " exists and is not an empty directory");
+
+  auto be = backend_from(a, "annotate");
+  auto m = model::load_checkpoint(model_path, *be);
+  const sim::Dataset d = sim::read_dataset(dir);
+  if (!d.splits.count(split)) throw BadInput(dir + "/splits.json: no split named '" + split + "'");
+  if (d.splits.at(split).train_semi_auto.empty())
+    throw BadInput(dir + "/splits.json: split '" + split + "' has no train_semi_auto ranges");
+  if (d.keypoint_names != m->canonical().keypoint_names)
+    throw BadInput(dir + "/dataset.json: keypoints differ from the model's (" + model_path + ")");
+  capture::SemiAutoReport r;
+  const sim::Dataset labelled = capture::annotate_semi_auto(*m, d, split, o, &r);
+
+  // The new folder is made under a temporary name beside OUT and renamed when complete.
+  const fs::path src = fs::absolute(dir);
+  const fs::path parent = fs::absolute(out).parent_path();
+  const fs::path tmp = parent / ("." + out.filename().string() + ".tmp-" + std::to_string(::getpid()));
+  try {
+    fs::create_directories(tmp);
+    for (const char* f : {"dataset.json", "individuals.csv", "keypoints.csv", "splits.json", "calibration.toml", "canonical.ply",
+                          "truth_markers.csv"})
+      if (fs::exists(src / f)) fs::copy_file(src / f, tmp / f);
+    write_text(tmp / "markers.csv", relabelled_markers(src / "markers.csv", d, labelled));
+    for (const char* f : {"masks", "images", "depth"})
+      if (fs::is_directory(src / f)) fs::create_directory_symlink(fs::canonical(src / f), tmp / f);
+    (void)sim::read_dataset(tmp.string());  // what train and eval will read: it must read back
+    if (fs::exists(out)) fs::remove(out);  // empty (checked above)
+    fs::rename(tmp, out);
+  } catch (...) {
+    std::error_code ec;
+    fs::remove_all(tmp, ec);
+    throw;
+  }
+  const long left = r.beads - r.labelled;
+  std::printf("annotate: %s split %s: %d frames with unlabelled beads predicted (%d without enough keypoints, %d of rats "
+              "the model has no markers of)\n",
+              dir.c_str(), split.c_str(), r.frames, r.frames_unpredicted, r.frames_unknown_rat);
+  std::printf("annotate: %ld beads labelled semi_auto (%.1f %%, mean %.2f mm from the prediction), %ld left unlabelled "
+              "(%ld beyond the %.1f mm gate, %ld ambiguous: margin < %.1f mm); %ld unlabelled rows elsewhere untouched\n",
+              r.labelled, r.beads ? 100.0 * double(r.labelled) / double(r.beads) : 0.0, r.mean_match_mm, left, r.beyond_gate,
+              o.gate_mm, r.ambiguous, o.margin_mm, r.left_elsewhere);
+  std::printf("annotate: wrote %s\n", out.string().c_str());
+  return kExitOk;
+}
+
+const CommandRegistration registration("annotate", {"label unlabelled beads from a model's predictions (semi-automatic annotation)", run});
+
+}  // namespace
+}  // namespace ratbody::cli
