@@ -9,7 +9,10 @@
 #include <array>
 #include <cstdio>
 #include <filesystem>
+#include <fstream>
+#include <sstream>
 #include <string>
+#include <vector>
 
 #include "ratbody/io/surface.hpp"
 #include "support/files.hpp"
@@ -93,6 +96,76 @@ TEST(CliPipeline, bad_keypoint_files_exit_2_naming_the_file_and_write_nothing) {
   EXPECT_EQ(r.code, 2) << r.out;
   EXPECT_NE(r.out.find("nope"), std::string::npos) << r.out;
   EXPECT_FALSE(fs::exists(out));
+}
+
+// eval scores rats without beads on truth_markers.csv: the 7 w rat's labelled test markers moved out of
+// markers.csv into truth_markers.csv (named as the model's points) give the same report as the markers did.
+TEST(CliPipeline, eval_scores_truth_markers_like_the_markers_they_replace) {
+  model_path();
+  const fs::path data = test::temp_path("pipeline_data"), copy = test::temp_path("truth_data");
+  fs::create_directories(copy);
+  for (const auto& e : fs::directory_iterator(data)) {
+    if (e.is_directory()) fs::create_directory_symlink(e.path(), copy / e.path().filename());
+    else if (e.path().filename() != "markers.csv") fs::copy_file(e.path(), copy / e.path().filename());
+  }
+  // D1-a's test frames are part 1 of the 7 w rat's session: frames 0 .. 120 / 12 - 1 (simulate --frames 120).
+  std::istringstream in(test::read_file(data / "markers.csv"));
+  std::ostringstream markers, truth;
+  truth << "session,frame,individual,marker,x,y,z\n";
+  int moved = 0;
+  for (std::string line; std::getline(in, line);) {
+    std::vector<std::string> f;
+    std::stringstream ls(line);
+    for (std::string c; std::getline(ls, c, ',');) f.push_back(c);
+    if (f.size() == 8 && f[0] == "s07w" && f[7] == "manual" && std::stoi(f[1]) < 10) {
+      truth << f[0] << ',' << f[1] << ',' << f[2] << ',' << f[2] << '/' << f[3] << ',' << f[4] << ',' << f[5] << ',' << f[6] << '\n';
+      ++moved;
+    } else {
+      markers << line << '\n';
+    }
+  }
+  ASSERT_GT(moved, 20);
+  std::ofstream(copy / "markers.csv") << markers.str();
+  std::ofstream(copy / "truth_markers.csv") << truth.str();
+  const std::string args = " --split D1-a --no-template-fit --model " + model_path();
+  Result a = run("eval --data " + data.string() + " --report " + test::temp_path("truth_report_a") + args);
+  Result b = run("eval --data " + copy.string() + " --report " + test::temp_path("truth_report_b") + args);
+  ASSERT_EQ(a.code, 0) << a.out;
+  ASSERT_EQ(b.code, 0) << b.out;
+  auto overall = [](const std::string& out) {  // the "eval: METHOD mean ... over N points" lines
+    std::string lines;
+    std::istringstream s(out);
+    for (std::string l; std::getline(s, l);)
+      if (l.rfind("eval: ", 0) == 0 && l.find(" over ") != std::string::npos) lines += l + "\n";
+    return lines;
+  };
+  EXPECT_FALSE(overall(a.out).empty()) << a.out;
+  EXPECT_EQ(overall(a.out), overall(b.out)) << b.out;
+  EXPECT_NE(test::read_file(fs::path(test::temp_path("truth_report_b")) / "report.md").find("truth_markers.csv"), std::string::npos);
+  // A truth row naming an individual the dataset does not have is bad input.
+  std::ofstream(copy / "truth_markers.csv", std::ios::app) << "s07w,0,rat_99w,rat_7w/d00,1,2,3\n";
+  Result c = run("eval --data " + copy.string() + " --report " + test::temp_path("truth_report_c") + args);
+  EXPECT_EQ(c.code, 2) << c.out;
+  EXPECT_NE(c.out.find("truth_markers.csv"), std::string::npos) << c.out;
+}
+
+// `ratbody experiment` on the pipeline's data, one split and one epoch: every table it promises is written, with
+// figures that are numbers; a split the dataset does not have is bad input.
+TEST(CliPipeline, experiment_writes_the_d1_noise_and_ablation_tables) {
+  model_path();  // the data
+  const std::string data = test::temp_path("pipeline_data"), out = test::temp_path("experiment");
+  Result r = run("experiment paper --data " + data + " --out " + out + " --splits D1-a --epochs 1");
+  ASSERT_EQ(r.code, 0) << r.out;
+  const std::string md = test::read_file(out + "/RESULTS.md");
+  for (const char* s : {"| D1-a | ", "| 8 mm | ", "| without the rotation", "## D3 (unseen ages)", "Wall time"})
+    EXPECT_NE(md.find(s), std::string::npos) << s << "\n" << md;
+  EXPECT_EQ(md.find("nan"), std::string::npos) << md;
+  EXPECT_EQ(md.find("| D1-b | "), std::string::npos) << md;  // not asked for
+  for (const char* f : {"report_D1-a/report.json", "report_D1-a_noise8/histogram.png", "report_D1-a_no_rotate/report.md"})
+    EXPECT_TRUE(fs::exists(fs::path(out) / f)) << f;
+  r = run("experiment paper --data " + data + " --out " + test::temp_path("experiment_bad") + " --splits D9-z");
+  EXPECT_EQ(r.code, 2) << r.out;
+  EXPECT_NE(r.out.find("D9-z"), std::string::npos) << r.out;
 }
 
 }  // namespace

@@ -5,7 +5,9 @@
 #include <filesystem>
 #include <algorithm>
 #include <random>
+#include <map>
 #include <set>
+#include <tuple>
 
 #include "cli/args.hpp"
 #include "cli/backend_choice.hpp"
@@ -24,6 +26,35 @@ std::string today() {
   char b[16];
   std::strftime(b, sizeof b, "%Y-%m-%d", std::gmtime(&t));
   return b;
+}
+
+// truth_markers.csv by (session, individual, frame): point name → position (world mm).
+using TruthKey = std::tuple<std::string, std::string, int>;
+using TruthIndex = std::map<TruthKey, std::map<std::string, Eigen::Vector3d>>;
+
+TruthIndex index_truth(const std::vector<sim::TruthMarkerRow>& rows) {
+  TruthIndex t;
+  for (const auto& r : rows) t[{r.session, r.individual, r.frame}][r.marker] = Eigen::Vector3d(r.x, r.y, r.z);
+  return t;
+}
+
+// The targets of frames whose rat has no labelled markers, from the truth rows named like the model's points.
+// Returns the number of frames that got targets this way.
+int add_truth_targets(const TruthIndex& truth, const model::CanonicalModel& cm, std::vector<model::PreparedFrame>& frames) {
+  int n = 0;
+  for (auto& p : frames) {
+    if (p.targets() > 0) continue;
+    auto it = truth.find({p.session, p.individual, p.frame});
+    if (it == truth.end()) continue;
+    for (int j = 0; j < cm.N(); ++j) {
+      auto t = it->second.find(cm.point_names[j]);
+      if (t == it->second.end()) continue;
+      p.target.row(j) = p.transform.to_model(t->second.transpose());
+      p.target_mask[j] = true;
+    }
+    n += p.targets() > 0;
+  }
+  return n;
 }
 
 int run(const std::vector<std::string>& argv) {
@@ -51,7 +82,12 @@ int run(const std::vector<std::string>& argv) {
     throw BadInput(dir + "/dataset.json: keypoints differ from the model's (" + model_path + ")");
   const auto all = model::dataset_frames(d);
   auto test_raw = model::frames_in(all, it->second.test, true);
-  if (test_raw.empty()) throw BadInput(dir + ": split " + split_name + " has no labelled test frames");
+  // Rats without beads are scored on the simulator's evaluation-only ground truth where the dataset has it.
+  const TruthIndex truth = index_truth(sim::read_truth_markers(dir, d));
+  for (auto& f : model::frames_in(all, it->second.test, false))
+    if (f.markers.empty() && truth.count({f.session, f.individual, f.frame})) test_raw.push_back(std::move(f));
+  if (test_raw.empty())
+    throw BadInput(dir + ": split " + split_name + " has no test frames with labelled markers (or truth_markers.csv rows)");
   const double noise = a.number("keypoint-noise");
   if (!(noise >= 0)) throw BadInput("eval: --keypoint-noise must be >= 0");
   if (noise > 0) {  // every method sees the same noisy keypoints
@@ -85,7 +121,8 @@ int run(const std::vector<std::string>& argv) {
     std::printf("\n");
   }
   int skipped = 0;
-  const auto test = m->prepare(test_raw, &skipped);
+  auto test = m->prepare(test_raw, &skipped);
+  const int truth_frames = add_truth_targets(truth, m->canonical(), test);
   const auto pred = m->predict_world(test);
   eval::Evaluation ev;
   ev.title = "RatBodyFormer on " + split_name + " (test)";
@@ -93,6 +130,9 @@ int run(const std::vector<std::string>& argv) {
   ev.details.push_back({"backend", be->name()});
   ev.details.push_back({"frames", std::to_string(test.size()) + " labelled test frames" +
                                       (skipped ? " (" + std::to_string(skipped) + " skipped: too few keypoints)" : "")});
+  if (truth_frames > 0)
+    ev.details.push_back({"ground truth", std::to_string(truth_frames) + " frames of rats without beads scored on " +
+                                              sim::kTruthMarkersFile + " (simulator-only)"});
   const char* kModel = "RatBodyFormer";
   const char* kArap = "ARAP initial guess";
   const char* kTemplate = "template fit (MAMMAL-style)";

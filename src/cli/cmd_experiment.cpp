@@ -8,6 +8,7 @@
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
+#include <set>
 #include <sstream>
 
 #include "cli/args.hpp"
@@ -28,13 +29,16 @@ int call(const std::string& name, const std::vector<std::string>& args) {
   return commands().at(name).run(args);
 }
 
-// Method name → overall figures of a report.json.
-std::map<std::string, json> read_report(const fs::path& dir) {
+// Method name → overall figures of a report.json; per_rat (if given) receives method → rat → figures.
+std::map<std::string, json> read_report(const fs::path& dir, std::map<std::string, json>* per_rat = nullptr) {
   std::ifstream f(dir / "report.json");
   if (!f) throw InputError((dir / "report.json").string() + ": missing after eval");
   const json j = json::parse(f);
   std::map<std::string, json> out;
-  for (const auto& m : j.at("methods")) out[m.at("name").get<std::string>()] = m.at("overall");
+  for (const auto& m : j.at("methods")) {
+    out[m.at("name").get<std::string>()] = m.at("overall");
+    if (per_rat) (*per_rat)[m.at("name").get<std::string>()] = m.at("per_rat");
+  }
   return out;
 }
 
@@ -52,7 +56,8 @@ int run(const std::vector<std::string>& argv) {
       .option("seed", "1", "seed of the simulation and the training")
       .option("epochs", "40", "training epochs per split")
       .option("network", "compact", "compact (d 64, 4 heads, 2+2 layers, FFN 256) or full (d 128, 8 heads, 3+3, FFN 512)")
-      .option("backend", "vk", "vk or ref");
+      .option("splits", "D1-a,D1-b,D1-c,D1-d,D2-a,D2-b,D3", "the splits to run (comma-separated; the noise and ablation rows come with D1-a)")
+      .option("backend", "ref", "ref (the CPU path, fastest on a CPU) or vk (the Vulkan kernels)");
   // `ratbody experiment paper ...`: the experiment set is the first word (only "paper" exists).
   std::vector<std::string> rest = argv;
   if (!rest.empty() && rest[0] == "paper") rest.erase(rest.begin());
@@ -67,6 +72,14 @@ int run(const std::vector<std::string>& argv) {
     if (int rc = call("simulate", {"--out", data, "--preset", a.str("preset"), "--seed", a.str("seed")})) return rc;
   }
   const sim::Dataset d = sim::read_dataset(data);
+  std::set<std::string> wanted;
+  {
+    std::stringstream ss(a.str("splits"));
+    for (std::string s; std::getline(ss, s, ',');)
+      if (!s.empty()) wanted.insert(s);
+    for (const auto& s : wanted)
+      if (!d.splits.count(s) && s != "D3") throw BadInput("experiment: --splits names '" + s + "', which " + data + "/splits.json does not have");
+  }
   std::vector<std::string> net = a.str("network") == "full"
                                      ? std::vector<std::string>{"--d", "128", "--heads", "8", "--layers", "3", "--hidden", "512"}
                                      : std::vector<std::string>{"--d", "64", "--heads", "4", "--layers", "2", "--hidden", "256"};
@@ -79,20 +92,21 @@ int run(const std::vector<std::string>& argv) {
     args.insert(args.end(), extra.begin(), extra.end());
     return call("train", args);
   };
-  auto evaluate = [&](const std::string& split, const std::string& model, const std::string& report, std::vector<std::string> extra) {
+  auto evaluate = [&](const std::string& split, const std::string& model, const std::string& report, std::vector<std::string> extra,
+                      std::map<std::string, json>* per_rat = nullptr) {
     std::vector<std::string> args = {"--model", (out / (model + ".safetensors")).string(), "--data", data, "--split", split,
                                      "--report", (out / report).string(), "--backend", a.str("backend")};
     args.insert(args.end(), extra.begin(), extra.end());
     if (int rc = call("eval", args)) throw std::runtime_error("experiment: eval failed (exit " + std::to_string(rc) + ")");
-    return read_report(out / report);
+    return read_report(out / report, per_rat);
   };
   const char* kModel = "RatBodyFormer";
   const char* kArap = "ARAP initial guess";
   const char* kTemplate = "template fit (MAMMAL-style)";
   std::ostringstream md;
-  md << "# The paper's experiments on simulated data\n\n`ratbody experiment paper --out " << out.string() << " --preset "
-     << a.str("preset") << " --epochs " << a.str("epochs") << " --network " << a.str("network") << " --seed " << a.str("seed")
-     << "` (training: every frame plus two copies with keypoint noise up to 8 mm; backend " << a.str("backend") << ", dataset " << data << ").\n\nMean / median / 90th percentile L2 error in mm "
+  md << "# The paper's experiments on simulated data\n\n`ratbody experiment paper --out " << out.string()
+     << (a.str("data").empty() ? " --preset " + a.str("preset") : " --data " + a.str("data")) << " --epochs " << a.str("epochs") << " --network " << a.str("network") << " --seed " << a.str("seed")
+     << " --splits " << a.str("splits") << " --backend " << a.str("backend") << "` (training: every frame plus two copies with keypoint noise up to 8 mm; dataset " << data << ").\n\nMean / median / 90th percentile L2 error in mm "
      << "over every labelled marker observation of the split's test frames.\n\n";
 
   // D1 and D2: one model per split.
@@ -100,7 +114,7 @@ int run(const std::vector<std::string>& argv) {
      << "|---|---|---|---|---|\n";
   std::map<std::string, std::map<std::string, json>> results;
   for (const char* split : {"D1-a", "D1-b", "D1-c", "D1-d", "D2-a", "D2-b"}) {
-    if (!d.splits.count(split)) continue;
+    if (!d.splits.count(split) || !wanted.count(split)) continue;
     if (int rc = train(split, split, {})) return rc;
     auto r = evaluate(split, split, std::string("report_") + split, {});
     results[split] = r;
@@ -131,11 +145,47 @@ int run(const std::vector<std::string>& argv) {
        << "| without the rotation (θ = 0) | " << mm(r[kModel], "mean_mm") << " | " << mm(r[kModel], "median_mm") << " | "
        << mm(r[kModel], "p90_mm") << " |\n";
   }
-  if (d.splits.count("D3"))
-    md << "\n## D3 (unseen ages)\n\nNot measured: the simulator gives the 5 and 14 week rats no bead markers (as in the "
-          "paper's capture), so their test frames have no 3D ground truth for `ratbody eval` to score.\n";
-  else
+  if (!wanted.count("D3")) {
+    md << "\n## D3 (unseen ages)\n\nNot run (not in --splits).\n";
+  } else if (d.splits.count("D3") && sim::read_truth_markers(data, d).empty()) {
+    md << "\n## D3 (unseen ages)\n\nNot measured: the dataset has no `truth_markers.csv` (the simulator's evaluation-only "
+          "ground truth for the rats without beads), so the 5 and 14 week rats' test frames cannot be scored.\n";
+  } else if (d.splits.count("D3")) {
+    // Trained on every frame of the 7, 9 and 11 week rats; scored on the 5 and 14 week rats against the simulator's
+    // ground truth of the training rats' bead places on their skins, with and without test-time optimisation.
+    if (int rc = train("D3", "D3", {})) return rc;
+    std::map<std::string, json> rats_tto, rats_none;
+    auto with = evaluate("D3", "D3", "report_D3", {}, &rats_tto);
+    auto without = evaluate("D3", "D3", "report_D3_no_tto", {"--tto-steps", "0", "--no-template-fit"}, &rats_none);
+    md << "\n## D3 (unseen ages: trained on the 7, 9 and 11 week rats, tested on the 5 and 14 week rats)\n\n"
+       << "Ground truth: `truth_markers.csv`, the training rats' bead places on the unseen rats' skins, observed like "
+          "beads (seen by two cameras or more, about 1 mm triangulation noise). Mean / median / p90 in mm.\n\n"
+       << "| rat | RatBodyFormer, test-time optimised | RatBodyFormer, C from keypoint lengths only | ARAP initial guess | template fit |\n"
+       << "|---|---|---|---|---|\n";
+    auto cell = [&](std::map<std::string, json>& per_rat, const char* m, const std::string& rat) {
+      if (!per_rat.count(m) || !per_rat[m].contains(rat)) return std::string("–");
+      const json& r = per_rat[m];
+      return mm(r.at(rat), "mean_mm") + " / " + mm(r.at(rat), "median_mm") + " / " + mm(r.at(rat), "p90_mm");
+    };
+    for (const auto& item : rats_tto[kModel].items()) {
+      const std::string rat = item.key();
+      md << "| " << rat << " | " << cell(rats_tto, kModel, rat) << " | " << cell(rats_none, kModel, rat) << " | "
+         << cell(rats_tto, kArap, rat) << " | " << cell(rats_tto, kTemplate, rat) << " |\n";
+    }
+    md << "| all | " << mm(with[kModel], "mean_mm") << " / " << mm(with[kModel], "median_mm") << " / " << mm(with[kModel], "p90_mm")
+       << " | " << mm(without[kModel], "mean_mm") << " / " << mm(without[kModel], "median_mm") << " / " << mm(without[kModel], "p90_mm")
+       << " | " << mm(with[kArap], "mean_mm") << " | " << (with.count(kTemplate) ? mm(with[kTemplate], "mean_mm") : "–") << " |\n";
+    // The seen ages' error: the D2-a model (the 7 and 11 week rats) on its own held-out test frames.
+    if (results.count("D2-a")) {
+      char ratio[96];
+      const double seen = results["D2-a"][kModel].at("mean_mm").get<double>();
+      std::snprintf(ratio, sizeof ratio, "%.2f (test-time optimised), %.2f (without)", with[kModel].at("mean_mm").get<double>() / seen,
+                    without[kModel].at("mean_mm").get<double>() / seen);
+      md << "\nAgainst the seen ages (D2-a's test mean, " << mm(results["D2-a"][kModel], "mean_mm") << " mm): unseen / seen = " << ratio << ".\n";
+    }
+  } else {
     md << "\n## D3 (unseen ages)\n\nNot in this preset (only `--preset paper` has the 5, 9 and 14 week rats).\n";
+  }
   const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   md << "\nWall time " << int(secs / 60) << " min " << int(secs) % 60 << " s. Each report (report.md, histogram.png) is in "
      << out.string() << "/report_*.\n";
