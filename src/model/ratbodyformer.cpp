@@ -110,10 +110,33 @@ void RatBodyFormer::refresh(std::vector<PreparedFrame>& frames) {
   }
 }
 
+const std::vector<float>& RatBodyFormer::encoded_features(EncodedFeatures& e, const Eigen::MatrixXd& coords) {
+  const PositionalEncodingConfig& c = canonical_.encoding;
+  if (coords.cols() != c.eigenfunctions)
+    throw std::invalid_argument("model: " + std::to_string(coords.cols()) + " positional coordinates per token, the encoding has " +
+                                std::to_string(c.eigenfunctions));
+  const uint32_t tokens = uint32_t(coords.rows()), features = uint32_t(c.features());
+  if (e.values.size() == size_t(tokens) * features && e.coords.rows() == coords.rows() && e.coords.cols() == coords.cols() &&
+      e.coords == coords)
+    return e.values;
+  e.coords = coords;
+  e.values.assign(size_t(tokens) * features, 0.0f);
+  if (tokens == 0) return e.values;
+  const Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> phi = coords.cast<float>();
+  const Tensor t = be_.tensor(std::span<const float>(phi.data(), phi.size()));
+  Tensor out = be_.tensor(e.values.size());
+  be_.positional_encoding({tokens, uint32_t(c.eigenfunctions), uint32_t(c.frequencies), tokens, features, 0}, t, out);
+  be_.read(out, e.values);
+  return e.values;
+}
+
 std::vector<Eigen::MatrixXd> RatBodyFormer::forward(Batch& b) {
   const CanonicalModel& cm = canonical_;
   const int B = static_cast<int>(b.frames.size()), K = cm.K(), N = cm.N(), F = cm.encoding.features() + 3;
   std::vector<float> fp(size_t(B) * K * F), fb(size_t(B) * N * F), keep(size_t(B) * K);
+  // Columns 3 … F − 1: the tokens' positional features, encoded on the backend (encoded_features).
+  const std::vector<float>& enc_p = encoded_features(features_p_, cm.coords_p);
+  const std::vector<float>& enc_b = encoded_features(features_b_, cm.coords_b);
   for (int f = 0; f < B; ++f) {
     const PreparedFrame& p = *b.frames[f];
     const RatParams& rp = cm.rats[p.rat];
@@ -122,25 +145,16 @@ std::vector<Eigen::MatrixXd> RatBodyFormer::forward(Batch& b) {
       keep[size_t(f) * K + i] = p.observed[i] ? 1.0f : 0.0f;
       for (int a = 0; a < 3; ++a)
         row[a] = p.observed[i] ? float(p.keypoints(i, a) / rp.c_p(i) - (cm.p_tilde(i, a) + rp.t_p(i, a))) : 0.0f;
+      std::copy_n(enc_p.begin() + size_t(i) * (F - 3), F - 3, row + 3);
     }
     for (int j = 0; j < N; ++j) {
       float* row = &fb[(size_t(f) * N + j) * F];
       for (int a = 0; a < 3; ++a) row[a] = float(p.initial(j, a) - (cm.b_tilde(j, a) + rp.t_b(j, a)));
+      std::copy_n(enc_b.begin() + size_t(j) * (F - 3), F - 3, row + 3);
     }
   }
   b.f_p = be_.tensor(fp);
   b.f_b = be_.tensor(fb);
-  // Columns 3 … F − 1: the positional features of each token, encoded on the backend from φ̂ (the kernel
-  // positional_encoding; cm.features_p, features_b are their double definition).
-  const auto encode = [&](const Eigen::MatrixXd& coords, int tokens, Tensor& dst) {
-    const Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> phi = coords.cast<float>();
-    const Tensor t = be_.tensor(std::span<const float>(phi.data(), phi.size()));
-    const PositionalEncodingOp op{uint32_t(tokens), uint32_t(cm.encoding.eigenfunctions), uint32_t(cm.encoding.frequencies),
-                                  uint32_t(B * tokens), uint32_t(F), 3};
-    be_.positional_encoding(op, t, dst);
-  };
-  encode(cm.coords_p, K, b.f_p);
-  encode(cm.coords_b, N, b.f_b);
   b.keep = be_.tensor(keep);
   b.delta = be_.tensor(size_t(B) * N * 3);
   const nn::Network::Shape s{uint32_t(B), uint32_t(K), uint32_t(N)};

@@ -81,6 +81,14 @@ class RatBodyFormer {
     std::unique_ptr<geom::ArapBatch> batch;
   };
   ArapSolver& arap_for(const std::vector<bool>& observed);
+  // The positional features of the keypoint or point tokens (tokens × 2LE floats): encoded on the backend by the
+  // positional_encoding kernel from the canonical model's φ̂, once, and again only when φ̂ changes.
+  struct EncodedFeatures {
+    Eigen::MatrixXd coords;  // the φ̂ they were encoded from
+    std::vector<float> values;
+  };
+  const std::vector<float>& encoded_features(EncodedFeatures& e, const Eigen::MatrixXd& coords);
+  EncodedFeatures features_p_, features_b_;
   Backend& be_;
   CanonicalModel canonical_;
   ModelConfig config_;
