@@ -313,6 +313,14 @@ TEST(silhouette_loss, batch_equals_the_host_definition_on_real_cameras) {
         first_grad = g;
       else
         EXPECT_EQ(0, std::memcmp(first_grad.data(), g.data(), g.size() * sizeof(float))) << be->name();
+      // Frames 1 .. 2 alone (across the chunks' boundary when there are 3): the same bytes as in the full run.
+      const auto part = batch.evaluate({s.points[1], s.points[2]}, 1);
+      ASSERT_EQ(part.loss.size(), 2u);
+      for (int f = 0; f < 2; ++f) {
+        EXPECT_EQ(part.loss[f], r.loss[f + 1]) << be->name();
+        EXPECT_EQ(part.grad[f], r.grad[f + 1]) << be->name();
+      }
+      EXPECT_THROW(batch.evaluate({s.points[1], s.points[2]}, 2), InputError);
       // A second evaluation reuses the uploaded distance transforms.
       auto moved = s.points;
       for (auto& m : moved) m.array() += 3.0;

@@ -85,16 +85,25 @@ SilhouetteBatchResult SilhouetteBatch::evaluate(const std::vector<Eigen::MatrixX
   if (static_cast<int>(points.size()) != frames_)
     throw InputError("silhouette batch: " + std::to_string(points.size()) + " point sets for " + std::to_string(frames_) +
                      " frames");
+  return evaluate(points, 0);
+}
+
+SilhouetteBatchResult SilhouetteBatch::evaluate(const std::vector<Eigen::MatrixXd>& points, int first) {
+  const int count = static_cast<int>(points.size());
+  if (first < 0 || first + count > frames_)
+    throw InputError("silhouette batch: frames " + std::to_string(first) + " .. " + std::to_string(first + count - 1) +
+                     " asked of " + std::to_string(frames_));
   SilhouetteBatchResult r;
-  if (frames_ == 0) return r;
+  if (count == 0) return r;
   const int N = static_cast<int>(points[0].rows());
   for (size_t f = 0; f < points.size(); ++f)
     if (points[f].rows() != N || points[f].cols() != 3)
-      throw InputError("silhouette batch: frame " + std::to_string(f) + "'s points are " + std::to_string(points[f].rows()) +
-                       "x" + std::to_string(points[f].cols()) + ", expected " + std::to_string(N) + "x3");
-  r.loss.assign(frames_, 0.0);
-  r.pairs.assign(frames_, 0);
-  r.grad.assign(frames_, Eigen::MatrixXd::Zero(N, 3));
+      throw InputError("silhouette batch: frame " + std::to_string(first + f) + "'s points are " +
+                       std::to_string(points[f].rows()) + "x" + std::to_string(points[f].cols()) + ", expected " +
+                       std::to_string(N) + "x3");
+  r.loss.assign(count, 0.0);
+  r.pairs.assign(count, 0);
+  r.grad.assign(count, Eigen::MatrixXd::Zero(N, 3));
   if (N == 0) return r;
   const size_t per = size_t(N) * 3;
   if (N != n_) {
@@ -103,21 +112,27 @@ SilhouetteBatchResult SilhouetteBatch::evaluate(const std::vector<Eigen::MatrixX
     loss_ = be_.tensor(size_t(2) * frames_);
     n_ = N;
   }
-  std::vector<float> x(per * frames_);
-  for (int f = 0; f < frames_; ++f)
+  std::vector<float> x(per * count);
+  for (int f = 0; f < count; ++f)
     for (int j = 0; j < N; ++j)
       for (int a = 0; a < 3; ++a) x[f * per + 3 * j + a] = float(points[f](j, a));
-  be_.write(x_, x);
+  Tensor xw = x_.slice(first * per, count * per);
+  be_.write(xw, x);
+  // One op per chunk that holds some of the frames asked for.
   for (const Chunk& ch : chunks_) {
-    const Tensor xs = x_.slice(ch.frame0 * per, ch.frames * per);
-    Tensor gs = grad_.slice(ch.frame0 * per, ch.frames * per), ls = loss_.slice(size_t(2) * ch.frame0, size_t(2) * ch.frames);
-    be_.silhouette_loss({uint32_t(ch.frames), uint32_t(N), views_}, ch.cameras, ch.dt, xs, ls, gs);
+    const int a = std::max(first, ch.frame0), b = std::min(first + count, ch.frame0 + ch.frames);
+    if (a >= b) continue;
+    const size_t rec = size_t(views_) * kSilhouetteCameraFloats;
+    const Tensor cams = ch.cameras.slice((a - ch.frame0) * rec, (b - a) * rec), xs = x_.slice(a * per, (b - a) * per);
+    Tensor gs = grad_.slice(a * per, (b - a) * per), ls = loss_.slice(size_t(2) * a, size_t(2) * (b - a));
+    be_.silhouette_loss({uint32_t(b - a), uint32_t(N), views_}, cams, ch.dt, xs, ls, gs);
   }
-  const std::vector<float> loss = be_.read(loss_), grad = be_.read(grad_);
-  for (int f = 0; f < frames_; ++f) {
-    const double count = loss[2 * f + 1];
-    r.pairs[f] = static_cast<long>(count);
-    r.loss[f] = count > 0 ? double(loss[2 * f]) / count : 0.0;
+  const std::vector<float> loss = be_.read(loss_.slice(size_t(2) * first, size_t(2) * count)),
+                           grad = be_.read(grad_.slice(first * per, count * per));
+  for (int f = 0; f < count; ++f) {
+    const double pairs = loss[2 * f + 1];
+    r.pairs[f] = static_cast<long>(pairs);
+    r.loss[f] = pairs > 0 ? double(loss[2 * f]) / pairs : 0.0;
     for (int j = 0; j < N; ++j)
       for (int a = 0; a < 3; ++a) r.grad[f](j, a) = grad[f * per + 3 * j + a];
   }

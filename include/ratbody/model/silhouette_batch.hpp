@@ -40,6 +40,9 @@ class SilhouetteBatch {
   int chunks() const { return static_cast<int>(chunks_.size()); }
   // points_world: one N × 3 matrix per frame (the same N for all). InputError on a wrong count or shape.
   SilhouetteBatchResult evaluate(const std::vector<Eigen::MatrixXd>& points_world);
+  // Frames first … first + points_world.size() − 1 only (the same values as in a full evaluate): for callers
+  // that produce the points a few frames at a time.
+  SilhouetteBatchResult evaluate(const std::vector<Eigen::MatrixXd>& points_world, int first);
 
  private:
   struct Chunk {
