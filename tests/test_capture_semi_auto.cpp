@@ -168,8 +168,10 @@ TEST(CaptureSemiAuto, labels_most_unlabelled_beads_correctly_and_leaves_manual_r
 
   auto be = test::vk_backend();
   auto m = model::load_checkpoint(x.model_path, *be);
+  // Predicted once, labelled with and without the margin (the command runs annotate_semi_auto: both steps).
+  const auto predicted = capture::predict_unlabelled(*m, x.d, "D1-a");
   capture::SemiAutoReport rep;
-  const sim::Dataset out = capture::annotate_semi_auto(*m, x.d, "D1-a", {}, &rep);
+  const sim::Dataset out = capture::label_from_predictions(x.d, "D1-a", predicted, {}, &rep);
   const Score s = score(x.d, out, truth);
   ASSERT_GT(s.considered, 5000);
   EXPECT_EQ(s.labelled, rep.labelled);
@@ -183,10 +185,9 @@ TEST(CaptureSemiAuto, labels_most_unlabelled_beads_correctly_and_leaves_manual_r
   EXPECT_GE(s.coverage(), 0.85);
   EXPECT_GE(s.accuracy(), 0.98);
 
-  // Without the margin: more beads labelled, a larger share wrongly. The same predictions, labelled again.
+  // Without the margin: more beads labelled, a larger share wrongly.
   capture::SemiAutoOptions no_margin;
   no_margin.margin_mm = 0;
-  const auto predicted = capture::predict_unlabelled(*m, x.d, "D1-a");
   capture::SemiAutoReport rep0;
   const Score s0 = score(x.d, capture::label_from_predictions(x.d, "D1-a", predicted, no_margin, &rep0), truth);
   s0.print("trained model, no margin", rep0);
