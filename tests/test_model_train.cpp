@@ -122,6 +122,11 @@ TEST(ModelTrain, resume_ends_with_the_same_bytes_as_an_uninterrupted_run_and_che
   ASSERT_EQ(r2.epochs.size(), 1u);
   EXPECT_EQ(weights(resumed), weights(whole));
   EXPECT_EQ(resumed.canonical().rats[0].c_b, whole.canonical().rats[0].c_b);
+  EXPECT_EQ(resumed.canonical().rats[0].t_b, whole.canonical().rats[0].t_b);
+  EXPECT_EQ(resumed.canonical().rats[0].c_p, whole.canonical().rats[0].c_p);
+  EXPECT_EQ(resumed.canonical().rats[0].t_p, whole.canonical().rats[0].t_p);
+  // The round moved C_P (so the resumed run had to re-solve the initial guesses to match).
+  EXPECT_NE(whole.canonical().rats[0].c_p, canonical().rats[0].c_p);
 
   // Other options than the interrupted run's: refused, naming the file.
   o.lr *= 2;
@@ -159,6 +164,74 @@ TEST(ModelTrain, a_damaged_checkpoint_names_the_field) {
             std::string::npos);
   model::TrainingState st;
   EXPECT_NE(test::error_of([&] { model::load_checkpoint(path, *be, &st); }).find("training"), std::string::npos);
+}
+
+// The C, T round with C_P, T_P (FitOptions::keypoint_params) on a briefly trained network: its gradient
+// against central differences along random directions, and 10 steps that lower L_s + w_p L_p and move C_P
+// and T_P; without keypoint_params C_P, T_P stay.
+TEST(ModelTrain, ct_round_fits_keypoint_params_through_the_network) {
+  auto be = test::vk_backend();
+  model::RatBodyFormer m(*be, canonical(), small_config());
+  const auto frames = m.prepare(data().train);
+  model::TrainOptions o;
+  o.epochs = 2, o.batch = 8, o.lr = 2e-3, o.ct_every = 0;
+  o.out = test::temp_path("round.safetensors");
+  model::train(m, frames, {}, o);  // a network whose output depends on its inputs (an untrained head is zero)
+  model::FitOptions fo;
+  fo.max_frames = 8, fo.steps = 10;
+  const auto set = model::load_fit_set(frames, 0, fo.max_frames, data().dir, *data().d.calibration);
+  ASSERT_EQ(set.frames.size(), 8u);
+  model::RatParams& rp = m.canonical().rats[0];
+  const model::RatParams start = rp;
+
+  // Directional derivatives: (c_P, t_P) and (c_B, t_B) moved separately along random directions.
+  model::FitGradient g;
+  const auto f0 = model::fit_objective(m, 0, set.frames, set.views, fo, &g);
+  EXPECT_GT(f0.total, 0.0);
+  const int K = m.canonical().K(), N = m.canonical().N();
+  std::srand(7);  // Eigen's Random draws from rand()
+  const Eigen::VectorXd ucp = Eigen::VectorXd::Random(K), ucb = Eigen::VectorXd::Random(N);
+  const Eigen::MatrixXd utp = Eigen::MatrixXd::Random(K, 3), utb = Eigen::MatrixXd::Random(N, 3);
+  auto at = [&](double hp, double hb) {
+    rp.c_p = start.c_p + hp * ucp, rp.t_p = start.t_p + hp * utp;
+    rp.c_b = start.c_b + hb * ucb, rp.t_b = start.t_b + hb * utb;
+    const double v = model::fit_objective(m, 0, set.frames, set.views, fo, nullptr).total;
+    rp = start;
+    return v;
+  };
+  // The objective is far less sensitive to C_P, T_P (through the network only) than to C_B, T_B (x itself):
+  // a larger step for the first keeps float noise out, a smaller for the second keeps L_p's curvature out.
+  const double hp = 1e-2, hb = 1e-4;
+  const double fd_p = (at(hp, 0) - at(-hp, 0)) / (2 * hp), fd_b = (at(0, hb) - at(0, -hb)) / (2 * hb);
+  const double an_p = g.c_p.dot(ucp) + (g.t_p.array() * utp.array()).sum();
+  const double an_b = g.c_b.dot(ucb) + (g.t_b.array() * utb.array()).sum();
+  std::printf("directional derivatives: C_P,T_P analytic %.6g fd %.6g; C_B,T_B analytic %.6g fd %.6g\n", an_p, fd_p,
+              an_b, fd_b);
+  EXPECT_GT(std::abs(fd_p), 1e-3) << "the objective does not depend on C_P, T_P: the check tests nothing";
+  EXPECT_NEAR(an_p, fd_p, 0.02 * std::abs(fd_p));
+  EXPECT_NEAR(an_b, fd_b, 0.02 * std::abs(fd_b));
+
+  // The round.
+  const auto rep = model::fit_rat_params(m, 0, set.frames, set.views, fo);
+  const double before = rep.silhouette_before + fo.weight_p * rep.consistency_before;
+  const double after = rep.silhouette_after + fo.weight_p * rep.consistency_after;
+  std::printf("round: L_s %.4f -> %.4f px, L_p %.4f -> %.4f mm\n", rep.silhouette_before, rep.silhouette_after,
+              rep.consistency_before, rep.consistency_after);
+  EXPECT_NEAR(before, f0.total, 1e-9 * f0.total) << "the report's start is the objective at the start";
+  EXPECT_LT(after, 0.95 * before);
+  EXPECT_NEAR(after, model::fit_objective(m, 0, set.frames, set.views, fo, nullptr).total, 1e-9 * before);
+  EXPECT_GT((rp.c_p - start.c_p).cwiseAbs().maxCoeff(), 1e-3) << "C_P did not move";
+  EXPECT_GT((rp.t_p - start.t_p).cwiseAbs().maxCoeff(), 1e-3) << "T_P did not move";
+  EXPECT_EQ(rp.c_p, rp.c_p.cast<float>().cast<double>()) << "rounded to float for the checkpoint";
+
+  // The earlier round: C_B, T_B only.
+  rp = start;
+  fo.keypoint_params = false;
+  const auto rep2 = model::fit_rat_params(m, 0, set.frames, set.views, fo);
+  EXPECT_LT(rep2.silhouette_after + rep2.consistency_after, rep2.silhouette_before + rep2.consistency_before);
+  EXPECT_EQ(rp.c_p, start.c_p);
+  EXPECT_EQ(rp.t_p, start.t_p);
+  EXPECT_NE(rp.t_b, start.t_b);
 }
 
 }  // namespace

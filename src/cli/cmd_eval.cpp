@@ -64,6 +64,7 @@ int run(const std::vector<std::string>& argv) {
       .option("split", "", "split name in splits.json; its test frames are evaluated")
       .option("report", "", "report directory (created)")
       .option("tto-steps", "60", "test-time optimisation steps of C, T for rats the model has not met (0: none)")
+      .option("tto-keypoint-params", "1", "1: test-time optimisation also fits C_P, T_P through the network's inputs; 0: C_B, T_B only")
       .option("keypoint-noise", "0", "add Gaussian noise of this per-axis sigma (mm) to the test keypoints")
       .option("noise-seed", "1", "seed of --keypoint-noise")
       .flag("no-template-fit", "leave out the template-fit (MAMMAL-style) baseline");
@@ -73,6 +74,8 @@ int run(const std::vector<std::string>& argv) {
   const std::string report_dir = a.required("report");
   const long tto = a.integer("tto-steps");
   if (tto < 0 || tto > 100000) throw BadInput("eval: --tto-steps must be in [0, 100000]");
+  const long tto_kp = a.integer("tto-keypoint-params");
+  if (tto_kp != 0 && tto_kp != 1) throw BadInput("eval: --tto-keypoint-params must be 0 or 1");
   auto be = backend_from(a, "eval");
   auto m = model::load_checkpoint(model_path, *be);
   const sim::Dataset d = sim::read_dataset(dir);
@@ -113,6 +116,7 @@ int run(const std::vector<std::string>& argv) {
       const auto prepared = m->prepare(frames);
       model::FitOptions fo;
       fo.steps = static_cast<int>(tto);
+      fo.keypoint_params = tto_kp == 1;
       const int rat_index = static_cast<int>(m->canonical().rats.size()) - 1;
       const auto set = model::load_fit_set(prepared, rat_index, fo.max_frames, dir, *d.calibration);
       const auto fr = model::fit_rat_params(*m, rat_index, set.frames, set.views, fo);

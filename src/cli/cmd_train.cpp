@@ -32,6 +32,7 @@ int run(const std::vector<std::string>& argv) {
       .option("lr", "0.0005", "peak learning rate (warm-up, then cosine decay)")
       .option("seed", "1", "seed of the initialisation and the shuffling")
       .option("ct-every", "50", "epochs between rounds of C, T on L_s + L_p (0: never)")
+      .option("ct-keypoint-params", "1", "1: the C, T rounds also fit C_P, T_P through the network's inputs; 0: C_B, T_B only, network output held")
       .option("lambda-p", "0.1", "weight of L_p")
       .option("d", "128", "model width")
       .option("heads", "8", "attention heads")
@@ -58,6 +59,9 @@ int run(const std::vector<std::string>& argv) {
   o.ct_every = static_cast<int>(a.integer("ct-every"));
   if (o.ct_every < 0) throw BadInput("train: --ct-every must be >= 0");
   o.lambda_p = a.number("lambda-p");
+  const long ct_kp = a.integer("ct-keypoint-params");
+  if (ct_kp != 0 && ct_kp != 1) throw BadInput("train: --ct-keypoint-params must be 0 or 1");
+  o.fit.keypoint_params = ct_kp == 1;
   if (!(o.lr > 0) || !(o.lambda_p >= 0)) throw BadInput("train: --lr must be > 0 and --lambda-p >= 0");
   o.out = out;
   o.resume = a.on("resume");

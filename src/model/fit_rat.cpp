@@ -22,28 +22,136 @@ FitSet load_fit_set(const std::vector<PreparedFrame>& frames, int rat, int max_f
   return set;
 }
 
+namespace {
+
+// The frames of `rat` with views, at most max_frames of them, evenly spaced.
+void select_frames(int rat, const std::vector<const PreparedFrame*>& all_frames,
+                   const std::vector<std::vector<SilhouetteView>>& all_views, int max_frames,
+                   std::vector<const PreparedFrame*>& frames, std::vector<const std::vector<SilhouetteView>*>& views) {
+  for (size_t i = 0; i < all_frames.size(); ++i)
+    if (!all_views[i].empty() && all_frames[i]->rat == rat) frames.push_back(all_frames[i]), views.push_back(&all_views[i]);
+  if (frames.size() > size_t(max_frames)) {  // evenly spaced subset
+    std::vector<const PreparedFrame*> f2;
+    std::vector<const std::vector<SilhouetteView>*> v2;
+    for (int k = 0; k < max_frames; ++k) {
+      const size_t i = k * frames.size() / max_frames;
+      f2.push_back(frames[i]), v2.push_back(views[i]);
+    }
+    frames.swap(f2), views.swap(v2);
+  }
+}
+
+// ∂L/∂x in model units from ∂L/∂world: world = R_z(θ) (x − q) s + o  ⇒  ∂L/∂x = s ∂L/∂world R_z(θ).
+Eigen::MatrixXd to_model_gradient(const FrameTransform& T, const Eigen::MatrixXd& g_world) {
+  const Eigen::Matrix3d R = Eigen::AngleAxisd(T.theta, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+  return g_world * R * T.scale;
+}
+
+// Frames per network pass of a round (bounds the attention's memory).
+constexpr size_t kChunk = 32;
+
+// The keypoint_params objective and gradient over selected frames (the network run forward, and backward
+// with its input gradients, on the model's backend; everything else on the host in double).
+FitObjective objective(RatBodyFormer& model, int rat, const std::vector<const PreparedFrame*>& frames,
+                       const std::vector<const std::vector<SilhouetteView>*>& views, double weight_p, FitGradient* g) {
+  CanonicalModel& cm = model.canonical();
+  const RatParams& rp = cm.rats[rat];
+  const int N = cm.N(), K = cm.K();
+  if (g) {
+    g->c_p.setZero(K), g->t_p.setZero(K, 3), g->c_b.setZero(N), g->t_b.setZero(N, 3);
+  }
+  FitObjective out;
+  const double F = double(frames.size());
+  for (size_t i = 0; i < frames.size(); i += kChunk) {
+    RatBodyFormer::Batch b;
+    for (size_t k = i; k < std::min(frames.size(), i + kChunk); ++k) b.frames.push_back(frames[k]);
+    const auto x = model.forward(b);
+    std::vector<Eigen::MatrixXd> dx(x.size());
+    for (size_t k = 0; k < x.size(); ++k) {
+      const PreparedFrame& p = *b.frames[k];
+      Eigen::MatrixXd g_world, g_p;
+      out.silhouette += silhouette_loss(*views[i + k], p.transform.to_world(x[k]), g ? &g_world : nullptr) / F;
+      out.consistency += cm.consistency.loss(x[k], g ? &g_p : nullptr) * cm.unit_mm / F;
+      if (!g) continue;
+      dx[k] = (to_model_gradient(p.transform, g_world) + weight_p * cm.unit_mm * g_p) / F;
+      // x = c_B ⊙ u, u = δ + b̂ + t_B: the direct paths to c_B and t_B.
+      const Eigen::MatrixXd u = b.delta_host[k] + p.initial + rp.t_b;
+      g->c_b += (dx[k].array() * u.array()).rowwise().sum().matrix();
+      g->t_b += (dx[k].array().colwise() * rp.c_b.array()).matrix();
+    }
+    if (!g) continue;
+    RatBodyFormer::InputGradients in;
+    model.backward(b, dx, &in);
+    for (size_t k = 0; k < x.size(); ++k) {
+      const PreparedFrame& p = *b.frames[k];
+      // f_b = b̂ − (b̃ + t_B);  f_p = P'/c_P − (p̃ + t_P) for the observed keypoints (others are 0 rows).
+      g->t_b -= in.points[k];
+      g->t_p -= in.keypoints[k];
+      for (int j = 0; j < K; ++j)
+        if (p.observed[j]) g->c_p(j) -= in.keypoints[k].row(j).dot(p.keypoints.row(j)) / (rp.c_p(j) * rp.c_p(j));
+    }
+  }
+  out.total = out.silhouette + weight_p * out.consistency;
+  return out;
+}
+
+// One Adam update of `x` in double.
+template <class M>
+void adam(M& x, M& m, M& v, const M& g, double lr, int step) {
+  const double b1 = 0.9, b2 = 0.999, eps = 1e-12;
+  m = b1 * m + (1 - b1) * g;
+  v = b2 * v + (1 - b2) * g.cwiseAbs2();
+  const double c1 = 1 - std::pow(b1, step), c2 = 1 - std::pow(b2, step);
+  x -= (lr * (m / c1).array() / ((v / c2).array().sqrt() + eps)).matrix();
+}
+
+template <class M>
+void round_to_float(M& x) {
+  x = x.template cast<float>().template cast<double>();
+}
+
+}  // namespace
+
+FitObjective fit_objective(RatBodyFormer& model, int rat, const std::vector<const PreparedFrame*>& all_frames,
+                           const std::vector<std::vector<SilhouetteView>>& all_views, const FitOptions& o,
+                           FitGradient* gradient) {
+  std::vector<const PreparedFrame*> frames;
+  std::vector<const std::vector<SilhouetteView>*> views;
+  select_frames(rat, all_frames, all_views, o.max_frames, frames, views);
+  if (frames.empty()) return {};
+  return objective(model, rat, frames, views, o.weight_p, gradient);
+}
+
 FitReport fit_rat_params(RatBodyFormer& model, int rat, const std::vector<const PreparedFrame*>& all_frames,
                          const std::vector<std::vector<SilhouetteView>>& all_views, const FitOptions& o) {
   FitReport rep;
   std::vector<const PreparedFrame*> frames;
   std::vector<const std::vector<SilhouetteView>*> views;
-  for (size_t i = 0; i < all_frames.size(); ++i)
-    if (!all_views[i].empty() && all_frames[i]->rat == rat) frames.push_back(all_frames[i]), views.push_back(&all_views[i]);
-  if (frames.size() > size_t(o.max_frames)) {  // evenly spaced subset
-    std::vector<const PreparedFrame*> f2;
-    std::vector<const std::vector<SilhouetteView>*> v2;
-    for (int k = 0; k < o.max_frames; ++k) {
-      const size_t i = k * frames.size() / o.max_frames;
-      f2.push_back(frames[i]), v2.push_back(views[i]);
-    }
-    frames.swap(f2), views.swap(v2);
-  }
+  select_frames(rat, all_frames, all_views, o.max_frames, frames, views);
   rep.frames = static_cast<int>(frames.size());
   if (frames.empty()) return rep;
 
   CanonicalModel& cm = model.canonical();
   RatParams& rp = cm.rats[rat];
   const int N = cm.N();
+  if (o.keypoint_params) {
+    FitObjective before = objective(model, rat, frames, views, o.weight_p, nullptr);
+    rep.silhouette_before = before.silhouette, rep.consistency_before = before.consistency;
+    FitGradient g, m, v;
+    for (auto* t : {&m, &v})
+      t->c_p.setZero(cm.K()), t->t_p.setZero(cm.K(), 3), t->c_b.setZero(N), t->t_b.setZero(N, 3);
+    for (int step = 1; step <= o.steps; ++step) {
+      objective(model, rat, frames, views, o.weight_p, &g);
+      adam(rp.c_p, m.c_p, v.c_p, g.c_p, o.lr, step);
+      adam(rp.t_p, m.t_p, v.t_p, g.t_p, o.lr, step);
+      adam(rp.c_b, m.c_b, v.c_b, g.c_b, o.lr, step);
+      adam(rp.t_b, m.t_b, v.t_b, g.t_b, o.lr, step);
+    }
+    round_to_float(rp.c_p), round_to_float(rp.t_p), round_to_float(rp.c_b), round_to_float(rp.t_b);
+    const FitObjective after = objective(model, rat, frames, views, o.weight_p, nullptr);
+    rep.silhouette_after = after.silhouette, rep.consistency_after = after.consistency;
+    return rep;
+  }
   // δ per frame, held fixed through the round.
   std::vector<Eigen::MatrixXd> delta;
   for (size_t i = 0; i < frames.size(); i += 32) {

@@ -173,7 +173,7 @@ std::vector<Eigen::MatrixXd> RatBodyFormer::forward(Batch& b) {
   return x;
 }
 
-void RatBodyFormer::backward(Batch& b, const std::vector<Eigen::MatrixXd>& dx) {
+void RatBodyFormer::backward(Batch& b, const std::vector<Eigen::MatrixXd>& dx, InputGradients* inputs) {
   const CanonicalModel& cm = canonical_;
   const int B = static_cast<int>(b.frames.size()), K = cm.K(), N = cm.N();
   if (static_cast<int>(dx.size()) != B) throw std::invalid_argument("model: one gradient per frame of the batch");
@@ -185,7 +185,23 @@ void RatBodyFormer::backward(Batch& b, const std::vector<Eigen::MatrixXd>& dx) {
   }
   Tensor ddelta = be_.tensor(dd);
   const nn::Network::Shape s{uint32_t(B), uint32_t(K), uint32_t(N)};
-  network_->backward(be_, s, b.f_p, b.f_b, &b.keep, b.cache, ddelta);
+  if (!inputs) {
+    network_->backward(be_, s, b.f_p, b.f_b, &b.keep, b.cache, ddelta);
+    return;
+  }
+  const int F = cm.encoding.features() + 3;
+  Tensor dfp = be_.tensor(size_t(B) * K * F), dfb = be_.tensor(size_t(B) * N * F);
+  network_->backward(be_, s, b.f_p, b.f_b, &b.keep, b.cache, ddelta, &dfp, &dfb);
+  const std::vector<float> gp = be_.read(dfp), gb = be_.read(dfb);
+  inputs->keypoints.assign(B, Eigen::MatrixXd::Zero(K, 3));
+  inputs->points.assign(B, Eigen::MatrixXd::Zero(N, 3));
+  for (int f = 0; f < B; ++f) {
+    for (int i = 0; i < K; ++i)
+      if (b.frames[f]->observed[i])
+        for (int a = 0; a < 3; ++a) inputs->keypoints[f](i, a) = gp[(size_t(f) * K + i) * F + a];
+    for (int j = 0; j < N; ++j)
+      for (int a = 0; a < 3; ++a) inputs->points[f](j, a) = gb[(size_t(f) * N + j) * F + a];
+  }
 }
 
 std::vector<Eigen::MatrixXd> RatBodyFormer::predict_world(const std::vector<PreparedFrame>& frames, int chunk) {

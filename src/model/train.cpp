@@ -18,7 +18,8 @@ std::string TrainOptions::to_json() const {
   return nlohmann::json{{"epochs", epochs}, {"batch", batch}, {"lr", lr}, {"warmup_epochs", warmup_epochs},
                         {"final_lr_fraction", final_lr_fraction}, {"weight_decay", weight_decay},
                         {"lambda_p", lambda_p}, {"seed", seed}, {"ct_every", ct_every}, {"fit_steps", fit.steps},
-                        {"fit_lr", fit.lr}, {"fit_weight_p", fit.weight_p}, {"fit_max_frames", fit.max_frames}}
+                        {"fit_lr", fit.lr}, {"fit_weight_p", fit.weight_p}, {"fit_max_frames", fit.max_frames},
+                        {"fit_keypoint_params", fit.keypoint_params}}
       .dump();
 }
 
@@ -66,9 +67,20 @@ TrainingState capture(RatBodyFormer& model, const nn::AdamW& adam) {
 
 }  // namespace
 
-TrainResult train(RatBodyFormer& model, const std::vector<PreparedFrame>& train_frames,
-                  const std::vector<PreparedFrame>& val_frames, const TrainOptions& o,
+TrainResult train(RatBodyFormer& model, const std::vector<PreparedFrame>& train_frames_in,
+                  const std::vector<PreparedFrame>& val_frames_in, const TrainOptions& o,
                   const std::function<void(const EpochReport&)>& progress) {
+  // A round that changes c_P changes the initial guesses (P' = x_model / c_P): the frames are re-solved after
+  // each such round (and after resuming), so they are copied.
+  const bool moves_c_p = o.ct_every > 0 && o.fit.keypoint_params && !o.dataset_dir.empty() && o.calibration;
+  std::vector<PreparedFrame> train_copy, val_copy;
+  if (moves_c_p) train_copy = train_frames_in, val_copy = val_frames_in;
+  const std::vector<PreparedFrame>& train_frames = moves_c_p ? train_copy : train_frames_in;
+  const std::vector<PreparedFrame>& val_frames = moves_c_p ? val_copy : val_frames_in;
+  auto refresh = [&] {
+    model.refresh(train_copy);
+    model.refresh(val_copy);
+  };
   if (train_frames.empty()) throw InputError("train: the split has no labelled training frames");
   if (o.epochs < 1 || o.batch < 1) throw InputError("train: epochs and batch must be >= 1");
   if (o.out.empty()) throw InputError("train: --out is required");
@@ -92,6 +104,7 @@ TrainResult train(RatBodyFormer& model, const std::vector<PreparedFrame>& train_
     model.canonical().rats = loaded->canonical().rats;
     adam.restore(be, st.adam_m, st.adam_v, st.steps);
     start = st.epoch;
+    if (moves_c_p) refresh();  // the initial guesses of the restored c_P, as the interrupted run had them
     result.best_val_mm = st.best_val_mm;
     result.best_epoch = st.best_epoch;
   }
@@ -118,6 +131,7 @@ TrainResult train(RatBodyFormer& model, const std::vector<PreparedFrame>& train_
         const FitReport fr = fit_rat_params(model, static_cast<int>(r), fit_sets[r].frames, fit_sets[r].views, o.fit);
         rep.fit_silhouette_before += fr.silhouette_before, rep.fit_silhouette_after += fr.silhouette_after;
       }
+      if (moves_c_p) refresh();
     }
     // The epoch's order depends only on (seed, epoch): a resumed run sees the same batches.
     std::vector<int> order(n);

@@ -1,10 +1,16 @@
-// Optimising a rat's C_B, T_B on L_s + L_p with the network fixed (DESIGN.md, "Training" every T epochs and
-// "Inference for a new rat"). The network's output δ is computed once per round and held fixed (the gradient
-// does not flow back through the network's inputs), so a round is a small optimisation over 4N numbers:
+// Optimising a rat's parameters on L_s + L_p with the network fixed (DESIGN.md, "Training" every T epochs and
+// "Inference for a new rat"), Adam on the host in double over the round's frames:
 //
-//   min_{c_b, t_b}  (1/F) Σ_frames [ L_s(world(c_b ⊙ (δ + b̂ + t_b)))  +  w_p · s · L_p(c_b ⊙ (δ + b̂ + t_b)) ]
+//   min  (1/F) Σ_frames [ L_s(world(x)) + w_p · s · L_p(x) ],   x = c_B ⊙ (δ + b̂ + t_B),
+//        δ = Network(f_p = [P'/c_P − (p̃ + t_P), …], f_b = [b̂ − (b̃ + t_B), …])
 //
-// L_s in pixels, L_p in mm (s = mm per model unit), Adam on the host in double; C_P, T_P stay as they are.
+// L_s in pixels, L_p in mm (s = mm per model unit). Two forms (FitOptions::keypoint_params):
+//  - true: over c_P, t_P, c_B, t_B; every step runs the network forward and backward over the round's frames,
+//    and the gradient flows back through its inputs f_p (to c_P, t_P) and f_b (to t_B) as well as through x
+//    (to c_B, t_B). The ARAP initial guess b̂, which depends on c_P (P' = x_model/c_P), is held fixed within
+//    the round (re-solving ARAP per step costs a solve per frame); train() re-solves it for every frame
+//    after the round (RatBodyFormer::refresh), and eval prepares its frames after the test-time round.
+//  - false (the earlier round): over c_B, t_B only, δ computed once and held fixed; C_P, T_P stay.
 #pragma once
 #include <vector>
 
@@ -17,6 +23,7 @@ struct FitOptions {
   double lr = 2e-3;           // model units per step (Adam)
   double weight_p = 1.0;      // w_p
   int max_frames = 64;        // frames used per round (evenly spaced among those with masks)
+  bool keypoint_params = true;  // also c_P, t_P, through the network's inputs (above)
 };
 
 struct FitReport {
@@ -36,9 +43,23 @@ FitSet load_fit_set(const std::vector<PreparedFrame>& frames, int rat, int max_f
                     const sim::Calibration& calibration);
 
 // frames: prepared frames of one rat (rat index `rat`); views[i]: the silhouettes of frames[i] (frames with no
-// views are skipped). Updates model.canonical().rats[rat].c_b, t_b (rounded to float, so checkpoints hold
-// them exactly).
+// views are skipped). Updates model.canonical().rats[rat].c_b, t_b and, with keypoint_params, c_p, t_p
+// (rounded to float, so checkpoints hold them exactly). The frames' b̂ are not changed (see above).
 FitReport fit_rat_params(RatBodyFormer& model, int rat, const std::vector<const PreparedFrame*>& frames,
                          const std::vector<std::vector<SilhouetteView>>& views, const FitOptions& options);
+
+// The objective of a keypoint_params round at the rat's current parameters over the frames the round would use
+// (up to options.max_frames of them), and its gradient with respect to c_P, t_P, c_B, t_B (b̂ held fixed).
+struct FitGradient {
+  Eigen::VectorXd c_p, c_b;
+  Eigen::MatrixXd t_p, t_b;
+};
+struct FitObjective {
+  double silhouette = 0, consistency = 0;  // L_s (px), L_p (mm), means over the frames
+  double total = 0;                        // L_s + w_p L_p
+};
+FitObjective fit_objective(RatBodyFormer& model, int rat, const std::vector<const PreparedFrame*>& frames,
+                           const std::vector<std::vector<SilhouetteView>>& views, const FitOptions& options,
+                           FitGradient* gradient);
 
 }  // namespace ratbody::model

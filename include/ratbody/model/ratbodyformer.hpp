@@ -68,8 +68,14 @@ class RatBodyFormer {
   };
   // Forward over a batch; returns x per frame (model units).
   std::vector<Eigen::MatrixXd> forward(Batch& batch);
-  // Gradients of the network's parameters for ∂L/∂x per frame (after forward on the same batch).
-  void backward(Batch& batch, const std::vector<Eigen::MatrixXd>& dx);
+  // ∂L/∂ the network's displacement inputs per frame: `keypoints` K×3, of f_p's first three columns
+  // (P'/c_P − (p̃ + t_P); zero rows for keypoints not observed), `points` N×3, of f_b's (b̂ − (b̃ + t_B)).
+  struct InputGradients {
+    std::vector<Eigen::MatrixXd> keypoints, points;
+  };
+  // Gradients of the network's parameters for ∂L/∂x per frame (after forward on the same batch); with
+  // `inputs`, also the gradients with respect to the network's inputs (nn::Network::backward's df_p, df_b).
+  void backward(Batch& batch, const std::vector<Eigen::MatrixXd>& dx, InputGradients* inputs = nullptr);
   // Predictions in world mm for many frames, in chunks of `chunk` frames.
   std::vector<Eigen::MatrixXd> predict_world(const std::vector<PreparedFrame>& frames, int chunk = 64);
 

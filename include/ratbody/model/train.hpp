@@ -1,6 +1,7 @@
 // Training RatBodyFormer (DESIGN.md, "Training"): mini-batches of frames, AdamW with a warm-up and a cosine
 // learning-rate schedule; each epoch the network on L_3D + λ_p L_p with C, T fixed; every `ct_every` epochs
-// C_B, T_B of every rat on L_s + L_p with the network fixed (fit_rat.hpp); the validation error in mm after
+// C_P, T_P, C_B, T_B of every rat on L_s + L_p with the network fixed (fit_rat.hpp; the training and validation
+// frames' initial guesses are re-solved for the new C_P after the round); the validation error in mm after
 // each epoch; the best model kept; a training checkpoint after every epoch, from which an interrupted run
 // resumes and ends with the same weights as an uninterrupted one.
 #pragma once
