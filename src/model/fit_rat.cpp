@@ -5,6 +5,8 @@
 #include <cmath>
 #include <set>
 
+#include "ratbody/model/silhouette_batch.hpp"
+
 namespace ratbody::model {
 
 FitSet load_fit_set(const std::vector<PreparedFrame>& frames, int rat, int max_frames, const std::string& dir,
@@ -51,9 +53,10 @@ Eigen::MatrixXd to_model_gradient(const FrameTransform& T, const Eigen::MatrixXd
 constexpr size_t kChunk = 32;
 
 // The keypoint_params objective and gradient over selected frames (the network run forward, and backward
-// with its input gradients, on the model's backend; everything else on the host in double).
+// with its input gradients, and L_s (silhouettes: the frames' views) on the model's backend; everything else on
+// the host in double).
 FitObjective objective(RatBodyFormer& model, int rat, const std::vector<const PreparedFrame*>& frames,
-                       const std::vector<const std::vector<SilhouetteView>*>& views, double weight_p, FitGradient* g) {
+                       SilhouetteBatch& silhouettes, double weight_p, FitGradient* g) {
   CanonicalModel& cm = model.canonical();
   const RatParams& rp = cm.rats[rat];
   const int N = cm.N(), K = cm.K();
@@ -66,11 +69,14 @@ FitObjective objective(RatBodyFormer& model, int rat, const std::vector<const Pr
     RatBodyFormer::Batch b;
     for (size_t k = i; k < std::min(frames.size(), i + kChunk); ++k) b.frames.push_back(frames[k]);
     const auto x = model.forward(b);
-    std::vector<Eigen::MatrixXd> dx(x.size());
+    std::vector<Eigen::MatrixXd> dx(x.size()), world(x.size());
+    for (size_t k = 0; k < x.size(); ++k) world[k] = b.frames[k]->transform.to_world(x[k]);
+    const SilhouetteBatchResult ls = silhouettes.evaluate(world, int(i));
     for (size_t k = 0; k < x.size(); ++k) {
       const PreparedFrame& p = *b.frames[k];
-      Eigen::MatrixXd g_world, g_p;
-      out.silhouette += silhouette_loss(*views[i + k], p.transform.to_world(x[k]), g ? &g_world : nullptr) / F;
+      Eigen::MatrixXd g_p;
+      const Eigen::MatrixXd& g_world = ls.grad[k];
+      out.silhouette += ls.loss[k] / F;
       out.consistency += cm.consistency.loss(x[k], g ? &g_p : nullptr) * cm.unit_mm / F;
       if (!g) continue;
       dx[k] = (to_model_gradient(p.transform, g_world) + weight_p * cm.unit_mm * g_p) / F;
@@ -119,7 +125,8 @@ FitObjective fit_objective(RatBodyFormer& model, int rat, const std::vector<cons
   std::vector<const std::vector<SilhouetteView>*> views;
   select_frames(rat, all_frames, all_views, o.max_frames, frames, views);
   if (frames.empty()) return {};
-  return objective(model, rat, frames, views, o.weight_p, gradient);
+  SilhouetteBatch silhouettes(model.backend(), views);
+  return objective(model, rat, frames, silhouettes, o.weight_p, gradient);
 }
 
 FitReport fit_rat_params(RatBodyFormer& model, int rat, const std::vector<const PreparedFrame*>& all_frames,
@@ -130,25 +137,26 @@ FitReport fit_rat_params(RatBodyFormer& model, int rat, const std::vector<const 
   select_frames(rat, all_frames, all_views, o.max_frames, frames, views);
   rep.frames = static_cast<int>(frames.size());
   if (frames.empty()) return rep;
+  SilhouetteBatch silhouettes(model.backend(), views);  // the distance transforms go up once per round
 
   CanonicalModel& cm = model.canonical();
   RatParams& rp = cm.rats[rat];
   const int N = cm.N();
   if (o.keypoint_params) {
-    FitObjective before = objective(model, rat, frames, views, o.weight_p, nullptr);
+    FitObjective before = objective(model, rat, frames, silhouettes, o.weight_p, nullptr);
     rep.silhouette_before = before.silhouette, rep.consistency_before = before.consistency;
     FitGradient g, m, v;
     for (auto* t : {&m, &v})
       t->c_p.setZero(cm.K()), t->t_p.setZero(cm.K(), 3), t->c_b.setZero(N), t->t_b.setZero(N, 3);
     for (int step = 1; step <= o.steps; ++step) {
-      objective(model, rat, frames, views, o.weight_p, &g);
+      objective(model, rat, frames, silhouettes, o.weight_p, &g);
       adam(rp.c_p, m.c_p, v.c_p, g.c_p, o.lr, step);
       adam(rp.t_p, m.t_p, v.t_p, g.t_p, o.lr, step);
       adam(rp.c_b, m.c_b, v.c_b, g.c_b, o.lr, step);
       adam(rp.t_b, m.t_b, v.t_b, g.t_b, o.lr, step);
     }
     round_to_float(rp.c_p), round_to_float(rp.t_p), round_to_float(rp.c_b), round_to_float(rp.t_b);
-    const FitObjective after = objective(model, rat, frames, views, o.weight_p, nullptr);
+    const FitObjective after = objective(model, rat, frames, silhouettes, o.weight_p, nullptr);
     rep.silhouette_after = after.silhouette, rep.consistency_after = after.consistency;
     return rep;
   }
@@ -166,12 +174,19 @@ FitReport fit_rat_params(RatBodyFormer& model, int rat, const std::vector<const 
     if (gt) gt->setZero(N, 3);
     double sum_s = 0, sum_p = 0;
     const double F = double(frames.size());
+    std::vector<Eigen::MatrixXd> xs(frames.size()), world(frames.size());
+    for (size_t f = 0; f < frames.size(); ++f) {
+      xs[f] = (delta[f] + frames[f]->initial + rp.t_b).array().colwise() * rp.c_b.array();  // x = c ⊙ u
+      world[f] = frames[f]->transform.to_world(xs[f]);
+    }
+    const SilhouetteBatchResult ls_all = silhouettes.evaluate(world);
     for (size_t f = 0; f < frames.size(); ++f) {
       const FrameTransform& T = frames[f]->transform;
-      const Eigen::MatrixXd u = delta[f] + frames[f]->initial + rp.t_b;  // x = c ⊙ u
-      const Eigen::MatrixXd x = u.array().colwise() * rp.c_b.array();
-      Eigen::MatrixXd g_world, g_p;
-      sum_s += silhouette_loss(*views[f], T.to_world(x), gc ? &g_world : nullptr);
+      const Eigen::MatrixXd u = delta[f] + frames[f]->initial + rp.t_b;
+      const Eigen::MatrixXd& x = xs[f];
+      Eigen::MatrixXd g_p;
+      const Eigen::MatrixXd& g_world = ls_all.grad[f];
+      sum_s += ls_all.loss[f];
       sum_p += cm.consistency.loss(x, gc ? &g_p : nullptr) * cm.unit_mm;
       if (!gc) continue;
       // world = R_z(θ) (x − q) s + o  ⇒  ∂L/∂x = s ∂L/∂world R_z(θ)
