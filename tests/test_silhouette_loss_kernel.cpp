@@ -121,16 +121,17 @@ Packed pack(const std::vector<std::vector<model::SilhouetteView>>& views, const 
   return p;
 }
 
-// Output: loss (2 per frame) then grad (frames × n × 3).
-KernelCase ls_case(uint32_t frames, uint32_t n, uint32_t views, uint64_t seed) {
+// Output: the loss (2 per frame) or the gradient (frames × n × 3), compared apart: the loss sums are orders of
+// magnitude larger than the gradient's entries and would hide an error in them.
+KernelCase ls_case(uint32_t frames, uint32_t n, uint32_t views, uint64_t seed, bool gradient) {
   const auto v = random_views(int(frames), int(views), seed, true);
   const Packed p = pack(v, random_points(v, int(n), seed + 1));
   KernelCase kc;
   kc.inputs = {p.cameras, p.dt, p.x};
-  kc.output_size = size_t(frames) * (2 + 3 * n);
+  kc.output_size = gradient ? size_t(3) * frames * n : 2 * frames;
   kc.run = [=, vv = p.views](Backend& be, std::vector<Tensor>& in, Tensor& out) {
-    Tensor loss = out.slice(0, 2 * frames), grad = out.slice(2 * frames, size_t(3) * frames * n);
-    be.silhouette_loss({frames, n, vv}, in[0], in[1], in[2], loss, grad);
+    Tensor other = be.tensor(gradient ? 2 * frames : size_t(3) * frames * n);
+    be.silhouette_loss({frames, n, vv}, in[0], in[1], in[2], gradient ? other : out, gradient ? out : other);
   };
   return kc;
 }
@@ -166,11 +167,13 @@ TEST(silhouette_loss, matches_reference) {
     uint32_t frames, n, views;
   };
   for (S s : {S{1, 5, 1}, S{2, 40, 3}, S{5, 157, 15}, S{64, 300, 15}}) {
-    const KernelCase kc = ls_case(s.frames, s.n, s.views, 1000 + 7 * s.n + s.views);
-    const std::string label = "silhouette_loss frames=" + std::to_string(s.frames) + " n=" + std::to_string(s.n) +
-                              " views=" + std::to_string(s.views);
-    test::expect_matches_reference(kc, 1e-10, label);
-    test::expect_bitwise_reproducible(kc, label);
+    for (bool gradient : {false, true}) {
+      const KernelCase kc = ls_case(s.frames, s.n, s.views, 1000 + 7 * s.n + s.views, gradient);
+      const std::string label = std::string("silhouette_loss ") + (gradient ? "grad" : "loss") + " frames=" +
+                                std::to_string(s.frames) + " n=" + std::to_string(s.n) + " views=" + std::to_string(s.views);
+      test::expect_matches_reference(kc, 1e-10, label);
+      test::expect_bitwise_reproducible(kc, label);
+    }
   }
 }
 
