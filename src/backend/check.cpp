@@ -235,14 +235,18 @@ std::vector<NamedCase> standard_cases(uint64_t seed) {
       cams.insert(cams.end(), rec, rec + kSilhouetteCameraFloats);
     }
     std::vector<float> x = random_vector(size_t(3) * n * frames, seed + 101, -260.0f, 260.0f);
-    KernelCase kc;
-    kc.inputs = {cams, dt, x};
-    kc.output_size = size_t(frames) * (2 + 3 * n);  // loss | grad
-    kc.run = [=](Backend& be, std::vector<Tensor>& in, Tensor& out) {
-      Tensor loss = out.slice(0, 2 * frames), grad = out.slice(2 * frames, size_t(3) * n * frames);
-      be.silhouette_loss({frames, n, views}, in[0], in[1], in[2], loss, grad);
-    };
-    cases.push_back({"silhouette_loss", "157 points, 6 frames x 5 views", 1e-10, std::move(kc)});
+    // The loss and the gradient apart: the loss sums are far larger than the gradient's entries.
+    for (bool gradient : {false, true}) {
+      KernelCase kc;
+      kc.inputs = {cams, dt, x};
+      kc.output_size = gradient ? size_t(3) * n * frames : 2 * frames;
+      kc.run = [=](Backend& be, std::vector<Tensor>& in, Tensor& out) {
+        Tensor other = be.tensor(gradient ? 2 * frames : size_t(3) * n * frames);
+        be.silhouette_loss({frames, n, views}, in[0], in[1], in[2], gradient ? other : out, gradient ? out : other);
+      };
+      cases.push_back({"silhouette_loss", std::string(gradient ? "grad" : "loss") + ", 157 points, 6 x 5 views", 1e-10,
+                       std::move(kc)});
+    }
   }
   {
     // The model's positional features: 157 tokens of 16 coordinates, 2 frequencies, into columns 3..66 of 67.
