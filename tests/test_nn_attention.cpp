@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstring>
 
 #include "ratbody/nn/attention.hpp"
 #include "support/kernel_harness.hpp"
@@ -27,8 +28,9 @@ struct Outputs {
   std::vector<float> y, dxq, dxkv, gq, gk, gv, go, gbo;
 };
 
-Outputs run(Backend& be, uint64_t seed, bool masked) {
+Outputs run(Backend& be, uint64_t seed, bool masked, uint64_t chunk_bytes = MultiHeadAttention::kChunkBytes) {
   auto a = MultiHeadAttention::create(be, kD, kHeads, seed);
+  a.chunk_bytes = chunk_bytes;
   const size_t nq = size_t(kShape.batch) * kShape.lq * kD, nk = size_t(kShape.batch) * kShape.lk * kD;
   Tensor xq = be.tensor(random_vector(nq, seed + 100)), xkv = be.tensor(random_vector(nk, seed + 101));
   Tensor keep = be.tensor(keep_mask()), y = be.tensor(nq), dy = be.tensor(random_vector(nq, seed + 102));
@@ -42,7 +44,37 @@ Outputs run(Backend& be, uint64_t seed, bool masked) {
           be.read(a.v.grad_weight), be.read(a.o.grad_weight), be.read(a.o.grad_bias)};
 }
 
+std::vector<std::vector<float>> all(const Outputs& o) { return {o.y, o.dxq, o.dxkv, o.gq, o.gk, o.gv, o.go, o.gbo}; }
+
 }  // namespace
+
+TEST(nn_attention, frames_per_chunk_keeps_one_heads_scores_near_the_budget) {
+  MultiHeadAttention a;
+  EXPECT_EQ(a.frames_per_chunk({64, 157, 157}), 2u);   // 98.6 KB per frame and head, 256 KiB budget
+  EXPECT_EQ(a.frames_per_chunk({64, 157, 10}), 41u);   // cross-attention to 10 keypoints
+  EXPECT_EQ(a.frames_per_chunk({64, 10, 10}), 64u);    // the encoder: all frames at once
+  EXPECT_EQ(a.frames_per_chunk({3, 600, 600}), 1u);    // at least one frame
+  a.chunk_bytes = 1;
+  EXPECT_EQ(a.frames_per_chunk(kShape), 1u);
+}
+
+TEST(nn_attention, chunks_of_frames_give_the_same_bytes_as_one_chunk) {
+  // One frame per chunk (3 chunks) against all frames in one: the same bytes on ref (no sum runs across
+  // frames); on vk the same within the vk-against-ref bound, and vk chunked against ref.
+  for (bool masked : {false, true}) {
+    auto ref = ratbody::test::ref_backend();
+    auto vk = ratbody::test::vk_backend();
+    const auto one = all(run(*ref, 7, masked, uint64_t(1) << 40)), chunked = all(run(*ref, 7, masked, 1));
+    const auto vk_one = all(run(*vk, 7, masked, uint64_t(1) << 40)), vk_chunked = all(run(*vk, 7, masked, 1));
+    for (size_t k = 0; k < one.size(); ++k) {
+      ASSERT_EQ(one[k].size(), chunked[k].size());
+      EXPECT_EQ(0, std::memcmp(one[k].data(), chunked[k].data(), one[k].size() * 4)) << "ref output " << k << (masked ? " (masked)" : "");
+      for (float v : vk_chunked[k]) ASSERT_FALSE(std::isnan(v)) << "vk output " << k << " not written";
+      EXPECT_LE(normalised_error(vk_chunked[k], one[k]), k == 0 ? 1e-10 : 1e-9) << "vk chunked vs ref, output " << k;
+      EXPECT_LE(normalised_error(vk_chunked[k], vk_one[k]), k == 0 ? 1e-10 : 1e-9) << "vk chunked vs one chunk, output " << k;
+    }
+  }
+}
 
 TEST(nn_attention, vk_matches_ref_forward_and_backward) {
   for (bool masked : {false, true}) {

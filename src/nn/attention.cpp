@@ -1,5 +1,6 @@
 #include "ratbody/nn/attention.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <stdexcept>
 #include <string>
@@ -7,8 +8,8 @@
 namespace ratbody::nn {
 namespace {
 
-// The slice of a [.., d] tensor that starts at head h's first feature (gemm reads it with ld = d).
-Tensor head(const Tensor& t, uint32_t h, uint32_t width) { return t.slice(size_t(h) * width, t.size() - size_t(h) * width); }
+// The rest of t from element `offset` on (a head's features of a chunk's first frame; gemm reads it with ld = d).
+Tensor from(const Tensor& t, size_t offset) { return t.slice(offset, t.size() - offset); }
 
 }  // namespace
 
@@ -25,6 +26,16 @@ MultiHeadAttention MultiHeadAttention::create(Backend& be, uint32_t d, uint32_t 
   return a;
 }
 
+uint32_t MultiHeadAttention::frames_per_chunk(const AttentionShape& s) const {
+  // One head's scores (and, in backward, their gradient) for a chunk stay within about 256 KiB, so that the
+  // score GEMM, the softmax and the product with V find them in the core's L2 (2 MiB here) instead of
+  // streaming a whole layer's scores (batch x heads x lq x lk floats: 50 MB at 64 frames, N = 157) through
+  // memory several times. Results do not depend on it: no sum runs across frames.
+  const uint64_t per_frame = uint64_t(s.lq) * s.lk * sizeof(float);
+  const uint64_t fc = std::max<uint64_t>(1, chunk_bytes / std::max<uint64_t>(1, per_frame));
+  return static_cast<uint32_t>(std::min<uint64_t>(fc, std::max(1u, s.batch)));
+}
+
 void MultiHeadAttention::forward(Backend& be, const AttentionShape& s, const Tensor& xq, const Tensor& xkv,
                                  const Tensor* keep, Tensor& y, Cache& c) const {
   const uint32_t H = heads, dh = d / H, nq = s.batch * s.lq, nk = s.batch * s.lk;
@@ -36,20 +47,26 @@ void MultiHeadAttention::forward(Backend& be, const AttentionShape& s, const Ten
   q.forward(be, nq, xq, c.Q);
   k.forward(be, nk, xkv, c.K);
   v.forward(be, nk, xkv, c.V);
-  const uint64_t sq = uint64_t(s.lq) * d, sk = uint64_t(s.lk) * d, sp = uint64_t(H) * s.lq * s.lk;
-  Tensor S = be.tensor(c.P.size());
-  for (uint32_t h = 0; h < H; ++h) {  // S[b,h] = Q[b,:,h] K[b,:,h]^T
-    Tensor Sh = head(S, h, s.lq * s.lk);
-    be.gemm({.M = s.lq, .N = s.lk, .K = dh, .trans_b = true, .batch = s.batch, .lda = d, .ldb = d, .ldc = s.lk,
-             .stride_a = sq, .stride_b = sk, .stride_c = sp},
-            head(c.Q, h, dh), head(c.K, h, dh), Sh);
-  }
-  be.softmax({s.batch * H * s.lq, s.lk, 1.0f / std::sqrt(float(dh)), H * s.lq}, S, keep, c.P);
-  for (uint32_t h = 0; h < H; ++h) {  // C[b,:,h] = P[b,h] V[b,:,h]
-    Tensor Ch = head(c.C, h, dh);
-    be.gemm({.M = s.lq, .N = dh, .K = s.lk, .batch = s.batch, .lda = s.lk, .ldb = d, .ldc = d, .stride_a = sp,
-             .stride_b = sk, .stride_c = sq},
-            head(c.P, h, s.lq * s.lk), head(c.V, h, dh), Ch);
+  const uint64_t sq = uint64_t(s.lq) * d, sk = uint64_t(s.lk) * d, sp = uint64_t(s.lq) * s.lk;
+  const uint32_t fc = frames_per_chunk(s);
+  Tensor S = be.tensor(size_t(fc) * sp);  // one head's scores of one chunk of frames
+  for (uint32_t b0 = 0; b0 < s.batch; b0 += fc) {
+    const uint32_t nb = std::min(fc, s.batch - b0);
+    Tensor keep_c = keep ? keep->slice(size_t(b0) * s.lk, size_t(nb) * s.lk) : Tensor();
+    for (uint32_t h = 0; h < H; ++h) {
+      const size_t oq = b0 * sq + size_t(h) * dh, ok = b0 * sk + size_t(h) * dh;
+      Tensor Ph = c.P.slice((size_t(h) * s.batch + b0) * sp, size_t(nb) * sp);
+      // S[b] = Q[b,:,h] K[b,:,h]^T
+      be.gemm({.M = s.lq, .N = s.lk, .K = dh, .trans_b = true, .batch = nb, .lda = d, .ldb = d, .ldc = s.lk,
+               .stride_a = sq, .stride_b = sk, .stride_c = sp},
+              from(c.Q, oq), from(c.K, ok), S);
+      be.softmax({nb * s.lq, s.lk, 1.0f / std::sqrt(float(dh)), s.lq}, S, keep ? &keep_c : nullptr, Ph);
+      // C[b,:,h] = P[h,b] V[b,:,h]
+      Tensor Ch = from(c.C, oq);
+      be.gemm({.M = s.lq, .N = dh, .K = s.lk, .batch = nb, .lda = s.lk, .ldb = d, .ldc = d, .stride_a = sp,
+               .stride_b = sk, .stride_c = sq},
+              Ph, from(c.V, ok), Ch);
+    }
   }
   o.forward(be, nq, c.C, y);
 }
@@ -58,32 +75,35 @@ void MultiHeadAttention::backward(Backend& be, const AttentionShape& s, const Te
                                   const Tensor* keep, const Cache& c, const Tensor& dy, Tensor& dxq, Tensor& dxkv) {
   (void)keep;  // masked keys have P = 0, so their gradients vanish through softmax_backward
   const uint32_t H = heads, dh = d / H, nq = s.batch * s.lq, nk = s.batch * s.lk;
-  const uint64_t sq = uint64_t(s.lq) * d, sk = uint64_t(s.lk) * d, sp = uint64_t(H) * s.lq * s.lk;
-  Tensor dC = be.tensor(size_t(nq) * d), dP = be.tensor(c.P.size()), dS = be.tensor(c.P.size());
+  const uint64_t sq = uint64_t(s.lq) * d, sk = uint64_t(s.lk) * d, sp = uint64_t(s.lq) * s.lk;
+  const uint32_t fc = frames_per_chunk(s);
+  Tensor dC = be.tensor(size_t(nq) * d), dP = be.tensor(size_t(fc) * sp), dS = be.tensor(size_t(fc) * sp);
   Tensor dQ = be.tensor(size_t(nq) * d), dK = be.tensor(size_t(nk) * d), dV = be.tensor(size_t(nk) * d);
   o.backward(be, nq, c.C, dy, &dC);
-  for (uint32_t h = 0; h < H; ++h) {
-    Tensor dPh = head(dP, h, s.lq * s.lk), dVh = head(dV, h, dh);
-    // dP[b,h] = dC[b,:,h] V[b,:,h]^T
-    be.gemm({.M = s.lq, .N = s.lk, .K = dh, .trans_b = true, .batch = s.batch, .lda = d, .ldb = d, .ldc = s.lk,
-             .stride_a = sq, .stride_b = sk, .stride_c = sp},
-            head(dC, h, dh), head(c.V, h, dh), dPh);
-    // dV[b,:,h] = P[b,h]^T dC[b,:,h]
-    be.gemm({.M = s.lk, .N = dh, .K = s.lq, .trans_a = true, .batch = s.batch, .lda = s.lk, .ldb = d, .ldc = d,
-             .stride_a = sp, .stride_b = sq, .stride_c = sk},
-            head(c.P, h, s.lq * s.lk), head(dC, h, dh), dVh);
-  }
-  be.softmax_backward({s.batch * H * s.lq, s.lk, 1.0f / std::sqrt(float(dh))}, c.P, dP, dS);
-  for (uint32_t h = 0; h < H; ++h) {
-    Tensor dQh = head(dQ, h, dh), dKh = head(dK, h, dh);
-    // dQ[b,:,h] = dS[b,h] K[b,:,h]
-    be.gemm({.M = s.lq, .N = dh, .K = s.lk, .batch = s.batch, .lda = s.lk, .ldb = d, .ldc = d, .stride_a = sp,
-             .stride_b = sk, .stride_c = sq},
-            head(dS, h, s.lq * s.lk), head(c.K, h, dh), dQh);
-    // dK[b,:,h] = dS[b,h]^T Q[b,:,h]
-    be.gemm({.M = s.lk, .N = dh, .K = s.lq, .trans_a = true, .batch = s.batch, .lda = s.lk, .ldb = d, .ldc = d,
-             .stride_a = sp, .stride_b = sq, .stride_c = sk},
-            head(dS, h, s.lq * s.lk), head(c.Q, h, dh), dKh);
+  for (uint32_t b0 = 0; b0 < s.batch; b0 += fc) {
+    const uint32_t nb = std::min(fc, s.batch - b0);
+    for (uint32_t h = 0; h < H; ++h) {
+      const size_t oq = b0 * sq + size_t(h) * dh, ok = b0 * sk + size_t(h) * dh;
+      const Tensor Ph = c.P.slice((size_t(h) * s.batch + b0) * sp, size_t(nb) * sp);
+      Tensor dVh = from(dV, ok), dQh = from(dQ, oq), dKh = from(dK, ok);
+      // dP[b] = dC[b,:,h] V[b,:,h]^T
+      be.gemm({.M = s.lq, .N = s.lk, .K = dh, .trans_b = true, .batch = nb, .lda = d, .ldb = d, .ldc = s.lk,
+               .stride_a = sq, .stride_b = sk, .stride_c = sp},
+              from(dC, oq), from(c.V, ok), dP);
+      // dV[b,:,h] = P[h,b]^T dC[b,:,h]
+      be.gemm({.M = s.lk, .N = dh, .K = s.lq, .trans_a = true, .batch = nb, .lda = s.lk, .ldb = d, .ldc = d,
+               .stride_a = sp, .stride_b = sq, .stride_c = sk},
+              Ph, from(dC, oq), dVh);
+      be.softmax_backward({nb * s.lq, s.lk, 1.0f / std::sqrt(float(dh))}, Ph, dP, dS);
+      // dQ[b,:,h] = dS[b] K[b,:,h]
+      be.gemm({.M = s.lq, .N = dh, .K = s.lk, .batch = nb, .lda = s.lk, .ldb = d, .ldc = d, .stride_a = sp,
+               .stride_b = sk, .stride_c = sq},
+              dS, from(c.K, ok), dQh);
+      // dK[b,:,h] = dS[b]^T Q[b,:,h]
+      be.gemm({.M = s.lk, .N = dh, .K = s.lq, .trans_a = true, .batch = nb, .lda = s.lk, .ldb = d, .ldc = d,
+               .stride_a = sp, .stride_b = sq, .stride_c = sk},
+              dS, from(c.Q, oq), dKh);
+    }
   }
   q.backward(be, nq, xq, dQ, &dxq);
   k.backward(be, nk, xkv, dK, &dxkv);

@@ -21,10 +21,17 @@ struct MultiHeadAttention {
   uint32_t d = 0, heads = 0;
   Linear q, k, v, o;
 
-  // What forward keeps for backward.
+  // What forward keeps for backward. P is head-major: P[h][b] (lq x lk) at (h * batch + b) * lq * lk.
   struct Cache {
     Tensor Q, K, V, P, C;
   };
+
+  // Scores, softmax and P·V (and their backward) run a few frames at a time, head by head: a chunk's scores
+  // for one head take at most about chunk_bytes (at least one frame per chunk). No sum runs across frames,
+  // so the chunking does not change any result (tests/test_nn_attention.cpp checks the bytes).
+  static constexpr uint64_t kChunkBytes = 256 * 1024;
+  uint64_t chunk_bytes = kChunkBytes;
+  uint32_t frames_per_chunk(const AttentionShape& s) const;
 
   static MultiHeadAttention create(Backend& be, uint32_t d, uint32_t heads, uint64_t seed);
 
