@@ -134,9 +134,7 @@ void feet_rest_on_the_floor(int age) {
       // The hind feet carry the rat in every behaviour: one of them (its paw, or its heel when the rat sits
       // back on it) is on the floor.
       back = std::min({back, heel[0](v), heel[1](v)});
-      // Known defect (issue 3): in a few rear frames the rat comes to rest on its tail and both hind paws are
-      // 3-6 mm up (7 of 720 frames of the 7 and 11 w sessions). Bounded here so that it cannot grow unseen.
-      EXPECT_LT(back, 6.0) << "age " << age << " frame " << f << " " << behaviour_name(b);
+      EXPECT_LT(back, 2.0) << "age " << age << " frame " << f << " " << behaviour_name(b);
       lifted += back >= 2.0;
       planted += back < 2.0;
       // Up on the hind feet (not on the way up, where the gait still fades out): both feet on the floor, or
@@ -145,9 +143,26 @@ void feet_rest_on_the_floor(int age) {
         EXPECT_LT(std::max(low[2], low[3]), 0.1 * r.ind.length_mm) << "age " << age << " frame " << f;
       if (b == Behaviour::Walk) walk_planted += std::min(v[kv[5]].z(), v[kv[6]].z()) < 12.0, ++walk;  // a front keypoint low
     }
-    EXPECT_LE(lifted, static_cast<int>(r.surfaces.size()) / 100) << "age " << age;  // the defect above, at most 1 %
+    EXPECT_EQ(lifted, 0) << "age " << age;
     EXPECT_GT(planted, static_cast<int>(r.surfaces.size()) * 9 / 10) << "age " << age;
     EXPECT_GT(walk_planted, walk * 9 / 10) << "age " << age;  // walking on all fours (swing phases lift a paw)
+  }
+}
+
+void the_hind_feet_carry_a_rearing_rat(int age, int frames = 720, std::uint64_t seed = 11) {
+  // Rearing, the rat stands on its hind paws, never on its tail alone: in every rear frame a hind paw's
+  // lowest skin point is within 2 mm of the floor (both, but for one that lifts in a step), and every hind
+  // paw in stance is (stance_feet_stay_put_on_the_floor checks those in every behaviour).
+  const SimRun& r = run(age, frames, seed);
+  const std::vector<int> paws[2] = {paw_vertices(r.ind, 2), paw_vertices(r.ind, 3)};
+  for (size_t f = 0; f < r.surfaces.size(); ++f) {
+    if (r.seq.frames[f].behaviour != Behaviour::Rear) continue;
+    double low[2] = {1e9, 1e9};
+    for (int i = 0; i < 2; ++i)
+      for (int k : paws[i]) low[i] = std::min(low[i], r.surfaces[f].vertices[k].z());
+    EXPECT_LT(std::min(low[0], low[1]), 2.0) << "age " << age << " seed " << seed << " frame " << f;
+    for (int i = 0; i < 2; ++i)
+      if (r.seq.frames[f].planted[2 + i]) EXPECT_LT(std::abs(low[i]), 2.0) << "age " << age << " seed " << seed << " frame " << f;
   }
 }
 
@@ -282,6 +297,7 @@ TEST(SimBehaviour, SessionOf7WeekRat) {
   joint_angles_stay_in_their_ranges(7);
   the_rat_stays_in_the_tube_and_on_the_floor(7);
   feet_rest_on_the_floor(7);
+  the_hind_feet_carry_a_rearing_rat(7);
   stance_feet_stay_put_on_the_floor(7);
   the_tail_lies_on_the_floor(7);
   motion_is_smooth_at_60hz(7);
@@ -293,6 +309,7 @@ TEST(SimBehaviour, SessionOf11WeekRat) {
   joint_angles_stay_in_their_ranges(11);
   the_rat_stays_in_the_tube_and_on_the_floor(11);
   feet_rest_on_the_floor(11);
+  the_hind_feet_carry_a_rearing_rat(11);
   stance_feet_stay_put_on_the_floor(11);
   the_tail_lies_on_the_floor(11);
   motion_is_smooth_at_60hz(11);
@@ -300,17 +317,19 @@ TEST(SimBehaviour, SessionOf11WeekRat) {
 }
 
 // Every age, two seeds each, and one long session of the oldest rat (240 mm and a tail as long: the least
-// room): in the tube, the tail on the floor, the feet put, the joints in range.
+// room): in the tube, the tail on the floor, the feet put (a rearing rat on its hind paws), the joints in range.
 TEST(SimBehaviour, EveryAgeStaysInTheTube) {
   for (int age : {5, 7, 9, 11, 14})
     for (std::uint64_t seed : {21u, 22u}) {
       the_rat_stays_in_the_tube_and_on_the_floor(age, 480, seed);
       the_tail_lies_on_the_floor(age, 480, seed);
       stance_feet_stay_put_on_the_floor(age, 480, seed);
+      the_hind_feet_carry_a_rearing_rat(age, 480, seed);
       joint_angles_stay_in_their_ranges(age, 480, seed);
     }
   the_rat_stays_in_the_tube_and_on_the_floor(14, 1200, 23);
   the_tail_lies_on_the_floor(14, 1200, 23);
+  the_hind_feet_carry_a_rearing_rat(14, 1200, 23);
   joint_angles_stay_in_their_ranges(14, 1200, 23);
 }
 

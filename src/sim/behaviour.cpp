@@ -584,12 +584,25 @@ Sequence make_sequence(const Individual& ind, const SequenceOptions& opt) {
   // Resting on the floor: a body point the legs put under it lifts the rat; a rat that touches it nowhere
   // (paws lifted off at once) comes down until its body or its tail does. Not the plain lowest body point on
   // the floor: that would push the tail, lying on the floor, under it where the paws lifted off.
-  for (auto& fr : seq.frames) {
+  for (int f = 0; f < opt.frames; ++f) {
+    auto& fr = seq.frames[f];
     auto v = skin_vertices(ind.rig.skin, ind.rig.bone_body, forward_kinematics(sk, fr.pose));
-    double zbody = 1e9, zall = 1e9;
+    double zbody = 1e9, zall = 1e9, ztail = 1e9;
     for (size_t i = 0; i < v.size(); ++i) {
       zall = std::min(zall, v[i].z());
-      if (!is_tail[i]) zbody = std::min(zbody, v[i].z());
+      (is_tail[i] ? ztail : zbody) = std::min(is_tail[i] ? ztail : zbody, v[i].z());
+    }
+    if (ztail < -1.0 && zbody > -1.0) {
+      // The feet brought the rat down onto a hind paw (a straight leg that could not reach the floor): the
+      // tail, pushed under the floor, is laid on it again from the frame before's.
+      TailGoal g;
+      g.tube_radius = limit;
+      g.wish = &wishes[f];
+      if (f > 0) g.prev = &seq.frames[f - 1].pose.q;
+      if (f > 1) g.prev2 = &seq.frames[f - 2].pose.q;
+      g.iterations = 20;
+      solve_tail(sk, chain, fr.pose, g);
+      continue;
     }
     double dz = zbody < 0 ? -zbody : zall > 0 ? -zall : 0.0;
     fr.pose.root.pretranslate(Eigen::Vector3d(0, 0, dz));

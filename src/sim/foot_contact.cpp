@@ -314,6 +314,50 @@ void put_feet_on_the_floor(const Individual& ind, std::vector<SequenceFrame>& fr
       set_goals();
       solve_legs(pose, goal, active);
     }
+    // A hind paw left alone in stance while its partner steps, and that its leg cannot hold (the body carried
+    // away from it, the leg straight): it slides toward where the behaviour's leg would put it, as far as it
+    // must to stay on the floor and at most 0.04 body lengths a frame (not planted while it slides), instead
+    // of lifting off and leaving the rat on its tail.
+    std::array<bool, 4> slid{};
+    for (int i = 2; i < 4; ++i) {
+      PawState& p = paw[i];
+      if (p.mode != Mode::Stance || in.gait[f] > 0.5 || paw[i ^ 1].mode != Mode::Swing) continue;
+      auto world = forward_kinematics(sk, pose);
+      const Eigen::Vector3d at = skin_point(feet[i].paw, world);
+      if ((at.head<2>() - p.place).norm() <= kHoldMm && lowest(i, world) <= kOnFloorMm) continue;
+      const Eigen::Vector2d from = at.head<2>(), to = free_paw[f][i].head<2>();
+      const Eigen::Vector2d keep = p.place;
+      const double keep_zfix = p.zfix;
+      bool held = false;
+      const double gap = (to - from).norm();
+      for (double d : {0.01, 0.02, 0.03, 0.04}) {  // body lengths a frame at most: it slides, it does not jump
+        const double t = std::min(1.0, d * ind.length_mm / std::max(gap, 1e-9));
+        p.place = inside(i, from + t * (to - from));
+        p.zfix = 0;
+        set_goals();
+        Pose trial = pose;
+        solve_legs(trial, goal, active);
+        auto w2 = forward_kinematics(sk, trial);
+        if (std::abs(lowest(i, w2)) <= kOnFloorMm && (skin_point(feet[i].paw, w2).head<2>() - p.place).norm() <= kHoldMm) {
+          pose = trial, held = true;
+          break;
+        }
+      }
+      if (held) {
+        p.since = f, slid[i] = true;
+        continue;
+      }
+      // Even slid that far the straight leg does not reach the floor: the rat comes down onto the paw (the
+      // body stood too high on the partner that now steps; behaviour.cpp lays the tail on the floor again).
+      p.place = keep, p.zfix = keep_zfix;
+      set_goals();
+      for (int down = 0; down < 3; ++down) {
+        const double low = lowest(i, forward_kinematics(sk, pose));
+        if (low <= 0.5 * kOnFloorMm) break;
+        pose.root.pretranslate(Eigen::Vector3d(0, 0, -std::min(low, 4.0 * kZfixMm)));
+        solve_legs(pose, goal, active);
+      }
+    }
     // Nothing of the body under the floor (a leg lifted off it, another part is now the lowest): then the rat
     // goes up by as much, and the legs in stance reach down again.
     for (int lift = 0; lift < 4; ++lift) {  // the legs reaching down may put another part under: again
@@ -330,7 +374,7 @@ void put_feet_on_the_floor(const Individual& ind, std::vector<SequenceFrame>& fr
     auto world = forward_kinematics(sk, pose);
     for (int i = 0; i < 4; ++i) {
       last_at[i] = skin_point(feet[i].paw, world);
-      frames[f].planted[i] = paw[i].mode == Mode::Stance && (last_at[i].head<2>() - paw[i].place).norm() <= kHoldMm &&
+      frames[f].planted[i] = paw[i].mode == Mode::Stance && !slid[i] && (last_at[i].head<2>() - paw[i].place).norm() <= kHoldMm &&
                              std::abs(lowest(i, world)) <= kOnFloorMm;
     }
     for (int j = 0; j < nj; ++j) correction[j] = pose.q[j] - behaviour_q[j];

@@ -6,7 +6,9 @@
 // Which paws bear weight: walking, the gait decides (a paw is down where its own lift is in the lowest 30 % of
 // the stride around it); otherwise the hind paws always and the front paws unless the rat is up (rearing,
 // grooming). A paw in stance that its leg can no longer hold where it is (a joint at its range), or that the
-// body has carried far from where the behaviour's leg would put it, takes a step. The legs follow by damped
+// body has carried far from where the behaviour's leg would put it, takes a step; a hind paw left alone while
+// its partner steps slides instead (at most 0.04 body lengths a frame, not planted), or the rat comes down
+// onto it, so that the rat never rests on its tail alone. The legs follow by damped
 // least squares on their joints (clamped to their ranges), started from the last frame's solve.
 #pragma once
 #include <array>
