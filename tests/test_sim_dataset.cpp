@@ -231,6 +231,20 @@ TEST(SimDataset, KeypointNoiseIsConfigurable) {
   EXPECT_NEAR(sigma, 2.0, 0.25);
 }
 
+TEST(SimDataset, ASessionShorterThanTwelveFramesIsReadBack) {
+  // Its 12 temporal parts are partly empty: the splits leave those out instead of writing first > last.
+  SimulateOptions o;
+  o.frames = 8;
+  o.width = 16, o.height = 12;
+  o.out = scratch("eight").string();
+  simulate(o);
+  Dataset d = read_dataset(o.out);
+  for (const auto& [name, split] : d.splits)
+    for (const auto* ranges : {&split.train, &split.val, &split.test, &split.train_semi_auto})
+      for (const auto& r : *ranges) EXPECT_LE(r.first, r.last) << name;
+  EXPECT_EQ(d.splits.at("D1-a").train.at(0).last, 7);
+}
+
 TEST(SimDataset, DepthMapsAgreeWithMasks) {
   setenv("OPENCV_IO_ENABLE_OPENEXR", "1", 1);  // OpenCV reads EXR only when asked to
   SimulateOptions o;

@@ -60,15 +60,19 @@ std::string session_of(int age) {
 FrameRange part(const std::string& session, int n, int k) { return {session, k * n / 12, (k + 1) * n / 12 - 1}; }
 
 // The paper's splits (Table 1 and Table A): -a test p1, val p2, train p3-12; -b test p12, val p11, train p1-10.
+// A session shorter than 12 frames has empty parts: they are left out (a range holds one frame or more).
 void add_split(Dataset& d, const std::string& name, const std::vector<std::pair<std::string, int>>& rats, bool b) {
   Split s;
+  auto add = [](std::vector<FrameRange>& to, const FrameRange& r) {
+    if (r.first <= r.last) to.push_back(r);
+  };
   for (const auto& [session, n] : rats) {
     int test = b ? 11 : 0, val = b ? 10 : 1;
-    s.test.push_back(part(session, n, test));
-    s.val.push_back(part(session, n, val));
+    add(s.test, part(session, n, test));
+    add(s.val, part(session, n, val));
     FrameRange tr = b ? FrameRange{session, 0, part(session, n, 9).last} : FrameRange{session, part(session, n, 2).first, n - 1};
-    s.train.push_back(tr);
-    s.train_semi_auto.push_back(tr);  // the unlabelled frames of the training parts
+    add(s.train, tr);
+    add(s.train_semi_auto, tr);  // the unlabelled frames of the training parts
   }
   d.splits[name] = s;
 }
