@@ -221,12 +221,12 @@ TEST(arap_rhs, matches_reference) {
 
 TEST(arap_subst, matches_reference) {
   // vec4 and scalar columns; a walk longer than one dispatch; an offset; k large enough for 2, 4, 8 and 16
-  // column vec4s per invocation (the vk backend picks by k).
+  // column vec4s per invocation (the vk backend picks by k); walks longer than one dispatch with 2 and 16.
   struct S {
     uint32_t rows, k, max_entries, pad;
   };
   for (const S& c : {S{50, 8, 6, 0}, S{37, 3, 5, 0}, S{3000, 12, 40, 0}, S{2000, 5, 30, 2}, S{400, 16, 9, 4}, S{150, 128, 5, 0},
-                    S{200, 256, 7, 0}, S{257, 512, 9, 4}, S{300, 4096, 12, 0}}) {
+                    S{200, 256, 7, 0}, S{257, 512, 9, 4}, S{300, 4096, 12, 0}, S{3000, 128, 40, 0}, S{3000, 192, 40, 0}, S{3000, 256, 40, 0}, S{3000, 1024, 40, 0}, S{3000, 1024, 40, 4}}) {
     const KernelCase kc = subst_case(c.rows, c.k, c.max_entries, c.rows + c.k);
     const std::string label = "arap_subst rows=" + std::to_string(c.rows) + " k=" + std::to_string(c.k);
     ratbody::test::expect_matches_reference(kc, 1e-10, label);
@@ -306,6 +306,21 @@ TEST(ArapBatch, RatWithTenKeypointsMatchesReferenceOnBothBackends) {
     const double err = batch_error(*be, arap, frames, 10);
     std::printf("rat, 10 keypoints, 4 frames, 10 iterations: %s max error %.2e of the diagonal\n", be->name().c_str(), err);
     EXPECT_LT(err, 1e-4) << be->name();
+  }
+}
+
+// Batches large enough for 2 and 16 column vec4s per invocation in arap_subst, whose walks of the rat's factor
+// span many dispatches (the driver's loop-iteration limit once cut them short silently: errors of ~800 mm).
+TEST(ArapBatch, RatLargeBatchesOnVkMatchReference) {
+  const Mesh m = welded_rat();
+  ArapConstraints cons;
+  cons.hard = rat_keypoints(m);
+  const Arap arap(m, cons);
+  auto vk = ratbody::test::vk_backend();
+  for (int B : {64, 344}) {
+    const double err = batch_error(*vk, arap, rearing_frames(m, cons.hard, B), 3);
+    std::printf("rat, %d frames, 3 iterations: vk max error %.2e of the diagonal\n", B, err);
+    EXPECT_LT(err, 1e-4) << B;
   }
 }
 

@@ -344,11 +344,15 @@ class VkBackend final : public Backend {
     const uint32_t gx = ceil_div(ceil_div(groups, tc), local);
     if (gx > std::min<uint32_t>(dev_.info.max_workgroup_count[0], 65535))
       throw std::invalid_argument("arap_subst: too many right-hand sides for one dispatch");
-    // Chunks of at most kMaxLoopIterations items (limits.glsl): a chunk walks the blocks that start in it, so it
-    // may run past t1 by the last block's entries; that and the bisection stay far below the driver's limit.
-    for (uint64_t t0 = 0; t0 < items; t0 += kMaxLoopIterations) {
+    // Chunks of items (limits.glsl): the driver may keep the loops over the TC column groups as loops, and then
+    // counts their iterations too: an entry costs up to 1 + TC, a block's finish up to 5 + 14 TC (its zeroing,
+    // rows and their earlier rows). So a chunk holds kMaxLoopIterations / (5 + 14 TC) items; it walks the
+    // blocks that start in it and may run past t1 by the last block's entries, which with the bisection stays
+    // below the driver's limit. (With a chunk of kMaxLoopIterations items, TC >= 2 walks of the rat ended early.)
+    const uint64_t chunk = std::max<uint64_t>(1, kMaxLoopIterations / (5 + 14 * tc));
+    for (uint64_t t0 = 0; t0 < items; t0 += chunk) {
       push.t0 = u32(t0, "arap_subst items");
-      push.t1 = u32(std::min<uint64_t>(items, t0 + kMaxLoopIterations), "arap_subst items");
+      push.t1 = u32(std::min<uint64_t>(items, t0 + chunk), "arap_subst items");
       rec_.dispatch(pipe, bindings, &push, sizeof push, gx);
     }
   }
