@@ -69,12 +69,6 @@ const Rat& rat() {
   return r;
 }
 
-double process_cpu_seconds() {
-  timespec t{};
-  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &t);
-  return t.tv_sec + 1e-9 * t.tv_nsec;
-}
-
 // frames/s by wall time, and by the CPU seconds of all the process's threads (lavapipe's workers included):
 // steadier than wall time when the shared machine is loaded.
 void set_counters(benchmark::State& state, int B, double cpu_seconds) {
@@ -89,17 +83,17 @@ void arap_batch(benchmark::State& state, const char* backend) {
   auto be = bench::backend(backend);
   ArapBatch batch(*be, *rat().arap);
   batch.solve(rat().frames(1), 1);  // pipelines built outside the timing
-  const double cpu0 = process_cpu_seconds();
+  const double cpu0 = bench::process_cpu_seconds();
   for (auto _ : state) benchmark::DoNotOptimize(batch.solve(frames, kIterations));
-  set_counters(state, B, process_cpu_seconds() - cpu0);
+  set_counters(state, B, bench::process_cpu_seconds() - cpu0);
 }
 
 void arap_cholmod(benchmark::State& state) {
   const int B = state.range(0);
   const auto frames = rat().frames(B);
-  const double cpu0 = process_cpu_seconds();
+  const double cpu0 = bench::process_cpu_seconds();
   for (auto _ : state) benchmark::DoNotOptimize(rat().arap->solve(frames, kIterations));
-  set_counters(state, B, process_cpu_seconds() - cpu0);
+  set_counters(state, B, bench::process_cpu_seconds() - cpu0);
 }
 
 // One kernel call at B = 64 frames (k = 192 right-hand sides), to see where an iteration goes.

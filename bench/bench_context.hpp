@@ -1,5 +1,7 @@
 // One Vulkan context per benchmark process (device from RATBODY_DEVICE, else the best).
 #pragma once
+#include <time.h>
+
 #include <memory>
 #include <string>
 
@@ -15,6 +17,13 @@ inline std::shared_ptr<gpu::Context> context() {
 
 inline std::unique_ptr<Backend> backend(const std::string& name) {
   return make_backend(name, name == "vk" ? context() : nullptr);
+}
+
+// CPU seconds of all the process's threads (lavapipe's workers included): steadier than wall time on a loaded VM.
+inline double process_cpu_seconds() {
+  timespec t{};
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &t);
+  return t.tv_sec + 1e-9 * t.tv_nsec;
 }
 
 }  // namespace ratbody::bench

@@ -11,12 +11,6 @@
 using namespace ratbody;
 
 namespace {
-// CPU seconds of all the process's threads (lavapipe's workers included): steadier than wall time on a loaded VM.
-double process_cpu_seconds() {
-  timespec t{};
-  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &t);
-  return t.tv_sec + 1e-9 * t.tv_nsec;
-}
 void positional_encoding(benchmark::State& state, const char* backend) {
   const uint32_t frames = uint32_t(state.range(0)), T = 157;
   const PositionalEncodingOp op{T, 16, 2, T * frames, 67, 3};
@@ -24,13 +18,13 @@ void positional_encoding(benchmark::State& state, const char* backend) {
   Tensor coords = be->tensor(random_vector(size_t(T) * 16, 5, -1, 1)), dst = be->tensor(size_t(op.rows) * op.stride);
   be->positional_encoding(op, coords, dst);
   be->finish();
-  const double cpu0 = process_cpu_seconds();
+  const double cpu0 = bench::process_cpu_seconds();
   for (auto _ : state) {
     be->positional_encoding(op, coords, dst);
     be->finish();
   }
   state.counters["frames/s"] = benchmark::Counter(frames, benchmark::Counter::kIsIterationInvariantRate);
-  state.counters["frames/cpu-s"] = double(frames) * state.iterations() / (process_cpu_seconds() - cpu0);
+  state.counters["frames/cpu-s"] = double(frames) * state.iterations() / (bench::process_cpu_seconds() - cpu0);
 }
 }  // namespace
 

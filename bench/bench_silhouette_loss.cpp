@@ -16,12 +16,6 @@
 using namespace ratbody;
 
 namespace {
-// CPU seconds of all the process's threads (lavapipe's workers included): steadier than wall time on a loaded VM.
-double process_cpu_seconds() {
-  timespec t{};
-  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &t);
-  return t.tv_sec + 1e-9 * t.tv_nsec;
-}
 constexpr uint32_t kViews = 15, kW = 1440, kH = 1080, kPoints = 157;
 
 struct Scene {
@@ -66,13 +60,13 @@ void silhouette_loss(benchmark::State& state, const char* backend) {
   const SilhouetteLossOp op{frames, kPoints, kViews};
   be->silhouette_loss(op, tc, dt, x, loss, grad);
   be->finish();
-  const double cpu0 = process_cpu_seconds();
+  const double cpu0 = bench::process_cpu_seconds();
   for (auto _ : state) {
     be->silhouette_loss(op, tc, dt, x, loss, grad);
     be->finish();
   }
   state.counters["frames/s"] = benchmark::Counter(frames, benchmark::Counter::kIsIterationInvariantRate);
-  state.counters["frames/cpu-s"] = double(frames) * state.iterations() / (process_cpu_seconds() - cpu0);
+  state.counters["frames/cpu-s"] = double(frames) * state.iterations() / (bench::process_cpu_seconds() - cpu0);
 }
 }  // namespace
 
