@@ -14,6 +14,7 @@
 
 #include "sim/behaviour.hpp"
 #include "sim/observe.hpp"
+#include "sim/seeds.hpp"
 
 using namespace ratbody::sim;
 
@@ -331,6 +332,31 @@ TEST(SimBehaviour, EveryAgeStaysInTheTube) {
   the_tail_lies_on_the_floor(14, 1200, 23);
   the_hind_feet_carry_a_rearing_rat(14, 1200, 23);
   joint_angles_stay_in_their_ranges(14, 1200, 23);
+}
+
+// The paper preset's 7 w session (its seeds, 4400 frames): the opening walk bows the neck one way, and a
+// session must hold that pose again later, in the parts D1-a trains on. Before the curl followed the turn,
+// the first curl's side held from frame 300 on, and D1-a's test part was the only place with this pose.
+TEST(SimBehaviour, TheOpeningWalksBowRecursLaterInTheSession) {
+  const int age = 7;
+  Individual ind = make_individual(age, paper_marker_count(age), mix_seed(1, kSeedIndividual + age));
+  SequenceOptions o;
+  o.frames = 4400;
+  o.seed = mix_seed(1, kSeedBehaviour + age);
+  Sequence seq = make_sequence(ind, o);
+  const int neck = ind.rig.skeleton.joint("vertebra_cervical_1_bend");
+  ASSERT_GE(neck, 0);
+  double opening = 0;
+  int n = 0;
+  for (; n < o.frames && seq.frames[n].behaviour == Behaviour::Walk; ++n) opening += seq.frames[n].pose.q[neck];
+  ASSERT_GT(n, 60);
+  opening /= n;
+  ASSERT_GT(std::abs(opening), 0.3) << "the opening walk no longer bows: this test needs another pose";
+  int again = 0, later = 0;
+  for (int f = o.frames / 6; f < o.frames; ++f, ++later)  // after D1-a's test and validation parts
+    if (seq.frames[f].pose.q[neck] * opening > 0 && std::abs(seq.frames[f].pose.q[neck]) >= 0.8 * std::abs(opening)) ++again;
+  std::printf("opening walk: %d frames, neck bend %.3f; later frames bowed as far that way: %d of %d\n", n, opening, again, later);
+  EXPECT_GE(again, later / 50);
 }
 
 TEST(SimBehaviour, SameSeedSameSequence) {

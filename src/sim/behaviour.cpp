@@ -441,6 +441,18 @@ Sequence make_sequence(const Individual& ind, const SequenceOptions& opt) {
   };
 
   // Pass 2: the curl nearest the previous frame's that lets the rat fit with a small shift, then smoothed.
+  // A turning rat bows the way it turns (kappa < 0 bends the back like a left turn), so the search charges a
+  // curl against the walk under way or, between walks, against the next one: the curl comes round while the
+  // rat is upright, where it bends only the tail. Sniffing and stretching keep the curl they have (changing it
+  // on all fours moves the body over planted paws). Without this the first curl's side held for the whole
+  // session, and a session's opening walk was the only one bowed the other way.
+  std::vector<double> bow_side(opt.frames, 0.0);  // the sign of kappa that bows with the turn; 0: either
+  for (int f = 0; f < opt.frames; ++f) {
+    const Behaviour b = seq.frames[f].behaviour;
+    if (b == Behaviour::Sniff || b == Behaviour::Stretch) continue;
+    auto next_walk = std::find_if(segs.begin(), segs.end(), [&](const Segment& s) { return s.b == Behaviour::Walk && s.end > seq.frames[f].t; });
+    if (next_walk != segs.end()) bow_side[f] = next_walk->turn > 0 ? -1.0 : 1.0;
+  }
   std::vector<double> kappa(opt.frames, 0.0);
   double prev = 0;
   for (int f = 0; f < opt.frames; ++f) {
@@ -451,15 +463,16 @@ Sequence make_sequence(const Individual& ind, const SequenceOptions& opt) {
       double r = 0;
       return fit_shift(sampled(pose), d, limit, &r) ? d.norm() : 1000.0 + r;
     };
+    auto against = [&](double k) { return k * bow_side[f] < 0 ? 0.2 + std::abs(k) : 0.0; };
     double k0 = prev * 0.985;
     double best = k0, best_cost = cost(k0);
     if (best_cost > 8.0) {
+      auto score = [&](double k, double c) { return c + 40.0 * std::abs(k - prev) + 60.0 * against(k); };
       for (int i = -5; i <= 5; ++i) {
         double k = std::clamp(prev + 0.2 * i, -1.0, 1.0);
         double c = cost(k);
-        // Prefer fitting, then a small shift, then staying close to the previous curl.
-        double score = c + 40.0 * std::abs(k - prev);
-        if (score < best_cost + 40.0 * std::abs(best - prev)) best = k, best_cost = c;
+        // Prefer fitting, then a small shift, then staying close to the previous curl, on the turn's side.
+        if (score(k, c) < score(best, best_cost)) best = k, best_cost = c;
       }
     }
     kappa[f] = prev = best;
