@@ -211,6 +211,34 @@ TEST(ModelTrain, ct_round_fits_keypoint_params_through_the_network) {
   EXPECT_NEAR(an_p, fd_p, 0.02 * std::abs(fd_p));
   EXPECT_NEAR(an_b, fd_b, 0.02 * std::abs(fd_b));
 
+  // The prior R: measured from an anchor away from the parameters, its value and gradient (R is quadratic, so
+  // central differences are exact up to rounding).
+  {
+    model::FitOptions fr = fo;
+    fr.weight_prior = 0.05;
+    model::RatParams anchor = start;
+    anchor.c_b.array() += 0.01, anchor.t_b.array() -= 0.02, anchor.c_p.array() += 0.03, anchor.t_p.array() += 0.01;
+    model::FitGradient gr;
+    const auto r0 = model::fit_objective(m, 0, set.frames, set.views, fr, &gr, &anchor);
+    const double s2 = m.canonical().unit_mm * m.canonical().unit_mm;
+    EXPECT_NEAR(r0.prior, s2 * (0.01 * 0.01 + 3 * 0.02 * 0.02 + 0.03 * 0.03 + 3 * 0.01 * 0.01), 1e-9 * r0.prior);
+    EXPECT_NEAR(r0.total, f0.total + fr.weight_prior * r0.prior, 1e-9 * r0.total);
+    auto at_r = [&](double hp, double hb) {
+      rp.c_p = start.c_p + hp * ucp, rp.t_p = start.t_p + hp * utp;
+      rp.c_b = start.c_b + hb * ucb, rp.t_b = start.t_b + hb * utb;
+      const double v = model::fit_objective(m, 0, set.frames, set.views, fr, nullptr, &anchor).total;
+      rp = start;
+      return v;
+    };
+    const double fr_p = (at_r(hp, 0) - at_r(-hp, 0)) / (2 * hp), fr_b = (at_r(0, hb) - at_r(0, -hb)) / (2 * hb);
+    const double ar_p = gr.c_p.dot(ucp) + (gr.t_p.array() * utp.array()).sum();
+    const double ar_b = gr.c_b.dot(ucb) + (gr.t_b.array() * utb.array()).sum();
+    std::printf("with the prior: C_P,T_P analytic %.6g fd %.6g; C_B,T_B analytic %.6g fd %.6g\n", ar_p, fr_p, ar_b, fr_b);
+    EXPECT_GT(std::abs(ar_p - an_p), 0.1 * std::abs(an_p)) << "the prior does not change the gradient: the check tests nothing";
+    EXPECT_NEAR(ar_p, fr_p, 0.02 * std::abs(fr_p));
+    EXPECT_NEAR(ar_b, fr_b, 0.02 * std::abs(fr_b));
+  }
+
   // The round.
   const auto rep = model::fit_rat_params(m, 0, set.frames, set.views, fo);
   const double before = rep.silhouette_before + fo.weight_p * rep.consistency_before;
@@ -232,6 +260,24 @@ TEST(ModelTrain, ct_round_fits_keypoint_params_through_the_network) {
   EXPECT_EQ(rp.c_p, start.c_p);
   EXPECT_EQ(rp.t_p, start.t_p);
   EXPECT_NE(rp.t_b, start.t_b);
+
+  // With a strong prior, each form's round moves the parameters less, and reports the drift it paid for.
+  auto round_drift = [&](bool kp, double w, double* r) {
+    rp = start;
+    model::FitOptions fw = fo;
+    fw.keypoint_params = kp, fw.weight_prior = w;
+    *r = model::fit_rat_params(m, 0, set.frames, set.views, fw).prior_after;
+    const double d = (rp.t_b - start.t_b).norm();
+    rp = start;
+    return d;
+  };
+  for (bool kp : {false, true}) {
+    double r_free, r_tight;
+    const double free = round_drift(kp, 0.0, &r_free), tight = round_drift(kp, 1.0, &r_tight);
+    std::printf("keypoint_params %d: t_B moved %.3g without the prior, %.3g with it (R %.3g mm²)\n", kp, free, tight, r_tight);
+    EXPECT_LT(tight, 0.5 * free);
+    EXPECT_GT(r_tight, 0.0);
+  }
 }
 
 }  // namespace

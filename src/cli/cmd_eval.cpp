@@ -64,6 +64,7 @@ int run(const std::vector<std::string>& argv) {
       .option("split", "", "split name in splits.json; its test frames are evaluated")
       .option("report", "", "report directory (created)")
       .option("tto-steps", "60", "test-time optimisation steps of C, T for rats the model has not met (0: none)")
+      .option("tto-prior", "0", "test-time optimisation: weight (px per mm²) of the parameters' squared drift from their keypoint-length start")
       .option("tto-keypoint-params", "1", "1: test-time optimisation also fits C_P, T_P through the network's inputs; 0: C_B, T_B only")
       .option("keypoint-noise", "0", "add Gaussian noise of this per-axis sigma (mm) to the test keypoints")
       .option("noise-seed", "1", "seed of --keypoint-noise")
@@ -74,6 +75,8 @@ int run(const std::vector<std::string>& argv) {
   const std::string report_dir = a.required("report");
   const long tto = a.integer("tto-steps");
   if (tto < 0 || tto > 100000) throw BadInput("eval: --tto-steps must be in [0, 100000]");
+  const double tto_prior = a.number("tto-prior");
+  if (!(tto_prior >= 0 && tto_prior < 1e6)) throw BadInput("eval: --tto-prior must be in [0, 1e6)");
   const long tto_kp = a.integer("tto-keypoint-params");
   if (tto_kp != 0 && tto_kp != 1) throw BadInput("eval: --tto-keypoint-params must be 0 or 1");
   auto be = backend_from(a, "eval");
@@ -117,10 +120,12 @@ int run(const std::vector<std::string>& argv) {
       model::FitOptions fo;
       fo.steps = static_cast<int>(tto);
       fo.keypoint_params = tto_kp == 1;
+      fo.weight_prior = tto_prior;
       const int rat_index = static_cast<int>(m->canonical().rats.size()) - 1;
       const auto set = model::load_fit_set(prepared, rat_index, fo.max_frames, dir, *d.calibration);
       const auto fr = model::fit_rat_params(*m, rat_index, set.frames, set.views, fo);
-      std::printf("; test-time optimisation on %d frames: L_s %.2f -> %.2f px", fr.frames, fr.silhouette_before, fr.silhouette_after);
+      std::printf("; test-time optimisation on %d frames: L_s %.2f -> %.2f px, L_p %.2f -> %.2f mm, drift R %.2f mm²", fr.frames,
+                  fr.silhouette_before, fr.silhouette_after, fr.consistency_before, fr.consistency_after, fr.prior_after);
     }
     std::printf("\n");
   }

@@ -142,7 +142,10 @@ int run(const std::vector<std::string>& argv) {
     std::printf("lr %.2g  %s/epoch  left %s\n", r.lr, duration(r.seconds).c_str(), duration(r.eta_seconds).c_str());
     std::fflush(stdout);
   });
-  std::printf("train: best validation %.2f mm at epoch %d; wrote %s\n", result.best_val_mm, result.best_epoch, out.c_str());
+  if (result.best_val_mm >= 0)
+    std::printf("train: best validation %.2f mm at epoch %d; wrote %s\n", result.best_val_mm, result.best_epoch, out.c_str());
+  else  // a split without validation frames (D3): the last epoch is kept
+    std::printf("train: no validation frames, kept the last epoch (%d); wrote %s\n", result.best_epoch, out.c_str());
   return kExitOk;
 }
 

@@ -52,11 +52,31 @@ Eigen::MatrixXd to_model_gradient(const FrameTransform& T, const Eigen::MatrixXd
 // Frames per network pass of a round (bounds the attention's memory).
 constexpr size_t kChunk = 32;
 
+// The prior R (mm²) of `rp` against `anchor`, and w_r times its gradient added to g (when given). With
+// keypoint_params false, C_P and T_P do not move and are left out.
+double prior(const CanonicalModel& cm, const RatParams& rp, const RatParams& anchor, bool keypoint_params, double w,
+             FitGradient* g) {
+  const double s2 = cm.unit_mm * cm.unit_mm;
+  const double N = double(cm.N()), K = double(cm.K());
+  const Eigen::VectorXd dcb = rp.c_b - anchor.c_b;
+  const Eigen::MatrixXd dtb = rp.t_b - anchor.t_b;
+  double r = s2 * (dcb.squaredNorm() + dtb.squaredNorm()) / N;
+  if (g) g->c_b += (2 * w * s2 / N) * dcb, g->t_b += (2 * w * s2 / N) * dtb;
+  if (keypoint_params) {
+    const Eigen::VectorXd dcp = rp.c_p - anchor.c_p;
+    const Eigen::MatrixXd dtp = rp.t_p - anchor.t_p;
+    r += s2 * (dcp.squaredNorm() + dtp.squaredNorm()) / K;
+    if (g) g->c_p += (2 * w * s2 / K) * dcp, g->t_p += (2 * w * s2 / K) * dtp;
+  }
+  return r;
+}
+
 // The keypoint_params objective and gradient over selected frames (the network run forward, and backward
 // with its input gradients, and L_s (silhouettes: the frames' views) on the model's backend; everything else on
 // the host in double).
 FitObjective objective(RatBodyFormer& model, int rat, const std::vector<const PreparedFrame*>& frames,
-                       SilhouetteBatch& silhouettes, double weight_p, FitGradient* g) {
+                       SilhouetteBatch& silhouettes, const FitOptions& o, const RatParams& anchor, FitGradient* g) {
+  const double weight_p = o.weight_p;
   CanonicalModel& cm = model.canonical();
   const RatParams& rp = cm.rats[rat];
   const int N = cm.N(), K = cm.K();
@@ -97,7 +117,8 @@ FitObjective objective(RatBodyFormer& model, int rat, const std::vector<const Pr
         if (p.observed[j]) g->c_p(j) -= in.keypoints[k].row(j).dot(p.keypoints.row(j)) / (rp.c_p(j) * rp.c_p(j));
     }
   }
-  out.total = out.silhouette + weight_p * out.consistency;
+  out.prior = prior(cm, rp, anchor, true, o.weight_prior, g);
+  out.total = out.silhouette + weight_p * out.consistency + o.weight_prior * out.prior;
   return out;
 }
 
@@ -120,13 +141,14 @@ void round_to_float(M& x) {
 
 FitObjective fit_objective(RatBodyFormer& model, int rat, const std::vector<const PreparedFrame*>& all_frames,
                            const std::vector<std::vector<SilhouetteView>>& all_views, const FitOptions& o,
-                           FitGradient* gradient) {
+                           FitGradient* gradient, const RatParams* anchor) {
   std::vector<const PreparedFrame*> frames;
   std::vector<const std::vector<SilhouetteView>*> views;
   select_frames(rat, all_frames, all_views, o.max_frames, frames, views);
   if (frames.empty()) return {};
   SilhouetteBatch silhouettes(model.backend(), views);
-  return objective(model, rat, frames, silhouettes, o.weight_p, gradient);
+  const RatParams here = model.canonical().rats[rat];
+  return objective(model, rat, frames, silhouettes, o, anchor ? *anchor : here, gradient);
 }
 
 FitReport fit_rat_params(RatBodyFormer& model, int rat, const std::vector<const PreparedFrame*>& all_frames,
@@ -141,23 +163,24 @@ FitReport fit_rat_params(RatBodyFormer& model, int rat, const std::vector<const 
 
   CanonicalModel& cm = model.canonical();
   RatParams& rp = cm.rats[rat];
+  const RatParams anchor = rp;  // R is measured from here
   const int N = cm.N();
   if (o.keypoint_params) {
-    FitObjective before = objective(model, rat, frames, silhouettes, o.weight_p, nullptr);
+    FitObjective before = objective(model, rat, frames, silhouettes, o, anchor, nullptr);
     rep.silhouette_before = before.silhouette, rep.consistency_before = before.consistency;
     FitGradient g, m, v;
     for (auto* t : {&m, &v})
       t->c_p.setZero(cm.K()), t->t_p.setZero(cm.K(), 3), t->c_b.setZero(N), t->t_b.setZero(N, 3);
     for (int step = 1; step <= o.steps; ++step) {
-      objective(model, rat, frames, silhouettes, o.weight_p, &g);
+      objective(model, rat, frames, silhouettes, o, anchor, &g);
       adam(rp.c_p, m.c_p, v.c_p, g.c_p, o.lr, step);
       adam(rp.t_p, m.t_p, v.t_p, g.t_p, o.lr, step);
       adam(rp.c_b, m.c_b, v.c_b, g.c_b, o.lr, step);
       adam(rp.t_b, m.t_b, v.t_b, g.t_b, o.lr, step);
     }
     round_to_float(rp.c_p), round_to_float(rp.t_p), round_to_float(rp.c_b), round_to_float(rp.t_b);
-    const FitObjective after = objective(model, rat, frames, silhouettes, o.weight_p, nullptr);
-    rep.silhouette_after = after.silhouette, rep.consistency_after = after.consistency;
+    const FitObjective after = objective(model, rat, frames, silhouettes, o, anchor, nullptr);
+    rep.silhouette_after = after.silhouette, rep.consistency_after = after.consistency, rep.prior_after = after.prior;
     return rep;
   }
   // δ per frame, held fixed through the round.
@@ -197,6 +220,12 @@ FitReport fit_rat_params(RatBodyFormer& model, int rat, const std::vector<const 
     }
     *ls = sum_s / F;
     *lp = sum_p / F;
+    if (gc) {  // the prior's gradient (C_P, T_P do not move in this form)
+      FitGradient pg;
+      pg.c_b = Eigen::VectorXd::Zero(N), pg.t_b = Eigen::MatrixXd::Zero(N, 3);
+      prior(cm, rp, anchor, false, o.weight_prior, &pg);
+      *gc += pg.c_b, *gt += pg.t_b;
+    }
   };
   evaluate(nullptr, nullptr, &rep.silhouette_before, &rep.consistency_before);
   Eigen::VectorXd mc = Eigen::VectorXd::Zero(N), vc = mc, gc;
@@ -217,6 +246,7 @@ FitReport fit_rat_params(RatBodyFormer& model, int rat, const std::vector<const 
   rp.c_b = rp.c_b.cast<float>().cast<double>();
   rp.t_b = rp.t_b.cast<float>().cast<double>();
   evaluate(nullptr, nullptr, &rep.silhouette_after, &rep.consistency_after);
+  rep.prior_after = prior(cm, rp, anchor, false, o.weight_prior, nullptr);
   return rep;
 }
 

@@ -1,10 +1,14 @@
 // Optimising a rat's parameters on L_s + L_p with the network fixed (DESIGN.md, "Training" every T epochs and
 // "Inference for a new rat"), Adam on the host in double over the round's frames:
 //
-//   min  (1/F) Σ_frames [ L_s(world(x)) + w_p · s · L_p(x) ],   x = c_B ⊙ (δ + b̂ + t_B),
+//   min  (1/F) Σ_frames [ L_s(world(x)) + w_p · s · L_p(x) ] + w_r · R,   x = c_B ⊙ (δ + b̂ + t_B),
 //        δ = Network(f_p = [P'/c_P − (p̃ + t_P), …], f_b = [b̂ − (b̃ + t_B), …])
 //
-// L_s in pixels, L_p in mm (s = mm per model unit). Two forms (FitOptions::keypoint_params):
+// L_s in pixels, L_p in mm (s = mm per model unit). R, the prior, is the parameters' squared drift from where
+// the round began, in mm² (s² [mean_j (Δc_Bj² + |Δt_Bj|²) + mean_k (Δc_Pk² + |Δt_Pk|²)]). L_s only pushes points
+// that fall outside a mask inwards, and is nearly flat once they are inside, while Adam's steps are about lr
+// whatever the gradient's size: without R a test-time round drifts where the silhouettes say nothing.
+// Two forms (FitOptions::keypoint_params):
 //  - true: over c_P, t_P, c_B, t_B; every step runs the network forward and backward over the round's frames,
 //    and the gradient flows back through its inputs f_p (to c_P, t_P) and f_b (to t_B) as well as through x
 //    (to c_B, t_B). The ARAP initial guess b̂, which depends on c_P (P' = x_model/c_P), is held fixed within
@@ -22,6 +26,7 @@ struct FitOptions {
   int steps = 60;
   double lr = 2e-3;           // model units per step (Adam)
   double weight_p = 1.0;      // w_p
+  double weight_prior = 0.0;  // w_r, px per mm² (0: no prior)
   int max_frames = 64;        // frames used per round (evenly spaced among those with masks)
   bool keypoint_params = true;  // also c_P, t_P, through the network's inputs (above)
 };
@@ -30,6 +35,7 @@ struct FitReport {
   int frames = 0;
   double silhouette_before = 0, silhouette_after = 0;  // L_s, pixels
   double consistency_before = 0, consistency_after = 0;  // L_p, mm
+  double prior_after = 0;                                 // R, mm² (0 where the round began)
 };
 
 // The frames a round uses, with their silhouettes: up to `max_frames` frames of `rat`, one per (session,
@@ -56,10 +62,12 @@ struct FitGradient {
 };
 struct FitObjective {
   double silhouette = 0, consistency = 0;  // L_s (px), L_p (mm), means over the frames
-  double total = 0;                        // L_s + w_p L_p
+  double prior = 0;                        // R (mm²) from the anchor
+  double total = 0;                        // L_s + w_p L_p + w_r R
 };
+// anchor: where R is measured from (nullptr: the rat's current parameters, so R = 0 there).
 FitObjective fit_objective(RatBodyFormer& model, int rat, const std::vector<const PreparedFrame*>& frames,
                            const std::vector<std::vector<SilhouetteView>>& views, const FitOptions& options,
-                           FitGradient* gradient);
+                           FitGradient* gradient, const RatParams* anchor = nullptr);
 
 }  // namespace ratbody::model
