@@ -39,7 +39,10 @@ struct Reader {
     if (it == f.tensors.end()) fail("missing tensor \"" + name + "\"");
     if (it->second.shape != shape) {
       std::string s;
-      for (auto d : shape) s += (s.empty() ? "" : ",") + std::to_string(d);
+      for (auto d : shape) {  // appended piece by piece: GCC 12 misreads "," + to_string(d) as overlapping (-Wrestrict)
+        if (!s.empty()) s += ',';
+        s += std::to_string(d);
+      }
       fail("tensor \"" + name + "\" must have shape [" + s + "]");
     }
     return it->second;
