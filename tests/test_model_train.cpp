@@ -192,13 +192,15 @@ TEST(ModelTrain, ct_round_fits_keypoint_params_through_the_network) {
   std::srand(7);  // Eigen's Random draws from rand()
   const Eigen::VectorXd ucp = Eigen::VectorXd::Random(K), ucb = Eigen::VectorXd::Random(N);
   const Eigen::MatrixXd utp = Eigen::MatrixXd::Random(K, 3), utb = Eigen::MatrixXd::Random(N, 3);
-  auto at = [&](double hp, double hb) {
+  // The objective with (c_P, t_P) moved hp and (c_B, t_B) moved hb along those directions.
+  auto objective_at = [&](const model::FitOptions& opt, const model::RatParams* anchor, double hp, double hb) {
     rp.c_p = start.c_p + hp * ucp, rp.t_p = start.t_p + hp * utp;
     rp.c_b = start.c_b + hb * ucb, rp.t_b = start.t_b + hb * utb;
-    const double v = model::fit_objective(m, 0, set.frames, set.views, fo, nullptr).total;
+    const double v = model::fit_objective(m, 0, set.frames, set.views, opt, nullptr, anchor).total;
     rp = start;
     return v;
   };
+  auto at = [&](double hp, double hb) { return objective_at(fo, nullptr, hp, hb); };
   // The objective is far less sensitive to C_P, T_P (through the network only) than to C_B, T_B (x itself):
   // a larger step for the first keeps float noise out, a smaller for the second keeps L_p's curvature out.
   const double hp = 1e-2, hb = 1e-4;
@@ -223,13 +225,7 @@ TEST(ModelTrain, ct_round_fits_keypoint_params_through_the_network) {
     const double s2 = m.canonical().unit_mm * m.canonical().unit_mm;
     EXPECT_NEAR(r0.prior, s2 * (0.01 * 0.01 + 3 * 0.02 * 0.02 + 0.03 * 0.03 + 3 * 0.01 * 0.01), 1e-9 * r0.prior);
     EXPECT_NEAR(r0.total, f0.total + fr.weight_prior * r0.prior, 1e-9 * r0.total);
-    auto at_r = [&](double hp, double hb) {
-      rp.c_p = start.c_p + hp * ucp, rp.t_p = start.t_p + hp * utp;
-      rp.c_b = start.c_b + hb * ucb, rp.t_b = start.t_b + hb * utb;
-      const double v = model::fit_objective(m, 0, set.frames, set.views, fr, nullptr, &anchor).total;
-      rp = start;
-      return v;
-    };
+    auto at_r = [&](double hp, double hb) { return objective_at(fr, &anchor, hp, hb); };
     const double fr_p = (at_r(hp, 0) - at_r(-hp, 0)) / (2 * hp), fr_b = (at_r(0, hb) - at_r(0, -hb)) / (2 * hb);
     const double ar_p = gr.c_p.dot(ucp) + (gr.t_p.array() * utp.array()).sum();
     const double ar_b = gr.c_b.dot(ucb) + (gr.t_b.array() * utb.array()).sum();
