@@ -4,8 +4,11 @@
 #include <gtest/gtest.h>
 
 #include <filesystem>
+#include <Eigen/Geometry>
+#include <random>
 #include <set>
 
+#include "ratbody/error.hpp"
 #include "ratbody/geom/mesh_io.hpp"
 #include "ratbody/io/safetensors.hpp"
 #include "ratbody/model/train.hpp"
@@ -50,6 +53,59 @@ model::CanonicalModel canonical() {
     return model::build_canonical(x.d, x.all, geom::read_mesh(x.dir + "/canonical.ply"), {rats.begin(), rats.end()});
   }();
   return cm;
+}
+
+// A new rat's C is read off its head: the same for any pose of the rest of the body.
+TEST(ModelTrain, keypoint_length_params_read_a_new_rats_size_off_its_head_whatever_its_pose) {
+  const auto cm = canonical();
+  const double s = 1.23;
+  const Eigen::MatrixXd rest = cm.p_tilde * cm.unit_mm * s;
+  const std::vector<int> head = cm.roles.head;
+  ASSERT_EQ(head.size(), 5u) << "nose, eyes and ears";
+  std::vector<model::Frame> frames;
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<double> u(-1, 1);
+  for (int f = 0; f < 9; ++f) {
+    model::Frame fr;
+    fr.session = "s", fr.individual = "rat_new", fr.frame = f;
+    // A curled, crouched body: every keypoint off the head drawn 20-40 % towards the head's centre.
+    Eigen::MatrixXd P = rest;
+    Eigen::RowVector3d centre = Eigen::RowVector3d::Zero();
+    for (int i : head) centre += rest.row(i) / double(head.size());
+    for (int i = 0; i < cm.K(); ++i)
+      if (std::find(head.begin(), head.end(), i) == head.end()) P.row(i) = centre + (0.7 + 0.1 * u(rng)) * (rest.row(i) - centre);
+    // Anywhere, facing anywhere.
+    const Eigen::Matrix3d R = Eigen::AngleAxisd(3 * u(rng), Eigen::Vector3d::UnitZ()).toRotationMatrix();
+    fr.keypoints = (P * R.transpose()).rowwise() + Eigen::RowVector3d(500 * u(rng), 500 * u(rng), 20);
+    fr.observed.assign(cm.K(), true);
+    if (f == 0) fr.observed[head[0]] = false;  // four head keypoints are enough
+    frames.push_back(fr);
+  }
+  const auto p = cm.keypoint_length_params("rat_new", frames);
+  EXPECT_EQ(p.individual, "rat_new");
+  EXPECT_NEAR(p.c_b.minCoeff(), s, 1e-9);
+  EXPECT_NEAR(p.c_b.maxCoeff(), s, 1e-9);
+  EXPECT_NEAR(p.c_p.mean(), s, 1e-9);
+  EXPECT_EQ(p.t_b.cwiseAbs().maxCoeff(), 0.0);
+  // The spread of all ten keypoints, which the size was read from before, is 15-30 % short here.
+  auto spread = [](const Eigen::MatrixXd& X) {
+    double sum = 0;
+    int n = 0;
+    for (Eigen::Index i = 0; i < X.rows(); ++i)
+      for (Eigen::Index j = i + 1; j < X.rows(); ++j) sum += (X.row(i) - X.row(j)).norm(), ++n;
+    return sum / n;
+  };
+  EXPECT_LT(spread(frames[1].keypoints) / spread(cm.p_tilde * cm.unit_mm), 0.9 * s);
+  // With one head keypoint or none, the frame's observed keypoints are used: here, the unposed rat.
+  for (auto& fr : frames) {
+    fr.keypoints = rest;
+    fr.observed.assign(cm.K(), true);
+    for (size_t h = 1; h < head.size(); ++h) fr.observed[head[h]] = false;
+  }
+  EXPECT_NEAR(cm.keypoint_length_params("rat_new", frames).c_b(0), s, 1e-9);
+  // No frame of the rat with three keypoints: a clear error.
+  for (auto& fr : frames) fr.individual = "rat_other";
+  EXPECT_THROW(cm.keypoint_length_params("rat_new", frames), InputError);
 }
 
 model::ModelConfig small_config() {

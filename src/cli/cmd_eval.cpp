@@ -1,5 +1,6 @@
 // ratbody eval: a trained model on a split's test frames against ground-truth markers, with the ARAP initial
 // guess and a MAMMAL-style template fit as baselines; report.json, report.md and histogram.png (include/ratbody/eval/report.hpp).
+#include <Eigen/Geometry>
 #include <cstdio>
 #include <ctime>
 #include <filesystem>
@@ -57,6 +58,16 @@ int add_truth_targets(const TruthIndex& truth, const model::CanonicalModel& cm, 
   return n;
 }
 
+// The rigid motion (rotation, translation; Eigen::umeyama) that best maps the observed rows of `from` onto `to`,
+// as a 4×4 matrix.
+Eigen::Matrix4d rigid_fit(const Eigen::MatrixXd& from, const Eigen::MatrixXd& to, const std::vector<bool>& observed) {
+  const auto n = std::count(observed.begin(), observed.end(), true);
+  Eigen::Matrix3Xd a(3, n), b(3, n);
+  for (Eigen::Index i = 0, c = 0; i < from.rows(); ++i)
+    if (observed[i]) a.col(c) = from.row(i).transpose(), b.col(c) = to.row(i).transpose(), ++c;
+  return Eigen::umeyama(a, b, false);
+}
+
 int run(const std::vector<std::string>& argv) {
   Args a("eval", "Evaluate a model on a split's test frames; write report.json, report.md and histogram.png.");
   a.option("model", "", "model file from `ratbody train`")
@@ -96,6 +107,7 @@ int run(const std::vector<std::string>& argv) {
     throw BadInput(dir + ": split " + split_name + " has no test frames with labelled markers (or truth_markers.csv rows)");
   const double noise = a.number("keypoint-noise");
   if (!(noise >= 0)) throw BadInput("eval: --keypoint-noise must be >= 0");
+  const std::vector<model::Frame> clean_raw = noise > 0 ? test_raw : std::vector<model::Frame>{};
   if (noise > 0) {  // every method sees the same noisy keypoints
     std::mt19937_64 rng(static_cast<uint64_t>(a.integer("noise-seed")));
     std::normal_distribution<double> g(0, noise);
@@ -133,6 +145,22 @@ int run(const std::vector<std::string>& argv) {
   auto test = m->prepare(test_raw, &skipped);
   const int truth_frames = add_truth_targets(truth, m->canonical(), test);
   const auto pred = m->predict_world(test);
+  // With noise, a reference no method that takes its pose from the noisy keypoints can beat by much: the
+  // prediction from the clean keypoints, moved by the rigid motion that best maps the clean keypoints onto the
+  // noisy ones. Its rise over the clean error is what the pose's uncertainty alone costs.
+  std::vector<Eigen::MatrixXd> posed_clean;
+  if (noise > 0) {
+    auto clean = m->prepare(clean_raw);
+    add_truth_targets(truth, m->canonical(), clean);
+    const auto pred_clean = m->predict_world(clean);
+    std::map<TruthKey, size_t> index;
+    for (size_t k = 0; k < clean.size(); ++k) index[{clean[k].session, clean[k].individual, clean[k].frame}] = k;
+    for (const auto& p : test) {
+      const size_t k = index.at({p.session, p.individual, p.frame});
+      const Eigen::Matrix4d T = rigid_fit(clean[k].transform.to_world(clean[k].keypoints), p.transform.to_world(p.keypoints), p.observed);
+      posed_clean.push_back((pred_clean[k] * T.topLeftCorner<3, 3>().transpose()).rowwise() + T.topRightCorner<3, 1>().transpose());
+    }
+  }
   eval::Evaluation ev;
   ev.title = "RatBodyFormer on " + split_name + " (test)";
   ev.dataset = dir, ev.split = split_name, ev.model = model_path, ev.date = today();
@@ -145,8 +173,10 @@ int run(const std::vector<std::string>& argv) {
   const char* kModel = "RatBodyFormer";
   const char* kArap = "ARAP initial guess";
   const char* kTemplate = "template fit (MAMMAL-style)";
+  const char* kPosedClean = "clean-keypoint prediction, posed by the noisy keypoints";
   ev.add_method(kModel);
   ev.add_method(kArap);
+  if (noise > 0) ev.add_method(kPosedClean);
   const auto& cm = m->canonical();
   const bool with_template = !a.on("no-template-fit") && d.calibration;
   if (with_template) ev.add_method(kTemplate);
@@ -168,6 +198,7 @@ int run(const std::vector<std::string>& argv) {
       if (!p.target_mask[j]) continue;
       ev.add(kModel, p.individual, cm.point_names[j], p.frame, (pred[k].row(j) - truth.row(j)).norm());
       ev.add(kArap, p.individual, cm.point_names[j], p.frame, (initial.row(j) - truth.row(j)).norm());
+      if (noise > 0) ev.add(kPosedClean, p.individual, cm.point_names[j], p.frame, (posed_clean[k].row(j) - truth.row(j)).norm());
       if (with_template) ev.add(kTemplate, p.individual, cm.point_names[j], p.frame, (fitted.row(j) - truth.row(j)).norm());
     }
   }

@@ -103,6 +103,7 @@ int run(const std::vector<std::string>& argv) {
   const char* kModel = "RatBodyFormer";
   const char* kArap = "ARAP initial guess";
   const char* kTemplate = "template fit (MAMMAL-style)";
+  const char* kPosedClean = "clean-keypoint prediction, posed by the noisy keypoints";  // eval, with --keypoint-noise
   std::ostringstream md;
   md << "# The paper's experiments on simulated data\n\n`ratbody experiment paper --out " << out.string()
      << (a.str("data").empty() ? " --preset " + a.str("preset") : " --data " + a.str("data")) << " --epochs " << a.str("epochs") << " --network " << a.str("network") << " --seed " << a.str("seed")
@@ -128,14 +129,20 @@ int run(const std::vector<std::string>& argv) {
   // Keypoint noise and the normalisation ablation on D1-a.
   if (results.count("D1-a")) {
     md << "\n## Keypoint noise (D1-a; Gaussian noise per axis added to the test keypoints)\n\n"
-       << "| noise | RatBodyFormer | ARAP initial guess | template fit | model: rise over 0 mm |\n|---|---|---|---|---|\n";
+       << "The last column is a reference, not a method: the prediction from the clean keypoints, moved by the rigid "
+          "motion that best maps the clean keypoints onto the noisy ones. Its rise is what the pose's uncertainty alone "
+          "costs a method that takes its pose from the noisy keypoints.\n\n"
+       << "| noise | RatBodyFormer | ARAP initial guess | template fit | model: rise over 0 mm | clean prediction posed by the noisy keypoints: rise |\n"
+       << "|---|---|---|---|---|---|\n";
     const double base = results["D1-a"][kModel].at("mean_mm").get<double>();
     for (const char* n : {"0", "3", "8"}) {
       auto r = std::string(n) == "0" ? results["D1-a"] : evaluate("D1-a", "D1-a", std::string("report_D1-a_noise") + n, {"--keypoint-noise", n});
       char rise[32];
       std::snprintf(rise, sizeof rise, "%+.2f", r[kModel].at("mean_mm").get<double>() - base);
+      char floor[32] = "–";
+      if (r.count(kPosedClean)) std::snprintf(floor, sizeof floor, "%+.2f mm", r[kPosedClean].at("mean_mm").get<double>() - base);
       md << "| " << n << " mm | " << mm(r[kModel], "mean_mm") << " | " << mm(r[kArap], "mean_mm") << " | "
-         << (r.count(kTemplate) ? mm(r[kTemplate], "mean_mm") : "–") << " | " << rise << " mm |\n";
+         << (r.count(kTemplate) ? mm(r[kTemplate], "mean_mm") : "–") << " | " << rise << " mm | " << floor << " |\n";
     }
     md << "\n## Normalisation ablation (D1-a)\n\n| model | mean | median | p90 |\n|---|---|---|---|\n";
     if (int rc = train("D1-a", "D1-a_no_rotate", {"--no-rotate"})) return rc;

@@ -43,7 +43,8 @@ struct CanonicalModel {
   int N() const { return static_cast<int>(point_names.size()); }
   // Index of a rat's parameters; -1 when the model has not met it.
   int rat_index(const std::string& individual) const;
-  // C from the ratio of the frames' keypoint spread to the canonical keypoints' spread, T = 0: the start for a
+  // C from the ratio of the frames' head keypoints' spread (all keypoints' where a frame has fewer than two of the
+  // head's) to the canonical ones', the median over frames; T = 0: the start for a
   // rat without a canonical alignment (no markers, or a new rat at test time).
   RatParams keypoint_length_params(const std::string& individual, const std::vector<Frame>& frames) const;
   // Which of the N points belong to `individual` (its own markers): the mask of L_3D.
