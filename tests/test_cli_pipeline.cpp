@@ -14,6 +14,8 @@
 #include <string>
 #include <vector>
 
+#include <nlohmann/json.hpp>
+
 #include "ratbody/io/surface.hpp"
 #include "support/files.hpp"
 
@@ -163,6 +165,23 @@ TEST(CliPipeline, experiment_writes_the_d1_noise_and_ablation_tables) {
   EXPECT_EQ(md.find("| D1-b | "), std::string::npos) << md;  // not asked for
   for (const char* f : {"report_D1-a/report.json", "report_D1-a_noise8/histogram.png", "report_D1-a_no_rotate/report.md"})
     EXPECT_TRUE(fs::exists(fs::path(out) / f)) << f;
+  // The noise rows' reference, the clean prediction posed by the noisy keypoints' rigid fit: at 8 mm it is worse
+  // than the clean prediction (the pose costs something), and at a noise of 1e-9 mm it is the clean prediction.
+  const char* kPosed = "clean-keypoint prediction, posed by the noisy keypoints";
+  auto mean_of = [](const std::string& report, const std::string& method) {
+    const auto j = nlohmann::json::parse(test::read_file(report + "/report.json"));
+    for (const auto& m : j.at("methods"))
+      if (m.at("name") == method) return m.at("overall").at("mean_mm").get<double>();
+    return -1.0;
+  };
+  const double clean = mean_of(out + "/report_D1-a", "RatBodyFormer");
+  EXPECT_EQ(mean_of(out + "/report_D1-a", kPosed), -1.0) << "no noise, no reference";
+  EXPECT_GT(mean_of(out + "/report_D1-a_noise8", kPosed), clean + 1.0);
+  const std::string tiny = test::temp_path("experiment_noise_tiny");
+  r = run("eval --model " + out + "/D1-a.safetensors --data " + data + " --split D1-a --backend ref --no-template-fit --keypoint-noise 1e-9 --report " + tiny);
+  ASSERT_EQ(r.code, 0) << r.out;
+  EXPECT_NEAR(mean_of(tiny, kPosed), clean, 1e-4);
+  EXPECT_NEAR(mean_of(tiny, "RatBodyFormer"), clean, 1e-4);
   r = run("experiment paper --data " + data + " --out " + test::temp_path("experiment_bad") + " --splits D9-z");
   EXPECT_EQ(r.code, 2) << r.out;
   EXPECT_NE(r.out.find("D9-z"), std::string::npos) << r.out;
