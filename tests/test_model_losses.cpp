@@ -1,4 +1,4 @@
-// The model's host-side pieces: L_p and L_s against central differences in double, the frame normalisation,
+// The model's host-side pieces: L_p, L_s and L_c against central differences in double, the frame normalisation,
 // the positional features.
 #include <gtest/gtest.h>
 
@@ -9,6 +9,7 @@
 #include "ratbody/geom/laplace_beltrami.hpp"
 #include "ratbody/geom/primitives.hpp"
 #include "ratbody/model/batch_losses.hpp"
+#include "ratbody/model/contour_loss.hpp"
 #include "ratbody/model/losses.hpp"
 #include "ratbody/model/normalisation.hpp"
 #include "ratbody/model/position_consistency.hpp"
@@ -175,6 +176,105 @@ TEST(ModelLosses, silhouette_loss_gradient_matches_central_differences) {
   const Eigen::MatrixXd X = random_points(12, 7, 40);
   expect_gradient_matches([&](const Eigen::MatrixXd& P, Eigen::MatrixXd* g) { return model::silhouette_loss(views, P, g); },
                           X, 1e-4, 2e-3);
+}
+
+TEST(ModelLosses, contour_distance_is_zero_at_the_mask_boundary_and_grows_inside_and_out) {
+  const auto cam = test_camera();
+  std::vector<unsigned char> mask(64 * 48, 0);
+  for (int y = 10; y < 30; ++y)
+    for (int x = 20; x < 40; ++x) mask[y * 64 + x] = 255;
+  const auto v = model::SilhouetteView::from_mask(cam, mask);
+  const auto in = model::InsideDistance::from_view(v);
+  EXPECT_EQ(in.x0, 19);
+  EXPECT_EQ(in.y0, 9);
+  EXPECT_EQ(in.width, 22) << "the mask's box grown by a pixel";
+  EXPECT_EQ(in.height, 22);
+  auto d = [&](double x, double y) { return v.sample({x, y}) + in.sample({x, y}) - 1; };
+  EXPECT_NEAR(d(20, 20), 0.0, 1e-6) << "the mask's first column";
+  EXPECT_NEAR(d(19, 20), 0.0, 1e-6) << "the column before it";
+  EXPECT_NEAR(d(30, 20), 9.0, 0.05) << "10 px from the nearest pixel off the mask";
+  EXPECT_NEAR(d(45, 20), 5.0, 0.05);
+  EXPECT_EQ(in.sample({5, 5}), 0.0) << "off the box";
+  const auto empty = model::InsideDistance::from_view(model::SilhouetteView::from_mask(cam, std::vector<unsigned char>(64 * 48, 0)));
+  EXPECT_EQ(empty.width, 0);
+  EXPECT_EQ(empty.sample({30, 20}), 0.0);
+}
+
+TEST(ModelLosses, contour_loss_gradient_matches_central_differences) {
+  const auto cam = test_camera();
+  std::vector<unsigned char> mask(64 * 48, 0);
+  for (int y = 12; y < 34; ++y)
+    for (int x = 22; x < 42; ++x) mask[y * 64 + x] = 255;
+  const std::vector<model::SilhouetteView> views{model::SilhouetteView::from_mask(cam, mask)};
+  const std::vector<model::InsideDistance> inside{model::InsideDistance::from_view(views[0])};
+  // Points inside and outside the mask; every pair counts (max_cos above 1) and τ is out of reach, so the loss is
+  // smooth except on the fields' ridges and the boundary's zero band, which random points avoid.
+  const Eigen::MatrixXd X = random_points(16, 11, 60);
+  const Eigen::MatrixXd normals = random_points(16, 12).rowwise().normalized();
+  const auto pairs = model::contour_pairs(views, X, normals, 2.0);
+  ASSERT_EQ(pairs.size(), 16u);
+  expect_gradient_matches(
+      [&](const Eigen::MatrixXd& P, Eigen::MatrixXd* g) { return model::contour_loss(views, inside, pairs, P, 100.0, g); }, X,
+      1e-4, 2e-3);
+  // Beyond τ a pair costs τ² and pulls no more; on the boundary's pixels (d ≤ 0) it costs nothing.
+  const double tau = 0.5;
+  Eigen::MatrixXd g;
+  const double small = model::contour_loss(views, inside, pairs, X, tau, &g);
+  double expected = 0;
+  int pulled = 0;
+  for (Eigen::Index j = 0; j < X.rows(); ++j) {
+    Eigen::Vector2d uv;
+    ASSERT_TRUE(cam.project(X.row(j).transpose(), uv));
+    const double d = std::max(0.0, views[0].sample(uv) + inside[0].sample(uv) - 1);
+    expected += std::min(d, tau) * std::min(d, tau) / X.rows();
+    if (d > 0 && d < tau) ++pulled;
+    else EXPECT_EQ(g.row(j).norm(), 0.0) << j;
+  }
+  EXPECT_NEAR(small, expected, 1e-12);
+  EXPECT_LT(pulled, X.rows()) << "some pairs beyond τ";
+}
+
+// A sphere seen by a pinhole camera: the points seen edge-on are on its outline, and those of a sphere 10 % too
+// small, all inside the mask (L_s = 0), are pulled outwards by L_c.
+TEST(ModelLosses, contour_loss_pulls_a_shrunk_sphere_out_to_its_silhouette) {
+  model::PinholeCamera cam;
+  cam.width = 160, cam.height = 120;
+  cam.K << 300, 0, 79.5, 0, 300, 59.5, 0, 0, 1;
+  cam.R = Eigen::AngleAxisd(0.2, Eigen::Vector3d(1, 0.3, 0).normalized()).toRotationMatrix();
+  cam.t = Eigen::Vector3d(4, -2, 600);
+  const double radius = 50;
+  const Eigen::Vector3d centre = Eigen::Vector3d::Zero(), eye = -cam.R.transpose() * cam.t;
+  std::vector<unsigned char> mask(160 * 120, 0);
+  for (int y = 0; y < 120; ++y)
+    for (int x = 0; x < 160; ++x) {  // the pixel's ray meets the sphere
+      const Eigen::Vector3d ray = (cam.R.transpose() * cam.K.inverse() * Eigen::Vector3d(x, y, 1)).normalized();
+      const Eigen::Vector3d to = centre - eye;
+      mask[y * 160 + x] = (to - to.dot(ray) * ray).norm() < radius ? 255 : 0;
+    }
+  const std::vector<model::SilhouetteView> views{model::SilhouetteView::from_mask(cam, mask)};
+  const std::vector<model::InsideDistance> inside{model::InsideDistance::from_view(views[0])};
+  // Points spread over the sphere (a Fibonacci lattice), normals radial.
+  const int n = 2000;
+  Eigen::MatrixXd normals(n, 3);
+  for (int i = 0; i < n; ++i) {
+    const double z = 1 - 2 * (i + 0.5) / n, r = std::sqrt(1 - z * z), phi = i * 2.399963229728653;
+    normals.row(i) << r * std::cos(phi), r * std::sin(phi), z;
+  }
+  const Eigen::MatrixXd on = radius * normals, shrunk = 0.9 * radius * normals;
+  const auto pairs_on = model::contour_pairs(views, on, normals, 0.1);
+  const auto pairs_shrunk = model::contour_pairs(views, shrunk, normals, 0.1);
+  ASSERT_GT(pairs_on.size(), 50u);
+  ASSERT_GT(pairs_shrunk.size(), 50u);
+  EXPECT_LT(pairs_on.size(), size_t(0.2 * n)) << "only the points seen edge-on";
+  EXPECT_EQ(model::silhouette_loss(views, shrunk), 0.0) << "all inside: L_s says nothing";
+  Eigen::MatrixXd g;
+  const double l_on = model::contour_loss(views, inside, pairs_on, on, 8.0);
+  const double l_shrunk = model::contour_loss(views, inside, pairs_shrunk, shrunk, 8.0, &g);
+  EXPECT_LT(l_on, 0.5) << "the outline projects onto the boundary";
+  EXPECT_GT(l_shrunk, 2.0) << "5 mm at 600 mm: 2.5 px inside";
+  EXPECT_GT(l_shrunk, 8 * l_on);
+  for (const auto& p : pairs_shrunk)  // a descent step moves every edge-on point outwards
+    EXPECT_LT(g.row(p.point).dot(normals.row(p.point)), 0.0) << p.point;
 }
 
 TEST(ModelNormalisation, a_rat_facing_any_way_is_turned_to_face_plus_x_and_back) {

@@ -291,6 +291,33 @@ TEST(ModelTrain, ct_round_fits_keypoint_params_through_the_network) {
     EXPECT_NEAR(ar_b, fr_b, 0.02 * std::abs(fr_b));
   }
 
+  // The contour term L_c: its value enters the total with its weight, and its gradient matches central differences
+  // with its pairs chosen once, at the start (the anchor), as a round chooses them.
+  {
+    model::FitOptions fc = fo;
+    fc.weight_contour = 20;  // large, so that L_c's share of the derivative stands out of the differences' noise
+    model::FitGradient gc;
+    const auto c0 = model::fit_objective(m, 0, set.frames, set.views, fc, &gc, &start);
+    EXPECT_GT(c0.contour, 0.1) << "px²";
+    EXPECT_NEAR(c0.total, f0.total + fc.weight_contour * c0.contour, 1e-9 * c0.total);
+    auto at_c = [&](double hp, double hb) { return objective_at(fc, &start, hp, hb); };
+    const double fc_p = (at_c(hp, 0) - at_c(-hp, 0)) / (2 * hp), fc_b = (at_c(0, hb) - at_c(0, -hb)) / (2 * hb);
+    const double ac_p = gc.c_p.dot(ucp) + (gc.t_p.array() * utp.array()).sum();
+    const double ac_b = gc.c_b.dot(ucb) + (gc.t_b.array() * utb.array()).sum();
+    std::printf("with the contour term: C_P,T_P analytic %.6g fd %.6g; C_B,T_B analytic %.6g fd %.6g\n", ac_p, fc_p, ac_b, fc_b);
+    // L_c's own share: the derivative with it minus the one without, analytic against central differences.
+    EXPECT_GT(std::abs(fc_b - fd_b), 0.05 * std::abs(fd_b)) << "L_c does not change the objective: the check tests nothing";
+    EXPECT_NEAR(ac_b - an_b, fc_b - fd_b, 0.05 * std::abs(fc_b - fd_b));
+    EXPECT_NEAR(ac_p, fc_p, 0.02 * std::abs(fc_p));
+    EXPECT_NEAR(ac_b, fc_b, 0.02 * std::abs(fc_b));
+    // A round with it lowers the whole objective and reports L_c.
+    const auto rc = model::fit_rat_params(m, 0, set.frames, set.views, fc);
+    EXPECT_NEAR(rc.contour_before, c0.contour, 1e-9 * c0.contour);
+    EXPECT_LT(rc.silhouette_after + fc.weight_contour * rc.contour_after + rc.consistency_after,
+              0.95 * (rc.silhouette_before + fc.weight_contour * rc.contour_before + rc.consistency_before));
+    rp = start;
+  }
+
   // The round.
   const auto rep = model::fit_rat_params(m, 0, set.frames, set.views, fo);
   const double before = rep.silhouette_before + fo.weight_p * rep.consistency_before;

@@ -76,6 +76,7 @@ int run(const std::vector<std::string>& argv) {
       .option("report", "", "report directory (created)")
       .option("tto-steps", "60", "test-time optimisation steps of C, T for rats the model has not met (0: none)")
       .option("tto-prior", "0", "test-time optimisation: weight (px per mm²) of the parameters' squared drift from their keypoint-length start")
+      .option("tto-contour", "0.1", "test-time optimisation: weight (px per px²) of L_c, which pulls the points seen edge-on onto the masks' boundaries (0: none)")
       .option("tto-keypoint-params", "1", "1: test-time optimisation also fits C_P, T_P through the network's inputs; 0: C_B, T_B only")
       .option("keypoint-noise", "0", "add Gaussian noise of this per-axis sigma (mm) to the test keypoints")
       .option("noise-seed", "1", "seed of --keypoint-noise")
@@ -88,6 +89,8 @@ int run(const std::vector<std::string>& argv) {
   if (tto < 0 || tto > 100000) throw BadInput("eval: --tto-steps must be in [0, 100000]");
   const double tto_prior = a.number("tto-prior");
   if (!(tto_prior >= 0 && tto_prior < 1e6)) throw BadInput("eval: --tto-prior must be in [0, 1e6)");
+  const double tto_contour = a.number("tto-contour");
+  if (!(tto_contour >= 0 && tto_contour < 1e6)) throw BadInput("eval: --tto-contour must be in [0, 1e6)");
   const long tto_kp = a.integer("tto-keypoint-params");
   if (tto_kp != 0 && tto_kp != 1) throw BadInput("eval: --tto-keypoint-params must be 0 or 1");
   auto be = backend_from(a, "eval");
@@ -133,11 +136,14 @@ int run(const std::vector<std::string>& argv) {
       fo.steps = static_cast<int>(tto);
       fo.keypoint_params = tto_kp == 1;
       fo.weight_prior = tto_prior;
+      fo.weight_contour = tto_contour;
       const int rat_index = static_cast<int>(m->canonical().rats.size()) - 1;
       const auto set = model::load_fit_set(prepared, rat_index, fo.max_frames, dir, *d.calibration);
       const auto fr = model::fit_rat_params(*m, rat_index, set.frames, set.views, fo);
       std::printf("; test-time optimisation on %d frames: L_s %.2f -> %.2f px, L_p %.2f -> %.2f mm, drift R %.2f mm²", fr.frames,
                   fr.silhouette_before, fr.silhouette_after, fr.consistency_before, fr.consistency_after, fr.prior_after);
+      if (tto_contour > 0) std::printf(", L_c %.2f -> %.2f px²", fr.contour_before, fr.contour_after);
+      std::fflush(stdout);
     }
     std::printf("\n");
   }

@@ -5,6 +5,9 @@
 #include <cmath>
 #include <set>
 
+#include "ratbody/geom/mesh.hpp"
+#include "ratbody/model/contour_loss.hpp"
+#include "ratbody/model/dense_surface.hpp"
 #include "ratbody/model/silhouette_batch.hpp"
 
 namespace ratbody::model {
@@ -71,11 +74,42 @@ double prior(const CanonicalModel& cm, const RatParams& rp, const RatParams& anc
   return r;
 }
 
+// L_c's data for a round: per frame, its views' inside distances and its pairs G, chosen from the prediction where
+// the round starts, with the normals of S̃ fitted to it (dense_surface.hpp) at the points' faces.
+struct ContourSet {
+  std::vector<std::vector<InsideDistance>> inside;
+  std::vector<std::vector<ContourPair>> pairs;
+};
+
+ContourSet contour_set(RatBodyFormer& model, const std::vector<const PreparedFrame*>& frames,
+                       const std::vector<const std::vector<SilhouetteView>*>& views, const FitOptions& o) {
+  const CanonicalModel& cm = model.canonical();
+  std::vector<PreparedFrame> copies;
+  for (const auto* f : frames) copies.push_back(*f);
+  const auto world = model.predict_world(copies);
+  const auto surfaces = dense_surfaces(cm, copies, world);
+  ContourSet c;
+  for (size_t k = 0; k < frames.size(); ++k) {
+    Eigen::MatrixXd normals(cm.N(), 3);
+    for (int j = 0; j < cm.N(); ++j) {
+      const Eigen::Vector3i f = cm.surface.F.row(cm.point_places[j].face);
+      const Eigen::Vector3d a = surfaces[k].row(f(0)), b = surfaces[k].row(f(1)), d = surfaces[k].row(f(2));
+      normals.row(j) = (b - a).cross(d - a).normalized().transpose();
+    }
+    std::vector<InsideDistance> inside;
+    for (const auto& v : *views[k]) inside.push_back(InsideDistance::from_view(v));
+    c.inside.push_back(std::move(inside));
+    c.pairs.push_back(contour_pairs(*views[k], world[k], normals, o.contour_max_cos));
+  }
+  return c;
+}
+
 // The keypoint_params objective and gradient over selected frames (the network run forward, and backward
 // with its input gradients, and L_s (silhouettes: the frames' views) on the model's backend; everything else on
 // the host in double).
 FitObjective objective(RatBodyFormer& model, int rat, const std::vector<const PreparedFrame*>& frames,
-                       SilhouetteBatch& silhouettes, const FitOptions& o, const RatParams& anchor, FitGradient* g) {
+                       SilhouetteBatch& silhouettes, const std::vector<const std::vector<SilhouetteView>*>& views,
+                       const ContourSet* contour, const FitOptions& o, const RatParams& anchor, FitGradient* g) {
   const double weight_p = o.weight_p;
   CanonicalModel& cm = model.canonical();
   const RatParams& rp = cm.rats[rat];
@@ -94,9 +128,14 @@ FitObjective objective(RatBodyFormer& model, int rat, const std::vector<const Pr
     const SilhouetteBatchResult ls = silhouettes.evaluate(world, int(i));
     for (size_t k = 0; k < x.size(); ++k) {
       const PreparedFrame& p = *b.frames[k];
-      Eigen::MatrixXd g_p;
-      const Eigen::MatrixXd& g_world = ls.grad[k];
+      Eigen::MatrixXd g_p, g_c;
+      Eigen::MatrixXd g_world = ls.grad[k];
       out.silhouette += ls.loss[k] / F;
+      if (contour) {
+        const size_t f = i + k;
+        out.contour += contour_loss(*views[f], contour->inside[f], contour->pairs[f], world[k], o.contour_tau, g ? &g_c : nullptr) / F;
+        if (g) g_world += o.weight_contour * g_c;
+      }
       out.consistency += cm.consistency.loss(x[k], g ? &g_p : nullptr) * cm.unit_mm / F;
       if (!g) continue;
       dx[k] = (to_model_gradient(p.transform, g_world) + weight_p * cm.unit_mm * g_p) / F;
@@ -118,7 +157,7 @@ FitObjective objective(RatBodyFormer& model, int rat, const std::vector<const Pr
     }
   }
   out.prior = prior(cm, rp, anchor, true, o.weight_prior, g);
-  out.total = out.silhouette + weight_p * out.consistency + o.weight_prior * out.prior;
+  out.total = out.silhouette + o.weight_contour * out.contour + weight_p * out.consistency + o.weight_prior * out.prior;
   return out;
 }
 
@@ -147,8 +186,16 @@ FitObjective fit_objective(RatBodyFormer& model, int rat, const std::vector<cons
   select_frames(rat, all_frames, all_views, o.max_frames, frames, views);
   if (frames.empty()) return {};
   SilhouetteBatch silhouettes(model.backend(), views);
-  const RatParams here = model.canonical().rats[rat];
-  return objective(model, rat, frames, silhouettes, o, anchor ? *anchor : here, gradient);
+  RatParams& rp = model.canonical().rats[rat];
+  const RatParams here = rp;
+  ContourSet contour;
+  if (o.weight_contour > 0) {  // L_c's pairs, chosen at the anchor as a round chooses them where it starts
+    if (anchor) rp = *anchor;
+    contour = contour_set(model, frames, views, o);
+    rp = here;
+  }
+  return objective(model, rat, frames, silhouettes, views, o.weight_contour > 0 ? &contour : nullptr, o, anchor ? *anchor : here,
+                   gradient);
 }
 
 FitReport fit_rat_params(RatBodyFormer& model, int rat, const std::vector<const PreparedFrame*>& all_frames,
@@ -166,21 +213,24 @@ FitReport fit_rat_params(RatBodyFormer& model, int rat, const std::vector<const 
   const RatParams anchor = rp;  // R is measured from here
   const int N = cm.N();
   if (o.keypoint_params) {
-    FitObjective before = objective(model, rat, frames, silhouettes, o, anchor, nullptr);
-    rep.silhouette_before = before.silhouette, rep.consistency_before = before.consistency;
+    const ContourSet contour_data = o.weight_contour > 0 ? contour_set(model, frames, views, o) : ContourSet{};
+    const ContourSet* contour = o.weight_contour > 0 ? &contour_data : nullptr;
+    FitObjective before = objective(model, rat, frames, silhouettes, views, contour, o, anchor, nullptr);
+    rep.silhouette_before = before.silhouette, rep.consistency_before = before.consistency, rep.contour_before = before.contour;
     FitGradient g, m, v;
     for (auto* t : {&m, &v})
       t->c_p.setZero(cm.K()), t->t_p.setZero(cm.K(), 3), t->c_b.setZero(N), t->t_b.setZero(N, 3);
     for (int step = 1; step <= o.steps; ++step) {
-      objective(model, rat, frames, silhouettes, o, anchor, &g);
+      objective(model, rat, frames, silhouettes, views, contour, o, anchor, &g);
       adam(rp.c_p, m.c_p, v.c_p, g.c_p, o.lr, step);
       adam(rp.t_p, m.t_p, v.t_p, g.t_p, o.lr, step);
       adam(rp.c_b, m.c_b, v.c_b, g.c_b, o.lr, step);
       adam(rp.t_b, m.t_b, v.t_b, g.t_b, o.lr, step);
     }
     round_to_float(rp.c_p), round_to_float(rp.t_p), round_to_float(rp.c_b), round_to_float(rp.t_b);
-    const FitObjective after = objective(model, rat, frames, silhouettes, o, anchor, nullptr);
+    const FitObjective after = objective(model, rat, frames, silhouettes, views, contour, o, anchor, nullptr);
     rep.silhouette_after = after.silhouette, rep.consistency_after = after.consistency, rep.prior_after = after.prior;
+    rep.contour_after = after.contour;
     return rep;
   }
   // δ per frame, held fixed through the round.

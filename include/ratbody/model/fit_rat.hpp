@@ -1,13 +1,15 @@
 // Optimising a rat's parameters on L_s + L_p with the network fixed (DESIGN.md, "Training" every T epochs and
 // "Inference for a new rat"), Adam on the host in double over the round's frames:
 //
-//   min  (1/F) Σ_frames [ L_s(world(x)) + w_p · s · L_p(x) ] + w_r · R,   x = c_B ⊙ (δ + b̂ + t_B),
+//   min  (1/F) Σ_frames [ L_s(world(x)) + w_c · L_c(world(x)) + w_p · s · L_p(x) ] + w_r · R,   x = c_B ⊙ (δ + b̂ + t_B),
 //        δ = Network(f_p = [P'/c_P − (p̃ + t_P), …], f_b = [b̂ − (b̃ + t_B), …])
 //
 // L_s in pixels, L_p in mm (s = mm per model unit). R, the prior, is the parameters' squared drift from where
 // the round began, in mm² (s² [mean_j (Δc_Bj² + |Δt_Bj|²) + mean_k (Δc_Pk² + |Δt_Pk|²)]). L_s only pushes points
 // that fall outside a mask inwards, and is nearly flat once they are inside, while Adam's steps are about lr
-// whatever the gradient's size: without R a test-time round drifts where the silhouettes say nothing.
+// whatever the gradient's size: without R a test-time round drifts where the silhouettes say nothing. L_c, the
+// contour term (contour_loss.hpp; keypoint_params form only), is what pushes outwards: the points seen edge-on
+// where the round starts must project onto their masks' boundaries.
 // Two forms (FitOptions::keypoint_params):
 //  - true: over c_P, t_P, c_B, t_B; every step runs the network forward and backward over the round's frames,
 //    and the gradient flows back through its inputs f_p (to c_P, t_P) and f_b (to t_B) as well as through x
@@ -27,6 +29,9 @@ struct FitOptions {
   double lr = 2e-3;           // model units per step (Adam)
   double weight_p = 1.0;      // w_p
   double weight_prior = 0.0;  // w_r, px per mm² (0: no prior)
+  double weight_contour = 0.0;  // w_c, px per px² (0: no contour term)
+  double contour_tau = 8.0;     // τ of L_c, px
+  double contour_max_cos = 0.2; // a (point, view) pair is on the contour when |n̂ · r̂| is below this
   int max_frames = 64;        // frames used per round (evenly spaced among those with masks)
   bool keypoint_params = true;  // also c_P, t_P, through the network's inputs (above)
 };
@@ -36,6 +41,7 @@ struct FitReport {
   double silhouette_before = 0, silhouette_after = 0;  // L_s, pixels
   double consistency_before = 0, consistency_after = 0;  // L_p, mm
   double prior_after = 0;                                 // R, mm² (0 where the round began)
+  double contour_before = 0, contour_after = 0;           // L_c, px² (0 without the contour term)
 };
 
 // The frames a round uses, with their silhouettes: up to `max_frames` frames of `rat`, one per (session,
@@ -63,9 +69,11 @@ struct FitGradient {
 struct FitObjective {
   double silhouette = 0, consistency = 0;  // L_s (px), L_p (mm), means over the frames
   double prior = 0;                        // R (mm²) from the anchor
-  double total = 0;                        // L_s + w_p L_p + w_r R
+  double contour = 0;                      // L_c (px²), mean over the frames; 0 when w_c is 0
+  double total = 0;                        // L_s + w_c L_c + w_p L_p + w_r R
 };
-// anchor: where R is measured from (nullptr: the rat's current parameters, so R = 0 there).
+// anchor: where R is measured from and L_c's pairs are chosen, as a round does both where it starts (nullptr: the
+// rat's current parameters, so R = 0 there).
 FitObjective fit_objective(RatBodyFormer& model, int rat, const std::vector<const PreparedFrame*>& frames,
                            const std::vector<std::vector<SilhouetteView>>& views, const FitOptions& options,
                            FitGradient* gradient, const RatParams* anchor = nullptr);
