@@ -53,11 +53,12 @@ TEST(cli, bad_input_exits_with_2) {
   r = run("selfcheck --seed abc");
   EXPECT_EQ(r.code, 2);
   EXPECT_NE(r.out.find("--seed expects an integer"), std::string::npos) << r.out;
-  for (const char* w : {"-1", "nan"}) {  // checked before any file is read
-    r = run(std::string("eval --model m --data d --split s --report out --tto-prior ") + w);
-    EXPECT_EQ(r.code, 2) << w;
-    EXPECT_NE(r.out.find("--tto-prior must be in [0, 1e6)"), std::string::npos) << r.out;
-  }
+  for (const char* option : {"--tto-prior", "--tto-contour"})
+    for (const char* w : {"-1", "nan"}) {  // checked before any file is read
+      r = run(std::string("eval --model m --data d --split s --report out ") + option + " " + w);
+      EXPECT_EQ(r.code, 2) << option << " " << w;
+      EXPECT_NE(r.out.find(std::string(option) + " must be in [0, 1e6)"), std::string::npos) << r.out;
+    }
   r = run("devices --device no-such-device-xyz");
   EXPECT_EQ(r.code, 2);
   EXPECT_NE(r.out.find("no Vulkan device matches"), std::string::npos) << r.out;
