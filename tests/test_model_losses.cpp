@@ -88,6 +88,14 @@ model::PinholeCamera test_camera() {
   return c;
 }
 
+// A mask of test_camera()'s size, on over the pixels [x0, x1) × [y0, y1).
+std::vector<unsigned char> rectangle_mask(int x0, int x1, int y0, int y1) {
+  std::vector<unsigned char> mask(64 * 48, 0);
+  for (int y = y0; y < y1; ++y)
+    for (int x = x0; x < x1; ++x) mask[y * 64 + x] = 255;
+  return mask;
+}
+
 // The batch losses on each backend are the per-frame host losses (marker_loss, PositionConsistency::loss)
 // summed over the frames, and their gradients the weighted per-frame gradients.
 TEST(ModelLosses, batch_losses_on_the_backends_equal_the_per_frame_losses) {
@@ -154,9 +162,7 @@ TEST(ModelLosses, projection_jacobian_matches_central_differences) {
 
 TEST(ModelLosses, silhouette_distance_is_zero_on_the_mask_and_grows_outside) {
   const auto cam = test_camera();
-  std::vector<unsigned char> mask(64 * 48, 0);
-  for (int y = 10; y < 30; ++y)
-    for (int x = 20; x < 40; ++x) mask[y * 64 + x] = 255;
+  const auto mask = rectangle_mask(20, 40, 10, 30);
   const auto v = model::SilhouetteView::from_mask(cam, mask);
   EXPECT_EQ(v.sample({25, 15}), 0.0);
   EXPECT_NEAR(v.sample({45, 20}), 6.0, 0.05);   // 6 px right of the last mask column (39)
@@ -167,9 +173,7 @@ TEST(ModelLosses, silhouette_distance_is_zero_on_the_mask_and_grows_outside) {
 
 TEST(ModelLosses, silhouette_loss_gradient_matches_central_differences) {
   const auto cam = test_camera();
-  std::vector<unsigned char> mask(64 * 48, 0);
-  for (int y = 20; y < 26; ++y)
-    for (int x = 28; x < 34; ++x) mask[y * 64 + x] = 255;
+  const auto mask = rectangle_mask(28, 34, 20, 26);
   const std::vector<model::SilhouetteView> views{model::SilhouetteView::from_mask(cam, mask)};
   // Points well outside the small mask and inside the image: the distance field is smooth there except on its
   // ridges; random points avoid them with probability one, and the step is small against a pixel.
@@ -180,9 +184,7 @@ TEST(ModelLosses, silhouette_loss_gradient_matches_central_differences) {
 
 TEST(ModelLosses, contour_distance_is_zero_at_the_mask_boundary_and_grows_inside_and_out) {
   const auto cam = test_camera();
-  std::vector<unsigned char> mask(64 * 48, 0);
-  for (int y = 10; y < 30; ++y)
-    for (int x = 20; x < 40; ++x) mask[y * 64 + x] = 255;
+  const auto mask = rectangle_mask(20, 40, 10, 30);
   const auto v = model::SilhouetteView::from_mask(cam, mask);
   const auto in = model::InsideDistance::from_view(v);
   EXPECT_EQ(in.x0, 19);
@@ -202,9 +204,7 @@ TEST(ModelLosses, contour_distance_is_zero_at_the_mask_boundary_and_grows_inside
 
 TEST(ModelLosses, contour_loss_gradient_matches_central_differences) {
   const auto cam = test_camera();
-  std::vector<unsigned char> mask(64 * 48, 0);
-  for (int y = 12; y < 34; ++y)
-    for (int x = 22; x < 42; ++x) mask[y * 64 + x] = 255;
+  const auto mask = rectangle_mask(22, 42, 12, 34);
   const std::vector<model::SilhouetteView> views{model::SilhouetteView::from_mask(cam, mask)};
   const std::vector<model::InsideDistance> inside{model::InsideDistance::from_view(views[0])};
   // Points inside and outside the mask; every pair counts (max_cos above 1) and τ is out of reach, so the loss is
