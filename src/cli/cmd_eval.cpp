@@ -1,6 +1,5 @@
 // ratbody eval: a trained model on a split's test frames against ground-truth markers, with the ARAP initial
 // guess and a MAMMAL-style template fit as baselines; report.json, report.md and histogram.png (include/ratbody/eval/report.hpp).
-#include <Eigen/Geometry>
 #include <cstdio>
 #include <ctime>
 #include <filesystem>
@@ -14,6 +13,7 @@
 #include "cli/backend_choice.hpp"
 #include "cli/command.hpp"
 #include "ratbody/eval/report.hpp"
+#include "ratbody/geom/umeyama.hpp"
 #include "ratbody/model/checkpoint.hpp"
 #include "ratbody/model/fit_rat.hpp"
 #include "ratbody/model/template_fit.hpp"
@@ -58,14 +58,12 @@ int add_truth_targets(const TruthIndex& truth, const model::CanonicalModel& cm, 
   return n;
 }
 
-// The rigid motion (rotation, translation; Eigen::umeyama) that best maps the observed rows of `from` onto `to`,
-// as a 4×4 matrix.
-Eigen::Matrix4d rigid_fit(const Eigen::MatrixXd& from, const Eigen::MatrixXd& to, const std::vector<bool>& observed) {
-  const auto n = std::count(observed.begin(), observed.end(), true);
-  Eigen::Matrix3Xd a(3, n), b(3, n);
-  for (Eigen::Index i = 0, c = 0; i < from.rows(); ++i)
-    if (observed[i]) a.col(c) = from.row(i).transpose(), b.col(c) = to.row(i).transpose(), ++c;
-  return Eigen::umeyama(a, b, false);
+// The rows of `P` whose keypoints are observed (k×3).
+Eigen::MatrixXd observed_rows(const Eigen::MatrixXd& P, const std::vector<bool>& observed) {
+  Eigen::MatrixXd out(std::count(observed.begin(), observed.end(), true), 3);
+  for (Eigen::Index i = 0, r = 0; i < P.rows(); ++i)
+    if (observed[i]) out.row(r++) = P.row(i);
+  return out;
 }
 
 int run(const std::vector<std::string>& argv) {
@@ -157,14 +155,14 @@ int run(const std::vector<std::string>& argv) {
   std::vector<Eigen::MatrixXd> posed_clean;
   if (noise > 0) {
     auto clean = m->prepare(clean_raw);
-    add_truth_targets(truth, m->canonical(), clean);
     const auto pred_clean = m->predict_world(clean);
     std::map<TruthKey, size_t> index;
     for (size_t k = 0; k < clean.size(); ++k) index[{clean[k].session, clean[k].individual, clean[k].frame}] = k;
     for (const auto& p : test) {
       const size_t k = index.at({p.session, p.individual, p.frame});
-      const Eigen::Matrix4d T = rigid_fit(clean[k].transform.to_world(clean[k].keypoints), p.transform.to_world(p.keypoints), p.observed);
-      posed_clean.push_back((pred_clean[k] * T.topLeftCorner<3, 3>().transpose()).rowwise() + T.topRightCorner<3, 1>().transpose());
+      const geom::Similarity rigid = geom::umeyama_similarity(observed_rows(clean[k].transform.to_world(clean[k].keypoints), p.observed),
+                                                              observed_rows(p.transform.to_world(p.keypoints), p.observed), false);
+      posed_clean.push_back(rigid.apply(pred_clean[k]));
     }
   }
   eval::Evaluation ev;
