@@ -59,6 +59,13 @@ TEST(cli, bad_input_exits_with_2) {
       EXPECT_EQ(r.code, 2) << option << " " << w;
       EXPECT_NE(r.out.find(std::string(option) + " must be in [0, 1e6)"), std::string::npos) << r.out;
     }
+  for (const char* command : {"eval --model m --data d --split s --report out", "predict --model m --keypoints k --out o"})
+    for (const char* v : {"-1", "nan", "2x", "often", "1e9"}) {  // checked before any file is read
+      r = run(std::string(command) + " --smooth-keypoints " + v);
+      EXPECT_EQ(r.code, 2) << command << " " << v;
+      EXPECT_NE(r.out.find("--smooth-keypoints must be off, auto or a sigma in [0, 1000] frames, got '" + std::string(v) + "'"),
+                std::string::npos) << r.out;
+    }
   r = run("devices --device no-such-device-xyz");
   EXPECT_EQ(r.code, 2);
   EXPECT_NE(r.out.find("no Vulkan device matches"), std::string::npos) << r.out;

@@ -84,6 +84,40 @@ TEST(CliPipeline, predict_reads_the_sleap_anipose_fixture_with_its_map) {
                   "--up -y --map " + std::string(RATBODY_SOURCE_DIR) + "/assets/maps/sleap_mouse34.json", "sleap", 3600);
 }
 
+// DANNCE's predictions jitter from sample to sample: smoothed in time (σ per keypoint by cross-validation) the
+// predicted surfaces move less between samples, and the frames that could not be predicted stay the same ones
+// (no keypoint is invented).
+TEST(CliPipeline, predict_smooths_a_real_files_tracks_in_time) {
+  const std::string shared = RATBODY_SHARED_DIR;
+  const std::string args = " --keypoints " + shared + "/fixtures/dannce/save_data_AVG.mat --map " + std::string(RATBODY_SOURCE_DIR) +
+                           "/assets/maps/dannce_mouse22.json --model " + model_path();
+  const std::string raw = test::temp_path("pred_dannce_raw"), smooth = test::temp_path("pred_dannce_smooth");
+  Result a = run("predict" + args + " --out " + raw);
+  Result b = run("predict" + args + " --smooth-keypoints auto --out " + smooth);
+  ASSERT_EQ(a.code, 0) << a.out;
+  ASSERT_EQ(b.code, 0) << b.out;
+  EXPECT_NE(b.out.find("keypoints smoothed in time"), std::string::npos) << b.out;
+  EXPECT_EQ(a.out.find("keypoints smoothed in time"), std::string::npos) << a.out;
+  const io::SurfaceTrack sa = io::read_surface_h5(raw + "/surface.h5"), sb = io::read_surface_h5(smooth + "/surface.h5");
+  ASSERT_EQ(sa.num_frames(), sb.num_frames());
+  auto step = [](const io::SurfaceTrack& s) {  // mean distance a point moves between consecutive valid samples
+    double sum = 0;
+    long n = 0;
+    for (size_t f = 0; f + 1 < s.num_frames(); ++f)
+      for (size_t j = 0; j < s.num_points(); ++j) {
+        if (!s.is_valid(f, j) || !s.is_valid(f + 1, j)) continue;
+        const float* p = &s.xyz[(f * s.num_points() + j) * 3];
+        const float* q = &s.xyz[((f + 1) * s.num_points() + j) * 3];
+        sum += std::sqrt(double((p[0] - q[0]) * (p[0] - q[0]) + (p[1] - q[1]) * (p[1] - q[1]) + (p[2] - q[2]) * (p[2] - q[2])));
+        ++n;
+      }
+    return n > 0 ? sum / n : -1.0;
+  };
+  for (size_t f = 0; f < sa.num_frames(); ++f) EXPECT_EQ(sa.is_valid(f, 0), sb.is_valid(f, 0)) << f;
+  EXPECT_GT(step(sa), 0.0);
+  EXPECT_LT(step(sb), 0.8 * step(sa)) << "smoothed " << step(sb) << " mm per frame, raw " << step(sa);
+}
+
 TEST(CliPipeline, bad_keypoint_files_exit_2_naming_the_file_and_write_nothing) {
   const std::string garbled = test::write_text("garbled.csv", "fnum,nose_x,nose_y\n0,1.0,abc\n");
   const std::string out = test::temp_path("pred_bad");
@@ -163,7 +197,8 @@ TEST(CliPipeline, experiment_writes_the_d1_noise_and_ablation_tables) {
     EXPECT_NE(md.find(s), std::string::npos) << s << "\n" << md;
   EXPECT_EQ(md.find("nan"), std::string::npos) << md;
   EXPECT_EQ(md.find("| D1-b | "), std::string::npos) << md;  // not asked for
-  for (const char* f : {"report_D1-a/report.json", "report_D1-a_noise8/histogram.png", "report_D1-a_no_rotate/report.md"})
+  for (const char* f : {"report_D1-a/report.json", "report_D1-a_noise8/histogram.png", "report_D1-a_noise8_smoothed/report.json",
+                        "report_D1-a_no_rotate/report.md"})
     EXPECT_TRUE(fs::exists(fs::path(out) / f)) << f;
   // The noise rows' reference, the clean prediction posed by the noisy keypoints' rigid fit: at 8 mm it is worse
   // than the clean prediction (the pose costs something), and at a noise of 1e-9 mm it is the clean prediction.
@@ -177,6 +212,9 @@ TEST(CliPipeline, experiment_writes_the_d1_noise_and_ablation_tables) {
   const double clean = mean_of(out + "/report_D1-a", "RatBodyFormer");
   EXPECT_EQ(mean_of(out + "/report_D1-a", kPosed), -1.0) << "no noise, no reference";
   EXPECT_GT(mean_of(out + "/report_D1-a_noise8", kPosed), clean + 1.0);
+  // Smoothed in time, the 8 mm keypoints cost less (the jitter is independent from frame to frame).
+  EXPECT_LT(mean_of(out + "/report_D1-a_noise8_smoothed", "RatBodyFormer"), mean_of(out + "/report_D1-a_noise8", "RatBodyFormer"));
+  EXPECT_NE(md.find("| RatBodyFormer, keypoints smoothed in time |"), std::string::npos) << md;
   const std::string tiny = test::temp_path("experiment_noise_tiny");
   r = run("eval --model " + out + "/D1-a.safetensors --data " + data + " --split D1-a --backend ref --no-template-fit --keypoint-noise 1e-9 --report " + tiny);
   ASSERT_EQ(r.code, 0) << r.out;

@@ -12,6 +12,7 @@
 #include "cli/args.hpp"
 #include "cli/backend_choice.hpp"
 #include "cli/command.hpp"
+#include "cli/smoothing_choice.hpp"
 #include "ratbody/eval/report.hpp"
 #include "ratbody/geom/umeyama.hpp"
 #include "ratbody/model/checkpoint.hpp"
@@ -79,8 +80,10 @@ int run(const std::vector<std::string>& argv) {
       .option("keypoint-noise", "0", "add Gaussian noise of this per-axis sigma (mm) to the test keypoints")
       .option("noise-seed", "1", "seed of --keypoint-noise")
       .flag("no-template-fit", "leave out the template-fit (MAMMAL-style) baseline");
+  add_smoothing_option(a);
   add_backend_options(a);
   if (!a.parse(argv)) return kExitOk;
+  const SmoothingRequest smoothing = smoothing_request(a, "eval");
   const std::string model_path = a.required("model"), dir = a.required("data"), split_name = a.required("split");
   const std::string report_dir = a.required("report");
   const long tto = a.integer("tto-steps");
@@ -99,24 +102,36 @@ int run(const std::vector<std::string>& argv) {
   if (d.keypoint_names != m->canonical().keypoint_names)
     throw BadInput(dir + "/dataset.json: keypoints differ from the model's (" + model_path + ")");
   const auto all = model::dataset_frames(d);
-  auto test_raw = model::frames_in(all, it->second.test, true);
-  // Rats without beads are scored on the simulator's evaluation-only ground truth where the dataset has it.
-  const TruthIndex truth = index_truth(sim::read_truth_markers(dir, d));
-  for (auto& f : model::frames_in(all, it->second.test, false))
-    if (f.markers.empty() && truth.count({f.session, f.individual, f.frame})) test_raw.push_back(std::move(f));
-  if (test_raw.empty())
-    throw BadInput(dir + ": split " + split_name + " has no test frames with labelled markers (or truth_markers.csv rows)");
   const double noise = a.number("keypoint-noise");
   if (!(noise >= 0)) throw BadInput("eval: --keypoint-noise must be >= 0");
-  const std::vector<model::Frame> clean_raw = noise > 0 ? test_raw : std::vector<model::Frame>{};
+  // Every frame of the test ranges, labelled or not: the noise and the smoothing act on whole tracks, as on a
+  // lab's file, and a new rat's test-time optimisation reads them all.
+  const std::vector<model::Frame> test_clean = model::frames_in(all, it->second.test, false);
+  std::vector<model::Frame> test_all = test_clean;
   if (noise > 0) {  // every method sees the same noisy keypoints
     std::mt19937_64 rng(static_cast<uint64_t>(a.integer("noise-seed")));
     std::normal_distribution<double> g(0, noise);
-    for (auto& f : test_raw)
+    for (auto& f : test_all)
       for (Eigen::Index k = 0; k < f.keypoints.rows(); ++k)
         if (f.observed[k])
           for (int c = 0; c < 3; ++c) f.keypoints(k, c) += g(rng);
   }
+  smooth_as_asked(smoothing, "eval", d.keypoint_names, test_all);
+  // The scored frames: those with labelled markers, then rats without beads on the simulator's evaluation-only
+  // ground truth where the dataset has it.
+  const TruthIndex truth = index_truth(sim::read_truth_markers(dir, d));
+  auto scored = [&](const std::vector<model::Frame>& frames) {
+    std::vector<model::Frame> out;
+    for (const auto& f : frames)
+      if (!f.markers.empty()) out.push_back(f);
+    for (const auto& f : frames)
+      if (f.markers.empty() && truth.count({f.session, f.individual, f.frame})) out.push_back(f);
+    return out;
+  };
+  auto test_raw = scored(test_all);
+  if (test_raw.empty())
+    throw BadInput(dir + ": split " + split_name + " has no test frames with labelled markers (or truth_markers.csv rows)");
+  const std::vector<model::Frame> clean_raw = noise > 0 ? scored(test_clean) : std::vector<model::Frame>{};
 
   // Rats the model has not met: C from keypoint lengths, then C, T fitted on their test frames' masks.
   std::set<std::string> new_rats;
@@ -124,7 +139,7 @@ int run(const std::vector<std::string>& argv) {
     if (m->canonical().rat_index(f.individual) < 0) new_rats.insert(f.individual);
   for (const auto& rat : new_rats) {
     std::vector<model::Frame> frames;
-    for (const auto& f : model::frames_in(all, it->second.test, false))
+    for (const auto& f : test_all)
       if (f.individual == rat) frames.push_back(f);
     m->canonical().rats.push_back(m->canonical().keypoint_length_params(rat, frames));
     std::printf("eval: %s is new to the model: C = %.3f from keypoint lengths", rat.c_str(), m->canonical().rats.back().c_b(0));
@@ -185,6 +200,7 @@ int run(const std::vector<std::string>& argv) {
   const bool with_template = !a.on("no-template-fit") && d.calibration;
   if (with_template) ev.add_method(kTemplate);
   if (noise > 0) ev.details.push_back({"keypoint noise", std::to_string(noise) + " mm per axis (Gaussian)"});
+  if (a.str("smooth-keypoints") != "off") ev.details.push_back({"keypoints smoothed in time", a.str("smooth-keypoints")});
   const model::TemplateFit templ(cm);
   for (size_t k = 0; k < test.size(); ++k) {
     const auto& p = test[k];

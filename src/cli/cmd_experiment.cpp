@@ -132,17 +132,25 @@ int run(const std::vector<std::string>& argv) {
        << "The last column is a reference, not a method: the prediction from the clean keypoints, moved by the rigid "
           "motion that best maps the clean keypoints onto the noisy ones. Its rise is what the pose's uncertainty alone "
           "costs a method that takes its pose from the noisy keypoints.\n\n"
-       << "| noise | RatBodyFormer | ARAP initial guess | template fit | model: rise over 0 mm | clean prediction posed by the noisy keypoints: rise |\n"
-       << "|---|---|---|---|---|---|\n";
+       << "The last two columns smooth each keypoint's track in time before predicting (`--smooth-keypoints auto`: a local "
+          "parabola, Gaussian σ per keypoint by leave-one-out cross-validation on the noisy test tracks themselves, no "
+          "ground truth; the simulated noise is independent from frame to frame, as that choice assumes).\n\n"
+       << "| noise | RatBodyFormer | ARAP initial guess | template fit | model: rise over 0 mm | clean prediction posed by the noisy keypoints: rise "
+          "| RatBodyFormer, keypoints smoothed in time | smoothed: rise over 0 mm |\n"
+       << "|---|---|---|---|---|---|---|---|\n";
     const double base = results["D1-a"][kModel].at("mean_mm").get<double>();
     for (const char* n : {"0", "3", "8"}) {
       auto r = std::string(n) == "0" ? results["D1-a"] : evaluate("D1-a", "D1-a", std::string("report_D1-a_noise") + n, {"--keypoint-noise", n});
-      char rise[32];
-      std::snprintf(rise, sizeof rise, "%+.2f", r[kModel].at("mean_mm").get<double>() - base);
-      char floor[32] = "–";
-      if (r.count(kPosedClean)) std::snprintf(floor, sizeof floor, "%+.2f mm", r[kPosedClean].at("mean_mm").get<double>() - base);
+      auto sm = evaluate("D1-a", "D1-a", std::string("report_D1-a_noise") + n + "_smoothed",
+                         {"--keypoint-noise", n, "--smooth-keypoints", "auto", "--no-template-fit"});
+      auto rise = [&](const json& m) {
+        char b[32];
+        std::snprintf(b, sizeof b, "%+.2f mm", m.at("mean_mm").get<double>() - base);
+        return std::string(b);
+      };
       md << "| " << n << " mm | " << mm(r[kModel], "mean_mm") << " | " << mm(r[kArap], "mean_mm") << " | "
-         << (r.count(kTemplate) ? mm(r[kTemplate], "mean_mm") : "–") << " | " << rise << " mm | " << floor << " |\n";
+         << (r.count(kTemplate) ? mm(r[kTemplate], "mean_mm") : "–") << " | " << rise(r[kModel]) << " | "
+         << (r.count(kPosedClean) ? rise(r[kPosedClean]) : "–") << " | " << mm(sm[kModel], "mean_mm") << " | " << rise(sm[kModel]) << " |\n";
     }
     md << "\n## Normalisation ablation (D1-a)\n\n| model | mean | median | p90 |\n|---|---|---|---|\n";
     if (int rc = train("D1-a", "D1-a_no_rotate", {"--no-rotate"})) return rc;

@@ -6,6 +6,7 @@
 #include "cli/args.hpp"
 #include "cli/backend_choice.hpp"
 #include "cli/command.hpp"
+#include "cli/smoothing_choice.hpp"
 #include "ratbody/io/keypoints.hpp"
 #include "ratbody/io/surface.hpp"
 #include "ratbody/model/checkpoint.hpp"
@@ -29,8 +30,10 @@ int run(const std::vector<std::string>& argv) {
       .option("individual", "", "the rat: a ratbody dataset's individual, or a name for this rat (default: rat)")
       .option("out", "", "output directory: surface.csv, surface.h5, points/*.ply (and meshes/*.ply)")
       .flag("meshes", "also write a whole surface per frame (S̃'s faces, ARAP-fitted to the predicted points)");
+  add_smoothing_option(a);
   add_backend_options(a);
   if (!a.parse(argv)) return kExitOk;
+  const SmoothingRequest smoothing = smoothing_request(a, "predict");
   const std::string model_path = a.required("model"), kp_path = a.required("keypoints"), out = a.required("out");
   io::KeypointReadOptions ko;
   ko.units = io::parse_units(a.str("units"));
@@ -63,6 +66,7 @@ int run(const std::vector<std::string>& argv) {
       }
     frames.push_back(std::move(fr));
   }
+  smooth_as_asked(smoothing, "predict", cm.keypoint_names, frames);
   if (cm.rat_index(rat) < 0) {
     cm.rats.push_back(cm.keypoint_length_params(rat, frames));
     std::printf("predict: %s is new to the model: C = %.3f from keypoint lengths (no masks: no test-time optimisation)\n",
