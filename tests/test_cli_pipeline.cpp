@@ -185,6 +185,62 @@ TEST(CliPipeline, eval_scores_truth_markers_like_the_markers_they_replace) {
   EXPECT_NE(c.out.find("truth_markers.csv"), std::string::npos) << c.out;
 }
 
+// A rat the model has not met gets a test-time round of C, T on its masks. The round moves the model's figures,
+// not the ARAP baseline's, which has no silhouettes. The new rat: the 7 w rat's frames under another name
+// (keypoints, markers), scored on its test frames' markers, moved to truth_markers.csv under the 7 w rat's names.
+TEST(CliPipeline, eval_of_a_new_rat_keeps_the_arap_baseline_off_the_test_time_round) {
+  model_path();
+  const fs::path data = test::temp_path("pipeline_data"), copy = test::temp_path("twin_data");
+  fs::create_directories(copy);
+  std::ostringstream truth;
+  truth << "session,frame,individual,marker,x,y,z\n";
+  for (const auto& e : fs::directory_iterator(data)) {
+    const std::string name = e.path().filename().string();
+    if (e.is_directory()) {
+      fs::create_directory_symlink(e.path(), copy / name);
+      continue;
+    }
+    if (e.path().extension() != ".csv") {
+      fs::copy_file(e.path(), copy / name);
+      continue;
+    }
+    std::istringstream in(test::read_file(e.path()));
+    std::ofstream out(copy / name);
+    for (std::string line; std::getline(in, line);) {
+      std::vector<std::string> f;
+      std::stringstream ls(line);
+      for (std::string c; std::getline(ls, c, ',');) f.push_back(c);
+      if ((name == "keypoints.csv" || name == "markers.csv") && f.size() > 2 && f[2] == "rat_7w") {
+        if (name == "markers.csv" && std::stoi(f[1]) < 10 && f.size() == 8 && f[7] == "manual") {  // D1-a's test frames
+          truth << f[0] << ',' << f[1] << ",rat_twin,rat_7w/" << f[3] << ',' << f[4] << ',' << f[5] << ',' << f[6] << '\n';
+          continue;
+        }
+        f[2] = "rat_twin";
+      } else if (name == "individuals.csv" && !f.empty() && f[0] == "rat_7w") {
+        out << line << '\n';  // the truth rows name the 7 w rat's points
+        f[0] = "rat_twin";
+      }
+      for (size_t i = 0; i < f.size(); ++i) out << (i ? "," : "") << f[i];
+      out << '\n';
+    }
+  }
+  std::ofstream(copy / "truth_markers.csv") << truth.str();
+  const std::string args = " --model " + model_path() + " --data " + copy.string() + " --split D1-a --no-template-fit";
+  Result with = run("eval" + args + " --tto-steps 8 --report " + test::temp_path("new_rat_tto"));
+  Result without = run("eval" + args + " --tto-steps 0 --report " + test::temp_path("new_rat_no_tto"));
+  ASSERT_EQ(with.code, 0) << with.out;
+  ASSERT_EQ(without.code, 0) << without.out;
+  EXPECT_NE(with.out.find("rat_twin is new to the model"), std::string::npos) << with.out;
+  EXPECT_NE(with.out.find("test-time optimisation on"), std::string::npos) << with.out;
+  auto line = [](const std::string& out, const std::string& method) {
+    const size_t at = out.find("eval: " + method);
+    return at == std::string::npos ? std::string("(none)") : out.substr(at, out.find('\n', at) - at);
+  };
+  EXPECT_NE(line(with.out, "ARAP initial guess"), "(none)") << with.out;
+  EXPECT_EQ(line(with.out, "ARAP initial guess"), line(without.out, "ARAP initial guess"));
+  EXPECT_NE(line(with.out, "RatBodyFormer"), line(without.out, "RatBodyFormer"));
+}
+
 // `ratbody experiment` on the pipeline's data, one split and one epoch: every table it promises is written, with
 // figures that are numbers; a split the dataset does not have is bad input.
 TEST(CliPipeline, experiment_writes_the_d1_noise_and_ablation_tables) {

@@ -5,11 +5,11 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
-#include <unistd.h>
 
 #include "ratbody/check.hpp"
 #include "ratbody/error.hpp"
 #include "ratbody/io/safetensors.hpp"
+#include "support/files.hpp"
 
 using namespace ratbody;
 using namespace ratbody::io;
@@ -17,11 +17,8 @@ namespace fs = std::filesystem;
 
 namespace {
 
-fs::path scratch(const std::string& name) {
-  fs::path dir = fs::temp_directory_path() / ("ratbody_test_safetensors_" + std::to_string(::getpid()));
-  fs::create_directories(dir);
-  return dir / name;
-}
+// In the test binary's scratch folder, which is removed when the binary ends.
+fs::path scratch(const std::string& name) { return test::temp_path(name); }
 
 SafetensorsFile sample() {
   SafetensorsFile f;

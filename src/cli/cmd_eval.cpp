@@ -135,6 +135,7 @@ int run(const std::vector<std::string>& argv) {
 
   // Rats the model has not met: C from keypoint lengths, then C, T fitted on their test frames' masks.
   std::set<std::string> new_rats;
+  std::map<size_t, model::RatParams> from_keypoints;  // a new rat's parameters before the test-time round
   for (const auto& f : test_raw)
     if (m->canonical().rat_index(f.individual) < 0) new_rats.insert(f.individual);
   for (const auto& rat : new_rats) {
@@ -142,6 +143,7 @@ int run(const std::vector<std::string>& argv) {
     for (const auto& f : test_all)
       if (f.individual == rat) frames.push_back(f);
     m->canonical().rats.push_back(m->canonical().keypoint_length_params(rat, frames));
+    from_keypoints.emplace(m->canonical().rats.size() - 1, m->canonical().rats.back());
     std::printf("eval: %s is new to the model: C = %.3f from keypoint lengths", rat.c_str(), m->canonical().rats.back().c_b(0));
     if (tto > 0 && d.calibration) {
       const auto prepared = m->prepare(frames);
@@ -162,6 +164,17 @@ int run(const std::vector<std::string>& argv) {
   }
   int skipped = 0;
   auto test = m->prepare(test_raw, &skipped);
+  // The ARAP baseline has no silhouettes: a new rat's initial guess is prepared with the C, T read off its
+  // keypoints, not those the model's test-time round fitted (else the baseline would move with the method).
+  std::vector<model::PreparedFrame> baseline_frames;
+  if (tto > 0 && !from_keypoints.empty()) {
+    const auto fitted = m->canonical().rats;
+    for (const auto& [i, params] : from_keypoints) m->canonical().rats[i] = params;
+    baseline_frames = m->prepare(test_raw);
+    m->canonical().rats = fitted;
+  }
+  const std::vector<model::PreparedFrame>& baseline = baseline_frames.empty() ? test : baseline_frames;
+  if (baseline.size() != test.size()) throw std::logic_error("eval: the baseline's frames differ from the model's");
   const int truth_frames = add_truth_targets(truth, m->canonical(), test);
   const auto pred = m->predict_world(test);
   // With noise, a reference no method that takes its pose from the noisy keypoints can beat by much: the
@@ -204,7 +217,10 @@ int run(const std::vector<std::string>& argv) {
   const model::TemplateFit templ(cm);
   for (size_t k = 0; k < test.size(); ++k) {
     const auto& p = test[k];
-    const Eigen::MatrixXd initial = p.transform.to_world(p.initial.array().colwise() * cm.rats[p.rat].c_b.array());
+    const auto& bp = baseline[k];
+    if (bp.frame != p.frame || bp.individual != p.individual) throw std::logic_error("eval: the baseline's frames differ from the model's");
+    const auto& base_rat = from_keypoints.count(bp.rat) ? from_keypoints.at(bp.rat) : cm.rats[bp.rat];
+    const Eigen::MatrixXd initial = bp.transform.to_world(bp.initial.array().colwise() * base_rat.c_b.array());
     const Eigen::MatrixXd truth = p.transform.to_world(p.target);
     Eigen::MatrixXd fitted;
     if (with_template) {
