@@ -35,26 +35,32 @@ struct LocalFit {
 // which keeps the normal equations well scaled.
 LocalFit fit_at(const std::vector<Frame>& frames, const Track& track, int f0, Eigen::Index k, double sigma, int degree) {
   const int reach = static_cast<int>(std::floor(3 * sigma)), n = degree + 1;  // |u| <= 3
-  Eigen::MatrixXd A = Eigen::MatrixXd::Zero(n, n), b = Eigen::MatrixXd::Zero(n, 3);
+  // At most a parabola: fixed-capacity matrices, no allocation per neighbour.
+  using Normal = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, 3, 3>;
+  using Basis = Eigen::Matrix<double, Eigen::Dynamic, 1, 0, 3, 1>;
+  using Rhs = Eigen::Matrix<double, Eigen::Dynamic, 3, 0, 3, 3>;
+  Normal A = Normal::Zero(n, n);
+  Rhs b = Rhs::Zero(n, 3);
   int used = 0;
   for (auto it = track.lower_bound(f0 - reach); it != track.end() && it->first <= f0 + reach; ++it) {
     const Frame& g = frames[it->second];
     if (!g.observed[k]) continue;
     const double u = (it->first - f0) / sigma, w = std::exp(-0.5 * u * u);
-    Eigen::VectorXd phi(n);
-    for (int p = 0; p < n; ++p) phi(p) = std::pow(u, p);
+    Basis phi(n);
+    for (int p = 0; p < n; ++p) phi(p) = p == 0 ? 1.0 : phi(p - 1) * u;
     A += w * phi * phi.transpose();
     b += w * phi * g.keypoints.row(k);
     ++used;
   }
   // Too few neighbours for the polynomial (a short track, a gap): a lower degree.
   for (int m = std::min(n, used); m >= 1; --m) {
-    const Eigen::MatrixXd Am = A.topLeftCorner(m, m);
-    Eigen::LDLT<Eigen::MatrixXd> ldlt(Am);
+    const Normal Am = A.topLeftCorner(m, m);
+    Eigen::LDLT<Normal> ldlt(Am);
     if (ldlt.info() != Eigen::Success || !(ldlt.vectorD().minCoeff() > 1e-9 * ldlt.vectorD().maxCoeff())) continue;
     // value = e₀ᵀ A⁻¹ Σ w φ y; the own point has u = 0, φ = e₀, w = 1, so its weight is (A⁻¹)₀₀.
-    const Eigen::VectorXd e0 = ldlt.solve(Eigen::VectorXd::Unit(m, 0));
-    return {ldlt.solve(b.topRows(m)).row(0), e0(0)};
+    const Basis e0 = ldlt.solve(Basis::Unit(m, 0));
+    const Rhs coef = ldlt.solve(Rhs(b.topRows(m)));
+    return {coef.row(0), e0(0)};
   }
   return {frames[track.at(f0)].keypoints.row(k), 1};
 }
