@@ -239,6 +239,11 @@ TEST(CliPipeline, eval_of_a_new_rat_keeps_the_arap_baseline_off_the_test_time_ro
   EXPECT_NE(line(with.out, "ARAP initial guess"), "(none)") << with.out;
   EXPECT_EQ(line(with.out, "ARAP initial guess"), line(without.out, "ARAP initial guess"));
   EXPECT_NE(line(with.out, "RatBodyFormer"), line(without.out, "RatBodyFormer"));
+  // The C_B, T_B-only round has no L_c, and says so rather than print a zero L_c.
+  Result body_only = run("eval" + args + " --tto-steps 4 --tto-keypoint-params 0 --report " + test::temp_path("new_rat_body_only"));
+  ASSERT_EQ(body_only.code, 0) << body_only.out;
+  EXPECT_NE(body_only.out.find("(no L_c: the C_B, T_B-only round does not have it)"), std::string::npos) << body_only.out;
+  EXPECT_EQ(line(body_only.out, "ARAP initial guess"), line(without.out, "ARAP initial guess"));
 }
 
 // `ratbody experiment` on the pipeline's data, one split and one epoch: every table it promises is written, with

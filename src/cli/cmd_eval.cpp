@@ -75,7 +75,7 @@ int run(const std::vector<std::string>& argv) {
       .option("report", "", "report directory (created)")
       .option("tto-steps", "60", "test-time optimisation steps of C, T for rats the model has not met (0: none)")
       .option("tto-prior", "0", "test-time optimisation: weight (px per mm²) of the parameters' squared drift from their keypoint-length start")
-      .option("tto-contour", "0.1", "test-time optimisation: weight (px per px²) of L_c, which pulls the points seen edge-on onto the masks' boundaries (0: none)")
+      .option("tto-contour", "0.1", "test-time optimisation: weight (px per px²) of L_c, which pulls the points seen edge-on onto the masks' boundaries (0: none; with --tto-keypoint-params 1 only)")
       .option("tto-keypoint-params", "1", "1: test-time optimisation also fits C_P, T_P through the network's inputs; 0: C_B, T_B only")
       .option("keypoint-noise", "0", "add Gaussian noise of this per-axis sigma (mm) to the test keypoints")
       .option("noise-seed", "1", "seed of --keypoint-noise")
@@ -157,7 +157,8 @@ int run(const std::vector<std::string>& argv) {
       const auto fr = model::fit_rat_params(*m, rat_index, set.frames, set.views, fo);
       std::printf("; test-time optimisation on %d frames: L_s %.2f -> %.2f px, L_p %.2f -> %.2f mm, drift R %.2f mm²", fr.frames,
                   fr.silhouette_before, fr.silhouette_after, fr.consistency_before, fr.consistency_after, fr.prior_after);
-      if (tto_contour > 0) std::printf(", L_c %.2f -> %.2f px²", fr.contour_before, fr.contour_after);
+      if (tto_contour > 0 && fo.keypoint_params) std::printf(", L_c %.2f -> %.2f px²", fr.contour_before, fr.contour_after);
+      if (tto_contour > 0 && !fo.keypoint_params) std::printf(" (no L_c: the C_B, T_B-only round does not have it)");
       std::fflush(stdout);
     }
     std::printf("\n");

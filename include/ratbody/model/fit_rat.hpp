@@ -29,7 +29,7 @@ struct FitOptions {
   double lr = 2e-3;           // model units per step (Adam)
   double weight_p = 1.0;      // w_p
   double weight_prior = 0.0;  // w_r, px per mm² (0: no prior)
-  double weight_contour = 0.0;  // w_c, px per px² (0: no contour term)
+  double weight_contour = 0.0;  // w_c, px per px² (0: no contour term; used with keypoint_params only)
   double contour_tau = 8.0;     // τ of L_c, px
   double contour_max_cos = 0.2; // a (point, view) pair is on the contour when |n̂ · r̂| is below this
   int max_frames = 64;        // frames used per round (evenly spaced among those with masks)
