@@ -231,6 +231,7 @@ TEST(CliPipeline, eval_of_a_new_rat_keeps_the_arap_baseline_off_the_test_time_ro
   ASSERT_EQ(with.code, 0) << with.out;
   ASSERT_EQ(without.code, 0) << without.out;
   EXPECT_NE(with.out.find("rat_twin is new to the model"), std::string::npos) << with.out;
+  EXPECT_NE(with.out.find("C and T from the 1 rat it met"), std::string::npos) << with.out;
   EXPECT_NE(with.out.find("test-time optimisation on"), std::string::npos) << with.out;
   auto line = [](const std::string& out, const std::string& method) {
     const size_t at = out.find("eval: " + method);

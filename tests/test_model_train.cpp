@@ -115,6 +115,59 @@ model::ModelConfig small_config() {
   return c;
 }
 
+// A new rat starts from its own size and the met rats' mean T: the rounds move every training rat's T together,
+// so T = 0 would give the network inputs it never saw.
+TEST(ModelTrain, new_rat_params_take_the_size_off_the_keypoints_and_t_from_the_met_rats) {
+  const auto cm = canonical();
+  const double s = 0.87;
+  std::vector<model::Frame> frames;
+  for (int f = 0; f < 3; ++f) {
+    model::Frame fr;
+    fr.session = "s", fr.individual = "rat_new", fr.frame = f;
+    fr.keypoints = cm.p_tilde * cm.unit_mm * s;
+    fr.observed.assign(cm.K(), true);
+    frames.push_back(fr);
+  }
+  std::mt19937 rng(11);
+  std::normal_distribution<double> g(0, 0.1);
+  std::vector<model::RatParams> met;
+  for (const char* name : {"rat_a", "rat_b", "rat_c"}) {
+    auto r = model::RatParams::uniform(name, cm.K(), cm.N(), 1.0 + g(rng));
+    r.size = 1.0 + g(rng);
+    r.c_p = r.c_p.array() + 0.05 * Eigen::ArrayXd::NullaryExpr(cm.K(), [&] { return g(rng); });
+    r.c_b = r.c_b.array() + 0.05 * Eigen::ArrayXd::NullaryExpr(cm.N(), [&] { return g(rng); });
+    r.t_p = Eigen::MatrixXd::NullaryExpr(cm.K(), 3, [&] { return g(rng); });
+    r.t_b = Eigen::MatrixXd::NullaryExpr(cm.N(), 3, [&] { return g(rng); });
+    met.push_back(r);
+  }
+  const auto p = cm.new_rat_params("rat_new", frames, met);
+  EXPECT_EQ(p.individual, "rat_new");
+  EXPECT_NEAR(p.size, s, 1e-9) << "the size is read off the keypoints";
+  // C: the met rats' C relative to their sizes, per keypoint and per point, times this rat's size.
+  const Eigen::VectorXd rel_p = (met[0].c_p / met[0].size + met[1].c_p / met[1].size + met[2].c_p / met[2].size) / 3;
+  const Eigen::VectorXd rel_b = (met[0].c_b / met[0].size + met[1].c_b / met[1].size + met[2].c_b / met[2].size) / 3;
+  EXPECT_LT((p.c_p - s * rel_p).cwiseAbs().maxCoeff(), 1e-6);
+  EXPECT_LT((p.c_b - s * rel_b).cwiseAbs().maxCoeff(), 1e-6);
+  EXPECT_GT(p.c_b.maxCoeff() - p.c_b.minCoeff(), 0.01) << "per point, not one number";
+  const Eigen::MatrixXd mean_tp = (met[0].t_p + met[1].t_p + met[2].t_p) / 3, mean_tb = (met[0].t_b + met[1].t_b + met[2].t_b) / 3;
+  EXPECT_LT((p.t_p - mean_tp).cwiseAbs().maxCoeff(), 1e-7);  // rounded to float
+  EXPECT_LT((p.t_b - mean_tb).cwiseAbs().maxCoeff(), 1e-7);
+  EXPECT_GT(p.t_p.cwiseAbs().maxCoeff(), 0.05);
+  EXPECT_EQ(Eigen::MatrixXd(p.t_p.cast<float>().cast<double>()), p.t_p) << "float-exact, as a checkpoint holds it";
+  // A met rat of unknown size (an older checkpoint): C is this rat's size alone, T still the mean.
+  auto unsized = met;
+  unsized[2].size = 0;
+  const auto q = cm.new_rat_params("rat_new", frames, unsized);
+  EXPECT_NEAR(q.c_b.minCoeff(), s, 1e-6);  // rounded to float
+  EXPECT_NEAR(q.c_p.maxCoeff(), s, 1e-6);
+  EXPECT_EQ(q.t_b, p.t_b);
+  // No rat met: keypoint_length_params (T = 0).
+  EXPECT_EQ(cm.new_rat_params("rat_new", frames, {}).t_p.cwiseAbs().maxCoeff(), 0.0);
+  // A met rat whose T does not fit the model: a clear error.
+  met[1].t_b.conservativeResize(cm.N() - 1, 3);
+  EXPECT_THROW(cm.new_rat_params("rat_new", frames, met), std::invalid_argument);
+}
+
 TEST(ModelTrain, canonical_side_places_every_marker_of_the_training_rat) {
   const auto cm = canonical();
   EXPECT_EQ(cm.K(), 10);
@@ -194,6 +247,12 @@ TEST(ModelTrain, resume_ends_with_the_same_bytes_as_an_uninterrupted_run_and_che
   model::RatBodyFormer& best = *loaded;
   EXPECT_EQ(best.canonical().N(), whole.canonical().N());
   EXPECT_EQ(best.canonical().point_names, whole.canonical().point_names);
+  // Each rat's size, which a new rat's C is scaled from, is kept: read off its keypoints when the model was built.
+  ASSERT_EQ(best.canonical().rats.size(), whole.canonical().rats.size());
+  for (size_t r = 0; r < best.canonical().rats.size(); ++r) {
+    EXPECT_GT(whole.canonical().rats[r].size, 0.5) << whole.canonical().rats[r].individual;
+    EXPECT_EQ(best.canonical().rats[r].size, whole.canonical().rats[r].size) << whole.canonical().rats[r].individual;
+  }
   const auto a = best.predict_world(best.prepare(data().test));
   ASSERT_FALSE(a.empty());
   EXPECT_TRUE(a[0].allFinite());

@@ -133,18 +133,28 @@ int run(const std::vector<std::string>& argv) {
     throw BadInput(dir + ": split " + split_name + " has no test frames with labelled markers (or truth_markers.csv rows)");
   const std::vector<model::Frame> clean_raw = noise > 0 ? scored(test_clean) : std::vector<model::Frame>{};
 
-  // Rats the model has not met: C from keypoint lengths, then C, T fitted on their test frames' masks.
+  // Rats the model has not met: C, T from the met rats at the new rat's size, then fitted on its test frames' masks.
   std::set<std::string> new_rats;
   std::map<size_t, model::RatParams> from_keypoints;  // a new rat's parameters before the test-time round
   for (const auto& f : test_raw)
     if (m->canonical().rat_index(f.individual) < 0) new_rats.insert(f.individual);
+  std::vector<model::RatParams> met = m->canonical().rats;  // before any new rat joins them
+  if (!new_rats.empty())
+    for (auto& r : met)  // a checkpoint from before the rats' sizes were kept: read them off this dataset's frames
+      if (!(r.size > 0)) {
+        std::vector<model::Frame> own;
+        for (const auto& f : all)
+          if (f.individual == r.individual) own.push_back(f);
+        if (!own.empty()) r.size = m->canonical().keypoint_length_params(r.individual, own).c_b(0);
+      }
   for (const auto& rat : new_rats) {
     std::vector<model::Frame> frames;
     for (const auto& f : test_all)
       if (f.individual == rat) frames.push_back(f);
-    m->canonical().rats.push_back(m->canonical().keypoint_length_params(rat, frames));
+    m->canonical().rats.push_back(m->canonical().new_rat_params(rat, frames, met));
     from_keypoints.emplace(m->canonical().rats.size() - 1, m->canonical().rats.back());
-    std::printf("eval: %s is new to the model: C = %.3f from keypoint lengths", rat.c_str(), m->canonical().rats.back().c_b(0));
+    std::printf("eval: %s is new to the model: size %.3f from keypoint lengths, C and T from the %zu rat%s it met", rat.c_str(),
+                m->canonical().rats.back().size, met.size(), met.size() == 1 ? "" : "s");
     if (tto > 0 && d.calibration) {
       const auto prepared = m->prepare(frames);
       model::FitOptions fo;

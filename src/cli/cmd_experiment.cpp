@@ -175,7 +175,7 @@ int run(const std::vector<std::string>& argv) {
     md << "\n## D3 (unseen ages: trained on the 7, 9 and 11 week rats, tested on the 5 and 14 week rats)\n\n"
        << "Ground truth: `truth_markers.csv`, the training rats' bead places on the unseen rats' skins, observed like "
           "beads (seen by two cameras or more, about 1 mm triangulation noise). Mean / median / p90 in mm.\n\n"
-       << "| rat | RatBodyFormer, test-time optimised | RatBodyFormer, C from keypoint lengths only | ARAP initial guess | template fit |\n"
+       << "| rat | RatBodyFormer, test-time optimised | RatBodyFormer, no test-time round (C, T from the met rats) | ARAP initial guess | template fit |\n"
        << "|---|---|---|---|---|\n";
     auto cell = [&](std::map<std::string, json>& per_rat, const char* m, const std::string& rat) {
       if (!per_rat.count(m) || !per_rat[m].contains(rat)) return std::string("–");

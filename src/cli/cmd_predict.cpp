@@ -68,9 +68,10 @@ int run(const std::vector<std::string>& argv) {
   }
   smooth_as_asked(smoothing, "predict", cm.keypoint_names, frames);
   if (cm.rat_index(rat) < 0) {
-    cm.rats.push_back(cm.keypoint_length_params(rat, frames));
-    std::printf("predict: %s is new to the model: C = %.3f from keypoint lengths (no masks: no test-time optimisation)\n",
-                rat.c_str(), cm.rats.back().c_b(0));
+    const size_t met = cm.rats.size();
+    cm.rats.push_back(cm.new_rat_params(rat, frames, cm.rats));
+    std::printf("predict: %s is new to the model: size %.3f from keypoint lengths, C and T from the %zu rat%s it met (no masks: "
+                "no test-time optimisation)\n", rat.c_str(), cm.rats.back().size, met, met == 1 ? "" : "s");
   }
   int skipped = 0;
   const auto prepared = m->prepare(frames, &skipped);

@@ -7,6 +7,7 @@
 #include <limits>
 #include <map>
 #include <set>
+#include <stdexcept>
 
 #include "ratbody/error.hpp"
 #include "ratbody/geom/align_to_canonical.hpp"
@@ -78,6 +79,28 @@ RatParams CanonicalModel::keypoint_length_params(const std::string& individual, 
     throw InputError("model: no frame of " + individual + " with three observed keypoints to measure its size");
   std::nth_element(ratios.begin(), ratios.begin() + ratios.size() / 2, ratios.end());
   return RatParams::uniform(individual, K(), N(), ratios[ratios.size() / 2]);
+}
+
+RatParams CanonicalModel::new_rat_params(const std::string& individual, const std::vector<Frame>& frames,
+                                         const std::vector<RatParams>& met) const {
+  RatParams p = keypoint_length_params(individual, frames);
+  p.size = p.c_b(0);
+  if (met.empty()) return p;
+  const double R = double(met.size());
+  bool sized = true;
+  Eigen::VectorXd c_p = Eigen::VectorXd::Zero(K()), c_b = Eigen::VectorXd::Zero(N());
+  for (const auto& r : met) {
+    if (r.c_p.size() != K() || r.t_p.rows() != K() || r.c_b.size() != N() || r.t_b.rows() != N())
+      throw std::invalid_argument("model: rat " + r.individual + "'s C, T do not match the model's keypoints and points");
+    p.t_p += r.t_p / R, p.t_b += r.t_b / R;
+    if (!(r.size > 0)) sized = false;
+    else c_p += r.c_p / (r.size * R), c_b += r.c_b / (r.size * R);
+  }
+  if (sized) p.c_p = p.size * c_p, p.c_b = p.size * c_b;
+  // Float, as every parameter a checkpoint holds.
+  for (auto* x : {&p.c_p, &p.c_b}) *x = x->cast<float>().cast<double>();
+  for (auto* x : {&p.t_p, &p.t_b}) *x = x->cast<float>().cast<double>();
+  return p;
 }
 
 std::vector<bool> CanonicalModel::points_of(const std::string& individual) const {
@@ -206,6 +229,8 @@ CanonicalModel build_canonical(const sim::Dataset& d, const std::vector<Frame>& 
     for (auto& p : *places) round(p.bary);
   for (auto& r : m.rats) round(r.c_p), round(r.t_p), round(r.c_b), round(r.t_b);
   m.derive();
+  // Each rat's size as a new rat's is read (new_rat_params scales the met rats' C by it).
+  for (auto& r : m.rats) r.size = float(m.keypoint_length_params(r.individual, frames).c_b(0));
   return m;
 }
 

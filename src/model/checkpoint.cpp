@@ -118,6 +118,7 @@ void save_checkpoint(const std::string& path, RatBodyFormer& model, const Traini
     f.tensors[p + "t_p"] = matrix_tensor(cm.rats[r].t_p);
     f.tensors[p + "c_b"] = vector_tensor(cm.rats[r].c_b);
     f.tensors[p + "t_b"] = matrix_tensor(cm.rats[r].t_b);
+    if (cm.rats[r].size > 0) f.tensors[p + "size"] = vector_tensor(Eigen::VectorXd::Constant(1, cm.rats[r].size));
     rats.push_back(cm.rats[r].individual);
   }
   f.metadata["format"] = "ratbody-model";
@@ -197,6 +198,10 @@ std::unique_ptr<RatBodyFormer> load_checkpoint(const std::string& path, Backend&
     const std::string p = "rat." + std::to_string(i) + ".";
     cm.rats.push_back({rats[i], r.vector(p + "c_p", K), r.matrix(p + "t_p", K, 3), r.vector(p + "c_b", N),
                        r.matrix(p + "t_b", N, 3)});
+    if (f.tensors.count(p + "size")) {  // absent in checkpoints from before it was kept
+      cm.rats.back().size = r.vector(p + "size", 1)(0);
+      if (!(cm.rats.back().size > 0 && std::isfinite(cm.rats.back().size))) r.fail("tensor \"" + p + "size\" must be positive");
+    }
   }
   cm.derive();
   auto model = std::make_unique<RatBodyFormer>(be, std::move(cm), mc);

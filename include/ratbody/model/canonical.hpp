@@ -22,6 +22,9 @@ struct RatParams {
   Eigen::MatrixXd t_p;  // K×3
   Eigen::VectorXd c_b;  // N
   Eigen::MatrixXd t_b;  // N×3
+  // The rat's size as keypoint_length_params reads it off its keypoints (0: not known, as in checkpoints from
+  // before it was kept): what a new rat's C is scaled from (new_rat_params).
+  double size = 0;
   static RatParams uniform(const std::string& individual, int K, int N, double scale);
 };
 
@@ -47,6 +50,15 @@ struct CanonicalModel {
   // head's) to the canonical ones', the median over frames; T = 0: the start for a
   // rat without a canonical alignment (no markers, or a new rat at test time).
   RatParams keypoint_length_params(const std::string& individual, const std::vector<Frame>& frames) const;
+  // The start for a rat the model has not met (eval, predict), from the met rats (`met`: the checkpoint's rats):
+  // T their mean (T is in S̃'s units: it does not depend on size), and C their mean C relative to their size,
+  // times this rat's size (keypoint_length_params), per keypoint and per point. Where a met rat's size is not
+  // known, C is the size alone; with no rat met, this is keypoint_length_params. Why not C = size, T = 0: the
+  // training rounds move every rat's C and T alike (the network takes C_P, T_P in its inputs and follows them):
+  // T_P by 14-17 mm per keypoint after 15 epochs and 34-42 mm after 40 on the paper preset, so T = 0 gives a new
+  // rat inputs the network never saw.
+  RatParams new_rat_params(const std::string& individual, const std::vector<Frame>& frames,
+                           const std::vector<RatParams>& met) const;
   // Which of the N points belong to `individual` (its own markers): the mask of L_3D.
   std::vector<bool> points_of(const std::string& individual) const;
   // Recomputes features, consistency and roles from surface, places and encoding (after loading).

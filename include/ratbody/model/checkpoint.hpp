@@ -3,7 +3,8 @@
 //   network parameters under their names (docs/model.md), e.g. "encoder.0.attn.q.weight";
 //   "canonical.vertices" [n,3] (model units), "canonical.faces" [m,3] (vertex indices, exact in F32 up to 2^24),
 //   "canonical.keypoint_places" [K,4] and "canonical.point_places" [N,4] (face, b0, b1, b2),
-//   "rat.<i>.c_p" [K], "rat.<i>.t_p" [K,3], "rat.<i>.c_b" [N], "rat.<i>.t_b" [N,3];
+//   "rat.<i>.c_p" [K], "rat.<i>.t_p" [K,3], "rat.<i>.c_b" [N], "rat.<i>.t_b" [N,3], "rat.<i>.size" [1] (the rat's
+//   size read off its keypoints, RatParams::size; absent in checkpoints from before it was kept);
 //   training checkpoints also "adam.m.<name>", "adam.v.<name>".
 // __metadata__ (strings; JSON where structured): "format" = "ratbody-model", "version" = "1", "config" (network
 // and model configuration), "keypoint_names", "point_names", "rats" (individual per index), "unit_mm",
