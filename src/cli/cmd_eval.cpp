@@ -141,12 +141,10 @@ int run(const std::vector<std::string>& argv) {
   std::vector<model::RatParams> met = m->canonical().rats;  // before any new rat joins them
   if (!new_rats.empty())
     for (auto& r : met)  // a checkpoint from before the rats' sizes were kept: read them off this dataset's frames
-      if (!(r.size > 0)) {
-        std::vector<model::Frame> own;
-        for (const auto& f : all)
-          if (f.individual == r.individual) own.push_back(f);
-        if (!own.empty()) r.size = m->canonical().keypoint_length_params(r.individual, own).c_b(0);
-      }
+      if (!(r.size > 0) && std::any_of(all.begin(), all.end(), [&](const model::Frame& f) {
+            return f.individual == r.individual && f.observed_count() >= 3;
+          }))
+        r.size = m->canonical().keypoint_length_params(r.individual, all).c_b(0);
   for (const auto& rat : new_rats) {
     std::vector<model::Frame> frames;
     for (const auto& f : test_all)
