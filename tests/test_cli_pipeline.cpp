@@ -10,6 +10,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -26,6 +27,37 @@ namespace fs = std::filesystem;
 using Result = ratbody::test::CliResult;
 using ratbody::test::run_cli;
 Result run(const std::string& args) { return run_cli(args); }
+
+std::vector<std::string> fields_of(const std::string& line) {
+  std::vector<std::string> f;
+  std::stringstream ls(line);
+  for (std::string c; std::getline(ls, c, ',');) f.push_back(c);
+  return f;
+}
+std::string joined(const std::vector<std::string>& f) {
+  std::string line;
+  for (size_t i = 0; i < f.size(); ++i) line += (i ? "," : "") + f[i];
+  return line + "\n";
+}
+
+// A copy of a dataset: its folders linked, its other files copied, every line of its CSV files replaced by what
+// `rewrite(file name, line)` returns (the line itself with its newline to keep it, "" to drop it).
+void copy_dataset(const fs::path& data, const fs::path& copy,
+                  const std::function<std::string(const std::string&, const std::string&)>& rewrite) {
+  fs::create_directories(copy);
+  for (const auto& e : fs::directory_iterator(data)) {
+    const std::string name = e.path().filename().string();
+    if (e.is_directory()) {
+      fs::create_directory_symlink(e.path(), copy / name);
+    } else if (e.path().extension() != ".csv") {
+      fs::copy_file(e.path(), copy / name);
+    } else {
+      std::istringstream in(test::read_file(e.path()));
+      std::ofstream out(copy / name);
+      for (std::string line; std::getline(in, line);) out << rewrite(name, line);
+    }
+  }
+}
 
 // One tiny model for the whole binary: trained for 3 epochs on a short simulated dataset.
 const std::string& model_path() {
@@ -139,29 +171,20 @@ TEST(CliPipeline, bad_keypoint_files_exit_2_naming_the_file_and_write_nothing) {
 TEST(CliPipeline, eval_scores_truth_markers_like_the_markers_they_replace) {
   model_path();
   const fs::path data = test::temp_path("pipeline_data"), copy = test::temp_path("truth_data");
-  fs::create_directories(copy);
-  for (const auto& e : fs::directory_iterator(data)) {
-    if (e.is_directory()) fs::create_directory_symlink(e.path(), copy / e.path().filename());
-    else if (e.path().filename() != "markers.csv") fs::copy_file(e.path(), copy / e.path().filename());
-  }
   // D1-a's test frames are part 1 of the 7 w rat's session: frames 0 .. 120 / 12 - 1 (simulate --frames 120).
-  std::istringstream in(test::read_file(data / "markers.csv"));
-  std::ostringstream markers, truth;
+  std::ostringstream truth;
   truth << "session,frame,individual,marker,x,y,z\n";
   int moved = 0;
-  for (std::string line; std::getline(in, line);) {
-    std::vector<std::string> f;
-    std::stringstream ls(line);
-    for (std::string c; std::getline(ls, c, ',');) f.push_back(c);
-    if (f.size() == 8 && f[0] == "s07w" && f[7] == "manual" && std::stoi(f[1]) < 10) {
-      truth << f[0] << ',' << f[1] << ',' << f[2] << ',' << f[2] << '/' << f[3] << ',' << f[4] << ',' << f[5] << ',' << f[6] << '\n';
+  copy_dataset(data, copy, [&](const std::string& name, const std::string& line) {
+    const auto f = fields_of(line);
+    if (name == "markers.csv" && f.size() == 8 && f[0] == "s07w" && f[7] == "manual" && std::stoi(f[1]) < 10) {
+      truth << joined({f[0], f[1], f[2], f[2] + "/" + f[3], f[4], f[5], f[6]});
       ++moved;
-    } else {
-      markers << line << '\n';
+      return std::string();
     }
-  }
+    return line + "\n";
+  });
   ASSERT_GT(moved, 20);
-  std::ofstream(copy / "markers.csv") << markers.str();
   std::ofstream(copy / "truth_markers.csv") << truth.str();
   const std::string args = " --split D1-a --no-template-fit --model " + model_path();
   Result a = run("eval --data " + data.string() + " --report " + test::temp_path("truth_report_a") + args);
@@ -191,39 +214,24 @@ TEST(CliPipeline, eval_scores_truth_markers_like_the_markers_they_replace) {
 TEST(CliPipeline, eval_of_a_new_rat_keeps_the_arap_baseline_off_the_test_time_round) {
   model_path();
   const fs::path data = test::temp_path("pipeline_data"), copy = test::temp_path("twin_data");
-  fs::create_directories(copy);
   std::ostringstream truth;
   truth << "session,frame,individual,marker,x,y,z\n";
-  for (const auto& e : fs::directory_iterator(data)) {
-    const std::string name = e.path().filename().string();
-    if (e.is_directory()) {
-      fs::create_directory_symlink(e.path(), copy / name);
-      continue;
-    }
-    if (e.path().extension() != ".csv") {
-      fs::copy_file(e.path(), copy / name);
-      continue;
-    }
-    std::istringstream in(test::read_file(e.path()));
-    std::ofstream out(copy / name);
-    for (std::string line; std::getline(in, line);) {
-      std::vector<std::string> f;
-      std::stringstream ls(line);
-      for (std::string c; std::getline(ls, c, ',');) f.push_back(c);
-      if ((name == "keypoints.csv" || name == "markers.csv") && f.size() > 2 && f[2] == "rat_7w") {
-        if (name == "markers.csv" && std::stoi(f[1]) < 10 && f.size() == 8 && f[7] == "manual") {  // D1-a's test frames
-          truth << f[0] << ',' << f[1] << ",rat_twin,rat_7w/" << f[3] << ',' << f[4] << ',' << f[5] << ',' << f[6] << '\n';
-          continue;
-        }
-        f[2] = "rat_twin";
-      } else if (name == "individuals.csv" && !f.empty() && f[0] == "rat_7w") {
-        out << line << '\n';  // the truth rows name the 7 w rat's points
-        f[0] = "rat_twin";
+  copy_dataset(data, copy, [&](const std::string& name, const std::string& line) {
+    auto f = fields_of(line);
+    if ((name == "keypoints.csv" || name == "markers.csv") && f.size() > 2 && f[2] == "rat_7w") {
+      if (name == "markers.csv" && std::stoi(f[1]) < 10 && f.size() == 8 && f[7] == "manual") {  // D1-a's test frames
+        truth << joined({f[0], f[1], "rat_twin", "rat_7w/" + f[3], f[4], f[5], f[6]});
+        return std::string();
       }
-      for (size_t i = 0; i < f.size(); ++i) out << (i ? "," : "") << f[i];
-      out << '\n';
+      f[2] = "rat_twin";
+      return joined(f);
     }
-  }
+    if (name == "individuals.csv" && !f.empty() && f[0] == "rat_7w") {
+      f[0] = "rat_twin";
+      return line + "\n" + joined(f);  // the 7 w rat stays: the truth rows name its points
+    }
+    return line + "\n";
+  });
   std::ofstream(copy / "truth_markers.csv") << truth.str();
   const std::string args = " --model " + model_path() + " --data " + copy.string() + " --split D1-a --no-template-fit";
   Result with = run("eval" + args + " --tto-steps 8 --report " + test::temp_path("new_rat_tto"));
@@ -237,6 +245,20 @@ TEST(CliPipeline, eval_of_a_new_rat_keeps_the_arap_baseline_off_the_test_time_ro
     const size_t at = out.find("eval: " + method);
     return at == std::string::npos ? std::string("(none)") : out.substr(at, out.find('\n', at) - at);
   };
+  // Without the round the twin starts from the one rat the model met, at the twin's size: that is the 7 w rat's
+  // own parameters (up to the size read off the test frames alone), so it scores as the 7 w rat does. (This tiny
+  // model's rounds barely move T, so C = size, T = 0 scores the same here; the start's arithmetic is tested in
+  // test_model_train's new_rat_params test, and its effect on the paper preset is in docs/RESULTS.md.)
+  auto mean_mm = [&](const std::string& out) {
+    const std::string l = line(out, "RatBodyFormer");
+    const size_t at = l.find("mean ");
+    return at == std::string::npos ? -1.0 : std::stod(l.substr(at + 5));
+  };
+  Result own = run("eval --model " + model_path() + " --data " + data.string() + " --split D1-a --no-template-fit --report " +
+                   test::temp_path("new_rat_own"));
+  ASSERT_EQ(own.code, 0) << own.out;
+  printf("the 7 w rat: %.3f mm; its twin, new to the model, without the round: %.3f mm\n", mean_mm(own.out), mean_mm(without.out));
+  EXPECT_NEAR(mean_mm(without.out), mean_mm(own.out), 0.02 * mean_mm(own.out)) << without.out << own.out;
   EXPECT_NE(line(with.out, "ARAP initial guess"), "(none)") << with.out;
   EXPECT_EQ(line(with.out, "ARAP initial guess"), line(without.out, "ARAP initial guess"));
   EXPECT_NE(line(with.out, "RatBodyFormer"), line(without.out, "RatBodyFormer"));
