@@ -47,8 +47,8 @@ struct CanonicalModel {
   // Index of a rat's parameters; -1 when the model has not met it.
   int rat_index(const std::string& individual) const;
   // C from the ratio of the frames' head keypoints' spread (all keypoints' where a frame has fewer than two of the
-  // head's) to the canonical ones', the median over frames; T = 0: the start for a
-  // rat without a canonical alignment (no markers, or a new rat at test time).
+  // head's) to the canonical ones', the median over frames; T = 0. A rat's size (RatParams::size), and what
+  // new_rat_params scales the met rats' C by.
   RatParams keypoint_length_params(const std::string& individual, const std::vector<Frame>& frames) const;
   // The start for a rat the model has not met (eval, predict), from the met rats (`met`: the checkpoint's rats):
   // T their mean (T is in S̃'s units: it does not depend on size), and C their mean C relative to their size,
