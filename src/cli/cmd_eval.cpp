@@ -74,7 +74,7 @@ int run(const std::vector<std::string>& argv) {
       .option("split", "", "split name in splits.json; its test frames are evaluated")
       .option("report", "", "report directory (created)")
       .option("tto-steps", "60", "test-time optimisation steps of C, T for rats the model has not met (0: none)")
-      .option("tto-prior", "0", "test-time optimisation: weight (px per mm²) of the parameters' squared drift from their keypoint-length start")
+      .option("tto-prior", "0", "test-time optimisation: weight (px per mm²) of the parameters' squared drift from where the round starts (the met rats' C, T at the new rat's size)")
       .option("tto-contour", "0.1", "test-time optimisation: weight (px per px²) of L_c, which pulls the points seen edge-on onto the masks' boundaries (0: none; with --tto-keypoint-params 1 only)")
       .option("tto-keypoint-params", "1", "1: test-time optimisation also fits C_P, T_P through the network's inputs; 0: C_B, T_B only")
       .option("keypoint-noise", "0", "add Gaussian noise of this per-axis sigma (mm) to the test keypoints")
@@ -135,7 +135,7 @@ int run(const std::vector<std::string>& argv) {
 
   // Rats the model has not met: C, T from the met rats at the new rat's size, then fitted on its test frames' masks.
   std::set<std::string> new_rats;
-  std::map<size_t, model::RatParams> from_keypoints;  // a new rat's parameters before the test-time round
+  std::map<size_t, model::RatParams> at_start;  // a new rat's parameters before the test-time round
   for (const auto& f : test_raw)
     if (m->canonical().rat_index(f.individual) < 0) new_rats.insert(f.individual);
   std::vector<model::RatParams> met = m->canonical().rats;  // before any new rat joins them
@@ -150,7 +150,7 @@ int run(const std::vector<std::string>& argv) {
     for (const auto& f : test_all)
       if (f.individual == rat) frames.push_back(f);
     m->canonical().rats.push_back(m->canonical().new_rat_params(rat, frames, met));
-    from_keypoints.emplace(m->canonical().rats.size() - 1, m->canonical().rats.back());
+    at_start.emplace(m->canonical().rats.size() - 1, m->canonical().rats.back());
     std::printf("eval: %s is new to the model: size %.3f from keypoint lengths, C and T from the %zu rat%s it met", rat.c_str(),
                 m->canonical().rats.back().size, met.size(), met.size() == 1 ? "" : "s");
     if (tto > 0 && d.calibration) {
@@ -173,12 +173,12 @@ int run(const std::vector<std::string>& argv) {
   }
   int skipped = 0;
   auto test = m->prepare(test_raw, &skipped);
-  // The ARAP baseline has no silhouettes: a new rat's initial guess is prepared with the C, T read off its
-  // keypoints, not those the model's test-time round fitted (else the baseline would move with the method).
+  // The ARAP baseline has no silhouettes: a new rat's initial guess is prepared with its starting C, T
+  // (new_rat_params), not those the model's test-time round fitted (else the baseline would move with the method).
   std::vector<model::PreparedFrame> baseline_frames;
-  if (tto > 0 && !from_keypoints.empty()) {
+  if (tto > 0 && !at_start.empty()) {
     const auto fitted = m->canonical().rats;
-    for (const auto& [i, params] : from_keypoints) m->canonical().rats[i] = params;
+    for (const auto& [i, params] : at_start) m->canonical().rats[i] = params;
     baseline_frames = m->prepare(test_raw);
     m->canonical().rats = fitted;
   }
@@ -228,7 +228,7 @@ int run(const std::vector<std::string>& argv) {
     const auto& p = test[k];
     const auto& bp = baseline[k];
     if (bp.frame != p.frame || bp.individual != p.individual) throw std::logic_error("eval: the baseline's frames differ from the model's");
-    const auto& base_rat = from_keypoints.count(bp.rat) ? from_keypoints.at(bp.rat) : cm.rats[bp.rat];
+    const auto& base_rat = at_start.count(bp.rat) ? at_start.at(bp.rat) : cm.rats[bp.rat];
     const Eigen::MatrixXd initial = bp.transform.to_world(bp.initial.array().colwise() * base_rat.c_b.array());
     const Eigen::MatrixXd truth = p.transform.to_world(p.target);
     Eigen::MatrixXd fitted;
