@@ -66,6 +66,11 @@ TEST(cli, bad_input_exits_with_2) {
       EXPECT_NE(r.out.find("--smooth-keypoints must be off, auto or a sigma in [0, 1000] frames, got '" + std::string(v) + "'"),
                 std::string::npos) << r.out;
     }
+  for (const char* v : {"-0.1", "1.5", "nan"}) {  // checked before any file is read
+    r = run(std::string("train --data d --split s --out o --new-rat-practice ") + v);
+    EXPECT_EQ(r.code, 2) << v;
+    EXPECT_NE(r.out.find("--new-rat-practice must be in [0, 1]"), std::string::npos) << r.out;
+  }
   r = run("devices --device no-such-device-xyz");
   EXPECT_EQ(r.code, 2);
   EXPECT_NE(r.out.find("no Vulkan device matches"), std::string::npos) << r.out;

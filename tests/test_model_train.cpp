@@ -3,6 +3,7 @@
 // --resume ending with the same bytes as an uninterrupted run.
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <filesystem>
 #include <Eigen/Geometry>
 #include <random>
@@ -163,6 +164,12 @@ TEST(ModelTrain, new_rat_params_take_the_size_off_the_keypoints_and_t_from_the_m
   EXPECT_EQ(q.t_b, p.t_b);
   // No rat met: keypoint_length_params (T = 0).
   EXPECT_EQ(cm.new_rat_params("rat_new", frames, {}).t_p.cwiseAbs().maxCoeff(), 0.0);
+  // A rat whose size is known (training's new-rat practice) starts as one measured to that size; a size that is not
+  // positive and finite is refused.
+  const auto known = cm.new_rat_params("rat_new", p.size, met);
+  EXPECT_EQ(known.c_b, p.c_b);
+  EXPECT_EQ(known.t_p, p.t_p);
+  for (double bad : {0.0, -1.0, std::nan("")}) EXPECT_THROW(cm.new_rat_params("rat_new", bad, met), std::invalid_argument);
   // A met rat whose T does not fit the model: a clear error.
   met[1].t_b.conservativeResize(cm.N() - 1, 3);
   EXPECT_THROW(cm.new_rat_params("rat_new", frames, met), std::invalid_argument);
@@ -203,6 +210,89 @@ std::vector<std::vector<float>> weights(model::RatBodyFormer& m) {
   std::vector<std::vector<float>> w;
   for (auto& p : m.network().parameters()) w.push_back(m.backend().read(*p.value));
   return w;
+}
+
+// New-rat practice: a frame in practice enters the network exactly as it would for a model whose rat had the
+// parameters a new rat starts from; the fraction mixes the two; the checkpoint and the trained model hold the met
+// rats alone; an interrupted run with practice and a C, T round resumes to the same bytes.
+TEST(ModelTrain, new_rat_practice_trains_on_a_new_rats_start_and_keeps_it_out_of_the_checkpoint) {
+  auto be = test::vk_backend();
+  const Data& x = data();
+  const auto& split = x.d.splits.at("D2-a");
+  const auto train_frames = model::frames_in(x.all, split.train, true);
+  std::set<std::string> names;
+  for (const auto& f : train_frames) names.insert(f.individual);
+  ASSERT_EQ(names.size(), 2u);
+  model::CanonicalModel two = model::build_canonical(x.d, x.all, geom::read_mesh(x.dir + "/canonical.ply"), {names.begin(), names.end()});
+  // T as the rounds leave it (moved apart), so a new rat's start differs from either rat's own parameters.
+  std::mt19937 rng(5);
+  std::normal_distribution<double> g(0, 0.05);
+  for (auto& r : two.rats) {
+    r.t_p = Eigen::MatrixXd::NullaryExpr(two.K(), 3, [&] { return float(g(rng)); });
+    r.t_b = Eigen::MatrixXd::NullaryExpr(two.N(), 3, [&] { return float(0.2 * g(rng)); });
+  }
+  model::TrainOptions o;
+  o.epochs = 1, o.batch = 8, o.ct_every = 0;
+  auto run = [&](const model::CanonicalModel& cm, double practice, const std::string& name) {
+    auto m = std::make_unique<model::RatBodyFormer>(*be, cm, small_config());
+    o.new_rat_practice = practice;
+    o.out = test::temp_path(name);
+    model::train(*m, m->prepare(train_frames), {}, o);
+    return m;
+  };
+  // Every frame in practice = a plain run of a model whose rats have the new-rat start.
+  model::CanonicalModel as_new = two;
+  for (auto& r : as_new.rats) r = two.new_rat_params(r.individual, r.size, two.rats);
+  ASSERT_GT((as_new.rats[0].t_p - two.rats[0].t_p).cwiseAbs().maxCoeff(), 0.01);
+  const auto all_practice = run(two, 1.0, "practice_all.safetensors");
+  const auto plain_as_new = run(as_new, 0.0, "plain_as_new.safetensors");
+  const auto plain = run(two, 0.0, "plain.safetensors");
+  const auto half = run(two, 0.5, "practice_half.safetensors");
+  EXPECT_EQ(weights(*all_practice), weights(*plain_as_new));
+  EXPECT_NE(weights(*all_practice), weights(*plain));
+  EXPECT_NE(weights(*half), weights(*plain));
+  EXPECT_NE(weights(*half), weights(*all_practice));
+  // The trained model and its checkpoint hold the met rats, with their own parameters.
+  for (const auto* m : {all_practice.get(), half.get()}) {
+    ASSERT_EQ(m->canonical().rats.size(), 2u);
+    EXPECT_EQ(m->canonical().rats[1].t_p, two.rats[1].t_p);
+  }
+  const auto loaded = model::load_checkpoint(test::temp_path("practice_half.safetensors"), *be);
+  ASSERT_EQ(loaded->canonical().rats.size(), 2u);
+  EXPECT_EQ(loaded->canonical().rats[0].individual, two.rats[0].individual);
+  EXPECT_EQ(loaded->canonical().rats[0].t_b, two.rats[0].t_b);
+  EXPECT_EQ(weights(*loaded), weights(*half));
+
+  // With a C, T round between the epochs (the practice start follows the fitted rats), cut and resumed.
+  o.epochs = 2, o.ct_every = 1, o.fit.steps = 3, o.new_rat_practice = 0.5;
+  o.dataset_dir = x.dir;
+  o.calibration = &*x.d.calibration;
+  o.out = test::temp_path("practice_whole.safetensors");
+  model::RatBodyFormer whole(*be, two, small_config());
+  const auto frames = whole.prepare(train_frames);
+  model::train(whole, frames, {}, o);
+  o.out = test::temp_path("practice_cut.safetensors");
+  model::RatBodyFormer cut(*be, two, small_config());
+  struct Interrupt {};
+  EXPECT_THROW(model::train(cut, frames, {}, o, [](const model::EpochReport& e) {
+                 if (e.epoch == 1) throw Interrupt{};  // the round is ahead of the resumed run
+               }),
+               Interrupt);
+  EXPECT_EQ(cut.canonical().rats.size(), 2u) << "an interrupted run leaves the met rats alone too";
+  model::RatBodyFormer resumed(*be, two, small_config());
+  o.resume = true;
+  model::train(resumed, frames, {}, o);
+  EXPECT_EQ(weights(resumed), weights(whole));
+  EXPECT_EQ(resumed.canonical().rats[1].t_p, whole.canonical().rats[1].t_p);
+  EXPECT_NE(whole.canonical().rats[1].t_p, two.rats[1].t_p) << "the round moved T_P";
+
+  // A fraction outside [0, 1]: refused, naming the option.
+  o.resume = false;
+  for (double bad : {-0.1, 1.5, std::nan("")}) {
+    o.new_rat_practice = bad;
+    model::RatBodyFormer m(*be, two, small_config());
+    EXPECT_NE(test::error_of([&] { model::train(m, frames, {}, o); }).find("new-rat practice"), std::string::npos) << bad;
+  }
 }
 
 TEST(ModelTrain, resume_ends_with_the_same_bytes_as_an_uninterrupted_run_and_checkpoints_round_trip) {

@@ -129,7 +129,7 @@ int run(const std::vector<std::string>& argv) {
   // Keypoint noise and the normalisation ablation on D1-a.
   if (results.count("D1-a")) {
     md << "\n## Keypoint noise (D1-a; Gaussian noise per axis added to the test keypoints)\n\n"
-       << "The sixth column is a reference, not a method: the prediction from the clean keypoints, moved by the rigid "
+       << "The column \"clean prediction posed by the noisy keypoints\" is a reference, not a method: the prediction from the clean keypoints, moved by the rigid "
           "motion that best maps the clean keypoints onto the noisy ones. Its rise is what the pose's uncertainty alone "
           "costs a method that takes its pose from the noisy keypoints.\n\n"
        << "The last two columns smooth each keypoint's track in time before predicting (`--smooth-keypoints auto`: a local "

@@ -33,6 +33,7 @@ int run(const std::vector<std::string>& argv) {
       .option("seed", "1", "seed of the initialisation and the shuffling")
       .option("ct-every", "50", "epochs between rounds of C, T on L_s + L_p (0: never)")
       .option("ct-keypoint-params", "1", "1: the C, T rounds also fit C_P, T_P through the network's inputs; 0: C_B, T_B only, network output held")
+      .option("new-rat-practice", "0", "fraction of the training frames that each epoch enter the network with the C, T a rat it has not met starts from (the met rats' mean T, their size-relative C at the rat's own size) instead of the rat's own: trains it for new rats (D3); in [0, 1]")
       .option("lambda-p", "0.1", "weight of L_p")
       .option("d", "128", "model width")
       .option("heads", "8", "attention heads")
@@ -59,6 +60,8 @@ int run(const std::vector<std::string>& argv) {
   o.ct_every = static_cast<int>(a.integer("ct-every"));
   if (o.ct_every < 0) throw BadInput("train: --ct-every must be >= 0");
   o.lambda_p = a.number("lambda-p");
+  o.new_rat_practice = a.number("new-rat-practice");
+  if (!(o.new_rat_practice >= 0 && o.new_rat_practice <= 1)) throw BadInput("train: --new-rat-practice must be in [0, 1]");
   const long ct_kp = a.integer("ct-keypoint-params");
   if (ct_kp != 0 && ct_kp != 1) throw BadInput("train: --ct-keypoint-params must be 0 or 1");
   o.fit.keypoint_params = ct_kp == 1;
@@ -135,6 +138,9 @@ int run(const std::vector<std::string>& argv) {
   o.calibration = d.calibration ? &*d.calibration : nullptr;
   const auto init = model::evaluate_frames(m, val_frames);
   if (init.points) std::printf("train: validation, ARAP initial guess alone: %.2f mm mean L2\n", init.initial_mm);
+  if (o.new_rat_practice > 0)
+    std::printf("train: new-rat practice: each epoch %.0f %% of the frames enter with the C, T a new rat starts from\n",
+                100 * o.new_rat_practice);
   auto result = model::train(m, train_frames, val_frames, o, [](const model::EpochReport& r) {
     std::printf("epoch %d/%d  L3D %.2f mm  Lp %.2f mm  ", r.epoch, r.epochs, r.train_l3d_mm, r.train_lp_mm);
     if (r.val_mm >= 0) std::printf("val %.2f mm (best %.2f @%d)  ", r.val_mm, r.best_val_mm, r.best_epoch);

@@ -83,8 +83,15 @@ RatParams CanonicalModel::keypoint_length_params(const std::string& individual, 
 
 RatParams CanonicalModel::new_rat_params(const std::string& individual, const std::vector<Frame>& frames,
                                          const std::vector<RatParams>& met) const {
-  RatParams p = keypoint_length_params(individual, frames);
-  p.size = p.c_b(0);
+  return new_rat_params(individual, keypoint_length_params(individual, frames).c_b(0), met);
+}
+
+RatParams CanonicalModel::new_rat_params(const std::string& individual, double size,
+                                         const std::vector<RatParams>& met) const {
+  if (!(size > 0 && std::isfinite(size)))
+    throw std::invalid_argument("model: rat " + individual + "'s size must be positive and finite");
+  RatParams p = RatParams::uniform(individual, K(), N(), size);
+  p.size = size;
   if (met.empty()) return p;
   const double R = double(met.size());
   bool sized = true;

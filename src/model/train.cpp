@@ -15,12 +15,13 @@
 namespace ratbody::model {
 
 std::string TrainOptions::to_json() const {
-  return nlohmann::json{{"epochs", epochs}, {"batch", batch}, {"lr", lr}, {"warmup_epochs", warmup_epochs},
-                        {"final_lr_fraction", final_lr_fraction}, {"weight_decay", weight_decay},
-                        {"lambda_p", lambda_p}, {"seed", seed}, {"ct_every", ct_every}, {"fit_steps", fit.steps},
-                        {"fit_lr", fit.lr}, {"fit_weight_p", fit.weight_p}, {"fit_max_frames", fit.max_frames},
-                        {"fit_keypoint_params", fit.keypoint_params}}
-      .dump();
+  nlohmann::json j{{"epochs", epochs}, {"batch", batch}, {"lr", lr}, {"warmup_epochs", warmup_epochs},
+                   {"final_lr_fraction", final_lr_fraction}, {"weight_decay", weight_decay},
+                   {"lambda_p", lambda_p}, {"seed", seed}, {"ct_every", ct_every}, {"fit_steps", fit.steps},
+                   {"fit_lr", fit.lr}, {"fit_weight_p", fit.weight_p}, {"fit_max_frames", fit.max_frames},
+                   {"fit_keypoint_params", fit.keypoint_params}};
+  if (new_rat_practice > 0) j["new_rat_practice"] = new_rat_practice;  // absent when 0: older checkpoints resume
+  return j.dump();
 }
 
 Errors evaluate_frames(RatBodyFormer& model, const std::vector<PreparedFrame>& frames) {
@@ -84,6 +85,8 @@ TrainResult train(RatBodyFormer& model, const std::vector<PreparedFrame>& train_
   if (train_frames.empty()) throw InputError("train: the split has no labelled training frames");
   if (o.epochs < 1 || o.batch < 1) throw InputError("train: epochs and batch must be >= 1");
   if (o.out.empty()) throw InputError("train: --out is required");
+  if (!(o.new_rat_practice >= 0 && o.new_rat_practice <= 1))
+    throw InputError("train: the new-rat practice fraction must be in [0, 1]");
   Backend& be = model.backend();
   AdamWOp hyper;
   hyper.weight_decay = float(o.weight_decay);
@@ -109,10 +112,46 @@ TrainResult train(RatBodyFormer& model, const std::vector<PreparedFrame>& train_
     result.best_epoch = st.best_epoch;
   }
 
+  // New-rat practice (TrainOptions::new_rat_practice): a copy of every training frame whose rat is that rat as a
+  // new one starts. Those parameters are appended to the rats during training only (checkpoints hold the met rats
+  // alone) and follow the met rats' after every C, T round.
+  CanonicalModel& cm = model.canonical();
+  const size_t met = cm.rats.size();
+  std::vector<PreparedFrame> practice;
+  struct DropPractice {  // however train() ends, the model it returns holds the met rats alone
+    std::vector<RatParams>& rats;
+    size_t met;
+    ~DropPractice() { rats.erase(rats.begin() + static_cast<std::ptrdiff_t>(std::min(met, rats.size())), rats.end()); }
+  } drop_practice{cm.rats, met};
+  auto set_practice = [&] {
+    const std::vector<RatParams> real(cm.rats.begin(), cm.rats.begin() + met);
+    cm.rats.resize(met);
+    for (const auto& r : real) cm.rats.push_back(cm.new_rat_params(r.individual + " (as new)", r.size, real));
+    model.refresh(practice);
+  };
+  if (o.new_rat_practice > 0) {
+    for (const auto& r : cm.rats)
+      if (!(r.size > 0)) throw InputError("train: new-rat practice needs every rat's size, and " + r.individual + " has none");
+    practice = train_frames;
+    for (auto& p : practice) p.rat += static_cast<int>(met);
+    set_practice();
+  }
+  auto save = [&](const std::string& path, const TrainingState* state) {
+    const std::vector<RatParams> extra(cm.rats.begin() + met, cm.rats.end());
+    cm.rats.resize(met);
+    try {
+      save_checkpoint(path, model, state);
+    } catch (...) {
+      cm.rats.insert(cm.rats.end(), extra.begin(), extra.end());
+      throw;
+    }
+    cm.rats.insert(cm.rats.end(), extra.begin(), extra.end());
+  };
+
   // Each rat's frames and masks for the C, T rounds (read once, a bounded number).
   std::vector<FitSet> fit_sets;
   if (o.ct_every > 0 && !o.dataset_dir.empty() && o.calibration)
-    for (size_t r = 0; r < model.canonical().rats.size(); ++r)
+    for (size_t r = 0; r < met; ++r)
       fit_sets.push_back(load_fit_set(train_frames, static_cast<int>(r), o.fit.max_frames, o.dataset_dir, *o.calibration));
 
   BatchLosses losses(be, model.canonical().consistency);
@@ -132,16 +171,20 @@ TrainResult train(RatBodyFormer& model, const std::vector<PreparedFrame>& train_
         rep.fit_silhouette_before += fr.silhouette_before, rep.fit_silhouette_after += fr.silhouette_after;
       }
       if (moves_c_p) refresh();
+      if (!practice.empty()) set_practice();
     }
     // The epoch's order depends only on (seed, epoch): a resumed run sees the same batches.
     std::vector<int> order(n);
     for (int i = 0; i < n; ++i) order[i] = i;
     std::mt19937_64 rng(o.seed * 1000003ull + uint64_t(epoch));
     std::shuffle(order.begin(), order.end(), rng);
+    std::vector<const PreparedFrame*> source(n);  // each frame as its own rat, or in practice as a new one
+    std::bernoulli_distribution as_new(o.new_rat_practice);
+    for (int k = 0; k < n; ++k) source[k] = !practice.empty() && as_new(rng) ? &practice[order[k]] : &train_frames[order[k]];
     double sum3 = 0, sump = 0;
     for (int s = 0; s < steps_per_epoch; ++s) {
       RatBodyFormer::Batch b;
-      for (int k = s * o.batch; k < std::min(n, (s + 1) * o.batch); ++k) b.frames.push_back(&train_frames[order[k]]);
+      for (int k = s * o.batch; k < std::min(n, (s + 1) * o.batch); ++k) b.frames.push_back(source[k]);
       const auto x = model.forward(b);
       std::vector<Eigen::MatrixXd> dx;
       const double B = double(x.size());
@@ -157,13 +200,13 @@ TrainResult train(RatBodyFormer& model, const std::vector<PreparedFrame>& train_
     const bool improved = val_frames.empty() || result.best_val_mm < 0 || rep.val_mm < result.best_val_mm;
     if (improved) {
       result.best_val_mm = rep.val_mm, result.best_epoch = epoch + 1;
-      save_checkpoint(o.out, model);
+      save(o.out, nullptr);
     }
     rep.best_val_mm = result.best_val_mm, rep.best_epoch = result.best_epoch;
     TrainingState st = capture(model, adam);
     st.epoch = epoch + 1, st.best_val_mm = result.best_val_mm, st.best_epoch = result.best_epoch;
     st.options_json = o.to_json();
-    save_checkpoint(state_path, model, &st);
+    save(state_path, &st);
     const auto t1 = std::chrono::steady_clock::now();
     rep.seconds = std::chrono::duration<double>(t1 - t0).count();
     const double per_epoch = std::chrono::duration<double>(t1 - t_begin).count() / (epoch + 1 - start);

@@ -59,6 +59,9 @@ struct CanonicalModel {
   // rat inputs the network never saw.
   RatParams new_rat_params(const std::string& individual, const std::vector<Frame>& frames,
                            const std::vector<RatParams>& met) const;
+  // The same for a rat whose size is known (positive and finite, else std::invalid_argument): what training's
+  // new-rat practice gives a met rat (TrainOptions::new_rat_practice).
+  RatParams new_rat_params(const std::string& individual, double size, const std::vector<RatParams>& met) const;
   // Which of the N points belong to `individual` (its own markers): the mask of L_3D.
   std::vector<bool> points_of(const std::string& individual) const;
   // Recomputes features, consistency and roles from surface, places and encoding (after loading).

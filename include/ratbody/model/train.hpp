@@ -3,7 +3,7 @@
 // C_P, T_P, C_B, T_B of every rat on L_s + L_p with the network fixed (fit_rat.hpp; the training and validation
 // frames' initial guesses are re-solved for the new C_P after the round); the validation error in mm after
 // each epoch; the best model kept; a training checkpoint after every epoch, from which an interrupted run
-// resumes and ends with the same weights as an uninterrupted one.
+// resumes and ends with the same weights as an uninterrupted one; optionally, new-rat practice (below).
 #pragma once
 #include <functional>
 #include <string>
@@ -24,6 +24,11 @@ struct TrainOptions {
   double lambda_p = 0.1;        // weight of L_p against L_3D
   uint64_t seed = 1;            // shuffling
   int ct_every = 50;            // epochs between C, T rounds (0: never)
+  // New-rat practice: the fraction of the training frames that, each epoch, enter the network with the parameters a
+  // rat the model has not met starts from (CanonicalModel::new_rat_params over all the met rats, at the rat's own
+  // size) instead of the rat's own. Eval and predict give a new rat exactly those inputs, which the rats' own
+  // parameters drift away from as the C, T rounds fit them; practice trains the network on them (0: none).
+  double new_rat_practice = 0;
   FitOptions fit;
   std::string out;              // best model (safetensors); the training checkpoint is out + ".train"
   bool resume = false;
