@@ -1,5 +1,6 @@
 // A whole body surface per frame on the canonical connectivity: S̃ (scaled to the rat) deformed by ARAP so its
-// point places b̃_j land on the predicted points (soft constraints, equal weights). What `ratbody predict
+// point places b̃_j land on the predicted points and its keypoint places p̃_i on the frame's observed keypoints
+// (soft constraints, equal weights). What `ratbody predict
 // --meshes` writes: a mesh a lab can load anywhere, with S̃'s faces.
 #pragma once
 #include <Eigen/Core>
