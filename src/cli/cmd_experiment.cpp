@@ -166,14 +166,17 @@ int run(const std::vector<std::string>& argv) {
     md << "\n## D3 (unseen ages)\n\nNot measured: the dataset has no `truth_markers.csv` (the simulator's evaluation-only "
           "ground truth for the rats without beads), so the 5 and 14 week rats' test frames cannot be scored.\n";
   } else if (d.splits.count("D3")) {
-    // Trained on every frame of the 7, 9 and 11 week rats; scored on the 5 and 14 week rats against the simulator's
-    // ground truth of the training rats' bead places on their skins, with and without test-time optimisation.
-    if (int rc = train("D3", "D3", {})) return rc;
+    // Trained on every frame of the 7, 9 and 11 week rats, half of them each epoch as new rats would enter
+    // (--new-rat-practice: at 40 epochs 5.06 mm without the round against 5.54 without practice, docs/RESULTS.md);
+    // scored on the 5 and 14 week rats against the simulator's ground truth of the training rats' bead places on
+    // their skins, with and without test-time optimisation.
+    if (int rc = train("D3", "D3", {"--new-rat-practice", "0.5"})) return rc;
     std::map<std::string, json> rats_tto, rats_none;
     auto with = evaluate("D3", "D3", "report_D3", {}, &rats_tto);
     auto without = evaluate("D3", "D3", "report_D3_no_tto", {"--tto-steps", "0", "--no-template-fit"}, &rats_none);
     md << "\n## D3 (unseen ages: trained on the 7, 9 and 11 week rats, tested on the 5 and 14 week rats)\n\n"
-       << "Ground truth: `truth_markers.csv`, the training rats' bead places on the unseen rats' skins, observed like "
+       << "Trained with `--new-rat-practice 0.5` (each epoch half the frames enter with the C, T a new rat starts "
+          "from). Ground truth: `truth_markers.csv`, the training rats' bead places on the unseen rats' skins, observed like "
           "beads (seen by two cameras or more, about 1 mm triangulation noise). Mean / median / p90 in mm.\n\n"
        << "| rat | RatBodyFormer, test-time optimised | RatBodyFormer, no test-time round (C, T from the met rats) | ARAP initial guess | template fit |\n"
        << "|---|---|---|---|---|\n";
