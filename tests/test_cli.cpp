@@ -71,6 +71,12 @@ TEST(cli, bad_input_exits_with_2) {
     EXPECT_EQ(r.code, 2) << v;
     EXPECT_NE(r.out.find("--new-rat-practice must be in [0, 1]"), std::string::npos) << r.out;
   }
+  for (const char* command : {"eval --model m --data d --split s --report out", "predict --model m --keypoints k --out o"})
+    for (const char* v : {"2", "-1"}) {  // checked before any file is read
+      r = run(std::string(command) + " --new-rat-guises " + v);
+      EXPECT_EQ(r.code, 2) << command << " " << v;
+      EXPECT_NE(r.out.find("--new-rat-guises must be 0 or 1"), std::string::npos) << r.out;
+    }
   r = run("devices --device no-such-device-xyz");
   EXPECT_EQ(r.code, 2);
   EXPECT_NE(r.out.find("no Vulkan device matches"), std::string::npos) << r.out;

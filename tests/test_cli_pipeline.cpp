@@ -17,6 +17,8 @@
 
 #include <nlohmann/json.hpp>
 
+#include "ratbody/geom/closest_point.hpp"
+#include "ratbody/geom/mesh_io.hpp"
 #include "ratbody/io/surface.hpp"
 #include "support/files.hpp"
 
@@ -84,9 +86,38 @@ TEST(CliPipeline, train_and_eval_write_a_model_and_a_report_with_a_histogram) {
     EXPECT_GT(fs::file_size(fs::path(test::temp_path("pipeline_report")) / f), 100u) << f;
 }
 
-void expect_predicts(const std::string& keypoints, const std::string& extra, const std::string& name, size_t frames) {
+// With `meshes`, predict also writes a whole surface per frame: one PLY per predicted frame, every one on the same
+// connectivity, and (every 10th read back) passing within 1 mm of that frame's predicted points, which it is fitted to.
+void expect_meshes_fit_the_points(const std::string& out, const io::SurfaceTrack& h5) {
+  size_t meshes = 0, checked = 0;
+  for (const auto& e : fs::directory_iterator(out + "/meshes")) meshes += e.path().extension() == ".ply";
+  geom::Mesh first;
+  for (size_t f = 0; f < h5.num_frames(); ++f) {
+    const std::string path = io::surface_ply_path(out + "/meshes", "mesh", h5.frames[f]);
+    ASSERT_EQ(fs::exists(path), h5.is_valid(f, 0)) << path;
+    if (!h5.is_valid(f, 0) || (checked++ % 10) != 0) continue;
+    const geom::Mesh mesh = geom::read_ply(path);
+    if (first.V.size() == 0) first = mesh;
+    ASSERT_EQ(mesh.V.rows(), first.V.rows()) << path;
+    ASSERT_TRUE(mesh.F == first.F) << path;
+    ASSERT_TRUE(mesh.V.allFinite()) << path;
+    const geom::ClosestPointTree tree(mesh);
+    double worst = 0;
+    for (size_t j = 0; j < h5.num_points(); ++j) {
+      const float* p = &h5.xyz[(f * h5.num_points() + j) * 3];
+      worst = std::max(worst, tree.query(Eigen::Vector3d(p[0], p[1], p[2])).distance);
+    }
+    EXPECT_LT(worst, 1.0) << path << ": a predicted point " << worst << " mm from the mesh";
+  }
+  EXPECT_EQ(meshes, checked);
+  EXPECT_GT(first.F.rows(), 1000) << "a whole surface, not the points alone";
+}
+
+void expect_predicts(const std::string& keypoints, const std::string& extra, const std::string& name, size_t frames,
+                     bool meshes = false) {
   const std::string out = test::temp_path("pred_" + name);
-  const Result r = run("predict --model " + model_path() + " --keypoints " + keypoints + " " + extra + " --out " + out);
+  const Result r = run("predict --model " + model_path() + " --keypoints " + keypoints + " " + extra + " --out " + out +
+                       (meshes ? " --meshes" : ""));
   ASSERT_EQ(r.code, 0) << r.out;
   const io::SurfaceTrack csv = io::read_surface_csv(out + "/surface.csv");
   const io::SurfaceTrack h5 = io::read_surface_h5(out + "/surface.h5");
@@ -102,12 +133,13 @@ void expect_predicts(const std::string& keypoints, const std::string& extra, con
   // CSV and HDF5 hold the same numbers.
   ASSERT_EQ(csv.num_frames(), valid_frames);
   for (size_t j = 0; j < 3 * h5.num_points(); ++j) EXPECT_EQ(csv.xyz[j], h5.xyz[j]) << j;
+  if (meshes) expect_meshes_fit_the_points(out, h5);
 }
 
-TEST(CliPipeline, predict_reads_the_dannce_fixture_with_its_map) {
+TEST(CliPipeline, predict_reads_the_dannce_fixture_with_its_map_and_writes_meshes) {
   const std::string shared = RATBODY_SHARED_DIR;
   expect_predicts(shared + "/fixtures/dannce/save_data_AVG.mat", "--map " + std::string(RATBODY_SOURCE_DIR) + "/assets/maps/dannce_mouse22.json",
-                  "dannce", 1000);
+                  "dannce", 1000, /*meshes=*/true);
 }
 
 TEST(CliPipeline, predict_reads_the_sleap_anipose_fixture_with_its_map) {

@@ -17,6 +17,7 @@
 #include "ratbody/geom/umeyama.hpp"
 #include "ratbody/model/checkpoint.hpp"
 #include "ratbody/model/fit_rat.hpp"
+#include "ratbody/model/new_rat.hpp"
 #include "ratbody/model/template_fit.hpp"
 #include "ratbody/model/train.hpp"
 
@@ -73,6 +74,7 @@ int run(const std::vector<std::string>& argv) {
       .option("data", "", "dataset directory (docs/dataset-format.md)")
       .option("split", "", "split name in splits.json; its test frames are evaluated")
       .option("report", "", "report directory (created)")
+      .option("new-rat-guises", "1", "1: a rat the model has not met has each point predicted with the C, T of the met rat that carries its bead, at its size; 0: every point with the met rats' mean")
       .option("tto-steps", "60", "test-time optimisation steps of C, T for rats the model has not met (0: none)")
       .option("tto-prior", "0", "test-time optimisation: weight (px per mm²) of the parameters' squared drift from where the round starts (the met rats' C, T at the new rat's size)")
       .option("tto-contour", "0.1", "test-time optimisation: weight (px per px²) of L_c, which pulls the points seen edge-on onto the masks' boundaries (0: none; with --tto-keypoint-params 1 only)")
@@ -94,6 +96,9 @@ int run(const std::vector<std::string>& argv) {
   if (!(tto_contour >= 0 && tto_contour < 1e6)) throw BadInput("eval: --tto-contour must be in [0, 1e6)");
   const long tto_kp = a.integer("tto-keypoint-params");
   if (tto_kp != 0 && tto_kp != 1) throw BadInput("eval: --tto-keypoint-params must be 0 or 1");
+  const long guises_flag = a.integer("new-rat-guises");
+  if (guises_flag != 0 && guises_flag != 1) throw BadInput("eval: --new-rat-guises must be 0 or 1");
+  const bool in_guises = guises_flag == 1;
   auto be = backend_from(a, "eval");
   auto m = model::load_checkpoint(model_path, *be);
   const sim::Dataset d = sim::read_dataset(dir);
@@ -145,31 +150,55 @@ int run(const std::vector<std::string>& argv) {
             return f.individual == r.individual && f.observed_count() >= 3;
           }))
         r.size = m->canonical().keypoint_length_params(r.individual, all).c_b(0);
+  std::map<int, std::vector<model::Guise>> guises;  // a new rat's index → its met rats' guises (model/new_rat.hpp)
   for (const auto& rat : new_rats) {
     std::vector<model::Frame> frames;
     for (const auto& f : test_all)
       if (f.individual == rat) frames.push_back(f);
-    m->canonical().rats.push_back(m->canonical().new_rat_params(rat, frames, met));
-    at_start.emplace(m->canonical().rats.size() - 1, m->canonical().rats.back());
+    auto& rats = m->canonical().rats;
+    rats.push_back(m->canonical().new_rat_params(rat, frames, met));
+    const int rat_index = static_cast<int>(rats.size()) - 1;
+    at_start.emplace(rat_index, rats.back());
+    auto& gs = guises[rat_index];
+    if (in_guises) gs = model::new_rat_guises(m->canonical(), rat, rats.back().size, met);
+    size_t owned = 0;
+    for (const auto& g : gs) owned += g.points.size();
     std::printf("eval: %s is new to the model: size %.3f from keypoint lengths, C and T from the %zu rat%s it met", rat.c_str(),
-                m->canonical().rats.back().size, met.size(), met.size() == 1 ? "" : "s");
+                rats.back().size, met.size(), met.size() == 1 ? "" : "s");
+    if (in_guises)
+      std::printf(", %zu of its %d points each in the guise of the rat that carries its bead (%zu guise%s)", owned,
+                  m->canonical().N(), gs.size(), gs.size() == 1 ? "" : "s");
+    std::printf("\n");
     if (tto > 0 && d.calibration) {
-      const auto prepared = m->prepare(frames);
+      // The round fits the parameters each point is predicted with: every guise's, and the start's where some point
+      // is in no guise.
       model::FitOptions fo;
       fo.steps = static_cast<int>(tto);
       fo.keypoint_params = tto_kp == 1;
       fo.weight_prior = tto_prior;
       fo.weight_contour = tto_contour;
-      const int rat_index = static_cast<int>(m->canonical().rats.size()) - 1;
-      const auto set = model::load_fit_set(prepared, rat_index, fo.max_frames, dir, *d.calibration);
-      const auto fr = model::fit_rat_params(*m, rat_index, set.frames, set.views, fo);
-      std::printf("; test-time optimisation on %d frames: L_s %.2f -> %.2f px, L_p %.2f -> %.2f mm, drift R %.2f mm²", fr.frames,
-                  fr.silhouette_before, fr.silhouette_after, fr.consistency_before, fr.consistency_after, fr.prior_after);
-      if (tto_contour > 0 && fo.keypoint_params) std::printf(", L_c %.2f -> %.2f px²", fr.contour_before, fr.contour_after);
-      if (tto_contour > 0 && !fo.keypoint_params) std::printf(" (no L_c: the C_B, T_B-only round does not have it)");
-      std::fflush(stdout);
+      auto round = [&](const std::string& what) {  // on the frames prepared with the rat's current C_P
+        const auto prepared = m->prepare(frames);
+        const auto set = model::load_fit_set(prepared, rat_index, fo.max_frames, dir, *d.calibration);
+        const auto fr = model::fit_rat_params(*m, rat_index, set.frames, set.views, fo);
+        std::printf("eval: %s%s: test-time optimisation on %d frames: L_s %.2f -> %.2f px, L_p %.2f -> %.2f mm, drift R %.2f mm²",
+                    rat.c_str(), what.c_str(), fr.frames, fr.silhouette_before, fr.silhouette_after, fr.consistency_before,
+                    fr.consistency_after, fr.prior_after);
+        if (tto_contour > 0 && fo.keypoint_params) std::printf(", L_c %.2f -> %.2f px²", fr.contour_before, fr.contour_after);
+        if (tto_contour > 0 && !fo.keypoint_params) std::printf(" (no L_c: the C_B, T_B-only round does not have it)");
+        std::printf("\n");
+        std::fflush(stdout);
+      };
+      if (owned < static_cast<size_t>(m->canonical().N())) round("");
+      const model::RatParams start = rats[rat_index];
+      for (auto& g : gs) {
+        rats[rat_index] = g.params;
+        rats[rat_index].individual = rat;
+        round(" in the guise of " + g.as);
+        g.params = rats[rat_index];
+      }
+      rats[rat_index] = start;
     }
-    std::printf("\n");
   }
   int skipped = 0;
   auto test = m->prepare(test_raw, &skipped);
@@ -185,14 +214,16 @@ int run(const std::vector<std::string>& argv) {
   const std::vector<model::PreparedFrame>& baseline = baseline_frames.empty() ? test : baseline_frames;
   if (baseline.size() != test.size()) throw std::logic_error("eval: the baseline's frames differ from the model's");
   const int truth_frames = add_truth_targets(truth, m->canonical(), test);
-  const auto pred = m->predict_world(test);
+  auto pred = m->predict_world(test);
+  for (const auto& [rat, gs] : guises) model::predict_in_guises(*m, rat, gs, test_raw, test, pred);
   // With noise, a reference no method that takes its pose from the noisy keypoints can beat by much: the
   // prediction from the clean keypoints, moved by the rigid motion that best maps the clean keypoints onto the
   // noisy ones. Its rise over the clean error is what the pose's uncertainty alone costs.
   std::vector<Eigen::MatrixXd> posed_clean;
   if (noise > 0) {
     auto clean = m->prepare(clean_raw);
-    const auto pred_clean = m->predict_world(clean);
+    auto pred_clean = m->predict_world(clean);
+    for (const auto& [rat, gs] : guises) model::predict_in_guises(*m, rat, gs, clean_raw, clean, pred_clean);
     std::map<TruthKey, size_t> index;
     for (size_t k = 0; k < clean.size(); ++k) index[{clean[k].session, clean[k].individual, clean[k].frame}] = k;
     for (const auto& p : test) {

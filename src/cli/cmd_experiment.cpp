@@ -171,15 +171,20 @@ int run(const std::vector<std::string>& argv) {
     // scored on the 5 and 14 week rats against the simulator's ground truth of the training rats' bead places on
     // their skins, with and without test-time optimisation.
     if (int rc = train("D3", "D3", {"--new-rat-practice", "0.5"})) return rc;
-    std::map<std::string, json> rats_tto, rats_none;
+    std::map<std::string, json> rats_tto, rats_none, rats_mean;
     auto with = evaluate("D3", "D3", "report_D3", {}, &rats_tto);
     auto without = evaluate("D3", "D3", "report_D3_no_tto", {"--tto-steps", "0", "--no-template-fit"}, &rats_none);
+    // What the guises add: every point predicted with the met rats' mean C, T (the start) instead.
+    auto mean = evaluate("D3", "D3", "report_D3_mean_start", {"--tto-steps", "0", "--no-template-fit", "--new-rat-guises", "0"},
+                         &rats_mean);
     md << "\n## D3 (unseen ages: trained on the 7, 9 and 11 week rats, tested on the 5 and 14 week rats)\n\n"
        << "Trained with `--new-rat-practice 0.5` (each epoch half the frames enter with the C, T a new rat starts "
-          "from). Ground truth: `truth_markers.csv`, the training rats' bead places on the unseen rats' skins, observed like "
-          "beads (seen by two cameras or more, about 1 mm triangulation noise). Mean / median / p90 in mm.\n\n"
-       << "| rat | RatBodyFormer, test-time optimised | RatBodyFormer, no test-time round (C, T from the met rats) | ARAP initial guess | template fit |\n"
-       << "|---|---|---|---|---|\n";
+          "from). A new rat's points are predicted in its met rats' guises (each with the C, T of the rat that carries "
+          "its bead, at the new rat's size; `--new-rat-guises 1`, the default). Ground truth: `truth_markers.csv`, the "
+          "training rats' bead places on the unseen rats' skins, observed like beads (seen by two cameras or more, about "
+          "1 mm triangulation noise). Mean / median / p90 in mm.\n\n"
+       << "| rat | RatBodyFormer, test-time optimised | RatBodyFormer, no test-time round | no round, every point with the met rats' mean C, T (`--new-rat-guises 0`) | ARAP initial guess | template fit |\n"
+       << "|---|---|---|---|---|---|\n";
     auto cell = [&](std::map<std::string, json>& per_rat, const char* m, const std::string& rat) {
       if (!per_rat.count(m) || !per_rat[m].contains(rat)) return std::string("–");
       const json& r = per_rat[m];
@@ -188,17 +193,18 @@ int run(const std::vector<std::string>& argv) {
     for (const auto& item : rats_tto[kModel].items()) {
       const std::string rat = item.key();
       md << "| " << rat << " | " << cell(rats_tto, kModel, rat) << " | " << cell(rats_none, kModel, rat) << " | "
-         << cell(rats_tto, kArap, rat) << " | " << cell(rats_tto, kTemplate, rat) << " |\n";
+         << cell(rats_mean, kModel, rat) << " | " << cell(rats_tto, kArap, rat) << " | " << cell(rats_tto, kTemplate, rat) << " |\n";
     }
-    md << "| all | " << mm(with[kModel], "mean_mm") << " / " << mm(with[kModel], "median_mm") << " / " << mm(with[kModel], "p90_mm")
-       << " | " << mm(without[kModel], "mean_mm") << " / " << mm(without[kModel], "median_mm") << " / " << mm(without[kModel], "p90_mm")
+    auto all = [&](const json& r) { return mm(r, "mean_mm") + " / " + mm(r, "median_mm") + " / " + mm(r, "p90_mm"); };
+    md << "| all | " << all(with[kModel]) << " | " << all(without[kModel]) << " | " << all(mean[kModel])
        << " | " << mm(with[kArap], "mean_mm") << " | " << (with.count(kTemplate) ? mm(with[kTemplate], "mean_mm") : "–") << " |\n";
     // The seen ages' error: the D2-a model (the 7 and 11 week rats) on its own held-out test frames.
     if (results.count("D2-a")) {
-      char ratio[96];
+      char ratio[160];
       const double seen = results["D2-a"][kModel].at("mean_mm").get<double>();
-      std::snprintf(ratio, sizeof ratio, "%.2f (test-time optimised), %.2f (without)", with[kModel].at("mean_mm").get<double>() / seen,
-                    without[kModel].at("mean_mm").get<double>() / seen);
+      std::snprintf(ratio, sizeof ratio, "%.2f (test-time optimised), %.2f (without), %.2f (without, the met rats' mean)",
+                    with[kModel].at("mean_mm").get<double>() / seen, without[kModel].at("mean_mm").get<double>() / seen,
+                    mean[kModel].at("mean_mm").get<double>() / seen);
       md << "\nAgainst the seen ages (D2-a's test mean, " << mm(results["D2-a"][kModel], "mean_mm") << " mm): unseen / seen = " << ratio << ".\n";
     }
   } else {

@@ -11,6 +11,7 @@
 #include "ratbody/io/surface.hpp"
 #include "ratbody/model/checkpoint.hpp"
 #include "ratbody/model/dense_surface.hpp"
+#include "ratbody/model/new_rat.hpp"
 
 namespace ratbody::cli {
 namespace {
@@ -29,12 +30,15 @@ int run(const std::vector<std::string>& argv) {
       .option("session", "", "ratbody dataset: which session")
       .option("individual", "", "the rat: a ratbody dataset's individual, or a name for this rat (default: rat)")
       .option("out", "", "output directory: surface.csv, surface.h5, points/*.ply (and meshes/*.ply)")
-      .flag("meshes", "also write a whole surface per frame (S̃'s faces, ARAP-fitted to the predicted points)");
+      .flag("meshes", "also write a whole surface per frame (S̃'s faces, ARAP-fitted to the predicted points)")
+      .option("new-rat-guises", "1", "1: a rat the model has not met has each point predicted with the C, T of the met rat that carries its bead, at its size; 0: every point with the met rats' mean");
   add_smoothing_option(a);
   add_backend_options(a);
   if (!a.parse(argv)) return kExitOk;
   const SmoothingRequest smoothing = smoothing_request(a, "predict");
   const std::string model_path = a.required("model"), kp_path = a.required("keypoints"), out = a.required("out");
+  const long guises_flag = a.integer("new-rat-guises");
+  if (guises_flag != 0 && guises_flag != 1) throw BadInput("predict: --new-rat-guises must be 0 or 1");
   io::KeypointReadOptions ko;
   ko.units = io::parse_units(a.str("units"));
   ko.up = io::parse_up_axis(a.str("up"));
@@ -67,15 +71,24 @@ int run(const std::vector<std::string>& argv) {
     frames.push_back(std::move(fr));
   }
   smooth_as_asked(smoothing, "predict", cm.keypoint_names, frames);
+  std::vector<model::Guise> guises;  // a new rat's points, each in the guise of the met rat whose bead it is
   if (cm.rat_index(rat) < 0) {
     const size_t met = cm.rats.size();
     cm.rats.push_back(cm.new_rat_params(rat, frames, cm.rats));
-    std::printf("predict: %s is new to the model: size %.3f from keypoint lengths, C and T from the %zu rat%s it met (no masks: "
-                "no test-time optimisation)\n", rat.c_str(), cm.rats.back().size, met, met == 1 ? "" : "s");
+    if (guises_flag == 1) guises = model::new_rat_guises(cm, rat, cm.rats.back().size, std::vector<model::RatParams>(cm.rats.begin(), cm.rats.end() - 1));
+    size_t owned = 0;
+    for (const auto& g : guises) owned += g.points.size();
+    std::printf("predict: %s is new to the model: size %.3f from keypoint lengths, C and T from the %zu rat%s it met", rat.c_str(),
+                cm.rats.back().size, met, met == 1 ? "" : "s");
+    if (!guises.empty())
+      std::printf(", %zu of its %d points each in the guise of the rat that carries its bead (%zu guise%s)", owned, cm.N(),
+                  guises.size(), guises.size() == 1 ? "" : "s");
+    std::printf(" (no masks: no test-time optimisation)\n");
   }
   int skipped = 0;
   const auto prepared = m->prepare(frames, &skipped);
-  const auto points = m->predict_world(prepared);
+  auto points = m->predict_world(prepared);
+  model::predict_in_guises(*m, cm.rat_index(rat), guises, frames, prepared, points);
 
   // Every frame of the file is in the outputs; a frame that could not be predicted has no valid points.
   io::SurfaceTrack s;
