@@ -467,6 +467,40 @@ TEST(ModelTrain, ct_round_fits_keypoint_params_through_the_network) {
     rp = start;
   }
 
+  // L_s and L_c on some points only (a new rat's round in a guise, new_rat.hpp): every point named is the full
+  // objective; half of them another one, whose gradient matches central differences; bad lists are refused.
+  {
+    model::FitOptions fs = fo;
+    fs.weight_contour = 20;
+    for (int j = 0; j < N; ++j) fs.points.push_back(j);
+    model::FitOptions fc = fo;
+    fc.weight_contour = 20;
+    const double full = model::fit_objective(m, 0, set.frames, set.views, fc, nullptr, &start).total;
+    EXPECT_NEAR(model::fit_objective(m, 0, set.frames, set.views, fs, nullptr, &start).total, full, 1e-12 * full);
+    fs.points.clear();
+    for (int j = 0; j < N; j += 2) fs.points.push_back(j);
+    model::FitGradient gs;
+    const auto s0 = model::fit_objective(m, 0, set.frames, set.views, fs, &gs, &start);
+    EXPECT_GT(std::abs(s0.total - full), 1e-3 * full) << "half the points: another objective";
+    EXPECT_GT(s0.contour, 0.0);
+    auto at_s = [&](double hp, double hb) { return objective_at(fs, &start, hp, hb); };
+    const double fs_p = (at_s(hp, 0) - at_s(-hp, 0)) / (2 * hp), fs_b = (at_s(0, hb) - at_s(0, -hb)) / (2 * hb);
+    const double as_p = gs.c_p.dot(ucp) + (gs.t_p.array() * utp.array()).sum();
+    const double as_b = gs.c_b.dot(ucb) + (gs.t_b.array() * utb.array()).sum();
+    std::printf("on half the points: C_P,T_P analytic %.6g fd %.6g; C_B,T_B analytic %.6g fd %.6g\n", as_p, fs_p, as_b, fs_b);
+    EXPECT_NEAR(as_p, fs_p, 0.02 * std::abs(fs_p));
+    EXPECT_NEAR(as_b, fs_b, 0.02 * std::abs(fs_b));
+    for (const std::vector<int>& bad : {std::vector<int>{N}, std::vector<int>{-1}, std::vector<int>{1, 1}}) {
+      fs.points = bad;
+      EXPECT_THROW(model::fit_objective(m, 0, set.frames, set.views, fs, nullptr), std::invalid_argument);
+      EXPECT_THROW(model::fit_rat_params(m, 0, set.frames, set.views, fs), std::invalid_argument);
+    }
+    fs.points = {0};
+    fs.keypoint_params = false;
+    EXPECT_THROW(model::fit_rat_params(m, 0, set.frames, set.views, fs), std::invalid_argument);
+    EXPECT_EQ(rp.c_b, start.c_b) << "a refused round moves nothing";
+  }
+
   // The round.
   const auto rep = model::fit_rat_params(m, 0, set.frames, set.views, fo);
   const double before = rep.silhouette_before + fo.weight_p * rep.consistency_before;

@@ -177,10 +177,13 @@ int run(const std::vector<std::string>& argv) {
       fo.keypoint_params = tto_kp == 1;
       fo.weight_prior = tto_prior;
       fo.weight_contour = tto_contour;
-      auto round = [&](const std::string& what) {  // on the frames prepared with the rat's current C_P
+      // On the frames prepared with the rat's current C_P; L_s and L_c on the points these parameters predict.
+      auto round = [&](const std::string& what, const std::vector<int>& points) {
         const auto prepared = m->prepare(frames);
         const auto set = model::load_fit_set(prepared, rat_index, fo.max_frames, dir, *d.calibration);
-        const auto fr = model::fit_rat_params(*m, rat_index, set.frames, set.views, fo);
+        model::FitOptions on = fo;
+        if (fo.keypoint_params) on.points = points;  // the C_B, T_B-only round fits every point's own C_B, T_B anyway
+        const auto fr = model::fit_rat_params(*m, rat_index, set.frames, set.views, on);
         std::printf("eval: %s%s: test-time optimisation on %d frames: L_s %.2f -> %.2f px, L_p %.2f -> %.2f mm, drift R %.2f mm²",
                     rat.c_str(), what.c_str(), fr.frames, fr.silhouette_before, fr.silhouette_after, fr.consistency_before,
                     fr.consistency_after, fr.prior_after);
@@ -189,12 +192,20 @@ int run(const std::vector<std::string>& argv) {
         std::printf("\n");
         std::fflush(stdout);
       };
-      if (owned < static_cast<size_t>(m->canonical().N())) round("");
+      if (owned < static_cast<size_t>(m->canonical().N())) {
+        std::vector<bool> in_guise(m->canonical().N(), false);
+        for (const auto& g : gs)
+          for (int j : g.points) in_guise[j] = true;
+        std::vector<int> rest;
+        for (int j = 0; j < m->canonical().N(); ++j)
+          if (!in_guise[j]) rest.push_back(j);
+        round("", gs.empty() ? std::vector<int>{} : rest);
+      }
       const model::RatParams start = rats[rat_index];
       for (auto& g : gs) {
         rats[rat_index] = g.params;
         rats[rat_index].individual = rat;
-        round(" in the guise of " + g.as);
+        round(" in the guise of " + g.as, g.points);
         g.params = rats[rat_index];
       }
       rats[rat_index] = start;

@@ -4,6 +4,8 @@
 #include <algorithm>
 #include <cmath>
 #include <set>
+#include <stdexcept>
+#include <string>
 
 #include "ratbody/geom/mesh.hpp"
 #include "ratbody/model/contour_loss.hpp"
@@ -99,7 +101,13 @@ ContourSet contour_set(RatBodyFormer& model, const std::vector<const PreparedFra
     std::vector<InsideDistance> inside;
     for (const auto& v : *views[k]) inside.push_back(InsideDistance::from_view(v));
     c.inside.push_back(std::move(inside));
-    c.pairs.push_back(contour_pairs(*views[k], world[k], normals, o.contour_max_cos));
+    auto pairs = contour_pairs(*views[k], world[k], normals, o.contour_max_cos);
+    if (!o.points.empty()) {  // only the measured points' pairs
+      std::vector<bool> measured(cm.N(), false);
+      for (int j : o.points) measured[j] = true;
+      std::erase_if(pairs, [&](const ContourPair& q) { return !measured[q.point]; });
+    }
+    c.pairs.push_back(std::move(pairs));
   }
   return c;
 }
@@ -125,7 +133,20 @@ FitObjective objective(RatBodyFormer& model, int rat, const std::vector<const Pr
     const auto x = model.forward(b);
     std::vector<Eigen::MatrixXd> dx(x.size()), world(x.size());
     for (size_t k = 0; k < x.size(); ++k) world[k] = b.frames[k]->transform.to_world(x[k]);
-    const SilhouetteBatchResult ls = silhouettes.evaluate(world, int(i));
+    SilhouetteBatchResult ls;
+    if (o.points.empty()) {
+      ls = silhouettes.evaluate(world, int(i));
+    } else {  // L_s on the measured points only; their gradient scattered back into N rows
+      std::vector<Eigen::MatrixXd> measured(world.size(), Eigen::MatrixXd(o.points.size(), 3));
+      for (size_t k = 0; k < world.size(); ++k)
+        for (size_t q = 0; q < o.points.size(); ++q) measured[k].row(q) = world[k].row(o.points[q]);
+      ls = silhouettes.evaluate(measured, int(i));
+      for (auto& gk : ls.grad) {
+        Eigen::MatrixXd all = Eigen::MatrixXd::Zero(N, 3);
+        for (size_t q = 0; q < o.points.size(); ++q) all.row(o.points[q]) = gk.row(q);
+        gk = std::move(all);
+      }
+    }
     for (size_t k = 0; k < x.size(); ++k) {
       const PreparedFrame& p = *b.frames[k];
       Eigen::MatrixXd g_p, g_c;
@@ -176,11 +197,23 @@ void round_to_float(M& x) {
   x = x.template cast<float>().template cast<double>();
 }
 
+void check_points(const FitOptions& o, int N) {
+  if (o.points.empty()) return;
+  if (!o.keypoint_params) throw std::invalid_argument("fit_rat: FitOptions::points needs the keypoint_params form");
+  std::vector<bool> seen(N, false);
+  for (int j : o.points) {
+    if (j < 0 || j >= N || seen[j]) throw std::invalid_argument("fit_rat: FitOptions::points: " + std::to_string(j) +
+                                                                " is not a point or is named twice");
+    seen[j] = true;
+  }
+}
+
 }  // namespace
 
 FitObjective fit_objective(RatBodyFormer& model, int rat, const std::vector<const PreparedFrame*>& all_frames,
                            const std::vector<std::vector<SilhouetteView>>& all_views, const FitOptions& o,
                            FitGradient* gradient, const RatParams* anchor) {
+  check_points(o, model.canonical().N());
   std::vector<const PreparedFrame*> frames;
   std::vector<const std::vector<SilhouetteView>*> views;
   select_frames(rat, all_frames, all_views, o.max_frames, frames, views);
@@ -200,6 +233,7 @@ FitObjective fit_objective(RatBodyFormer& model, int rat, const std::vector<cons
 
 FitReport fit_rat_params(RatBodyFormer& model, int rat, const std::vector<const PreparedFrame*>& all_frames,
                          const std::vector<std::vector<SilhouetteView>>& all_views, const FitOptions& o) {
+  check_points(o, model.canonical().N());
   FitReport rep;
   std::vector<const PreparedFrame*> frames;
   std::vector<const std::vector<SilhouetteView>*> views;

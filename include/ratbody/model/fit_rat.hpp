@@ -34,6 +34,10 @@ struct FitOptions {
   double contour_max_cos = 0.2; // a (point, view) pair is on the contour when |n̂ · r̂| is below this
   int max_frames = 64;        // frames used per round (evenly spaced among those with masks)
   bool keypoint_params = true;  // also c_P, t_P, through the network's inputs (above)
+  // The points L_s and L_c are measured on (keypoint_params form; empty: all N). A new rat's round in a met rat's
+  // guise (new_rat.hpp) fits the parameters for the points that guise predicts. L_p stays over all N points: it
+  // holds the body's shape together, and the guise's points' neighbours are other rats' points.
+  std::vector<int> points;
 };
 
 struct FitReport {
