@@ -83,12 +83,18 @@ TEST(ModelNewRat, one_guise_per_met_rat_with_points_holds_its_c_and_t_at_the_new
     }
   }
   for (int j = 0; j < cm.N(); ++j) EXPECT_EQ(owners[j], 1) << cm.point_names[j] << ": every point has one owner";
+  EXPECT_TRUE(model::points_in_no_guise(cm.N(), guises).empty());
   // A met rat of unknown size (a checkpoint from before sizes were kept) lends no guise.
   auto unsized = met;
   unsized[1].size = 0;
   const auto one = model::new_rat_guises(cm, "rat_new", size, unsized);
   ASSERT_EQ(one.size(), 1u);
   EXPECT_EQ(one[0].as, met[0].individual);
+  const auto rest = model::points_in_no_guise(cm.N(), one);  // the unsized rat's points, in order
+  const auto theirs = cm.points_of(met[1].individual);
+  ASSERT_EQ(rest.size(), size_t(std::count(theirs.begin(), theirs.end(), true)));
+  for (size_t q = 0; q < rest.size(); ++q) EXPECT_TRUE(theirs[rest[q]]) << rest[q];
+  EXPECT_TRUE(std::is_sorted(rest.begin(), rest.end()));
   for (double bad : {0.0, -1.0, std::nan("")})
     EXPECT_THROW(model::new_rat_guises(cm, "rat_new", bad, met), std::invalid_argument) << bad;
 }

@@ -161,13 +161,12 @@ int run(const std::vector<std::string>& argv) {
     at_start.emplace(rat_index, rats.back());
     auto& gs = guises[rat_index];
     if (in_guises) gs = model::new_rat_guises(m->canonical(), rat, rats.back().size, met);
-    size_t owned = 0;
-    for (const auto& g : gs) owned += g.points.size();
+    const std::vector<int> unguised = model::points_in_no_guise(m->canonical().N(), gs);
     std::printf("eval: %s is new to the model: size %.3f from keypoint lengths, C and T from the %zu rat%s it met", rat.c_str(),
                 rats.back().size, met.size(), met.size() == 1 ? "" : "s");
     if (in_guises)
-      std::printf(", %zu of its %d points each in the guise of the rat that carries its bead (%zu guise%s)", owned,
-                  m->canonical().N(), gs.size(), gs.size() == 1 ? "" : "s");
+      std::printf(", %zu of its %d points each in the guise of the rat that carries its bead (%zu guise%s)",
+                  m->canonical().N() - unguised.size(), m->canonical().N(), gs.size(), gs.size() == 1 ? "" : "s");
     std::printf("\n");
     if (tto > 0 && d.calibration) {
       // The round fits the parameters each point is predicted with: every guise's, and the start's where some point
@@ -192,15 +191,7 @@ int run(const std::vector<std::string>& argv) {
         std::printf("\n");
         std::fflush(stdout);
       };
-      if (owned < static_cast<size_t>(m->canonical().N())) {
-        std::vector<bool> in_guise(m->canonical().N(), false);
-        for (const auto& g : gs)
-          for (int j : g.points) in_guise[j] = true;
-        std::vector<int> rest;
-        for (int j = 0; j < m->canonical().N(); ++j)
-          if (!in_guise[j]) rest.push_back(j);
-        round("", gs.empty() ? std::vector<int>{} : rest);
-      }
+      if (!unguised.empty()) round("", gs.empty() ? std::vector<int>{} : unguised);
       const model::RatParams start = rats[rat_index];
       for (auto& g : gs) {
         rats[rat_index] = g.params;

@@ -73,16 +73,14 @@ int run(const std::vector<std::string>& argv) {
   smooth_as_asked(smoothing, "predict", cm.keypoint_names, frames);
   std::vector<model::Guise> guises;  // a new rat's points, each in the guise of the met rat whose bead it is
   if (cm.rat_index(rat) < 0) {
-    const size_t met = cm.rats.size();
-    cm.rats.push_back(cm.new_rat_params(rat, frames, cm.rats));
-    if (guises_flag == 1) guises = model::new_rat_guises(cm, rat, cm.rats.back().size, std::vector<model::RatParams>(cm.rats.begin(), cm.rats.end() - 1));
-    size_t owned = 0;
-    for (const auto& g : guises) owned += g.points.size();
+    const std::vector<model::RatParams> met = cm.rats;
+    cm.rats.push_back(cm.new_rat_params(rat, frames, met));
+    if (guises_flag == 1) guises = model::new_rat_guises(cm, rat, cm.rats.back().size, met);
     std::printf("predict: %s is new to the model: size %.3f from keypoint lengths, C and T from the %zu rat%s it met", rat.c_str(),
-                cm.rats.back().size, met, met == 1 ? "" : "s");
+                cm.rats.back().size, met.size(), met.size() == 1 ? "" : "s");
     if (!guises.empty())
-      std::printf(", %zu of its %d points each in the guise of the rat that carries its bead (%zu guise%s)", owned, cm.N(),
-                  guises.size(), guises.size() == 1 ? "" : "s");
+      std::printf(", %zu of its %d points each in the guise of the rat that carries its bead (%zu guise%s)",
+                  cm.N() - model::points_in_no_guise(cm.N(), guises).size(), cm.N(), guises.size(), guises.size() == 1 ? "" : "s");
     std::printf(" (no masks: no test-time optimisation)\n");
   }
   int skipped = 0;

@@ -26,6 +26,16 @@ std::vector<Guise> new_rat_guises(const CanonicalModel& cm, const std::string& i
   return guises;
 }
 
+std::vector<int> points_in_no_guise(int N, const std::vector<Guise>& guises) {
+  std::vector<bool> in_guise(N, false);
+  for (const auto& g : guises)
+    for (int j : g.points) in_guise.at(j) = true;
+  std::vector<int> rest;
+  for (int j = 0; j < N; ++j)
+    if (!in_guise[j]) rest.push_back(j);
+  return rest;
+}
+
 void predict_in_guises(RatBodyFormer& model, int rat, const std::vector<Guise>& guises, const std::vector<Frame>& raw,
                        const std::vector<PreparedFrame>& prepared, std::vector<Eigen::MatrixXd>& pred) {
   auto& cm = model.canonical();

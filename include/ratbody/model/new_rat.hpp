@@ -31,6 +31,9 @@ struct Guise {
 std::vector<Guise> new_rat_guises(const CanonicalModel& cm, const std::string& individual, double size,
                                   const std::vector<RatParams>& met);
 
+// The points of 0 … N − 1 that no guise predicts (they keep the start's prediction), in order.
+std::vector<int> points_in_no_guise(int N, const std::vector<Guise>& guises);
+
 // `pred` holds model.predict_world(prepared), `prepared` was made from `raw`. For every frame of rat index `rat`,
 // each guise's points are replaced by their prediction in that guise: the guise's parameters stand in for
 // canonical().rats[rat] while that rat's frames are prepared (its initial guess depends on C_P) and predicted
