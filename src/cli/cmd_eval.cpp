@@ -176,13 +176,27 @@ int run(const std::vector<std::string>& argv) {
       fo.keypoint_params = tto_kp == 1;
       fo.weight_prior = tto_prior;
       fo.weight_contour = tto_contour;
-      // On the frames prepared with the rat's current C_P; L_s and L_c on the points these parameters predict.
-      auto round = [&](const std::string& what, const std::vector<int>& points) {
+      // The round's frames and their masks, chosen and read once: which frames have masks does not depend on C, T.
+      std::vector<model::Frame> round_frames;
+      std::vector<std::vector<model::SilhouetteView>> round_views;
+      {
         const auto prepared = m->prepare(frames);
-        const auto set = model::load_fit_set(prepared, rat_index, fo.max_frames, dir, *d.calibration);
+        auto chosen = model::load_fit_set(prepared, rat_index, fo.max_frames, dir, *d.calibration);
+        for (const auto* p : chosen.frames)
+          round_frames.push_back(*std::find_if(frames.begin(), frames.end(), [&](const model::Frame& f) {
+            return f.session == p->session && f.frame == p->frame;
+          }));
+        round_views = std::move(chosen.views);
+      }
+      // On those frames prepared with the rat's current C_P; L_s and L_c on the points these parameters predict.
+      auto round = [&](const std::string& what, const std::vector<int>& points) {
+        const auto prepared = m->prepare(round_frames);
+        if (prepared.size() != round_frames.size()) throw std::logic_error("eval: a round frame could not be prepared");
+        std::vector<const model::PreparedFrame*> on_frames;
+        for (const auto& p : prepared) on_frames.push_back(&p);
         model::FitOptions on = fo;
         if (fo.keypoint_params) on.points = points;  // the C_B, T_B-only round fits every point's own C_B, T_B anyway
-        const auto fr = model::fit_rat_params(*m, rat_index, set.frames, set.views, on);
+        const auto fr = model::fit_rat_params(*m, rat_index, on_frames, round_views, on);
         std::printf("eval: %s%s: test-time optimisation on %d frames: L_s %.2f -> %.2f px, L_p %.2f -> %.2f mm, drift R %.2f mm²",
                     rat.c_str(), what.c_str(), fr.frames, fr.silhouette_before, fr.silhouette_after, fr.consistency_before,
                     fr.consistency_after, fr.prior_after);
