@@ -167,7 +167,8 @@ int run(const std::vector<std::string>& argv) {
           "ground truth for the rats without beads), so the 5 and 14 week rats' test frames cannot be scored.\n";
   } else if (d.splits.count("D3")) {
     // Trained on every frame of the 7, 9 and 11 week rats, half of them each epoch as new rats would enter
-    // (--new-rat-practice: at 40 epochs 5.06 mm without the round against 5.54 without practice, docs/RESULTS.md);
+    // (--new-rat-practice: at 40 epochs, in guises, 4.59 mm without the round against 4.88 without practice,
+    // docs/RESULTS.md session 10);
     // scored on the 5 and 14 week rats against the simulator's ground truth of the training rats' bead places on
     // their skins, with and without test-time optimisation.
     if (int rc = train("D3", "D3", {"--new-rat-practice", "0.5"})) return rc;
