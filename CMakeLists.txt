@@ -38,7 +38,7 @@ file(GLOB RATBODY_REF_SOURCES CONFIGURE_DEPENDS kernels_ref/*.cpp)
 target_sources(ratbody PRIVATE ${RATBODY_REF_SOURCES})
 
 # One folder per part under src/; each folder's CMakeLists.txt adds its sources and private dependencies.
-foreach(part gpu backend io geom sim nn model capture splat eval)
+foreach(part gpu backend io data geom sim nn model capture splat eval)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/src/${part}/CMakeLists.txt)
     add_subdirectory(src/${part})
   endif()

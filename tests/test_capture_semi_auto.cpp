@@ -32,7 +32,7 @@ constexpr uint64_t kSeed = 1;
 
 struct Data {
   std::string dir, model_path, initial_path;  // trained; untrained (= the ARAP initial guess)
-  sim::Dataset d;
+  data::Dataset d;
 };
 
 // A simulated small-preset dataset of `frames` per session and a tiny model trained on D1-a's manual frames
@@ -46,7 +46,7 @@ const Data& data(int frames, int epochs) {
   sim::SimulateOptions so;
   so.out = x.dir, so.frames = frames, so.seed = kSeed;
   sim::simulate(so);
-  x.d = sim::read_dataset(x.dir);
+  x.d = data::read_dataset(x.dir);
   const auto all = model::dataset_frames(x.d);
   const auto& s = x.d.splits.at("D1-a");
   const auto train = model::frames_in(all, s.train, true);
@@ -108,7 +108,7 @@ struct Score {
   }
 };
 
-Score score(const sim::Dataset& in, const sim::Dataset& out, const std::vector<std::map<std::string, Eigen::Vector3d>>& truth) {
+Score score(const data::Dataset& in, const data::Dataset& out, const std::vector<std::map<std::string, Eigen::Vector3d>>& truth) {
   Score s;
   EXPECT_EQ(out.markers.size(), in.markers.size());
   if (out.markers.size() != in.markers.size()) return s;
@@ -171,7 +171,7 @@ TEST(CaptureSemiAuto, labels_most_unlabelled_beads_correctly_and_leaves_manual_r
   // Predicted once, labelled with and without the margin (the command runs annotate_semi_auto: both steps).
   const auto predicted = capture::predict_unlabelled(*m, x.d, "D1-a");
   capture::SemiAutoReport rep;
-  const sim::Dataset out = capture::label_from_predictions(x.d, "D1-a", predicted, {}, &rep);
+  const data::Dataset out = capture::label_from_predictions(x.d, "D1-a", predicted, {}, &rep);
   const Score s = score(x.d, out, truth);
   ASSERT_GT(s.considered, 5000);
   EXPECT_EQ(s.labelled, rep.labelled);
@@ -210,7 +210,7 @@ TEST(CaptureSemiAuto, labels_most_unlabelled_beads_correctly_and_leaves_manual_r
 
   // A split without train_semi_auto ranges, or none at all, is an error.
   EXPECT_NE(test::error_of([&] { capture::annotate_semi_auto(*m, x.d, "nope", {}); }).find("nope"), std::string::npos);
-  sim::Dataset no_ranges = x.d;
+  data::Dataset no_ranges = x.d;
   no_ranges.splits["D1-a"].train_semi_auto.clear();
   EXPECT_NE(test::error_of([&] { capture::annotate_semi_auto(*m, no_ranges, "D1-a", {}); }).find("train_semi_auto"),
             std::string::npos);
@@ -222,7 +222,7 @@ TEST(CaptureSemiAuto, annotate_command_writes_a_whole_dataset_that_reads_back_an
   const auto r = test::run_cli("annotate --model " + x.model_path + " --data " + x.dir + " --split D1-a --out " + out);
   ASSERT_EQ(r.code, 0) << r.out;
   EXPECT_NE(r.out.find("labelled semi_auto"), std::string::npos) << r.out;
-  const sim::Dataset d2 = sim::read_dataset(out);
+  const data::Dataset d2 = data::read_dataset(out);
   ASSERT_EQ(d2.markers.size(), x.d.markers.size());
   long semi = 0;
   for (size_t i = 0; i < d2.markers.size(); ++i) {
@@ -236,8 +236,8 @@ TEST(CaptureSemiAuto, annotate_command_writes_a_whole_dataset_that_reads_back_an
   for (const char* f : {"dataset.json", "individuals.csv", "keypoints.csv", "splits.json", "calibration.toml", "canonical.ply"})
     EXPECT_EQ(test::read_file(fs::path(out) / f), test::read_file(fs::path(x.dir) / f)) << f;
   EXPECT_TRUE(fs::is_symlink(fs::path(out) / "masks"));
-  const std::string mask = sim::frame_image_path(out, "masks", "s07w", "cam00", 5);
-  EXPECT_EQ(test::read_file(mask), test::read_file(sim::frame_image_path(x.dir, "masks", "s07w", "cam00", 5)));
+  const std::string mask = data::frame_image_path(out, "masks", "s07w", "cam00", 5);
+  EXPECT_EQ(test::read_file(mask), test::read_file(data::frame_image_path(x.dir, "masks", "s07w", "cam00", 5)));
   EXPECT_GT(test::read_file(mask).size(), 10u);
   // Training reads the semi-automatic rows as labels: many more labelled training frames.
   const auto& tr = d2.splits.at("D1-a").train;

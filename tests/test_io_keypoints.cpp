@@ -16,7 +16,7 @@
 #include "ratbody/error.hpp"
 #include "ratbody/io/keypoints.hpp"
 #include "ratbody/io/surface.hpp"
-#include "ratbody/sim/dataset.hpp"
+#include "ratbody/data/dataset.hpp"
 #include "support/files.hpp"
 
 using namespace ratbody;
@@ -653,7 +653,7 @@ TEST(IoKeypoints, DlcH5Table) {
 namespace {
 
 std::string write_small_dataset(const std::string& name, double scale) {
-  sim::Dataset d;
+  data::Dataset d;
   d.keypoint_names = model_keypoint_names();
   d.individuals = {{"rat_a", 7, "s1", 0}, {"rat_b", 11, "s2", 0}};
   for (int f = 0; f < 4; ++f)
@@ -666,7 +666,7 @@ std::string write_small_dataset(const std::string& name, double scale) {
   const std::string dir = temp_path(name);
   fs::remove_all(dir);
   fs::create_directories(dir);
-  sim::write_dataset(dir, d);
+  data::write_dataset(dir, d);
   return dir;
 }
 
@@ -701,7 +701,7 @@ TEST(IoKeypoints, RatbodyDatasetBadFilesAreClearErrors) {
   const std::string text = test::read_file(kp);
   write_text("ds_cut/keypoints.csv", text.substr(0, text.size() - 9));
   msg = read_then_write(dir, KeypointFormat::ratbody, std::nullopt, o);
-  EXPECT_NE(msg.find("keypoints.csv:"), std::string::npos) << msg;  // sim::read_dataset's message: file:line
+  EXPECT_NE(msg.find("keypoints.csv:"), std::string::npos) << msg;  // data::read_dataset's message: file:line
   EXPECT_NE(msg.find("fields, expected 7"), std::string::npos) << msg;
   std::string g = text;
   g.replace(g.find("\ns1,1,") + 1, 4, "s1,x");

@@ -8,7 +8,7 @@
 #include "ratbody/geom/mesh_io.hpp"
 #include "ratbody/model/dense_surface.hpp"
 #include "ratbody/model/frames.hpp"
-#include "ratbody/sim/dataset.hpp"
+#include "ratbody/data/dataset.hpp"
 #include "ratbody/sim/simulate.hpp"
 #include "support/files.hpp"
 #include "support/vk_fixture.hpp"
@@ -21,7 +21,7 @@ TEST(ModelDenseSurface, follows_the_points_and_the_observed_keypoints_and_ignore
   so.out = test::temp_path("dense_small");
   so.frames = 40;
   sim::simulate(so);
-  const sim::Dataset d = sim::read_dataset(so.out);
+  const data::Dataset d = data::read_dataset(so.out);
   const auto all = model::dataset_frames(d);
   const auto frames = model::frames_in(all, d.splits.at("D1-a").train, true);
   ASSERT_GE(frames.size(), 4u);

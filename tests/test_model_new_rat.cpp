@@ -8,7 +8,7 @@
 
 #include "ratbody/geom/mesh_io.hpp"
 #include "ratbody/model/new_rat.hpp"
-#include "ratbody/sim/dataset.hpp"
+#include "ratbody/data/dataset.hpp"
 #include "ratbody/sim/simulate.hpp"
 #include "support/files.hpp"
 #include "support/vk_fixture.hpp"
@@ -17,7 +17,7 @@ namespace ratbody {
 namespace {
 
 struct Fixture {
-  sim::Dataset d;
+  data::Dataset d;
   std::vector<model::Frame> all, train;
   model::CanonicalModel cm;
 };
@@ -30,7 +30,7 @@ const Fixture& fixture() {
     so.out = test::temp_path("new_rat_small");
     so.frames = 40;
     sim::simulate(so);
-    x.d = sim::read_dataset(so.out);
+    x.d = data::read_dataset(so.out);
     x.all = model::dataset_frames(x.d);
     x.train = model::frames_in(x.all, x.d.splits.at("D2-a").train, true);
     std::set<std::string> rats;

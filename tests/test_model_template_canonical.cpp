@@ -64,7 +64,7 @@ TEST(ModelTemplateCanonical, template_is_the_closed_welded_skin_standing_on_its_
 // The small preset at a tiny image size (only keypoints, beads and canonical.ply matter here).
 struct Small {
   std::string dir;
-  sim::Dataset d;
+  data::Dataset d;
   std::vector<model::Frame> all;
 };
 const Small& small() {
@@ -75,7 +75,7 @@ const Small& small() {
     o.out = x.dir;
     o.width = o.height = 16;
     sim::simulate(o);
-    x.d = sim::read_dataset(x.dir);
+    x.d = data::read_dataset(x.dir);
     x.all = model::dataset_frames(x.d);
     return x;
   }();
@@ -160,7 +160,7 @@ TEST(ModelTemplateCanonical, fitted_template_holds_the_reference_keypoints_at_th
 
 TEST(ModelTemplateCanonical, errors_name_the_file_when_the_template_cannot_be_placed) {
   // Two rats whose reference frames miss a keypoint (the nose of one, everything of the other).
-  sim::Dataset d;
+  data::Dataset d;
   d.keypoint_names = model::rat_template().keypoint_names;
   d.individuals = {{"rat_a", 7, "sa", 5}, {"rat_b", 9, "sb", 3}};
   for (int f = 0; f < 8; ++f)

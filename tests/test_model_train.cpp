@@ -22,7 +22,7 @@ namespace {
 
 struct Data {
   std::string dir;
-  sim::Dataset d;
+  data::Dataset d;
   std::vector<model::Frame> all, train, val, test;
 };
 
@@ -34,7 +34,7 @@ const Data& data() {
     sim::SimulateOptions o;
     o.out = x.dir;
     sim::simulate(o);
-    x.d = sim::read_dataset(x.dir);
+    x.d = data::read_dataset(x.dir);
     x.all = model::dataset_frames(x.d);
     const auto& s = x.d.splits.at("D1-a");
     x.train = model::frames_in(x.all, s.train, true);

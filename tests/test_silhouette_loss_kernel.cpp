@@ -16,7 +16,7 @@
 #include "ratbody/error.hpp"
 #include "ratbody/model/silhouette_batch.hpp"
 #include "ratbody/model/silhouette_loss.hpp"
-#include "ratbody/sim/calibration.hpp"
+#include "ratbody/data/calibration.hpp"
 #include "support/kernel_harness.hpp"
 
 using namespace ratbody;
@@ -239,7 +239,7 @@ struct RealScene {
 };
 
 RealScene real_scene(int frames, int n) {
-  const auto cal = sim::read_calibration(std::string(RATBODY_SHARED_DIR) + "/fixtures/anipose/calibration_7cam.toml");
+  const auto cal = data::read_calibration(std::string(RATBODY_SHARED_DIR) + "/fixtures/anipose/calibration_7cam.toml");
   std::vector<model::PinholeCamera> cams;
   for (const auto& c : cal.cameras) cams.push_back(model::PinholeCamera::from_calibration(c));
   // The point nearest to every camera's optical axis: where the cameras look.

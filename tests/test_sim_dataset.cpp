@@ -17,7 +17,7 @@
 
 #include "support/files.hpp"
 #include "ratbody/error.hpp"
-#include "ratbody/sim/dataset.hpp"
+#include "ratbody/data/dataset.hpp"
 #include "ratbody/sim/simulate.hpp"
 #include "ratbody/geom/closest_point.hpp"
 #include "ratbody/geom/mesh_io.hpp"
@@ -29,6 +29,7 @@
 
 using namespace ratbody;
 using namespace ratbody::sim;
+using namespace ratbody::data;
 using ratbody::test::read_file;
 namespace fs = std::filesystem;
 

@@ -11,11 +11,12 @@
 
 #include "support/files.hpp"
 #include "ratbody/error.hpp"
-#include "ratbody/sim/calibration.hpp"
+#include "ratbody/data/calibration.hpp"
 #include "sim/dome.hpp"
 
 using namespace ratbody;
 using namespace ratbody::sim;
+using namespace ratbody::data;
 using ratbody::test::read_file;
 
 TEST(SimDome, FifteenEquilateralFacesOf400mmOnTheFloor) {

@@ -13,13 +13,13 @@ namespace {
 
 using Key = std::tuple<std::string, std::string, int>;  // session, individual, frame
 
-bool in_ranges(const std::vector<sim::FrameRange>& ranges, const std::string& session, int frame) {
+bool in_ranges(const std::vector<data::FrameRange>& ranges, const std::string& session, int frame) {
   for (const auto& r : ranges)
     if (r.session == session && frame >= r.first && frame <= r.last) return true;
   return false;
 }
 
-const std::vector<sim::FrameRange>& semi_auto_ranges(const sim::Dataset& data, const std::string& split) {
+const std::vector<data::FrameRange>& semi_auto_ranges(const data::Dataset& data, const std::string& split) {
   auto it = data.splits.find(split);
   if (it == data.splits.end()) throw InputError("splits.json: no split named '" + split + "'");
   if (it->second.train_semi_auto.empty()) throw InputError("splits.json: split '" + split + "' has no train_semi_auto ranges");
@@ -33,7 +33,7 @@ struct RangeRows {
   long outside = 0;  // unlabelled rows outside the ranges
 };
 
-RangeRows range_rows(const sim::Dataset& data, const std::vector<sim::FrameRange>& ranges) {
+RangeRows range_rows(const data::Dataset& data, const std::vector<data::FrameRange>& ranges) {
   RangeRows r;
   for (size_t i = 0; i < data.markers.size(); ++i) {
     const auto& row = data.markers[i];
@@ -52,7 +52,7 @@ void check_options(const SemiAutoOptions& o) {
 
 }  // namespace
 
-MarkerPredictions predict_unlabelled(model::RatBodyFormer& m, const sim::Dataset& data, const std::string& split, int chunk,
+MarkerPredictions predict_unlabelled(model::RatBodyFormer& m, const data::Dataset& data, const std::string& split, int chunk,
                                      SemiAutoReport* report) {
   const auto& ranges = semi_auto_ranges(data, split);
   const model::CanonicalModel& cm = m.canonical();
@@ -84,14 +84,14 @@ MarkerPredictions predict_unlabelled(model::RatBodyFormer& m, const sim::Dataset
   return out;
 }
 
-sim::Dataset label_from_predictions(const sim::Dataset& data, const std::string& split, const MarkerPredictions& predictions,
+data::Dataset label_from_predictions(const data::Dataset& data, const std::string& split, const MarkerPredictions& predictions,
                                     const SemiAutoOptions& o, SemiAutoReport* report) {
   check_options(o);
   const RangeRows rows = range_rows(data, semi_auto_ranges(data, split));
   SemiAutoReport rep;
   if (report) rep.frames_unknown_rat = report->frames_unknown_rat, rep.frames_unpredicted = report->frames_unpredicted;
   rep.left_elsewhere = rows.outside;
-  sim::Dataset out = data;
+  data::Dataset out = data;
   double sum_mm = 0;
   for (const auto& [key, beads] : rows.unlabelled) {
     const auto pit = predictions.find(key);
@@ -138,12 +138,12 @@ sim::Dataset label_from_predictions(const sim::Dataset& data, const std::string&
   return out;
 }
 
-sim::Dataset annotate_semi_auto(model::RatBodyFormer& m, const sim::Dataset& data, const std::string& split,
+data::Dataset annotate_semi_auto(model::RatBodyFormer& m, const data::Dataset& data, const std::string& split,
                                 const SemiAutoOptions& o, SemiAutoReport* report) {
   check_options(o);
   SemiAutoReport rep;
   const MarkerPredictions p = predict_unlabelled(m, data, split, o.chunk, &rep);
-  sim::Dataset out = label_from_predictions(data, split, p, o, &rep);
+  data::Dataset out = label_from_predictions(data, split, p, o, &rep);
   if (report) *report = rep;
   return out;
 }

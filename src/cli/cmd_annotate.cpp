@@ -30,7 +30,7 @@ std::string slurp(const fs::path& p) {
 
 // markers.csv of `out` from DIR's text: only the changed rows are rewritten (their marker and label fields),
 // every other byte stays as the lab wrote it (numbers keep their digits).
-std::string relabelled_markers(const fs::path& csv, const sim::Dataset& in, const sim::Dataset& out) {
+std::string relabelled_markers(const fs::path& csv, const data::Dataset& in, const data::Dataset& out) {
   const std::string text = slurp(csv);
   std::vector<std::string> lines;
   for (size_t a = 0; a < text.size();) {
@@ -93,14 +93,14 @@ int run(const std::vector<std::string>& argv) {
 
   auto be = backend_from(a, "annotate");
   auto m = model::load_checkpoint(model_path, *be);
-  const sim::Dataset d = sim::read_dataset(dir);
+  const data::Dataset d = data::read_dataset(dir);
   if (!d.splits.count(split)) throw BadInput(dir + "/splits.json: no split named '" + split + "'");
   if (d.splits.at(split).train_semi_auto.empty())
     throw BadInput(dir + "/splits.json: split '" + split + "' has no train_semi_auto ranges");
   if (d.keypoint_names != m->canonical().keypoint_names)
     throw BadInput(dir + "/dataset.json: keypoints differ from the model's (" + model_path + ")");
   capture::SemiAutoReport r;
-  const sim::Dataset labelled = capture::annotate_semi_auto(*m, d, split, o, &r);
+  const data::Dataset labelled = capture::annotate_semi_auto(*m, d, split, o, &r);
 
   // The new folder is made under a temporary name beside OUT and renamed when complete.
   const fs::path src = fs::absolute(dir);
@@ -114,7 +114,7 @@ int run(const std::vector<std::string>& argv) {
     write_text(tmp / "markers.csv", relabelled_markers(src / "markers.csv", d, labelled));
     for (const char* f : {"masks", "images", "depth"})
       if (fs::is_directory(src / f)) fs::create_directory_symlink(fs::canonical(src / f), tmp / f);
-    (void)sim::read_dataset(tmp.string());  // what train and eval will read: it must read back
+    (void)data::read_dataset(tmp.string());  // what train and eval will read: it must read back
     if (fs::exists(out)) fs::remove(out);  // empty (checked above)
     fs::rename(tmp, out);
   } catch (...) {

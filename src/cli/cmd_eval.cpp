@@ -35,7 +35,7 @@ std::string today() {
 using TruthKey = std::tuple<std::string, std::string, int>;
 using TruthIndex = std::map<TruthKey, std::map<std::string, Eigen::Vector3d>>;
 
-TruthIndex index_truth(const std::vector<sim::TruthMarkerRow>& rows) {
+TruthIndex index_truth(const std::vector<data::TruthMarkerRow>& rows) {
   TruthIndex t;
   for (const auto& r : rows) t[{r.session, r.individual, r.frame}][r.marker] = Eigen::Vector3d(r.x, r.y, r.z);
   return t;
@@ -101,7 +101,7 @@ int run(const std::vector<std::string>& argv) {
   const bool in_guises = guises_flag == 1;
   auto be = backend_from(a, "eval");
   auto m = model::load_checkpoint(model_path, *be);
-  const sim::Dataset d = sim::read_dataset(dir);
+  const data::Dataset d = data::read_dataset(dir);
   auto it = d.splits.find(split_name);
   if (it == d.splits.end()) throw BadInput(dir + "/splits.json: no split named '" + split_name + "'");
   if (d.keypoint_names != m->canonical().keypoint_names)
@@ -124,7 +124,7 @@ int run(const std::vector<std::string>& argv) {
   smooth_as_asked(smoothing, "eval", d.keypoint_names, test_all);
   // The scored frames: those with labelled markers, then rats without beads on the simulator's evaluation-only
   // ground truth where the dataset has it.
-  const TruthIndex truth = index_truth(sim::read_truth_markers(dir, d));
+  const TruthIndex truth = index_truth(data::read_truth_markers(dir, d));
   auto scored = [&](const std::vector<model::Frame>& frames) {
     std::vector<model::Frame> out;
     for (const auto& f : frames)
@@ -257,7 +257,7 @@ int run(const std::vector<std::string>& argv) {
                                       (skipped ? " (" + std::to_string(skipped) + " skipped: too few keypoints)" : "")});
   if (truth_frames > 0)
     ev.details.push_back({"ground truth", std::to_string(truth_frames) + " frames of rats without beads scored on " +
-                                              sim::kTruthMarkersFile + " (simulator-only)"});
+                                              data::kTruthMarkersFile + " (simulator-only)"});
   const char* kModel = "RatBodyFormer";
   const char* kArap = "ARAP initial guess";
   const char* kTemplate = "template fit (MAMMAL-style)";

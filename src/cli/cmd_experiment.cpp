@@ -14,7 +14,7 @@
 #include "cli/args.hpp"
 #include "cli/command.hpp"
 #include "ratbody/error.hpp"
-#include "ratbody/sim/dataset.hpp"
+#include "ratbody/data/dataset.hpp"
 
 namespace ratbody::cli {
 namespace {
@@ -71,7 +71,7 @@ int run(const std::vector<std::string>& argv) {
     data = (out / "data").string();
     if (int rc = call("simulate", {"--out", data, "--preset", a.str("preset"), "--seed", a.str("seed")})) return rc;
   }
-  const sim::Dataset d = sim::read_dataset(data);
+  const data::Dataset d = data::read_dataset(data);
   std::set<std::string> wanted;
   {
     std::stringstream ss(a.str("splits"));
@@ -162,7 +162,7 @@ int run(const std::vector<std::string>& argv) {
   }
   if (!wanted.count("D3")) {
     md << "\n## D3 (unseen ages)\n\nNot run (not in --splits).\n";
-  } else if (d.splits.count("D3") && sim::read_truth_markers(data, d).empty()) {
+  } else if (d.splits.count("D3") && data::read_truth_markers(data, d).empty()) {
     md << "\n## D3 (unseen ages)\n\nNot measured: the dataset has no `truth_markers.csv` (the simulator's evaluation-only "
           "ground truth for the rats without beads), so the 5 and 14 week rats' test frames cannot be scored.\n";
   } else if (d.splits.count("D3")) {

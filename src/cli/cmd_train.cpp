@@ -78,10 +78,10 @@ int run(const std::vector<std::string>& argv) {
   mc.rotate = !a.on("no-rotate");
   if (mc.network.d % mc.network.heads) throw BadInput("train: --d must be a multiple of --heads");
 
-  const sim::Dataset d = sim::read_dataset(dir);
+  const data::Dataset d = data::read_dataset(dir);
   auto it = d.splits.find(split_name);
   if (it == d.splits.end()) throw BadInput(dir + "/splits.json: no split named '" + split_name + "'");
-  const sim::Split& split = it->second;
+  const data::Split& split = it->second;
   const std::string mesh_path = (std::filesystem::path(dir) / "canonical.ply").string();
   const auto all = model::dataset_frames(d);
   const auto train_raw = model::frames_in(all, split.train, true), val_raw = model::frames_in(all, split.val, true);

@@ -1,4 +1,4 @@
-// The ratbody dataset format (docs/dataset-format.md) through sim::read_dataset: one session and one
+// The ratbody dataset format (docs/dataset-format.md) through data::read_dataset: one session and one
 // individual's keypoints.csv rows as a track; a (frame, keypoint) without a row is not observed.
 #include <algorithm>
 #include <filesystem>
@@ -8,7 +8,7 @@
 
 #include "io/io_util.hpp"
 #include "io/keypoint_readers.hpp"
-#include "ratbody/sim/dataset.hpp"
+#include "ratbody/data/dataset.hpp"
 
 namespace ratbody::io::detail {
 
@@ -22,7 +22,7 @@ KeypointTrack read_ratbody_dataset(const std::string& path, const KeypointReadOp
     const fs::path parent = fs::path(path).parent_path();
     dir = (parent.empty() ? fs::current_path() : parent).string();
   }
-  const sim::Dataset d = sim::read_dataset(dir);
+  const data::Dataset d = data::read_dataset(dir);
   const std::string kp_file = (fs::path(dir) / "keypoints.csv").string();
 
   auto choose = [&](const std::string& asked, const std::set<std::string>& all, const char* what) {

@@ -131,7 +131,7 @@ void CanonicalModel::derive() {
   roles = heading_roles(keypoint_names);
 }
 
-CanonicalModel build_canonical(const sim::Dataset& d, const std::vector<Frame>& frames, const geom::Mesh& mesh_mm,
+CanonicalModel build_canonical(const data::Dataset& d, const std::vector<Frame>& frames, const geom::Mesh& mesh_mm,
                                const std::vector<std::string>& rats, const CanonicalOptions& options) {
   geom::validate_mesh(mesh_mm, "canonical surface");
   CanonicalModel m;
@@ -169,7 +169,7 @@ CanonicalModel build_canonical(const sim::Dataset& d, const std::vector<Frame>& 
   ao.outer_iterations = options.align_iterations;
   std::vector<double> scales;
   for (const auto& name : rats) {
-    const sim::IndividualRow* ind = nullptr;
+    const data::IndividualRow* ind = nullptr;
     for (const auto& r : d.individuals)
       if (r.individual == name) ind = &r;
     if (!ind) throw InputError("model: individual " + name + " is not in individuals.csv");

@@ -15,7 +15,7 @@
 namespace ratbody::model {
 
 FitSet load_fit_set(const std::vector<PreparedFrame>& frames, int rat, int max_frames, const std::string& dir,
-                    const sim::Calibration& calibration) {
+                    const data::Calibration& calibration) {
   std::vector<const PreparedFrame*> unique;
   std::set<std::pair<std::string, int>> seen;
   for (const auto& f : frames)

@@ -10,7 +10,7 @@ int Frame::observed_count() const {
   return n;
 }
 
-std::vector<Frame> dataset_frames(const sim::Dataset& d) {
+std::vector<Frame> dataset_frames(const data::Dataset& d) {
   const int K = static_cast<int>(d.keypoint_names.size());
   std::map<std::string, int> kp;
   for (int i = 0; i < K; ++i) kp[d.keypoint_names[i]] = i;
@@ -37,7 +37,7 @@ std::vector<Frame> dataset_frames(const sim::Dataset& d) {
   return out;
 }
 
-std::vector<Frame> frames_in(const std::vector<Frame>& frames, const std::vector<sim::FrameRange>& ranges,
+std::vector<Frame> frames_in(const std::vector<Frame>& frames, const std::vector<data::FrameRange>& ranges,
                              bool labelled_only) {
   std::vector<Frame> out;
   for (const auto& f : frames) {

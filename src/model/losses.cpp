@@ -20,11 +20,11 @@ double marker_loss(const PreparedFrame& f, const Eigen::MatrixXd& x, Eigen::Matr
   return sum / n;
 }
 
-std::vector<SilhouetteView> frame_silhouettes(const std::string& dir, const sim::Calibration& calibration,
+std::vector<SilhouetteView> frame_silhouettes(const std::string& dir, const data::Calibration& calibration,
                                               const std::string& session, int frame) {
   std::vector<SilhouetteView> views;
   for (const auto& cam : calibration.cameras) {
-    const std::string path = sim::frame_image_path(dir, "masks", session, cam.name, frame);
+    const std::string path = data::frame_image_path(dir, "masks", session, cam.name, frame);
     if (!std::filesystem::exists(path)) continue;
     views.push_back(SilhouetteView::from_png(PinholeCamera::from_calibration(cam), path));
   }

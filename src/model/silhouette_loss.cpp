@@ -10,7 +10,7 @@
 
 namespace ratbody::model {
 
-PinholeCamera PinholeCamera::from_calibration(const sim::CameraCalibration& c) {
+PinholeCamera PinholeCamera::from_calibration(const data::CameraCalibration& c) {
   PinholeCamera p;
   for (int i = 0; i < 3; ++i)
     for (int j = 0; j < 3; ++j) p.K(i, j) = c.matrix[i][j];

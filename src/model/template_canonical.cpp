@@ -105,16 +105,16 @@ TemplateCanonical fit_template(const RatTemplate& t, const std::vector<std::stri
   return out;
 }
 
-TemplateCanonical template_canonical(const sim::Dataset& d, const std::vector<Frame>& frames, const std::vector<std::string>& rats,
+TemplateCanonical template_canonical(const data::Dataset& d, const std::vector<Frame>& frames, const std::vector<std::string>& rats,
                                      const TemplateCanonicalOptions& o) {
   // The training rats first (their reference frame is then S̃ itself, as with a canonical.ply of one of them).
-  std::vector<const sim::IndividualRow*> order;
+  std::vector<const data::IndividualRow*> order;
   for (const auto& name : rats)
     for (const auto& r : d.individuals)
       if (r.individual == name) order.push_back(&r);
   for (const auto& r : d.individuals)
     if (std::find(order.begin(), order.end(), &r) == order.end()) order.push_back(&r);
-  for (const sim::IndividualRow* r : order) {
+  for (const data::IndividualRow* r : order) {
     const auto f = std::find_if(frames.begin(), frames.end(), [&](const Frame& x) {
       return x.session == r->reference_session && x.individual == r->individual && x.frame == r->reference_frame;
     });

@@ -1,4 +1,4 @@
-# src/sim: the simulated RatDome (rodent model, individuals, behaviour, dome cameras, rendering, dataset).
+# src/sim: the simulated RatDome (rodent model, individuals, behaviour, dome cameras, rendering); it writes data/.
 file(GLOB RATBODY_SIM_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
 target_sources(ratbody PRIVATE ${RATBODY_SIM_SOURCES})
 

@@ -8,7 +8,7 @@
 #include <string>
 #include <vector>
 
-#include "ratbody/sim/calibration.hpp"
+#include "ratbody/data/calibration.hpp"
 
 namespace ratbody::sim {
 
@@ -40,7 +40,7 @@ struct Camera {
 // GoPro HERO10-like intrinsics at width x height (4:3 wide field, about 100 degrees across, mild barrel).
 std::vector<Camera> ratdome_cameras(int width, int height, double edge_mm = 400.0);
 
-Calibration to_calibration(const std::vector<Camera>& cams);
-std::vector<Camera> from_calibration(const Calibration& c);
+data::Calibration to_calibration(const std::vector<Camera>& cams);
+std::vector<Camera> from_calibration(const data::Calibration& c);
 
 }  // namespace ratbody::sim

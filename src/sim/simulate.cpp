@@ -12,7 +12,7 @@
 
 #include "ratbody/error.hpp"
 #include "ratbody/geom/mesh_io.hpp"
-#include "ratbody/sim/dataset.hpp"
+#include "ratbody/data/dataset.hpp"
 #include "sim/behaviour.hpp"
 #include "sim/dome.hpp"
 #include "sim/observe.hpp"
@@ -57,20 +57,20 @@ std::string session_of(int age) {
 }
 
 // Temporal part k (0..11) of a session of n frames: frames [k n / 12, (k + 1) n / 12 - 1].
-FrameRange part(const std::string& session, int n, int k) { return {session, k * n / 12, (k + 1) * n / 12 - 1}; }
+data::FrameRange part(const std::string& session, int n, int k) { return {session, k * n / 12, (k + 1) * n / 12 - 1}; }
 
 // The paper's splits (Table 1 and Table A): -a test p1, val p2, train p3-12; -b test p12, val p11, train p1-10.
 // A session shorter than 12 frames has empty parts: they are left out (a range holds one frame or more).
-void add_split(Dataset& d, const std::string& name, const std::vector<std::pair<std::string, int>>& rats, bool b) {
-  Split s;
-  auto add = [](std::vector<FrameRange>& to, const FrameRange& r) {
+void add_split(data::Dataset& d, const std::string& name, const std::vector<std::pair<std::string, int>>& rats, bool b) {
+  data::Split s;
+  auto add = [](std::vector<data::FrameRange>& to, const data::FrameRange& r) {
     if (r.first <= r.last) to.push_back(r);
   };
   for (const auto& [session, n] : rats) {
     int test = b ? 11 : 0, val = b ? 10 : 1;
     add(s.test, part(session, n, test));
     add(s.val, part(session, n, val));
-    FrameRange tr = b ? FrameRange{session, 0, part(session, n, 9).last} : FrameRange{session, part(session, n, 2).first, n - 1};
+    data::FrameRange tr = b ? data::FrameRange{session, 0, part(session, n, 9).last} : data::FrameRange{session, part(session, n, 2).first, n - 1};
     add(s.train, tr);
     add(s.train_semi_auto, tr);  // the unlabelled frames of the training parts
   }
@@ -104,7 +104,7 @@ SimulateSummary simulate(const SimulateOptions& opt) {
   if (!(opt.keypoint_dropout >= 0 && opt.keypoint_dropout <= 1)) throw InputError("--keypoint-dropout must be in 0..1");
   Preset P = preset(opt);
   auto cams = ratdome_cameras(P.width, P.height);
-  Dataset d;
+  data::Dataset d;
   d.fps = 60;
   d.keypoint_names = keypoint_names();
   d.calibration = to_calibration(cams);
@@ -118,7 +118,7 @@ SimulateSummary simulate(const SimulateOptions& opt) {
   // the model names its points ("rat_7w/d00"), at their places on the shared skin topology. Made from the
   // same seeds as the rats themselves, observed with a random stream of their own: nothing else changes.
   std::vector<Marker> truth_points;
-  std::vector<TruthMarkerRow> truth_rows;
+  std::vector<data::TruthMarkerRow> truth_rows;
   bool any_unmarked = false;
   for (const auto& r : P.rats) any_unmarked |= r.manual_stride == 0;
   if (any_unmarked)
@@ -176,7 +176,7 @@ SimulateSummary simulate(const SimulateOptions& opt) {
       }
       if (plan.manual_stride) {
         bool manual = f % plan.manual_stride == 0;
-        std::vector<MarkerRow> rows;
+        std::vector<data::MarkerRow> rows;
         for (size_t m = 0; m < ind.markers.size(); ++m) {
           if (o.marker_cameras[m] < 2) continue;  // not triangulated
           const auto& p = o.marker_measured[m];
@@ -188,16 +188,16 @@ SimulateSummary simulate(const SimulateOptions& opt) {
       }
       for (size_t c = 0; c < cams.size(); ++c) {
         const View& v = o.views[c];
-        write_png(frame_image_path(opt.out, "masks", session, cams[c].name, f), v.width, v.height, CV_8UC1, v.mask.data());
+        write_png(data::frame_image_path(opt.out, "masks", session, cams[c].name, f), v.width, v.height, CV_8UC1, v.mask.data());
         ++sum.masks;
         if (opt.images) {
-          write_png(frame_image_path(opt.out, "images", session, cams[c].name, f), v.width, v.height, CV_8UC3, v.rgb.data());
+          write_png(data::frame_image_path(opt.out, "images", session, cams[c].name, f), v.width, v.height, CV_8UC3, v.rgb.data());
           ++sum.images;
         }
         if (opt.depth) {
           std::vector<float> d(v.depth.size());
           for (size_t i = 0; i < d.size(); ++i) d[i] = std::isfinite(v.depth[i]) ? v.depth[i] : 0.0f;
-          std::string png = frame_image_path(opt.out, "depth", session, cams[c].name, f);
+          std::string png = data::frame_image_path(opt.out, "depth", session, cams[c].name, f);
           write_exr(png.substr(0, png.size() - 4) + ".exr", v.width, v.height, d.data());
           ++sum.depths;
         }
@@ -219,15 +219,15 @@ SimulateSummary simulate(const SimulateOptions& opt) {
     add_split(d, "D2-b", both, true);
   }
   if (!by_age[5].empty() && !by_age[14].empty()) {
-    Split s;
+    data::Split s;
     for (int age : {7, 9, 11})
       for (const auto& [session, n] : by_age[age]) s.train.push_back({session, 0, n - 1});
     for (int age : {5, 14})
       for (const auto& [session, n] : by_age[age]) s.test.push_back({session, 0, n - 1});
     d.splits["D3"] = s;
   }
-  write_dataset(opt.out, d);
-  if (any_unmarked && !truth_points.empty()) write_truth_markers(opt.out, truth_rows);
+  data::write_dataset(opt.out, d);
+  if (any_unmarked && !truth_points.empty()) data::write_truth_markers(opt.out, truth_rows);
   sum.keypoint_rows = static_cast<int>(d.keypoints.size());
   sum.marker_rows = static_cast<int>(d.markers.size());
   sum.truth_marker_rows = static_cast<int>(truth_rows.size());

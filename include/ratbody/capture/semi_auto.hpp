@@ -16,7 +16,7 @@
 #include <tuple>
 
 #include "ratbody/model/ratbodyformer.hpp"
-#include "ratbody/sim/dataset.hpp"
+#include "ratbody/data/dataset.hpp"
 
 namespace ratbody::capture {
 
@@ -42,7 +42,7 @@ struct SemiAutoReport {
 // frames in `split`'s train_semi_auto ranges may change (marker id set, label semi_auto); manual and existing
 // semi_auto rows are kept as they are. InputError when the split is missing, has no train_semi_auto ranges,
 // or the dataset's keypoints differ from the model's. = label_from_predictions(predict_unlabelled(...)).
-sim::Dataset annotate_semi_auto(model::RatBodyFormer& model, const sim::Dataset& data, const std::string& split,
+data::Dataset annotate_semi_auto(model::RatBodyFormer& model, const data::Dataset& data, const std::string& split,
                                 const SemiAutoOptions& options = {}, SemiAutoReport* report = nullptr);
 
 // The two steps. Predicted marker positions (world mm) per (session, individual, frame), by marker id.
@@ -51,12 +51,12 @@ using MarkerPredictions = std::map<std::tuple<std::string, std::string, int>, st
 // The model's predictions of the rat's own markers for every frame of the split's train_semi_auto ranges with
 // unlabelled rows of a rat the model has markers of; report (if given) receives frames_unknown_rat and
 // frames_unpredicted.
-MarkerPredictions predict_unlabelled(model::RatBodyFormer& model, const sim::Dataset& data, const std::string& split,
+MarkerPredictions predict_unlabelled(model::RatBodyFormer& model, const data::Dataset& data, const std::string& split,
                                      int chunk = 64, SemiAutoReport* report = nullptr);
 
 // Labels the unlabelled beads of the range frames that have predictions (any predictor's), as above; the
 // unlabelled rows of other frames are counted in left_elsewhere.
-sim::Dataset label_from_predictions(const sim::Dataset& data, const std::string& split, const MarkerPredictions& predictions,
+data::Dataset label_from_predictions(const data::Dataset& data, const std::string& split, const MarkerPredictions& predictions,
                                     const SemiAutoOptions& options = {}, SemiAutoReport* report = nullptr);
 
 }  // namespace ratbody::capture

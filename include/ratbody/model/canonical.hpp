@@ -82,7 +82,7 @@ struct CanonicalOptions {
 // C_P = C_B = 1 / (alignment scale); markers not triangulated in that frame are placed from the nearest labelled
 // frames that have them (each aligned the same way). InputError naming what is missing (no rat with markers, no labelled frame
 // near a reference frame, S̃ not matching any rat's reference keypoints).
-CanonicalModel build_canonical(const sim::Dataset& d, const std::vector<Frame>& frames, const geom::Mesh& canonical_mesh,
+CanonicalModel build_canonical(const data::Dataset& d, const std::vector<Frame>& frames, const geom::Mesh& canonical_mesh,
                                const std::vector<std::string>& rats, const CanonicalOptions& options = {});
 
 }  // namespace ratbody::model

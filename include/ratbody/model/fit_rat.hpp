@@ -56,7 +56,7 @@ struct FitSet {
   std::vector<std::vector<SilhouetteView>> views;
 };
 FitSet load_fit_set(const std::vector<PreparedFrame>& frames, int rat, int max_frames, const std::string& dataset_dir,
-                    const sim::Calibration& calibration);
+                    const data::Calibration& calibration);
 
 // frames: prepared frames of one rat (rat index `rat`); views[i]: the silhouettes of frames[i] (frames with no
 // views are skipped). Updates model.canonical().rats[rat].c_b, t_b and, with keypoint_params, c_p, t_p

@@ -6,7 +6,7 @@
 #include <string>
 #include <vector>
 
-#include "ratbody/sim/dataset.hpp"
+#include "ratbody/data/dataset.hpp"
 
 namespace ratbody::model {
 
@@ -20,11 +20,11 @@ struct Frame {
 };
 
 // Every (session, frame, individual) that has keypoint rows, ordered by session, individual, frame.
-std::vector<Frame> dataset_frames(const sim::Dataset& d);
+std::vector<Frame> dataset_frames(const data::Dataset& d);
 
 // The frames inside a list of ranges (a split's train, val or test), in the order of `frames`.
 // labelled_only: keep only frames with at least one labelled marker.
-std::vector<Frame> frames_in(const std::vector<Frame>& frames, const std::vector<sim::FrameRange>& ranges,
+std::vector<Frame> frames_in(const std::vector<Frame>& frames, const std::vector<data::FrameRange>& ranges,
                              bool labelled_only);
 
 }  // namespace ratbody::model

@@ -13,7 +13,7 @@ namespace ratbody::model {
 double marker_loss(const PreparedFrame& frame, const Eigen::MatrixXd& x, Eigen::MatrixXd* grad = nullptr);
 
 // The views of one frame whose masks the dataset has (empty when it has none): DIR/masks/SESSION/CAMERA/FRAME.png.
-std::vector<SilhouetteView> frame_silhouettes(const std::string& dataset_dir, const sim::Calibration& calibration,
+std::vector<SilhouetteView> frame_silhouettes(const std::string& dataset_dir, const data::Calibration& calibration,
                                               const std::string& session, int frame);
 
 }  // namespace ratbody::model

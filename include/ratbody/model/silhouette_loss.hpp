@@ -12,7 +12,7 @@
 #include <string>
 #include <vector>
 
-#include "ratbody/sim/calibration.hpp"
+#include "ratbody/data/calibration.hpp"
 
 namespace ratbody::model {
 
@@ -23,7 +23,7 @@ struct PinholeCamera {
   Eigen::Vector3d t = Eigen::Vector3d::Zero();
   int width = 0, height = 0;
 
-  static PinholeCamera from_calibration(const sim::CameraCalibration& c);
+  static PinholeCamera from_calibration(const data::CameraCalibration& c);
   // Pixel coordinates (OpenCV: pixel centres at integers); J (if given) receives ∂(u, v)/∂X. False when the
   // point is not in front of the camera (z_c ≤ 1 mm): then nothing is written.
   bool project(const Eigen::Vector3d& X, Eigen::Vector2d& uv, Eigen::Matrix<double, 2, 3>* J = nullptr) const;

@@ -51,7 +51,7 @@ TemplateCanonical fit_template(const RatTemplate& t, const std::vector<std::stri
 // S̃ for a dataset without canonical.ply, fitted to the reference frame (individuals.csv) of the first of
 // `rats` — then of any individual — whose reference frame has every keypoint observed (build_canonical needs
 // the same). InputError naming individuals.csv / keypoints.csv when no individual has one.
-TemplateCanonical template_canonical(const sim::Dataset& d, const std::vector<Frame>& frames, const std::vector<std::string>& rats,
+TemplateCanonical template_canonical(const data::Dataset& d, const std::vector<Frame>& frames, const std::vector<std::string>& rats,
                                      const TemplateCanonicalOptions& options = {});
 
 }  // namespace ratbody::model

@@ -33,7 +33,7 @@ struct TrainOptions {
   std::string out;              // best model (safetensors); the training checkpoint is out + ".train"
   bool resume = false;
   std::string dataset_dir;      // for masks (L_s); empty: no C, T rounds
-  const sim::Calibration* calibration = nullptr;
+  const data::Calibration* calibration = nullptr;
   std::string to_json() const;  // what must agree for --resume
 };
 

@@ -8,9 +8,9 @@
 #include <string>
 #include <vector>
 
-#include "ratbody/sim/calibration.hpp"
+#include "ratbody/data/calibration.hpp"
 
-namespace ratbody::sim {
+namespace ratbody::data {
 
 struct IndividualRow {
   std::string individual;
@@ -79,4 +79,4 @@ std::vector<TruthMarkerRow> read_truth_markers(const std::string& dir, const Dat
 std::string frame_image_path(const std::string& dir, const std::string& kind, const std::string& session,
                              const std::string& camera, int frame);
 
-}  // namespace ratbody::sim
+}  // namespace ratbody::data

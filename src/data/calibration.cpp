@@ -1,7 +1,7 @@
 // Anipose calibration.toml: a strict reader for the subset Anipose writes (tables, key = value, strings,
 // numbers, booleans, arrays) and a writer that prints numbers the way Python's toml module does (repr), so
 // a file read and written again comes out byte for byte the same.
-#include "ratbody/sim/calibration.hpp"
+#include "ratbody/data/calibration.hpp"
 
 #include <charconv>
 #include <cmath>
@@ -13,7 +13,7 @@
 
 #include "ratbody/error.hpp"
 
-namespace ratbody::sim {
+namespace ratbody::data {
 namespace {
 
 struct Value {
@@ -288,4 +288,4 @@ void write_calibration(const std::string& path, const Calibration& c) {
   std::filesystem::rename(tmp, path);
 }
 
-}  // namespace ratbody::sim
+}  // namespace ratbody::data

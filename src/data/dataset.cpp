@@ -1,6 +1,6 @@
 // Writer and strict reader of the dataset format. CSV: a fixed header, comma-separated fields without quoting
 // (names may not contain commas, quotes or newlines), numbers in mm with three decimals.
-#include "ratbody/sim/dataset.hpp"
+#include "ratbody/data/dataset.hpp"
 
 #include <charconv>
 #include <cmath>
@@ -14,7 +14,7 @@
 
 #include "ratbody/error.hpp"
 
-namespace ratbody::sim {
+namespace ratbody::data {
 namespace fs = std::filesystem;
 using nlohmann::json;
 
@@ -328,4 +328,4 @@ std::vector<TruthMarkerRow> read_truth_markers(const std::string& dir, const Dat
   return out;
 }
 
-}  // namespace ratbody::sim
+}  // namespace ratbody::data

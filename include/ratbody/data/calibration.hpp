@@ -8,7 +8,7 @@
 #include <string>
 #include <vector>
 
-namespace ratbody::sim {
+namespace ratbody::data {
 
 struct CameraCalibration {
   std::string name;
@@ -30,4 +30,4 @@ std::string format_calibration(const Calibration& c);
 // Writes to a temporary name, then renames.
 void write_calibration(const std::string& path, const Calibration& c);
 
-}  // namespace ratbody::sim
+}  // namespace ratbody::data
