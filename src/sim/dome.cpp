@@ -84,10 +84,10 @@ std::vector<Camera> ratdome_cameras(int width, int height, double a) {
   return cams;
 }
 
-Calibration to_calibration(const std::vector<Camera>& cams) {
-  Calibration cal;
+data::Calibration to_calibration(const std::vector<Camera>& cams) {
+  data::Calibration cal;
   for (const auto& c : cams) {
-    CameraCalibration cc;
+    data::CameraCalibration cc;
     cc.name = c.name;
     cc.width = c.width;
     cc.height = c.height;
@@ -104,7 +104,7 @@ Calibration to_calibration(const std::vector<Camera>& cams) {
   return cal;
 }
 
-std::vector<Camera> from_calibration(const Calibration& cal) {
+std::vector<Camera> from_calibration(const data::Calibration& cal) {
   std::vector<Camera> out;
   for (const auto& cc : cal.cameras) {
     Camera c;
