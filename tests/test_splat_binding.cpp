@@ -10,6 +10,7 @@
 
 #include "ratbody/error.hpp"
 #include "ratbody/splat/binding.hpp"
+#include "ratbody/splat/free_gaussians.hpp"
 
 namespace ratbody::splat {
 namespace {
@@ -258,6 +259,27 @@ TEST(SplatBinding, InitialisationIsSeededAndCoversEveryFace) {
   const BoundGaussians cat = concatenate(a, s);
   EXPECT_EQ(cat.size(), 152);
   EXPECT_EQ(cat.face[151], a.face[0]);
+}
+
+TEST(SplatFreeGaussians, BackwardMatchesCentralDifferencesAndStartsOnTheBinding) {
+  Scene s = random_scene(21);
+  FreeGaussians f = free_from_binding(s.V, s.F, s.g, s.pose);
+  // The free Gaussians made from the binding are the bound ones in world space.
+  const WorldGaussians wb = bind(s.V, s.F, s.g, s.pose), wf = free_world(f);
+  EXPECT_LT((wb.means - wf.means).cwiseAbs().maxCoeff(), 1e-9);
+  EXPECT_LT((wb.covs - wf.covs).cwiseAbs().maxCoeff(), 1e-9 * wb.covs.cwiseAbs().maxCoeff());
+  EXPECT_LT((wb.opacity - wf.opacity).cwiseAbs().maxCoeff(), 1e-12);
+  const Probe probe = random_probe(f.size(), 77);
+  const FreeGaussians g = free_backward(f, probe.W);
+  auto loss = [&] { return probe(free_world(f)); };
+  check_entries("free.means", f.means, g.means, loss);
+  check_entries("free.log_scale", f.log_scale, g.log_scale, loss);
+  check_entries("free.rotation", f.rotation, g.rotation, loss);
+  check_entries("free.opacity", f.opacity, g.opacity, loss);
+  check_entries("free.colour", f.colour, g.colour, loss);
+  FreeGaussians bad = f;
+  bad.colour.resize(2, 3);
+  EXPECT_THROW(free_world(bad), InputError);
 }
 
 }  // namespace

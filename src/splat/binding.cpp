@@ -8,9 +8,13 @@
 #include "ratbody/error.hpp"
 #include "ratbody/model/canonical.hpp"
 #include "ratbody/model/ratbodyformer.hpp"
+#include "splat/gaussian_math.hpp"
 
 namespace ratbody::splat {
 namespace {
+using detail::quat_matrix;
+using detail::quat_matrix_backward;
+using detail::sigmoid;
 
 using Vec3 = Eigen::Vector3d;
 using Mat3 = Eigen::Matrix3d;
@@ -53,36 +57,11 @@ Face face_of(const Eigen::MatrixXd& V, const Eigen::MatrixXi& F, int f) {
   return r;
 }
 
-Mat3 quat_matrix(const Eigen::Vector4d& q) {  // unit q = (w, x, y, z)
-  const double w = q[0], x = q[1], y = q[2], z = q[3];
-  Mat3 R;
-  R << 1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y),  //
-      2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x),   //
-      2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y);
-  return R;
-}
-
-// d loss / d q for R = quat_matrix(q), given G = d loss / d R.
-Eigen::Vector4d quat_matrix_backward(const Eigen::Vector4d& q, const Mat3& G) {
-  const double w = q[0], x = q[1], y = q[2], z = q[3];
-  Eigen::Vector4d g;
-  g[0] = 2 * (-z * G(0, 1) + y * G(0, 2) + z * G(1, 0) - x * G(1, 2) - y * G(2, 0) + x * G(2, 1));
-  g[1] = 2 * (y * G(0, 1) + z * G(0, 2) + y * G(1, 0) - 2 * x * G(1, 1) - w * G(1, 2) + z * G(2, 0) + w * G(2, 1) -
-              2 * x * G(2, 2));
-  g[2] = 2 * (-2 * y * G(0, 0) + x * G(0, 1) + w * G(0, 2) + x * G(1, 0) + z * G(1, 2) - w * G(2, 0) + z * G(2, 1) -
-              2 * y * G(2, 2));
-  g[3] = 2 * (-2 * z * G(0, 0) - w * G(0, 1) + x * G(0, 2) + w * G(1, 0) - 2 * z * G(1, 1) + y * G(1, 2) +
-              x * G(2, 0) + y * G(2, 1));
-  return g;
-}
-
 Vec3 softmax3(const Vec3& x) {
   const double m = x.maxCoeff();
   Vec3 e = (x.array() - m).exp();
   return e / e.sum();
 }
-
-double sigmoid(double x) { return x >= 0 ? 1 / (1 + std::exp(-x)) : std::exp(x) / (1 + std::exp(x)); }
 
 BoundGaussians zeros_like(const BoundGaussians& g) {
   BoundGaussians r;
@@ -227,8 +206,7 @@ BindingGradients bind_backward(const Eigen::MatrixXd& V, const Eigen::MatrixXi& 
     if (pose.size()) gp.pose_weights.row(i) = gl * pose.transpose();
     // Covariance: Σ = M Mᵀ, M = R diag(s). With G_Σ symmetric (off-diagonals halved), dL/dM = 2 G_Σ M.
     const auto& c6 = grad.covs.row(i);
-    Mat3 GS;
-    GS << c6[0], 0.5 * c6[1], 0.5 * c6[2], 0.5 * c6[1], c6[3], 0.5 * c6[4], 0.5 * c6[2], 0.5 * c6[4], c6[5];
+    const Mat3 GS = detail::symmetric_grad(c6);
     const Mat3 M = R * s.asDiagonal();
     const Mat3 GM = 2.0 * GS * M;
     const Mat3 GR = GM * s.asDiagonal();
