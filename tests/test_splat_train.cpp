@@ -1,0 +1,207 @@
+// Training GaussianRat and the one-scene baseline (splat/train.hpp) on the ref backend: the loss falls on a small
+// scene whose targets are rendered from known Gaussians; densification keeps a Gaussian on every face; a checkpoint
+// resumed gives the bytes of an uninterrupted run; files that do not match the surface are refused.
+#include <gtest/gtest.h>
+
+#include <Eigen/Geometry>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <unistd.h>
+
+#include "ratbody/backend.hpp"
+#include "ratbody/error.hpp"
+#include "ratbody/splat/train.hpp"
+
+namespace ratbody::splat {
+namespace {
+namespace fs = std::filesystem;
+
+// A camera at C looking at the origin, OpenCV axes (x right, y down, z forward).
+PinholeCamera look_at(const Eigen::Vector3d& C, int w, int h, double f) {
+  const Eigen::Vector3d z = (-C).normalized();
+  Eigen::Vector3d x = z.cross(Eigen::Vector3d(0, 0, 1));
+  if (x.norm() < 1e-6) x = Eigen::Vector3d(1, 0, 0);
+  x.normalize();
+  const Eigen::Vector3d y = z.cross(x);
+  Eigen::Matrix3d R;
+  R.row(0) = x.transpose(), R.row(1) = y.transpose(), R.row(2) = z.transpose();
+  const Eigen::Vector3d t = -R * C;
+  PinholeCamera c;
+  c.width = w, c.height = h, c.fx = c.fy = f, c.cx = 0.5 * w - 0.5, c.cy = 0.5 * h - 0.5, c.near = 10;
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j) c.R[3 * i + j] = R(i, j);
+  for (int i = 0; i < 3; ++i) c.t[i] = t[i];
+  return c;
+}
+
+struct Scene {
+  Eigen::MatrixXi F;
+  std::vector<SplatFrame> frames;
+  std::vector<SplatView> views;
+  BoundGaussians truth, start;
+};
+
+// A bumpy 6×6 grid (50 faces, 40 mm across) in two poses; targets rendered from coloured "true" Gaussians.
+Scene scene(Backend& be) {
+  Scene s;
+  const int n = 6;
+  Eigen::MatrixXd V(n * n, 3);
+  for (int j = 0; j < n; ++j)
+    for (int i = 0; i < n; ++i) V.row(j * n + i) << 8.0 * i - 20, 8.0 * j - 20, 3 * std::sin(0.9 * i) * std::cos(0.7 * j);
+  s.F.resize(2 * (n - 1) * (n - 1), 3);
+  int f = 0;
+  for (int j = 0; j + 1 < n; ++j)
+    for (int i = 0; i + 1 < n; ++i) {
+      const int a = j * n + i, b = a + 1, c = a + n, d = c + 1;
+      s.F.row(f++) << a, b, d;
+      s.F.row(f++) << a, d, c;
+    }
+  Eigen::MatrixXd V2 = V;
+  for (int v = 0; v < V2.rows(); ++v) V2(v, 2) += 0.05 * V2(v, 0) * V2(v, 0) / 8;  // bent
+  s.frames = {{V, Eigen::VectorXd::Zero(2)}, {V2, Eigen::VectorXd::Constant(2, 0.5)}};
+  BindingInit ti;
+  ti.per_face = 2, ti.opacity = 0.9, ti.scale_in_plane = 0.7, ti.scale_normal = 0.2, ti.seed = 5;
+  s.truth = init_binding(static_cast<int>(s.F.rows()), 2, ti);
+  for (int i = 0; i < s.truth.size(); ++i) {
+    const int fc = s.truth.face[i];
+    s.truth.colour.row(i) << 0.2 + 0.6 * ((fc / 2) % 5) / 4.0, 0.8 - 0.6 * ((fc / 10) % 5) / 4.0, (fc % 2) ? 0.9 : 0.1;
+  }
+  BindingInit si;
+  si.per_face = 1, si.seed = 11;
+  s.start = init_binding(static_cast<int>(s.F.rows()), 2, si);
+  const std::vector<Eigen::Vector3d> eyes = {{0, -60, 90}, {60, 0, 90}, {-50, 40, 80}, {10, 60, 100}};
+  for (int fr = 0; fr < 2; ++fr)
+    for (size_t c = 0; c < eyes.size(); ++c) {
+      SplatView v;
+      v.frame = fr;
+      v.camera = look_at(eyes[c], 48, 40, 45);
+      v.image = render_image(be, v.camera, bind(s.frames[fr].vertices, s.F, s.truth, s.frames[fr].pose));
+      v.name = "frame" + std::to_string(fr) + "/cam" + std::to_string(c);
+      s.views.push_back(std::move(v));
+    }
+  return s;
+}
+
+std::string bytes_of(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  return std::string(std::istreambuf_iterator<char>(in), {});
+}
+
+fs::path scratch() {
+  const fs::path d = fs::temp_directory_path() / ("ratbody_splat_train_" + std::to_string(::getpid()));
+  fs::create_directories(d);
+  return d;
+}
+
+double mean_loss(Backend& be, const SplatTrainer& t, const Scene& s) {
+  double sum = 0;
+  for (const auto& v : s.views) {
+    const auto img = render_image(be, v.camera, t.world(s.frames[v.frame]));
+    sum += psnr(img, v.image, int(v.camera.width), int(v.camera.height));
+  }
+  return sum / s.views.size();
+}
+
+TEST(SplatTrain, GaussianRatLearnsTheSceneAndKeepsEveryFace) {
+  auto be = make_backend("ref");
+  const Scene s = scene(*be);
+  SplatTrainOptions o;
+  o.iterations = 160;
+  o.densify.from = 40, o.densify.until = 120, o.densify.every = 40, o.densify.grow_fraction = 0.2;
+  SplatTrainer t(*be, s.F, static_cast<int>(s.frames[0].vertices.rows()), s.start, o);
+  const double before = mean_loss(*be, t, s);
+  int densified = 0;
+  for (int i = 0; i < o.iterations; ++i) densified += t.step(s.frames, s.views).densified;
+  const double after = mean_loss(*be, t, s);
+  RecordProperty("psnr_before", std::to_string(before));
+  RecordProperty("psnr_after", std::to_string(after));
+  EXPECT_GT(after, before + 6) << "mean PSNR over the 8 views: " << before << " dB before, " << after << " after";
+  EXPECT_EQ(densified, 2);
+  EXPECT_GT(t.size(), s.start.size());
+  const SplatModel m = t.model();
+  std::vector<int> per_face(s.F.rows(), 0);
+  for (int i = 0; i < m.gaussians.size(); ++i) ++per_face[m.gaussians.face[i]];
+  for (int k : per_face) EXPECT_GE(k, 1);
+}
+
+TEST(SplatTrain, OneSceneBaselineLearnsItsFrame) {
+  auto be = make_backend("ref");
+  Scene s = scene(*be);
+  std::vector<SplatView> frame0;
+  for (const auto& v : s.views)
+    if (v.frame == 0) frame0.push_back(v);
+  SplatTrainOptions o;
+  o.iterations = 120;
+  o.densify.from = 40, o.densify.until = 100, o.densify.every = 40;
+  SplatTrainer t(*be, free_from_binding(s.frames[0].vertices, s.F, s.start, s.frames[0].pose), o);
+  EXPECT_FALSE(t.bound());
+  s.views = frame0;
+  const double before = mean_loss(*be, t, s);
+  for (int i = 0; i < o.iterations; ++i) t.step({}, frame0);
+  const double after = mean_loss(*be, t, s);
+  EXPECT_GT(after, before + 6) << before << " dB before, " << after << " after";
+}
+
+TEST(SplatTrain, ResumeGivesTheBytesOfAnUninterruptedRun) {
+  auto be = make_backend("ref");
+  const Scene s = scene(*be);
+  SplatTrainOptions o;
+  o.iterations = 24;
+  o.densify.from = 8, o.densify.until = 20, o.densify.every = 8;  // rounds at 8 and 16: one on each side of the cut
+  const fs::path dir = scratch();
+  const int nv = static_cast<int>(s.frames[0].vertices.rows());
+  {
+    SplatTrainer t(*be, s.F, nv, s.start, o);
+    for (int i = 0; i < o.iterations; ++i) t.step(s.frames, s.views);
+    t.save((dir / "straight.safetensors").string());
+  }
+  {
+    SplatTrainer t(*be, s.F, nv, s.start, o);
+    for (int i = 0; i < 11; ++i) t.step(s.frames, s.views);
+    t.save((dir / "half.safetensors").string());
+  }
+  {
+    SplatTrainer t = SplatTrainer::resume(*be, (dir / "half.safetensors").string(), s.F, o);
+    EXPECT_EQ(t.iteration(), 11);
+    while (t.iteration() < o.iterations) t.step(s.frames, s.views);
+    t.save((dir / "resumed.safetensors").string());
+  }
+  const std::string a = bytes_of((dir / "straight.safetensors").string()), b = bytes_of((dir / "resumed.safetensors").string());
+  EXPECT_FALSE(a.empty());
+  EXPECT_TRUE(a == b) << "resumed run differs from the uninterrupted one";
+  // The model in the file is the trainer's.
+  const SplatModel m = load_splat_model((dir / "straight.safetensors").string());
+  EXPECT_TRUE(m.bound);
+  EXPECT_EQ(m.iteration, 24);
+  EXPECT_EQ(m.mesh_faces, s.F.rows());
+  // Another surface is refused, naming the file.
+  Eigen::MatrixXi F2 = s.F;
+  std::swap(F2(0, 0), F2(0, 1));
+  try {
+    SplatTrainer::resume(*be, (dir / "half.safetensors").string(), F2, o);
+    ADD_FAILURE() << "resume on another surface did not throw";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("half.safetensors"), std::string::npos) << e.what();
+  }
+  EXPECT_THROW(m.world(F2, s.frames[0]), InputError);
+  fs::remove_all(dir);
+}
+
+TEST(SplatTrain, MetricsOnABox) {
+  std::vector<float> a(4 * 3 * 3, 0.5f), b = a;
+  b[0] = 0.6f;  // pixel (0, 0), red
+  EXPECT_NEAR(psnr(a, b, 4, 3), 10 * std::log10(36 / 0.01), 1e-4);
+  EXPECT_GT(psnr(a, b, 4, 3, {1, 0, 4, 3}), 99);
+  std::vector<float> mask(12, 0.0f);
+  mask[1 * 4 + 2] = 1;
+  const Box box = mask_box(mask, 4, 3, 1);
+  EXPECT_EQ(box.x0, 1);
+  EXPECT_EQ(box.y0, 0);
+  EXPECT_EQ(box.x1, 4);
+  EXPECT_EQ(box.y1, 3);
+  EXPECT_TRUE(mask_box(std::vector<float>(12, 0.0f), 4, 3, 1).empty());
+}
+
+}  // namespace
+}  // namespace ratbody::splat
