@@ -12,6 +12,7 @@
 #include "ratbody/error.hpp"
 #include "ratbody/geom/mesh_io.hpp"
 #include "ratbody/io/surface.hpp"
+#include "ratbody/io/atomic_file.hpp"
 #include "support/files.hpp"
 
 using namespace ratbody;
@@ -60,7 +61,7 @@ void expect_bit_equal(const SurfaceTrack& a, const SurfaceTrack& b) {
 
 bool has_temporary(const std::string& dir) {
   for (const auto& e : fs::directory_iterator(dir))
-    if (e.path().extension() == ".tmp") return true;
+    if (e.path().filename().string().find(".tmp") != std::string::npos) return true;
   return false;
 }
 
@@ -147,19 +148,19 @@ TEST(IoSurface, FailedWritesLeaveExistingFilesAndNoTemporary) {
   const std::string dir = fresh_dir("atomic");
   const std::string existing = dir + "/keep.csv";
   write_text("atomic/keep.csv", "old contents\n");
-  fs::create_directories(existing + ".tmp");
+  fs::create_directories(io::temporary_path(existing));  // the temporary cannot be made
   std::string msg = error_of([&] { write_surface_csv(existing, s); });
   EXPECT_NE(msg.find("keep.csv: cannot open"), std::string::npos) << msg;
   EXPECT_EQ(test::read_file(existing), "old contents\n");
-  fs::remove(existing + ".tmp");
+  fs::remove(io::temporary_path(existing));
 
   const std::string h5 = dir + "/keep.h5";
   write_text("atomic/keep.h5", "old h5\n");
-  fs::create_directories(h5 + ".tmp");
+  fs::create_directories(io::temporary_path(h5));
   msg = error_of([&] { write_surface_h5(h5, s); });
   EXPECT_NE(msg.find("keep.h5: cannot create"), std::string::npos) << msg;
   EXPECT_EQ(test::read_file(h5), "old h5\n");
-  fs::remove(h5 + ".tmp");
+  fs::remove(io::temporary_path(h5));
 
   const std::string target_dir = dir + "/a_directory.h5";
   fs::create_directories(target_dir + "/inside");

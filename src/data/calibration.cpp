@@ -12,6 +12,7 @@
 #include <sstream>
 
 #include "ratbody/error.hpp"
+#include "ratbody/io/atomic_file.hpp"
 
 namespace ratbody::data {
 namespace {
@@ -278,14 +279,8 @@ std::string format_calibration(const Calibration& c) {
 }
 
 void write_calibration(const std::string& path, const Calibration& c) {
-  std::string tmp = path + ".tmp";
-  {
-    std::ofstream f(tmp, std::ios::binary);
-    if (!f) throw InputError(path + ": cannot write");
-    f << format_calibration(c);
-    if (!f) throw InputError(path + ": write failed");
-  }
-  std::filesystem::rename(tmp, path);
+  const std::string text = format_calibration(c);
+  io::write_file_atomically(path, [&](std::ostream& f) { f << text; });
 }
 
 }  // namespace ratbody::data

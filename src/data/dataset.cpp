@@ -13,6 +13,7 @@
 #include <tuple>
 
 #include "ratbody/error.hpp"
+#include "ratbody/io/atomic_file.hpp"
 
 namespace ratbody::data {
 namespace fs = std::filesystem;
@@ -21,14 +22,7 @@ using nlohmann::json;
 namespace {
 
 void write_file(const fs::path& path, const std::string& text) {
-  fs::path tmp = path.string() + ".tmp";
-  {
-    std::ofstream f(tmp, std::ios::binary);
-    if (!f) throw InputError(path.string() + ": cannot write");
-    f << text;
-    if (!f) throw InputError(path.string() + ": write failed");
-  }
-  fs::rename(tmp, path);
+  io::write_file_atomically(path.string(), [&](std::ostream& f) { f << text; });
 }
 
 std::string slurp(const fs::path& path) {

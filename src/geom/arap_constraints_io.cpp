@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "ratbody/error.hpp"
+#include "ratbody/io/atomic_file.hpp"
 
 namespace ratbody::geom {
 
@@ -95,10 +96,7 @@ ArapConstraintFile read_arap_constraints(const std::string& path, const Mesh& me
 }
 
 void write_arap_constraints(const std::string& path, const ArapConstraintFile& file) {
-  const std::string tmp = path + ".tmp";
-  {
-    std::ofstream os(tmp, std::ios::trunc);
-    if (!os) throw InputError(path + ": cannot open for writing");
+  io::write_file_atomically(path, [&](std::ostream& os) {
     char buf[256];
     os << "# ratbody ARAP constraints (docs/geometry.md), mm\n";
     const auto& c = file.constraints;
@@ -116,11 +114,7 @@ void write_arap_constraints(const std::string& path, const ArapConstraintFile& f
                     p.bary(2), t(0), t(1), t(2), c.soft_weights[i]);
       os << buf;
     }
-    if (!os.flush()) throw InputError(path + ": write failed");
-  }
-  std::error_code ec;
-  std::filesystem::rename(tmp, path, ec);
-  if (ec) throw InputError(path + ": cannot rename from " + tmp + ": " + ec.message());
+  });
 }
 
 }  // namespace ratbody::geom

@@ -17,6 +17,7 @@
 #include <vector>
 
 #include "ratbody/error.hpp"
+#include "ratbody/io/atomic_file.hpp"
 
 namespace ratbody::geom {
 namespace {
@@ -79,28 +80,6 @@ std::string lower_extension(const std::string& path) {
   std::string ext = std::filesystem::path(path).extension().string();
   std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return std::tolower(c); });
   return ext;
-}
-
-// Write through a temporary file and rename, so that a failure leaves no half-written file.
-template <class Body>
-void write_atomically(const std::string& path, Body body) {
-  const std::string tmp = path + ".tmp";
-  {
-    std::ofstream os(tmp, std::ios::binary | std::ios::trunc);
-    if (!os) throw InputError(path + ": cannot open for writing");
-    body(os);
-    os.flush();
-    if (!os) {
-      std::remove(tmp.c_str());
-      throw InputError(path + ": write failed");
-    }
-  }
-  std::error_code ec;
-  std::filesystem::rename(tmp, path, ec);
-  if (ec) {
-    std::remove(tmp.c_str());
-    throw InputError(path + ": cannot rename " + tmp + ": " + ec.message());
-  }
 }
 
 // ---- PLY ---------------------------------------------------------------------------------------------
@@ -359,7 +338,7 @@ Mesh read_mesh(const std::string& path) {
 }
 
 void write_obj(const std::string& path, const Mesh& mesh) {
-  write_atomically(path, [&](std::ofstream& os) {
+  io::write_file_atomically(path, [&](std::ostream& os) {
     char buf[128];
     os << "# ratbody mesh: " << mesh.num_vertices() << " vertices, " << mesh.num_faces() << " faces\n";
     for (int i = 0; i < mesh.num_vertices(); ++i) {
@@ -372,7 +351,7 @@ void write_obj(const std::string& path, const Mesh& mesh) {
 }
 
 void write_ply(const std::string& path, const Mesh& mesh) {
-  write_atomically(path, [&](std::ofstream& os) {
+  io::write_file_atomically(path, [&](std::ostream& os) {
     os << "ply\nformat binary_little_endian 1.0\ncomment ratbody mesh, units mm\n"
        << "element vertex " << mesh.num_vertices() << "\nproperty double x\nproperty double y\nproperty double z\n"
        << "element face " << mesh.num_faces() << "\nproperty list uchar int vertex_indices\nend_header\n";

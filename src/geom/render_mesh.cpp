@@ -10,6 +10,7 @@
 #include <opencv2/imgcodecs.hpp>
 
 #include "ratbody/error.hpp"
+#include "ratbody/io/atomic_file.hpp"
 
 namespace ratbody::geom {
 
@@ -91,14 +92,7 @@ void write_png(const std::string& path, const std::vector<Image>& panels) {
       }
     x0 += p.width;
   }
-  const std::string tmp = path + ".tmp.png";
-  if (!cv::imwrite(tmp, out)) throw InputError(path + ": cannot write PNG");
-  std::error_code ec;
-  std::filesystem::rename(tmp, path, ec);
-  if (ec) {
-    std::remove(tmp.c_str());
-    throw InputError(path + ": cannot rename " + tmp + ": " + ec.message());
-  }
+  io::write_file_atomically_via(path, [&](const std::string& tmp) { return cv::imwrite(tmp, out); });
 }
 
 }  // namespace ratbody::geom

@@ -52,30 +52,6 @@ std::string where_csv(size_t line, size_t column, const std::string& header) {
   return s;
 }
 
-void commit_temporary(const std::string& tmp, const std::string& path) {
-  std::error_code ec;
-  std::filesystem::rename(tmp, path, ec);
-  if (ec) {
-    std::remove(tmp.c_str());
-    fail(path, "", "cannot rename " + tmp + " onto it: " + ec.message());
-  }
-}
-
-void write_file_atomically(const std::string& path, const std::function<void(std::ostream&)>& body) {
-  const std::string tmp = path + ".tmp";
-  try {
-    std::ofstream os(tmp, std::ios::binary | std::ios::trunc);
-    if (!os) fail(path, "", "cannot open " + tmp + " for writing");
-    body(os);
-    os.flush();
-    if (!os) fail(path, "", "write failed (disk full?)");
-  } catch (...) {
-    std::remove(tmp.c_str());
-    throw;
-  }
-  commit_temporary(tmp, path);
-}
-
 H5Id h5_open_read(const std::string& path) {
   if (!std::filesystem::exists(path)) fail(path, "", "no such file");
   if (std::filesystem::is_directory(path)) fail(path, "", "is a directory, expected an HDF5 file");

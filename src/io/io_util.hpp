@@ -58,11 +58,6 @@ std::vector<std::string> split_commas(const std::string& line);
 // "line 12, column 3 (nose_x)"
 std::string where_csv(size_t line, size_t column, const std::string& header = "");
 
-// Lets `body` write PATH.tmp through the stream, then renames it to PATH; on any failure (an exception from
-// body, a stream error) the temporary is removed and PATH is untouched.
-void write_file_atomically(const std::string& path, const std::function<void(std::ostream&)>& body);
-// Renames a finished temporary file onto PATH (removing the temporary when that fails).
-void commit_temporary(const std::string& tmp, const std::string& path);
 
 // ---- HDF5 ---------------------------------------------------------------------------------------------
 // Silences libhdf5's error printing while alive (the readers report errors themselves).

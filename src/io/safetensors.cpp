@@ -10,6 +10,7 @@
 #include <sstream>
 
 #include "ratbody/error.hpp"
+#include "ratbody/io/atomic_file.hpp"
 
 namespace ratbody::io {
 namespace {
@@ -45,10 +46,7 @@ void write_safetensors(const std::string& path, const SafetensorsFile& file) {
   std::string json = header.dump();
   json.append((8 - json.size() % 8) % 8, ' ');  // pad so that the data starts 8-byte aligned
 
-  const std::string tmp = path + ".tmp";
-  {
-    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
-    if (!out) fail(path, "cannot open " + tmp + " for writing");
+  write_file_atomically(path, [&](std::ostream& out) {
     uint64_t n = json.size();
     unsigned char len[8];
     for (int i = 0; i < 8; ++i) len[i] = static_cast<unsigned char>(n >> (8 * i));  // little-endian
@@ -56,16 +54,7 @@ void write_safetensors(const std::string& path, const SafetensorsFile& file) {
     out.write(json.data(), static_cast<std::streamsize>(json.size()));
     for (const auto& [name, t] : file.tensors)  // float32 little-endian: the host order on every target we build for
       out.write(reinterpret_cast<const char*>(t.data.data()), static_cast<std::streamsize>(t.data.size() * sizeof(float)));
-    out.flush();
-    if (!out) {
-      std::remove(tmp.c_str());
-      fail(path, "write failed (disk full?)");
-    }
-  }
-  if (std::rename(tmp.c_str(), path.c_str()) != 0) {
-    std::remove(tmp.c_str());
-    fail(path, "cannot rename " + tmp + " to the final name");
-  }
+  });
 }
 
 SafetensorsFile read_safetensors(const std::string& path) {

@@ -1,6 +1,8 @@
 // Predicted surfaces out to CSV, HDF5 and PLY, and ratbody's own CSV and HDF5 back in.
 #include "ratbody/io/surface.hpp"
 
+#include "ratbody/io/atomic_file.hpp"
+
 #include <charconv>
 #include <cmath>
 #include <cstdio>
@@ -12,6 +14,7 @@
 #include <unordered_map>
 
 #include "io/io_util.hpp"
+#include "ratbody/io/atomic_file.hpp"
 #include "ratbody/geom/mesh_io.hpp"
 
 namespace ratbody::io {
@@ -62,7 +65,7 @@ void append_float(std::string& out, float v) {
 void write_surface_csv(const std::string& path, const SurfaceTrack& s) {
   check_surface(s, path);
   const size_t N = s.num_points();
-  detail::write_file_atomically(path, [&](std::ostream& os) {
+  write_file_atomically(path, [&](std::ostream& os) {
     os << "frame,point,x,y,z\n";
     std::string row;
     for (size_t f = 0; f < s.num_frames(); ++f)
@@ -198,15 +201,11 @@ void write_h5_body(const std::string& tmp, const std::string& path, const Surfac
 
 void write_surface_h5(const std::string& path, const SurfaceTrack& s) {
   check_surface(s, path);
-  const std::string tmp = path + ".tmp";
-  try {
+  write_file_atomically_via(path, [&](const std::string& tmp) {
     detail::H5Quiet quiet;
     write_h5_body(tmp, path, s);
-  } catch (...) {
-    std::remove(tmp.c_str());
-    throw;
-  }
-  detail::commit_temporary(tmp, path);
+    return true;
+  });
 }
 
 SurfaceTrack read_surface_h5(const std::string& path) {

@@ -1,0 +1,67 @@
+#include "ratbody/io/atomic_file.hpp"
+
+#include <unistd.h>
+
+#include <filesystem>
+#include <fstream>
+
+#include "ratbody/error.hpp"
+
+namespace ratbody::io {
+namespace fs = std::filesystem;
+
+namespace {
+
+void remove_quietly(const std::string& p) {
+  std::error_code ec;
+  fs::remove(p, ec);
+}
+
+// Runs `write` (which makes `tmp`), then renames `tmp` onto `path`; the temporary never outlives a failure.
+void commit_through(const std::string& path, const std::string& tmp, const std::function<void()>& write) {
+  try {
+    write();
+  } catch (...) {
+    remove_quietly(tmp);
+    throw;
+  }
+  std::error_code ec;
+  if (!fs::is_regular_file(tmp, ec)) {
+    remove_quietly(tmp);
+    throw InputError(path + ": the file was not written (cannot create " + tmp + ")");
+  }
+  fs::rename(tmp, path, ec);
+  if (ec) {
+    remove_quietly(tmp);
+    throw InputError(path + ": cannot rename " + tmp + " onto it: " + ec.message());
+  }
+}
+
+}  // namespace
+
+std::string temporary_path(const std::string& path) {
+  const fs::path p(path);
+  return path + ".tmp-" + std::to_string(::getpid()) + p.extension().string();
+}
+
+void write_file_atomically(const std::string& path, const std::function<void(std::ostream&)>& body) {
+  const std::string tmp = temporary_path(path);
+  commit_through(path, tmp, [&] {
+    std::ofstream os(tmp, std::ios::binary | std::ios::trunc);
+    if (!os) throw InputError(path + ": cannot open " + tmp + " for writing");
+    body(os);
+    os.flush();
+    if (!os) throw InputError(path + ": write failed (disk full?)");
+    os.close();
+    if (!os) throw InputError(path + ": write failed on close (disk full?)");
+  });
+}
+
+void write_file_atomically_via(const std::string& path, const std::function<bool(const std::string& tmp)>& body) {
+  const std::string tmp = temporary_path(path);
+  commit_through(path, tmp, [&] {
+    if (!body(tmp)) throw InputError(path + ": cannot write " + tmp);
+  });
+}
+
+}  // namespace ratbody::io
