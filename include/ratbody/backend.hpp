@@ -122,6 +122,31 @@ class Backend {
   // to the number of entries. x may not overlap b.
   void arap_subst(const ArapSubstOp& op, const Tensor& blocks, const Tensor& entries, const Tensor& b, Tensor& x);
 
+  // GaussianRat's rasteriser, stage by stage (ops.hpp "GaussianRat's rasteriser"; the composition is
+  // include/ratbody/splat/rasterize.hpp). Words (indices, counts) travel in tensors by their bits; the device
+  // trusts them, the `ref` backend checks the ones that index.
+  void splat_project(const SplatProjectOp& op, const Tensor& means, const Tensor& covs, const Tensor& opacity,
+                     const Tensor& colour, Tensor& proj, Tensor& rect, Tensor& key, Tensor& count);
+  void splat_scan(const SplatScanOp& op, const Tensor& in, const Tensor* index, Tensor& out);
+  // values may be null (0 … n − 1); the outputs may not alias the inputs.
+  void splat_sort(const SplatSortOp& op, const Tensor& keys, const Tensor* values, Tensor& keys_out, Tensor& values_out);
+  void splat_expand(const SplatExpandOp& op, const Tensor& rect, const Tensor& order, const Tensor& offsets,
+                    Tensor& tile, Tensor& gaussian);
+  void splat_tile_ranges(const SplatTileRangesOp& op, const Tensor& sorted_tile, const Tensor& sorted_value,
+                         const Tensor& gaussian, Tensor& ranges, Tensor& sorted_gaussian, Tensor& slot_of);
+  void splat_rasterize(const SplatRasterizeOp& op, const Tensor& proj, const Tensor& ranges,
+                       const Tensor& sorted_gaussian, Tensor& image, Tensor& final_T, Tensor& last);
+  void splat_rasterize_backward(const SplatRasterizeOp& op, const Tensor& proj, const Tensor& ranges,
+                                const Tensor& sorted_gaussian, const Tensor& final_T, const Tensor& last,
+                                const Tensor& d_image, Tensor& slots);
+  void splat_gather(const SplatGatherOp& op, const Tensor& order, const Tensor& offsets, const Tensor& slot_of,
+                    const Tensor& slots, Tensor& grad);
+  void splat_project_backward(const SplatProjectOp& op, const Tensor& means, const Tensor& covs, const Tensor& count,
+                              const Tensor& grad2d, Tensor& d_means, Tensor& d_covs, Tensor& d_opacity,
+                              Tensor& d_colour);
+  // sums: 2 floats (Σ|x − y|, Σ SSIM); d_image may be null (the loss only).
+  void splat_ssim(const SplatSsimOp& op, const Tensor& image, const Tensor& target, Tensor& sums, Tensor* d_image);
+
   // Wait until all submitted work is done.
   virtual void finish() = 0;
 
@@ -154,6 +179,30 @@ class Backend {
   virtual void run_arap_rhs(const ArapOp& op, const ArapRingTensors& ring, const Tensor& R, Tensor& rhs) = 0;
   virtual void run_arap_subst(const ArapSubstOp& op, const Tensor& rows, const Tensor& entries, const Tensor& b,
                               Tensor& x) = 0;
+
+  virtual void run_splat_project(const SplatProjectOp& op, const Tensor& means, const Tensor& covs,
+                                 const Tensor& opacity, const Tensor& colour, Tensor& proj, Tensor& rect, Tensor& key,
+                                 Tensor& count) = 0;
+  virtual void run_splat_scan(const SplatScanOp& op, const Tensor& in, const Tensor* index, Tensor& out) = 0;
+  virtual void run_splat_sort(const SplatSortOp& op, const Tensor& keys, const Tensor* values, Tensor& keys_out,
+                              Tensor& values_out) = 0;
+  virtual void run_splat_expand(const SplatExpandOp& op, const Tensor& rect, const Tensor& order,
+                                const Tensor& offsets, Tensor& tile, Tensor& gaussian) = 0;
+  virtual void run_splat_tile_ranges(const SplatTileRangesOp& op, const Tensor& sorted_tile,
+                                     const Tensor& sorted_value, const Tensor& gaussian, Tensor& ranges,
+                                     Tensor& sorted_gaussian, Tensor& slot_of) = 0;
+  virtual void run_splat_rasterize(const SplatRasterizeOp& op, const Tensor& proj, const Tensor& ranges,
+                                   const Tensor& sorted_gaussian, Tensor& image, Tensor& final_T, Tensor& last) = 0;
+  virtual void run_splat_rasterize_backward(const SplatRasterizeOp& op, const Tensor& proj, const Tensor& ranges,
+                                            const Tensor& sorted_gaussian, const Tensor& final_T, const Tensor& last,
+                                            const Tensor& d_image, Tensor& slots) = 0;
+  virtual void run_splat_gather(const SplatGatherOp& op, const Tensor& order, const Tensor& offsets,
+                                const Tensor& slot_of, const Tensor& slots, Tensor& grad) = 0;
+  virtual void run_splat_project_backward(const SplatProjectOp& op, const Tensor& means, const Tensor& covs,
+                                          const Tensor& count, const Tensor& grad2d, Tensor& d_means, Tensor& d_covs,
+                                          Tensor& d_opacity, Tensor& d_colour) = 0;
+  virtual void run_splat_ssim(const SplatSsimOp& op, const Tensor& image, const Tensor& target, Tensor& sums,
+                              Tensor* d_image) = 0;
 
   virtual std::shared_ptr<detail::Storage> allocate(size_t n) = 0;
   void check_owned(const Tensor& t, const char* what) const;

@@ -127,4 +127,71 @@ struct ArapSubstOp {
   uint32_t blocks = 0, k = 0, b_rows = 0, x_rows = 0;
 };
 
+
+// ---- GaussianRat's rasteriser (include/ratbody/splat/rasterize.hpp; kernels_ref/splat_*.hpp; docs/kernels.md) ----
+// Undistorted pinhole camera: x_c = R X + t (mm, R row-major), u = fx x/z + cx, v = fy y/z + cy, pixel (px, py)
+// centred at (px, py); 16×16-pixel tiles, row-major.
+inline constexpr uint32_t kSplatTile = 16;
+inline constexpr uint32_t kSplatRecordFloats = 12;  // a projected Gaussian and a 2D gradient record (3 vec4s)
+struct SplatCamera {
+  uint32_t width = 0, height = 0;
+  double fx = 0, fy = 0, cx = 0, cy = 0;
+  double R[9] = {1, 0, 0, 0, 1, 0, 0, 0, 1};
+  double t[3] = {0, 0, 0};
+  double near = 10.0;
+  uint32_t tiles_x() const { return (width + kSplatTile - 1) / kSplatTile; }
+  uint32_t tiles_y() const { return (height + kSplatTile - 1) / kSplatTile; }
+  uint32_t tiles() const { return tiles_x() * tiles_y(); }
+};
+// Projection of n Gaussians (means 3n, covs 6n upper triangle, opacity n, colour 3n) into records of
+// kSplatRecordFloats: mean2d u v, conic a b c (power = −½(a dx² + c dy²) − b dx dy, d = mean2d − pixel), opacity,
+// colour r g b, depth z_c, 0, 0; rect 4n words (tile box x0 y0 x1 y1, half-open), key n words (the depth's float
+// bits; 0xffffffff when culled), count n words ((x1 − x0)(y1 − y0); 0 when culled).
+struct SplatProjectOp {
+  uint32_t n = 0;
+  SplatCamera camera;
+};
+// Exclusive scan of n words: out[0] = 0, out[i + 1] = out[i] + in[index ? index[i] : i] (n + 1 outputs).
+struct SplatScanOp {
+  uint32_t n = 0;
+};
+// Stable sort of n (key, value) word pairs by the key's low `bits` bits (higher bits must be 0 unless bits = 32);
+// values, when not given, are 0 … n − 1.
+struct SplatSortOp {
+  uint32_t n = 0, bits = 32;
+};
+// Intersections of the n Gaussians in depth order (order n words, offsets n + 1 words, rect 4n words): expanded
+// intersection e in [offsets[p], offsets[p + 1]) is Gaussian order[p]'s tile number e − offsets[p] of its box,
+// row-major; tile[e] = ty · tiles_x + tx, gaussian[e] = order[p].
+struct SplatExpandOp {
+  uint32_t n = 0, tiles_x = 0, intersections = 0;
+};
+// From the sorted tiles (and the sort's values, the expanded index of each sorted intersection): ranges 2 words per
+// tile (start, end; 0 0 when empty), sorted_gaussian[s] = gaussian[value[s]], slot_of[value[s]] = s.
+struct SplatTileRangesOp {
+  uint32_t intersections = 0, tiles = 0;
+};
+// Front-to-back blending per pixel over its tile's range of the sorted list (records of SplatProjectOp):
+// α = min(0.99, o·exp(power)), skipped when power > 0 or α < 1/255; stops before T·(1 − α) < 1e-4;
+// image = Σ c α T + T_final · background; final_T; last = 1 + the sorted position of the last blended (0: none).
+// max_tile_len bounds the longest tile range (the vk kernel splits the lists into dispatches by it).
+struct SplatRasterizeOp {
+  uint32_t width = 0, height = 0, intersections = 0, max_tile_len = 0;
+  float background[3] = {0, 0, 0};
+  uint32_t tiles_x() const { return (width + kSplatTile - 1) / kSplatTile; }
+  uint32_t tiles_y() const { return (height + kSplatTile - 1) / kSplatTile; }
+};
+// Per-Gaussian sum of its intersections' slots (kSplatRecordFloats each, slot s of sorted position s), in expanded
+// order: grad[order[p]] = Σ_{e = offsets[p]}^{offsets[p+1]−1} slots[slot_of[e]] (records of kSplatRecordFloats).
+struct SplatGatherOp {
+  uint32_t n = 0, intersections = 0;
+};
+// The photometric loss over width·height·3 values (interleaved RGB): sums[0] = Σ|x − y|, sums[1] = Σ SSIM (11×11
+// Gaussian window σ 1.5, zero padding, C1 = 0.01², C2 = 0.03²), and d_image = ∂L/∂x of
+// L = l1_weight·Σ|x − y|/N + (1 − l1_weight)(1 − Σ SSIM / N), N = 3·width·height.
+struct SplatSsimOp {
+  uint32_t width = 0, height = 0;
+  float l1_weight = 0.8f;
+};
+
 }  // namespace ratbody

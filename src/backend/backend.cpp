@@ -1,3 +1,4 @@
+#include <cmath>
 #include <cstring>
 #include <stdexcept>
 
@@ -197,6 +198,181 @@ void Backend::arap_subst(const ArapSubstOp& op, const Tensor& rows, const Tensor
   detail::check_arap_subst(op, rows, entries, b, x);
   if (op.blocks == 0 || op.k == 0) return;
   run_arap_subst(op, rows, entries, b, x);
+}
+
+// ---- GaussianRat's rasteriser --------------------------------------------------------------------------
+
+namespace {
+void check_camera(const SplatCamera& c, const char* op) {
+  auto bad = [&](const std::string& what) { throw std::invalid_argument(std::string(op) + ": camera " + what); };
+  if (c.width == 0 || c.height == 0) bad("width and height must be positive (got " + std::to_string(c.width) + "x" + std::to_string(c.height) + ")");
+  if (c.width > 16384 || c.height > 16384) bad("width and height must be at most 16384");
+  if (!(c.fx > 0) || !(c.fy > 0) || !std::isfinite(c.fx) || !std::isfinite(c.fy)) bad("fx and fy must be positive and finite");
+  if (!std::isfinite(c.cx) || !std::isfinite(c.cy)) bad("cx and cy must be finite");
+  for (double v : c.R) if (!std::isfinite(v)) bad("R must be finite");
+  for (double v : c.t) if (!std::isfinite(v)) bad("t must be finite");
+  if (!(c.near > 0) || !std::isfinite(c.near)) bad("near must be positive");
+}
+void check_raster(const SplatRasterizeOp& op, const char* name) {
+  if (op.width == 0 || op.height == 0)
+    throw std::invalid_argument(std::string(name) + ": width and height must be positive (got " + std::to_string(op.width) +
+                                "x" + std::to_string(op.height) + ")");
+  if (op.width > 16384 || op.height > 16384) throw std::invalid_argument(std::string(name) + ": width and height must be at most 16384");
+}
+}  // namespace
+
+void Backend::splat_project(const SplatProjectOp& op, const Tensor& means, const Tensor& covs, const Tensor& opacity,
+                            const Tensor& colour, Tensor& proj, Tensor& rect, Tensor& key, Tensor& count) {
+  const char* k = "splat_project";
+  for (const Tensor* t : {&means, &covs, &opacity, &colour, (const Tensor*)&proj, (const Tensor*)&rect, (const Tensor*)&key,
+                          (const Tensor*)&count})
+    check_owned(*t, k);
+  check_camera(op.camera, k);
+  detail::need(means, 3ull * op.n, k, "means");
+  detail::need(covs, 6ull * op.n, k, "covs");
+  detail::need(opacity, op.n, k, "opacity");
+  detail::need(colour, 3ull * op.n, k, "colour");
+  detail::need(proj, uint64_t(kSplatRecordFloats) * op.n, k, "proj");
+  detail::need(rect, 4ull * op.n, k, "rect");
+  detail::need(key, op.n, k, "key");
+  detail::need(count, op.n, k, "count");
+  if (op.n == 0) return;
+  run_splat_project(op, means, covs, opacity, colour, proj, rect, key, count);
+}
+
+void Backend::splat_scan(const SplatScanOp& op, const Tensor& in, const Tensor* index, Tensor& out) {
+  const char* k = "splat_scan";
+  check_owned(in, k);
+  check_owned(out, k);
+  if (index) check_owned(*index, k), detail::need(*index, op.n, k, "index");
+  if (!index) detail::need(in, op.n, k, "in");
+  detail::need(out, uint64_t(op.n) + 1, k, "out");
+  run_splat_scan(op, in, index, out);
+}
+
+void Backend::splat_sort(const SplatSortOp& op, const Tensor& keys, const Tensor* values, Tensor& keys_out, Tensor& values_out) {
+  const char* k = "splat_sort";
+  for (const Tensor* t : {&keys, (const Tensor*)&keys_out, (const Tensor*)&values_out}) check_owned(*t, k);
+  if (values) check_owned(*values, k), detail::need(*values, op.n, k, "values");
+  if (op.bits == 0 || op.bits > 32) throw std::invalid_argument("splat_sort: bits must be in 1..32");
+  detail::need(keys, op.n, k, "keys");
+  detail::need(keys_out, op.n, k, "keys_out");
+  detail::need(values_out, op.n, k, "values_out");
+  if (keys_out.storage() == keys.storage() || values_out.storage() == keys.storage() ||
+      (values && (keys_out.storage() == values->storage() || values_out.storage() == values->storage())))
+    throw std::invalid_argument("splat_sort: the outputs may not share storage with the inputs");
+  if (op.n == 0) return;
+  run_splat_sort(op, keys, values, keys_out, values_out);
+}
+
+void Backend::splat_expand(const SplatExpandOp& op, const Tensor& rect, const Tensor& order, const Tensor& offsets,
+                           Tensor& tile, Tensor& gaussian) {
+  const char* k = "splat_expand";
+  for (const Tensor* t : {&rect, &order, &offsets, (const Tensor*)&tile, (const Tensor*)&gaussian}) check_owned(*t, k);
+  detail::need(rect, 4ull * op.n, k, "rect");
+  detail::need(order, op.n, k, "order");
+  detail::need(offsets, uint64_t(op.n) + 1, k, "offsets");
+  detail::need(tile, op.intersections, k, "tile");
+  detail::need(gaussian, op.intersections, k, "gaussian");
+  if (op.n == 0 || op.intersections == 0) return;
+  run_splat_expand(op, rect, order, offsets, tile, gaussian);
+}
+
+void Backend::splat_tile_ranges(const SplatTileRangesOp& op, const Tensor& sorted_tile, const Tensor& sorted_value,
+                                const Tensor& gaussian, Tensor& ranges, Tensor& sorted_gaussian, Tensor& slot_of) {
+  const char* k = "splat_tile_ranges";
+  for (const Tensor* t : {&sorted_tile, &sorted_value, &gaussian, (const Tensor*)&ranges, (const Tensor*)&sorted_gaussian,
+                          (const Tensor*)&slot_of})
+    check_owned(*t, k);
+  if (op.tiles == 0) throw std::invalid_argument("splat_tile_ranges: tiles must be positive");
+  detail::need(sorted_tile, op.intersections, k, "sorted_tile");
+  detail::need(sorted_value, op.intersections, k, "sorted_value");
+  detail::need(gaussian, op.intersections, k, "gaussian");
+  detail::need(ranges, 2ull * op.tiles, k, "ranges");
+  detail::need(sorted_gaussian, op.intersections, k, "sorted_gaussian");
+  detail::need(slot_of, op.intersections, k, "slot_of");
+  run_splat_tile_ranges(op, sorted_tile, sorted_value, gaussian, ranges, sorted_gaussian, slot_of);
+}
+
+void Backend::splat_rasterize(const SplatRasterizeOp& op, const Tensor& proj, const Tensor& ranges,
+                              const Tensor& sorted_gaussian, Tensor& image, Tensor& final_T, Tensor& last) {
+  const char* k = "splat_rasterize";
+  for (const Tensor* t : {&proj, &ranges, &sorted_gaussian, (const Tensor*)&image, (const Tensor*)&final_T, (const Tensor*)&last})
+    check_owned(*t, k);
+  check_raster(op, k);
+  const uint64_t px = uint64_t(op.width) * op.height, tiles = uint64_t(op.tiles_x()) * op.tiles_y();
+  detail::need(ranges, 2 * tiles, k, "ranges");
+  detail::need(sorted_gaussian, op.intersections, k, "sorted_gaussian");
+  detail::need(image, 3 * px, k, "image");
+  detail::need(final_T, px, k, "final_T");
+  detail::need(last, px, k, "last");
+  run_splat_rasterize(op, proj, ranges, sorted_gaussian, image, final_T, last);
+}
+
+void Backend::splat_rasterize_backward(const SplatRasterizeOp& op, const Tensor& proj, const Tensor& ranges,
+                                       const Tensor& sorted_gaussian, const Tensor& final_T, const Tensor& last,
+                                       const Tensor& d_image, Tensor& slots) {
+  const char* k = "splat_rasterize_backward";
+  for (const Tensor* t : {&proj, &ranges, &sorted_gaussian, &final_T, &last, &d_image, (const Tensor*)&slots}) check_owned(*t, k);
+  check_raster(op, k);
+  const uint64_t px = uint64_t(op.width) * op.height, tiles = uint64_t(op.tiles_x()) * op.tiles_y();
+  detail::need(ranges, 2 * tiles, k, "ranges");
+  detail::need(sorted_gaussian, op.intersections, k, "sorted_gaussian");
+  detail::need(final_T, px, k, "final_T");
+  detail::need(last, px, k, "last");
+  detail::need(d_image, 3 * px, k, "d_image");
+  detail::need(slots, uint64_t(kSplatRecordFloats) * op.intersections, k, "slots");
+  if (op.intersections == 0) return;
+  run_splat_rasterize_backward(op, proj, ranges, sorted_gaussian, final_T, last, d_image, slots);
+}
+
+void Backend::splat_gather(const SplatGatherOp& op, const Tensor& order, const Tensor& offsets, const Tensor& slot_of,
+                           const Tensor& slots, Tensor& grad) {
+  const char* k = "splat_gather";
+  for (const Tensor* t : {&order, &offsets, &slot_of, &slots, (const Tensor*)&grad}) check_owned(*t, k);
+  detail::need(order, op.n, k, "order");
+  detail::need(offsets, uint64_t(op.n) + 1, k, "offsets");
+  detail::need(slot_of, op.intersections, k, "slot_of");
+  detail::need(slots, uint64_t(kSplatRecordFloats) * op.intersections, k, "slots");
+  detail::need(grad, uint64_t(kSplatRecordFloats) * op.n, k, "grad");
+  if (op.n == 0) return;
+  run_splat_gather(op, order, offsets, slot_of, slots, grad);
+}
+
+void Backend::splat_project_backward(const SplatProjectOp& op, const Tensor& means, const Tensor& covs, const Tensor& count,
+                                     const Tensor& grad2d, Tensor& d_means, Tensor& d_covs, Tensor& d_opacity,
+                                     Tensor& d_colour) {
+  const char* k = "splat_project_backward";
+  for (const Tensor* t : {&means, &covs, &count, &grad2d, (const Tensor*)&d_means, (const Tensor*)&d_covs,
+                          (const Tensor*)&d_opacity, (const Tensor*)&d_colour})
+    check_owned(*t, k);
+  check_camera(op.camera, k);
+  detail::need(means, 3ull * op.n, k, "means");
+  detail::need(covs, 6ull * op.n, k, "covs");
+  detail::need(count, op.n, k, "count");
+  detail::need(grad2d, uint64_t(kSplatRecordFloats) * op.n, k, "grad2d");
+  detail::need(d_means, 3ull * op.n, k, "d_means");
+  detail::need(d_covs, 6ull * op.n, k, "d_covs");
+  detail::need(d_opacity, op.n, k, "d_opacity");
+  detail::need(d_colour, 3ull * op.n, k, "d_colour");
+  if (op.n == 0) return;
+  run_splat_project_backward(op, means, covs, count, grad2d, d_means, d_covs, d_opacity, d_colour);
+}
+
+void Backend::splat_ssim(const SplatSsimOp& op, const Tensor& image, const Tensor& target, Tensor& sums, Tensor* d_image) {
+  const char* k = "splat_ssim";
+  for (const Tensor* t : {&image, &target, (const Tensor*)&sums}) check_owned(*t, k);
+  if (d_image) check_owned(*d_image, k);
+  if (op.width == 0 || op.height == 0)
+    throw std::invalid_argument("splat_ssim: width and height must be positive (got " + std::to_string(op.width) + "x" +
+                                std::to_string(op.height) + ")");
+  if (op.width > 16384 || op.height > 16384) throw std::invalid_argument("splat_ssim: width and height must be at most 16384");
+  const uint64_t n = 3ull * op.width * op.height;
+  if (image.size() != n) throw std::invalid_argument("splat_ssim: image holds " + std::to_string(image.size()) + " values, width·height·3 = " + std::to_string(n));
+  if (target.size() != n) throw std::invalid_argument("splat_ssim: target holds " + std::to_string(target.size()) + " values, width·height·3 = " + std::to_string(n));
+  detail::need(sums, 2, k, "sums");
+  if (d_image && d_image->size() != n) throw std::invalid_argument("splat_ssim: d_image holds " + std::to_string(d_image->size()) + " values, needs " + std::to_string(n));
+  run_splat_ssim(op, image, target, sums, d_image);
 }
 
 void Backend::check_owned(const Tensor& t, const char* what) const {

@@ -22,6 +22,10 @@
 #include "kernels_ref/positional_encoding.hpp"
 #include "kernels_ref/silhouette_loss.hpp"
 #include "kernels_ref/softmax.hpp"
+#include "kernels_ref/splat_project.hpp"
+#include "kernels_ref/splat_rasterize.hpp"
+#include "kernels_ref/splat_sort.hpp"
+#include "kernels_ref/splat_ssim.hpp"
 #include "kernels_ref/gemm.hpp"
 #include "kernels_ref/reduce.hpp"
 #include "ratbody/backend.hpp"
@@ -245,6 +249,119 @@ class RefBackend final : public Backend {
     ref::arap_subst(op.blocks, op.k, bw.data(), ew.data(), span(b).data(), span(x).data());
   }
 
+  // ---- GaussianRat's rasteriser: the double references of kernels_ref/splat_*.hpp ----
+  void run_splat_project(const SplatProjectOp& op, const Tensor& means, const Tensor& covs, const Tensor& opacity,
+                         const Tensor& colour, Tensor& proj, Tensor& rect, Tensor& key, Tensor& count) override {
+    const Timed timer = timed("splat_project");
+    std::vector<uint32_t> r(4 * size_t(op.n)), k(op.n), c(op.n);
+    ref::splat_project<float>(op, span(means).data(), span(covs).data(), span(opacity).data(), span(colour).data(),
+                              span(proj).data(), r.data(), k.data(), c.data());
+    put(rect, r), put(key, k), put(count, c);
+  }
+  void run_splat_scan(const SplatScanOp& op, const Tensor& in, const Tensor* index, Tensor& out) override {
+    const Timed timer = timed("splat_scan");
+    const std::vector<uint32_t> w = words(in), ix = index ? words(*index) : std::vector<uint32_t>{};
+    if (index)
+      for (uint32_t i = 0; i < op.n; ++i)
+        if (ix[i] >= w.size()) throw std::invalid_argument("splat_scan: index " + std::to_string(ix[i]) + " is past in");
+    std::vector<uint32_t> o(size_t(op.n) + 1);
+    ref::splat_scan(op, w.data(), index ? ix.data() : nullptr, o.data());
+    put(out, o);
+  }
+  void run_splat_sort(const SplatSortOp& op, const Tensor& keys, const Tensor* values, Tensor& keys_out,
+                      Tensor& values_out) override {
+    const Timed timer = timed("splat_sort");
+    const std::vector<uint32_t> k = words(keys), v = values ? words(*values) : std::vector<uint32_t>{};
+    std::vector<uint32_t> ko(op.n), vo(op.n);
+    ref::splat_sort(op, k.data(), values ? v.data() : nullptr, ko.data(), vo.data());
+    put(keys_out, ko), put(values_out, vo);
+  }
+  void run_splat_expand(const SplatExpandOp& op, const Tensor& rect, const Tensor& order, const Tensor& offsets,
+                        Tensor& tile, Tensor& gaussian) override {
+    const Timed timer = timed("splat_expand");
+    const std::vector<uint32_t> r = words(rect), o = words(order), off = words(offsets);
+    for (uint32_t p = 0; p < op.n; ++p) {
+      if (o[p] >= op.n) throw std::invalid_argument("splat_expand: order holds an id >= n");
+      const uint32_t* b = r.data() + 4 * size_t(o[p]);
+      if (b[2] < b[0] || b[3] < b[1] || b[2] > op.tiles_x || off[p + 1] < off[p] || off[p + 1] > op.intersections ||
+          uint64_t(b[2] - b[0]) * (b[3] - b[1]) != off[p + 1] - off[p])
+        throw std::invalid_argument("splat_expand: rect and offsets disagree for Gaussian " + std::to_string(o[p]));
+    }
+    std::vector<uint32_t> t(op.intersections), g(op.intersections);
+    ref::splat_expand(op, r.data(), o.data(), off.data(), t.data(), g.data());
+    put(tile, t), put(gaussian, g);
+  }
+  void run_splat_tile_ranges(const SplatTileRangesOp& op, const Tensor& sorted_tile, const Tensor& sorted_value,
+                             const Tensor& gaussian, Tensor& ranges, Tensor& sorted_gaussian, Tensor& slot_of) override {
+    const Timed timer = timed("splat_tile_ranges");
+    const std::vector<uint32_t> t = words(sorted_tile), v = words(sorted_value), g = words(gaussian);
+    for (uint32_t s = 0; s < op.intersections; ++s)
+      if (t[s] >= op.tiles || v[s] >= op.intersections || (s && t[s] < t[s - 1]))
+        throw std::invalid_argument("splat_tile_ranges: sorted_tile must be ascending tiles, sorted_value < intersections");
+    std::vector<uint32_t> r(2 * size_t(op.tiles)), sg(op.intersections), so(op.intersections);
+    ref::splat_tile_ranges(op, t.data(), v.data(), g.data(), r.data(), sg.data(), so.data());
+    put(ranges, r), put(sorted_gaussian, sg), put(slot_of, so);
+  }
+  void check_lists(const char* k, const SplatRasterizeOp& op, const Tensor& proj, const std::vector<uint32_t>& r,
+                   const std::vector<uint32_t>& sg) {
+    const size_t n = proj.size() / kSplatRecordFloats, tiles = size_t(op.tiles_x()) * op.tiles_y();
+    for (size_t t = 0; t < tiles; ++t)
+      if (r[2 * t] > r[2 * t + 1] || r[2 * t + 1] > op.intersections)
+        throw std::invalid_argument(std::string(k) + ": tile " + std::to_string(t) + "'s range is out of order or past the list");
+    for (uint32_t s = 0; s < op.intersections; ++s)
+      if (sg[s] >= n) throw std::invalid_argument(std::string(k) + ": sorted_gaussian names a Gaussian past proj");
+  }
+  void run_splat_rasterize(const SplatRasterizeOp& op, const Tensor& proj, const Tensor& ranges,
+                           const Tensor& sorted_gaussian, Tensor& image, Tensor& final_T, Tensor& last) override {
+    const Timed timer = timed("splat_rasterize");
+    const std::vector<uint32_t> r = words(ranges), sg = words(sorted_gaussian);
+    check_lists("splat_rasterize", op, proj, r, sg);
+    std::vector<uint32_t> l(size_t(op.width) * op.height);
+    ref::splat_rasterize<float>(op, span(proj).data(), r.data(), sg.data(), span(image).data(), span(final_T).data(), l.data());
+    put(last, l);
+  }
+  void run_splat_rasterize_backward(const SplatRasterizeOp& op, const Tensor& proj, const Tensor& ranges,
+                                    const Tensor& sorted_gaussian, const Tensor& final_T, const Tensor& last,
+                                    const Tensor& d_image, Tensor& slots) override {
+    const Timed timer = timed("splat_rasterize_backward");
+    const std::vector<uint32_t> r = words(ranges), sg = words(sorted_gaussian), l = words(last);
+    check_lists("splat_rasterize_backward", op, proj, r, sg);
+    for (uint32_t py = 0; py < op.height; ++py)
+      for (uint32_t px = 0; px < op.width; ++px) {
+        const uint32_t t = (py / kSplatTile) * op.tiles_x() + px / kSplatTile, q = l[size_t(py) * op.width + px];
+        if (q != 0 && (q <= r[2 * t] || q > r[2 * t + 1]))
+          throw std::invalid_argument("splat_rasterize_backward: last names an intersection outside the pixel's tile");
+      }
+    ref::splat_rasterize_backward<float>(op, span(proj).data(), r.data(), sg.data(), span(final_T).data(), l.data(),
+                                         span(d_image).data(), span(slots).data());
+  }
+  void run_splat_gather(const SplatGatherOp& op, const Tensor& order, const Tensor& offsets, const Tensor& slot_of,
+                        const Tensor& slots, Tensor& grad) override {
+    const Timed timer = timed("splat_gather");
+    const std::vector<uint32_t> o = words(order), off = words(offsets), so = words(slot_of);
+    for (uint32_t p = 0; p < op.n; ++p)
+      if (o[p] >= op.n || off[p + 1] < off[p] || off[p + 1] > op.intersections)
+        throw std::invalid_argument("splat_gather: order or offsets out of range");
+    for (uint32_t e = 0; e < op.intersections; ++e)
+      if (so[e] >= op.intersections) throw std::invalid_argument("splat_gather: slot_of out of range");
+    ref::splat_gather<float>(op, o.data(), off.data(), so.data(), span(slots).data(), span(grad).data());
+  }
+  void run_splat_project_backward(const SplatProjectOp& op, const Tensor& means, const Tensor& covs, const Tensor& count,
+                                  const Tensor& grad2d, Tensor& d_means, Tensor& d_covs, Tensor& d_opacity,
+                                  Tensor& d_colour) override {
+    const Timed timer = timed("splat_project_backward");
+    const std::vector<uint32_t> c = words(count);
+    ref::splat_project_backward<float>(op, span(means).data(), span(covs).data(), c.data(), span(grad2d).data(),
+                                       span(d_means).data(), span(d_covs).data(), span(d_opacity).data(),
+                                       span(d_colour).data());
+  }
+  void run_splat_ssim(const SplatSsimOp& op, const Tensor& image, const Tensor& target, Tensor& sums,
+                      Tensor* d_image) override {
+    const Timed timer = timed("splat_ssim");
+    ref::splat_ssim<float>(op, span(image).data(), span(target).data(), span(sums).data(),
+                           d_image ? span(*d_image).data() : nullptr);
+  }
+
   void finish() override {}
 
  protected:
@@ -258,6 +375,9 @@ class RefBackend final : public Backend {
   Profile profile_;
 
   // 32-bit words stored by their bits in a float tensor, copied out (no aliasing of float storage as int).
+  static void put(Tensor& t, const std::vector<uint32_t>& w) {
+    std::memcpy(span(t).data(), w.data(), std::min(w.size(), t.size()) * sizeof(float));
+  }
   static std::vector<uint32_t> words(const Tensor& t) {
     std::vector<uint32_t> w(t.size());
     std::memcpy(w.data(), span(t).data(), t.size() * sizeof(float));

@@ -5,6 +5,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <stdexcept>
 
 #include "gpu/buffer.hpp"
 #include "gpu/pipeline.hpp"
@@ -355,6 +356,260 @@ class VkBackend final : public Backend {
       push.t1 = u32(std::min<uint64_t>(items, t0 + chunk), "arap_subst items");
       rec_.dispatch(pipe, bindings, &push, sizeof push, gx);
     }
+  }
+
+  // ---- GaussianRat's rasteriser (shaders/splat_*.comp; docs/kernels.md, "Splat kernels") ----
+
+  // Camera push constants of splat_project and splat_project_backward (floats), then the offsets.
+  struct SplatCameraPush {
+    float R[9], t[3], fx, fy, cx, cy, near, lim_x, lim_y;
+  };
+  static SplatCameraPush splat_camera_push(const SplatCamera& c) {
+    SplatCameraPush p{};
+    for (int i = 0; i < 9; ++i) p.R[i] = float(c.R[i]);
+    for (int i = 0; i < 3; ++i) p.t[i] = float(c.t[i]);
+    p.fx = float(c.fx), p.fy = float(c.fy), p.cx = float(c.cx), p.cy = float(c.cy), p.near = float(c.near);
+    p.lim_x = float(1.3 * 0.5 * c.width / c.fx), p.lim_y = float(1.3 * 0.5 * c.height / c.fy);
+    return p;
+  }
+  static uint32_t off4(const Tensor& t, const char* what) {
+    if (t.offset() % 4 != 0) throw std::invalid_argument(std::string(what) + " must start at a multiple of 4 floats");
+    return u32(t.offset() / 4, what);
+  }
+  // One invocation per item, group_ per workgroup, split at the workgroup-count limit; Push has `base` last.
+  template <class Push>
+  void dispatch_items(gpu::Pipeline& pipe, std::span<const std::shared_ptr<Buffer>> bindings, Push push, uint64_t items) {
+    const uint64_t per = uint64_t(std::min<uint32_t>(dev_.info.max_workgroup_count[0], 65535)) * group_;
+    for (uint64_t b0 = 0; b0 < items; b0 += per) {
+      push.base = static_cast<uint32_t>(b0);
+      rec_.dispatch(pipe, bindings, &push, sizeof push, ceil_div(std::min<uint64_t>(per, items - b0), group_));
+    }
+  }
+
+  void run_splat_project(const SplatProjectOp& op, const Tensor& means, const Tensor& covs, const Tensor& opacity,
+                         const Tensor& colour, Tensor& proj, Tensor& rect, Tensor& key, Tensor& count) override {
+    struct {
+      SplatCameraPush cam;
+      uint32_t n, tiles_x, tiles_y, off_means, off_covs, off_op, off_col, off_proj4, off_rect4, off_key, off_count, base;
+    } push{splat_camera_push(op.camera), op.n, op.camera.tiles_x(), op.camera.tiles_y(), off(means), off(covs),
+           off(opacity), off(colour), off4(proj, "splat_project: proj"), off4(rect, "splat_project: rect"), off(key),
+           off(count), 0};
+    static_assert(sizeof push <= 128);
+    const std::shared_ptr<Buffer> b[] = {buffer(means), buffer(covs), buffer(opacity), buffer(colour),
+                                         buffer(proj),  buffer(rect), buffer(key),     buffer(count)};
+    const uint32_t spec[] = {group_};
+    dispatch_items(gpu::pipeline(dev_, "splat_project", spec), b, push, op.n);
+  }
+
+  // Exclusive scan of n words (in[index[i]] when indexed) into out[0 … n]; chunks of 256 per invocation, the
+  // chunk sums scanned recursively (integers: any order gives the same words).
+  void scan_words(const std::shared_ptr<Buffer>& in, uint32_t off_in, const std::shared_ptr<Buffer>* index,
+                  uint32_t off_index, uint32_t n, const std::shared_ptr<Buffer>& out, uint32_t off_out) {
+    constexpr uint32_t kChunk = 256;
+    if (n == 0) {
+      rec_.fill(out, uint64_t(off_out) * 4, 4, 0);
+      return;
+    }
+    const uint32_t parts = ceil_div(n, kChunk);
+    auto partial = std::make_shared<Buffer>(dev_, uint64_t(parts) * 4 + 16);
+    auto partial_scan = std::make_shared<Buffer>(dev_, uint64_t(parts + 1) * 4 + 16);
+    struct {
+      uint32_t n, chunk, off_in, off_index, off_out, indexed, base;
+    } push{n, kChunk, off_in, off_index, off_out, index ? 1u : 0u, 0};
+    const uint32_t spec0[] = {group_, 0}, spec1[] = {group_, 1};
+    const std::shared_ptr<Buffer> b0[] = {in, index ? *index : nullptr, nullptr, partial};
+    push.off_out = 0;
+    dispatch_items(gpu::pipeline(dev_, "splat_scan", spec0), b0, push, parts);
+    if (parts > 1)
+      scan_words(partial, 0, nullptr, 0, parts, partial_scan, 0);
+    else
+      rec_.fill(partial_scan, 0, 8, 0);
+    push.off_out = off_out;
+    const std::shared_ptr<Buffer> b1[] = {in, index ? *index : nullptr, partial_scan, out};
+    dispatch_items(gpu::pipeline(dev_, "splat_scan", spec1), b1, push, parts);
+  }
+
+  void run_splat_scan(const SplatScanOp& op, const Tensor& in, const Tensor* index, Tensor& out) override {
+    const std::shared_ptr<Buffer> ix = index ? buffer(*index) : nullptr;
+    scan_words(buffer(in), off(in), index ? &ix : nullptr, index ? off(*index) : 0, op.n, buffer(out), off(out));
+  }
+
+  // Stable LSD radix sort, 4-bit digits: per pass, digit counts per block of 256 (one invocation each), an
+  // exclusive scan of the counts digit-major, then each block scatters its elements in order (ranks by scans).
+  void run_splat_sort(const SplatSortOp& op, const Tensor& keys, const Tensor* values, Tensor& keys_out,
+                      Tensor& values_out) override {
+    constexpr uint32_t kBlock = 256;
+    const uint32_t blocks = ceil_div(op.n, kBlock), passes = ceil_div(op.bits, 4);
+    u32(uint64_t(blocks) * 16 + 1, "splat_sort counts");
+    auto hist = std::make_shared<Buffer>(dev_, uint64_t(blocks) * 16 * 4 + 16);
+    auto hist_scan = std::make_shared<Buffer>(dev_, (uint64_t(blocks) * 16 + 1) * 4 + 16);
+    std::shared_ptr<Buffer> tk, tv;
+    if (passes > 1) {
+      tk = std::make_shared<Buffer>(dev_, uint64_t(op.n) * 4 + 16);
+      tv = std::make_shared<Buffer>(dev_, uint64_t(op.n) * 4 + 16);
+    }
+    std::shared_ptr<Buffer> src_k = buffer(keys), src_v = values ? buffer(*values) : nullptr;
+    uint32_t off_k = off(keys), off_v = values ? off(*values) : 0;
+    const uint32_t spec[] = {group_};
+    for (uint32_t pass = 0; pass < passes; ++pass) {
+      const bool to_out = (passes - 1 - pass) % 2 == 0;
+      std::shared_ptr<Buffer> dk = to_out ? buffer(keys_out) : tk, dv = to_out ? buffer(values_out) : tv;
+      const uint32_t doff_k = to_out ? off(keys_out) : 0, doff_v = to_out ? off(values_out) : 0;
+      struct {
+        uint32_t n, blocks, shift, off_k, base;
+      } cpush{op.n, blocks, 4 * pass, off_k, 0};
+      const std::shared_ptr<Buffer> cb[] = {src_k, hist};
+      dispatch_items(gpu::pipeline(dev_, "splat_sort_count", spec), cb, cpush, blocks);
+      scan_words(hist, 0, nullptr, 0, blocks * 16, hist_scan, 0);
+      struct {
+        uint32_t n, blocks, shift, off_kin, off_vin, off_kout, off_vout, iota, base;
+      } spush{op.n, blocks, 4 * pass, off_k, off_v, doff_k, doff_v, src_v ? 0u : 1u, 0};
+      const std::shared_ptr<Buffer> sb[] = {src_k, src_v, hist_scan, dk, dv};
+      dispatch_items(gpu::pipeline(dev_, "splat_sort_scatter", spec), sb, spush, blocks);
+      src_k = dk, src_v = dv, off_k = doff_k, off_v = doff_v;
+    }
+  }
+
+  void run_splat_expand(const SplatExpandOp& op, const Tensor& rect, const Tensor& order, const Tensor& offsets,
+                        Tensor& tile, Tensor& gaussian) override {
+    struct {
+      uint32_t n, tiles_x, off_rect4, off_order, off_offsets, off_tile, off_gauss, base;
+    } push{op.n, op.tiles_x, off4(rect, "splat_expand: rect"), off(order), off(offsets), off(tile), off(gaussian), 0};
+    const std::shared_ptr<Buffer> b[] = {buffer(rect), buffer(order), buffer(offsets), buffer(tile), buffer(gaussian)};
+    const uint32_t spec[] = {group_};
+    dispatch_items(gpu::pipeline(dev_, "splat_expand", spec), b, push, op.n);
+  }
+
+  void run_splat_tile_ranges(const SplatTileRangesOp& op, const Tensor& sorted_tile, const Tensor& sorted_value,
+                             const Tensor& gaussian, Tensor& ranges, Tensor& sorted_gaussian, Tensor& slot_of) override {
+    rec_.fill(buffer(ranges), ranges.offset() * 4, uint64_t(op.tiles) * 8, 0);
+    if (op.intersections == 0) return;
+    struct {
+      uint32_t m, off_tile, off_value, off_gauss, off_ranges, off_sg, off_slot, base;
+    } push{op.intersections, off(sorted_tile), off(sorted_value), off(gaussian), off(ranges), off(sorted_gaussian),
+           off(slot_of), 0};
+    const std::shared_ptr<Buffer> b[] = {buffer(sorted_tile), buffer(sorted_value), buffer(gaussian),
+                                         buffer(ranges),      buffer(sorted_gaussian), buffer(slot_of)};
+    const uint32_t spec[] = {group_};
+    dispatch_items(gpu::pipeline(dev_, "splat_tile_ranges", spec), b, push, op.intersections);
+  }
+
+  void check_tiles(const SplatRasterizeOp& op, const char* k) {
+    if (op.tiles_x() > 65535 || op.tiles_y() > 65535) throw std::invalid_argument(std::string(k) + ": too many tiles");
+  }
+
+  // One workgroup of 16×16 per tile, front to back; a tile's list is walked in dispatches of kSplatChunk entries
+  // (limits.glsl), the state (C, T with its sign as the stop flag, last) carried in the outputs.
+  void run_splat_rasterize(const SplatRasterizeOp& op, const Tensor& proj, const Tensor& ranges,
+                           const Tensor& sorted_gaussian, Tensor& image, Tensor& final_T, Tensor& last) override {
+    check_tiles(op, "splat_rasterize");
+    if (dev_.info.max_workgroup_invocations < 256)
+      throw std::runtime_error("splat_rasterize: the device allows fewer than 256 invocations per workgroup");
+    constexpr uint32_t kChunk = 16384;  // entries per dispatch: batches of 256 plus their entries < 65535 loop iterations
+    struct {
+      uint32_t width, height, tiles_x, k0, k1, first, final;
+      float bg_r, bg_g, bg_b;
+      uint32_t off_image, off_T, off_last, off_proj4, off_ranges, off_sg;
+    } push{op.width, op.height, op.tiles_x(), 0, 0, 1, 0, op.background[0], op.background[1], op.background[2],
+           off(image), off(final_T), off(last), off4(proj, "splat_rasterize: proj"), off(ranges), off(sorted_gaussian)};
+    const std::shared_ptr<Buffer> b[] = {buffer(proj), buffer(ranges), buffer(sorted_gaussian),
+                                         buffer(image), buffer(final_T), buffer(last)};
+    auto& pipe = gpu::pipeline(dev_, "splat_rasterize", {});
+    const uint32_t chunks = std::max<uint32_t>(1, ceil_div(op.max_tile_len, kChunk));
+    for (uint32_t c = 0; c < chunks; ++c) {
+      push.k0 = c * kChunk, push.k1 = (c + 1) * kChunk, push.first = c == 0, push.final = c + 1 == chunks;
+      rec_.dispatch(pipe, b, &push, sizeof push, op.tiles_x(), op.tiles_y());
+    }
+  }
+
+  // One workgroup of 64 per tile (4 pixels each), back to front from the tile's largest `last`; each intersection's
+  // gradient summed over the tile's pixels by a fixed tree in shared memory into its slot. Lists are walked in
+  // dispatches of kChunk entries, the per-pixel state (T, the colour behind) carried in a scratch buffer.
+  void run_splat_rasterize_backward(const SplatRasterizeOp& op, const Tensor& proj, const Tensor& ranges,
+                                    const Tensor& sorted_gaussian, const Tensor& final_T, const Tensor& last,
+                                    const Tensor& d_image, Tensor& slots) override {
+    check_tiles(op, "splat_rasterize_backward");
+    constexpr uint32_t kChunk = 1024;
+    rec_.fill(buffer(slots), slots.offset() * 4, uint64_t(op.intersections) * kSplatRecordFloats * 4, 0);
+    auto state = std::make_shared<Buffer>(dev_, uint64_t(op.width) * op.height * 16 + 16);
+    struct {
+      uint32_t width, height, tiles_x, k0, k1, first;
+      float bg_r, bg_g, bg_b;
+      uint32_t off_T, off_last, off_d, off_proj4, off_ranges, off_sg, off_slots4;
+    } push{op.width, op.height, op.tiles_x(), 0, 0, 1, op.background[0], op.background[1], op.background[2],
+           off(final_T), off(last), off(d_image), off4(proj, "splat_rasterize_backward: proj"), off(ranges),
+           off(sorted_gaussian), off4(slots, "splat_rasterize_backward: slots")};
+    const std::shared_ptr<Buffer> b[] = {buffer(proj), buffer(ranges), buffer(sorted_gaussian), buffer(final_T),
+                                         buffer(last), buffer(d_image), buffer(slots), state};
+    auto& pipe = gpu::pipeline(dev_, "splat_rasterize_backward", {});
+    const uint32_t chunks = std::max<uint32_t>(1, ceil_div(op.max_tile_len, kChunk));
+    for (uint32_t c = 0; c < chunks; ++c) {
+      push.k0 = c * kChunk, push.k1 = (c + 1) * kChunk, push.first = c == 0;
+      rec_.dispatch(pipe, b, &push, sizeof push, op.tiles_x(), op.tiles_y());
+    }
+  }
+
+  void run_splat_gather(const SplatGatherOp& op, const Tensor& order, const Tensor& offsets, const Tensor& slot_of,
+                        const Tensor& slots, Tensor& grad) override {
+    struct {
+      uint32_t n, off_order, off_offsets, off_slot, off_slots4, off_grad4, base;
+    } push{op.n, off(order), off(offsets), off(slot_of), off4(slots, "splat_gather: slots"), off4(grad, "splat_gather: grad"), 0};
+    const std::shared_ptr<Buffer> b[] = {buffer(order), buffer(offsets), buffer(slot_of), buffer(slots), buffer(grad)};
+    const uint32_t spec[] = {group_};
+    dispatch_items(gpu::pipeline(dev_, "splat_gather", spec), b, push, op.n);
+  }
+
+  void run_splat_project_backward(const SplatProjectOp& op, const Tensor& means, const Tensor& covs, const Tensor& count,
+                                  const Tensor& grad2d, Tensor& d_means, Tensor& d_covs, Tensor& d_opacity,
+                                  Tensor& d_colour) override {
+    struct {
+      SplatCameraPush cam;
+      uint32_t n, off_means, off_covs, off_count, off_g4, off_dm, off_dc, off_do, off_dcol, base;
+    } push{splat_camera_push(op.camera), op.n, off(means), off(covs), off(count), off4(grad2d, "splat_project_backward: grad2d"),
+           off(d_means), off(d_covs), off(d_opacity), off(d_colour), 0};
+    static_assert(sizeof push <= 128);
+    const std::shared_ptr<Buffer> b[] = {buffer(means), buffer(covs), buffer(count), buffer(grad2d),
+                                         buffer(d_means), buffer(d_covs), buffer(d_opacity), buffer(d_colour)};
+    const uint32_t spec[] = {group_};
+    dispatch_items(gpu::pipeline(dev_, "splat_project_backward", spec), b, push, op.n);
+  }
+
+  // SSIM: the five maps of each channel blurred along rows then columns (splat_ssim_blur), the per-pixel SSIM, |x − y|
+  // and the partials a, b, c (splat_ssim), their sums by reduce_cols (fixed order), the partials blurred again and
+  // the gradient (splat_ssim_grad).
+  void run_splat_ssim(const SplatSsimOp& op, const Tensor& image, const Tensor& target, Tensor& sums,
+                      Tensor* d_image) override {
+    const uint32_t np = u32(uint64_t(op.width) * op.height, "splat_ssim pixels");
+    auto maps = std::make_shared<Buffer>(dev_, uint64_t(np) * 15 * 4 + 16);
+    auto maps2 = std::make_shared<Buffer>(dev_, uint64_t(np) * 15 * 4 + 16);
+    auto partial = std::make_shared<Buffer>(dev_, uint64_t(np) * 9 * 4 + 16);
+    auto per_pixel = std::make_shared<Buffer>(dev_, uint64_t(np) * 2 * 4 + 16);
+    struct {
+      uint32_t width, height, off_x, off_y, off_out;
+      float lam, inv_n;
+      uint32_t base;
+    } push{op.width, op.height, off(image), off(target), 0, op.l1_weight, float(1.0 / (3.0 * np)), 0};
+    auto blur = [&](const std::shared_ptr<Buffer>& in, const std::shared_ptr<Buffer>& out, uint32_t mode,
+                    uint32_t channels, uint32_t vertical) {
+      const uint32_t spec[] = {group_, mode, channels, vertical};
+      const std::shared_ptr<Buffer> b[] = {mode == 0 ? buffer(image) : in, buffer(target), out};
+      dispatch_items(gpu::pipeline(dev_, "splat_ssim_blur", spec), b, push, np);
+    };
+    blur(nullptr, maps, 0, 15, 0);
+    blur(maps, maps2, 1, 15, 1);
+    {
+      const uint32_t spec[] = {group_};
+      const std::shared_ptr<Buffer> b[] = {maps2, buffer(image), buffer(target), partial, per_pixel};
+      dispatch_items(gpu::pipeline(dev_, "splat_ssim", spec), b, push, np);
+    }
+    reduce_cols(2, np, per_pixel, 0, buffer(sums), sums.offset());
+    if (!d_image) return;
+    blur(partial, maps, 1, 9, 0);
+    blur(maps, maps2, 1, 9, 1);
+    push.off_out = off(*d_image);
+    const uint32_t spec[] = {group_};
+    const std::shared_ptr<Buffer> b[] = {maps2, buffer(image), buffer(target), buffer(*d_image)};
+    dispatch_items(gpu::pipeline(dev_, "splat_ssim_grad", spec), b, push, np);
   }
 
   void finish() override { rec_.submit_and_wait(); }
