@@ -5,7 +5,9 @@
 #include <algorithm>
 #include <cmath>
 #include <numeric>
+#include <cstdio>
 #include <random>
+#include <sstream>
 
 #include "ratbody/error.hpp"
 #include "ratbody/io/safetensors.hpp"
@@ -235,6 +237,7 @@ SplatModel SplatTrainer::model() const {
   m.mesh_faces = static_cast<int>(s_->F.rows());
   m.mesh_hash = m.bound ? faces_hash(s_->F) : 0;
   m.iteration = s_->iteration;
+  m.background = s_->opt.render.background;
   return m;
 }
 
@@ -451,6 +454,12 @@ void SplatTrainer::save(const std::string& path) const {
   md["mesh.faces"] = std::to_string(s.F.rows());
   md["mesh.hash"] = std::to_string(s.bound ? faces_hash(s.F) : 0);
   md["seed"] = std::to_string(s.opt.seed);
+  {
+    char buf[96];
+    std::snprintf(buf, sizeof buf, "%.9g %.9g %.9g", s.opt.render.background[0], s.opt.render.background[1],
+                  s.opt.render.background[2]);
+    md["background"] = buf;
+  }
   io::write_safetensors(path, file);
 }
 
@@ -535,6 +544,11 @@ std::unique_ptr<SplatTrainer::State> state_from(const std::string& path, bool wi
   } catch (const std::exception&) {
     throw InputError(path + ": metadata field seed is not an integer");
   }
+  if (auto bg = f.metadata.find("background"); bg != f.metadata.end()) {
+    std::istringstream in(bg->second);
+    auto& b = s->opt.render.background;
+    if (!(in >> b[0] >> b[1] >> b[2])) throw InputError(path + ": metadata field background is not three numbers");
+  }
   s->F.resize(faces, 3);  // the shape only; the caller checks the real faces against mesh_hash and sets them
   auto h = f.metadata.find("mesh.hash");
   if (h == f.metadata.end()) throw InputError(path + ": metadata field mesh.hash is missing");
@@ -554,9 +568,11 @@ SplatTrainer SplatTrainer::resume(Backend& be, const std::string& path, const Ei
   std::uint64_t hash = 0;
   auto s = state_from(path, true, hash);
   s->be = &be;
-  const std::uint64_t seed = s->opt.seed;  // the run's own seed: the view order and densification follow it
+  const std::uint64_t seed = s->opt.seed;  // the run's own seed and background: what it was trained with
+  const auto background = s->opt.render.background;
   s->opt = options;
   s->opt.seed = seed;
+  s->opt.render.background = background;
   if (s->bound) {
     if (F.rows() != s->F.rows() || faces_hash(F) != hash)
       throw InputError(path + ": the Gaussians were trained on another surface (" + std::to_string(s->F.rows()) +
@@ -577,6 +593,7 @@ SplatModel load_splat_model(const std::string& path) {
   m.mesh_faces = static_cast<int>(s->F.rows());
   m.mesh_hash = hash;
   m.iteration = s->iteration;
+  m.background = s->opt.render.background;
   if (m.bound) m.gaussians = s->bound_gaussians();
   else m.free = s->free_gaussians();
   return m;

@@ -15,6 +15,7 @@
 // training k iterations, saving, loading and training m more gives the bytes of k + m iterations straight.
 #pragma once
 #include <Eigen/Core>
+#include <array>
 #include <cstdint>
 #include <functional>
 #include <memory>
@@ -87,6 +88,7 @@ struct SplatModel {
   int mesh_vertices = 0, mesh_faces = 0;
   std::uint64_t mesh_hash = 0;  // of the faces' vertex ids (FNV-1a over the int32 words)
   int iteration = 0;
+  std::array<float, 3> background{0, 0, 0};  // the render background it was trained with
   // World Gaussians of a frame; InputError naming the file when the mesh does not match the one trained on.
   WorldGaussians world(const Eigen::MatrixXi& F, const SplatFrame& frame) const;
 };
@@ -102,7 +104,7 @@ class SplatTrainer {
   // The one-scene baseline: free Gaussians.
   SplatTrainer(Backend& backend, const FreeGaussians& init, const SplatTrainOptions& options);
   // Resumes from a checkpoint written by save(); `F` must be the faces it was trained on (bound files;
-  // InputError naming the file otherwise). The seed is the file's; options.iterations may differ (a longer run).
+  // InputError naming the file otherwise). Seed and background are the file's; options.iterations may differ.
   static SplatTrainer resume(Backend& backend, const std::string& path, const Eigen::MatrixXi& F,
                              const SplatTrainOptions& options);
   ~SplatTrainer();
@@ -115,7 +117,7 @@ class SplatTrainer {
   bool bound() const;
   SplatModel model() const;
   WorldGaussians world(const SplatFrame& frame) const;
-  // Parameters, Adam moments, step, densification statistics, options that shape the run; temporary name, rename.
+  // Parameters, Adam moments, step, densification statistics, seed, background; temporary name, then rename.
   void save(const std::string& path) const;
 
   struct State;  // opaque

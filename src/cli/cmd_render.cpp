@@ -1,0 +1,153 @@
+// ratbody render: offscreen renders of GaussianRat driven by a keypoint file — each frame's surface from
+// RatBodyFormer, the Gaussians bound to it, rendered through calibrated cameras or an orbit of new views (PNG).
+#include <Eigen/Geometry>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+
+#include "cli/args.hpp"
+#include "cli/backend_choice.hpp"
+#include "cli/command.hpp"
+#include "ratbody/data/calibration.hpp"
+#include "ratbody/io/keypoints.hpp"
+#include "ratbody/model/checkpoint.hpp"
+#include "ratbody/splat/camera.hpp"
+#include "ratbody/splat/surfaces.hpp"
+#include "ratbody/splat/train.hpp"
+
+namespace ratbody::cli {
+namespace {
+namespace fs = std::filesystem;
+using namespace ratbody::splat;
+
+std::string padded(int frame) {
+  char buf[16];
+  std::snprintf(buf, sizeof buf, "%06d", frame);
+  return buf;
+}
+
+// A camera at `eye` looking at `at` with +z up (OpenCV axes), intrinsics of `like`.
+PinholeCamera look_at(const PinholeCamera& like, const Eigen::Vector3d& eye, const Eigen::Vector3d& at) {
+  const Eigen::Vector3d z = (at - eye).normalized();
+  Eigen::Vector3d x = z.cross(Eigen::Vector3d(0, 0, 1));
+  if (x.norm() < 1e-9) x = Eigen::Vector3d(1, 0, 0);
+  x.normalize();
+  const Eigen::Vector3d y = z.cross(x);
+  PinholeCamera c = like;
+  for (int j = 0; j < 3; ++j) c.R[j] = x[j], c.R[3 + j] = y[j], c.R[6 + j] = z[j];
+  for (int i = 0; i < 3; ++i) c.t[i] = -(c.R[3 * i] * eye[0] + c.R[3 * i + 1] * eye[1] + c.R[3 * i + 2] * eye[2]);
+  return c;
+}
+
+PinholeCamera resized(PinholeCamera c, int w, int h) {
+  if (w <= 0 || h <= 0) return c;
+  const double sx = double(w) / c.width, sy = double(h) / c.height;
+  c.fx *= sx, c.fy *= sy;
+  c.cx = (c.cx + 0.5) * sx - 0.5, c.cy = (c.cy + 0.5) * sy - 0.5;
+  c.width = uint32_t(w), c.height = uint32_t(h);
+  return c;
+}
+
+int run(const std::vector<std::string>& argv) {
+  Args a("render", "Render GaussianRat offscreen from a keypoint file: PNG per frame and camera, or an orbit of new views.");
+  a.option("gaussians", "", "GaussianRat file (`ratbody splat train`)")
+      .option("model", "", "RatBodyFormer model the Gaussians were trained with")
+      .option("keypoints", "", "keypoint file (as `ratbody predict` reads it)")
+      .option("format", "auto", "auto | ratbody | anipose | dannce | sleap | dlc")
+      .option("map", "", "keypoint map (JSON, assets/maps/)")
+      .option("session", "", "ratbody dataset: which session")
+      .option("individual", "", "the rat: a ratbody dataset's individual, or a name for this rat")
+      .option("calibration", "", "Anipose calibration.toml (pinhole with its matrix; distortion is not applied)")
+      .option("camera", "all", "camera name, or all")
+      .option("width", "0", "image width (0: the calibration's)")
+      .option("height", "0", "image height (0: the calibration's)")
+      .option("orbit", "0", "instead of the cameras: this many views on a circle around the first frame's rat")
+      .option("out", "", "output directory: CAMERA/FRAME.png (or orbit/FRAME_VIEW.png)");
+  add_backend_options(a);
+  if (!a.parse(argv)) return kExitOk;
+  const std::string gpath = a.required("gaussians"), out = a.required("out"), cal_path = a.required("calibration");
+  const long W = a.integer("width"), H = a.integer("height"), orbit = a.integer("orbit");
+  if (W < 0 || H < 0 || (W == 0) != (H == 0)) throw BadInput("--width and --height: both positive, or both 0");
+  if (orbit < 0) throw BadInput("--orbit must be non-negative");
+  const SplatModel sm = load_splat_model(gpath);
+  const data::Calibration cal = data::read_calibration(cal_path);
+  std::vector<PinholeCamera> cams;
+  std::vector<std::string> names;
+  if (a.str("camera") == "all") {
+    for (const auto& c : cal.cameras) cams.push_back(resized(pinhole_of(c), int(W), int(H))), names.push_back(c.name);
+  } else {
+    cams.push_back(resized(pinhole_of(find_camera(cal, a.str("camera"), cal_path)), int(W), int(H)));
+    names.push_back(a.str("camera"));
+  }
+  if (cams.empty()) throw BadInput(cal_path + ": no cameras");
+  auto be = backend_from(a, "render");
+  auto m = model::load_checkpoint(a.required("model"), *be);
+  auto& cm = m->canonical();
+  const auto& F = cm.surface.F;
+  if (sm.bound && (sm.mesh_faces != F.rows() || sm.mesh_hash != faces_hash(F)))
+    throw BadInput("--gaussians " + gpath + ": trained on another surface than --model's");
+  io::KeypointReadOptions ko;
+  ko.session = a.str("session");
+  ko.individual = a.str("individual");
+  std::optional<io::KeypointMap> map;
+  if (a.given("map")) map = io::read_keypoint_map(a.str("map"));
+  const std::string kp_path = a.required("keypoints");
+  const io::KeypointTrack kp = io::read_keypoints(kp_path, io::parse_keypoint_format(a.str("format")), map, ko);
+  if (kp.keypoint_names != cm.keypoint_names) throw BadInput(kp_path + ": keypoints differ from the model's");
+  std::vector<model::Frame> frames;
+  for (size_t f = 0; f < kp.num_frames(); ++f) {
+    model::Frame fr;
+    fr.session = "render", fr.individual = ko.individual.empty() ? "rat" : ko.individual, fr.frame = kp.frames[f];
+    fr.keypoints = Eigen::MatrixXd::Zero(cm.K(), 3);
+    fr.observed.assign(cm.K(), false);
+    for (int k = 0; k < cm.K(); ++k)
+      if (kp.is_observed(f, k)) {
+        fr.observed[k] = true;
+        for (int c = 0; c < 3; ++c) fr.keypoints(k, c) = kp.point(f, k)[c];
+      }
+    frames.push_back(std::move(fr));
+  }
+  const FrameSurfaces fs_ = frame_surfaces(*m, frames);
+  if (fs_.frames.empty()) throw BadInput(kp_path + ": no frame with enough keypoints for a surface");
+  RenderOptions ro;
+  ro.background = sm.background;
+  int written = 0;
+  if (orbit > 0) {
+    // A circle at the first camera's distance from the rat, 25° above it, the first camera's intrinsics.
+    const Eigen::MatrixXd& V0 = fs_.surfaces[0].vertices;
+    const Eigen::Vector3d centre = V0.colwise().mean().transpose();
+    const PinholeCamera& c0 = cams[0];
+    const Eigen::Vector3d eye0(-(c0.R[0] * c0.t[0] + c0.R[3] * c0.t[1] + c0.R[6] * c0.t[2]),
+                               -(c0.R[1] * c0.t[0] + c0.R[4] * c0.t[1] + c0.R[7] * c0.t[2]),
+                               -(c0.R[2] * c0.t[0] + c0.R[5] * c0.t[1] + c0.R[8] * c0.t[2]));
+    const double dist = (eye0 - centre).norm(), el = 25.0 * M_PI / 180;
+    for (size_t k = 0; k < fs_.frames.size(); ++k) {
+      const WorldGaussians w = sm.world(F, fs_.surfaces[k]);
+      for (long i = 0; i < orbit; ++i) {
+        const double az = 2 * M_PI * double(i) / double(orbit);
+        const Eigen::Vector3d eye = centre + dist * Eigen::Vector3d(std::cos(el) * std::cos(az), std::cos(el) * std::sin(az), std::sin(el));
+        const PinholeCamera c = look_at(c0, eye, centre);
+        Image im{int(c.width), int(c.height), render_image(*be, c, w, ro)};
+        write_png((fs::path(out) / "orbit" / (padded(fs_.frames[k]) + "_" + std::to_string(i) + ".png")).string(), im);
+        ++written;
+      }
+    }
+  } else {
+    for (size_t k = 0; k < fs_.frames.size(); ++k) {
+      const WorldGaussians w = sm.world(F, fs_.surfaces[k]);
+      for (size_t c = 0; c < cams.size(); ++c) {
+        Image im{int(cams[c].width), int(cams[c].height), render_image(*be, cams[c], w, ro)};
+        write_png((fs::path(out) / names[c] / (padded(fs_.frames[k]) + ".png")).string(), im);
+        ++written;
+      }
+    }
+  }
+  std::printf("render: %zu frames (%d without enough keypoints), wrote %d PNGs in %s\n", fs_.frames.size(), fs_.skipped,
+              written, out.c_str());
+  return kExitOk;
+}
+
+const CommandRegistration registration("render", {"render GaussianRat offscreen from keypoints (PNG, orbit views)", run});
+
+}  // namespace
+}  // namespace ratbody::cli
