@@ -12,6 +12,7 @@
 #include "ratbody/geom/mesh_io.hpp"
 #include "ratbody/model/canonical.hpp"
 #include "ratbody/model/template_canonical.hpp"
+#include "ratbody/sim/reference_template.hpp"
 #include "ratbody/sim/simulate.hpp"
 #include "sim/rig.hpp"
 #include "support/files.hpp"
@@ -23,6 +24,27 @@ namespace fs = std::filesystem;
 
 int index_of(const std::vector<std::string>& names, const std::string& n) {
   return static_cast<int>(std::find(names.begin(), names.end(), n) - names.begin());
+}
+
+TEST(ModelTemplateCanonical, shipped_template_is_what_the_simulator_makes) {
+  // assets/template/ is embedded into the library so the model does not run the simulator; it must stay
+  // exactly what `ratbody simulate --template` writes, and the model must read it back unchanged.
+  const std::string dir = test::temp_path("template_made");
+  sim::write_reference_template(dir);
+  const std::string shipped = std::string(RATBODY_SOURCE_DIR) + "/assets/template";
+  for (const char* f : {"rat_reference_pose.ply", "rat_reference_keypoints.csv"}) {
+    const std::string made = test::read_file(dir + "/" + f);
+    ASSERT_GT(made.size(), 100u) << f;
+    EXPECT_TRUE(made == test::read_file(shipped + "/" + f)) << f << " differs from the simulator's: remake it with "
+                                                           << "ratbody simulate --template --out assets/template";
+  }
+  const geom::Mesh m = geom::read_ply(dir + "/rat_reference_pose.ply");
+  const model::RatTemplate& t = model::rat_template();
+  EXPECT_EQ(t.surface.V, m.V);
+  EXPECT_EQ(t.surface.F, m.F);
+  ASSERT_EQ(t.keypoint_names.size(), 10u);
+  EXPECT_EQ(t.keypoint_names.front(), "nose");
+  EXPECT_EQ(t.keypoint_names.back(), "tail_base");
 }
 
 TEST(ModelTemplateCanonical, template_is_the_closed_welded_skin_standing_on_its_hind_feet) {

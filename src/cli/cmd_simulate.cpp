@@ -5,6 +5,7 @@
 
 #include "cli/args.hpp"
 #include "cli/command.hpp"
+#include "ratbody/sim/reference_template.hpp"
 #include "ratbody/sim/simulate.hpp"
 
 namespace ratbody::cli {
@@ -21,10 +22,16 @@ int run(const std::vector<std::string>& argv) {
       .option("keypoint-noise", "0", "per-axis standard deviation of keypoint noise, mm (0: ground truth)")
       .option("keypoint-dropout", "0", "keypoint detector failures, 0..1: missing with this chance times (1 + share of cameras that do not see it); always when under 2 see it")
       .option("frames", "", "frames per session instead of the preset's")
-      .option("contact-sheet", "", "draw the 15 views of this frame of the first session into --out (PNG)");
+      .option("contact-sheet", "", "draw the 15 views of this frame of the first session into --out (PNG)")
+      .flag("template", "write the template rat in its reference pose into --out (what assets/template/ ships)");
   if (!a.parse(argv)) return kExitOk;
   sim::SimulateOptions o;
   o.out = a.required("out");
+  if (a.on("template")) {
+    sim::write_reference_template(o.out);
+    std::printf("wrote %s/rat_reference_pose.ply and rat_reference_keypoints.csv\n", o.out.c_str());
+    return kExitOk;
+  }
   o.preset = a.str("preset");
   long seed = a.integer("seed");
   if (seed < 0) throw BadInput("simulate: --seed must be >= 0");

@@ -190,6 +190,10 @@ Mesh read_obj(const std::string& path) {
 Mesh read_ply(const std::string& path) {
   std::ifstream is(path, std::ios::binary);
   if (!is) throw InputError(path + ": cannot open");
+  return read_ply(is, path);
+}
+
+Mesh read_ply(std::istream& is, const std::string& path) {
   std::string line;
   long lineno = 0;
   auto header_line = [&]() {

@@ -2,47 +2,45 @@
 
 #include <Eigen/Dense>
 #include <algorithm>
+#include <cstddef>
+#include <cstdint>
+#include <sstream>
+#include <stdexcept>
 
 #include "ratbody/error.hpp"
 #include "ratbody/geom/align_to_canonical.hpp"
-#include "sim/behaviour.hpp"
-#include "sim/individual.hpp"
+#include "ratbody/geom/mesh_io.hpp"
 
 namespace ratbody::model {
+namespace embedded {
+extern const std::uint8_t template_ply[];
+extern const std::size_t template_ply_size;
+extern const std::uint8_t template_keypoints[];
+extern const std::size_t template_keypoints_size;
+}  // namespace embedded
 namespace {
 
-// The template's rat: a 9-week rat (the middle of the ages the paper trains on; the similarity rescales it
-// anyway) with a fixed seed, so every dataset without canonical.ply gets the same template.
-constexpr int kTemplateAgeWeeks = 9;
-constexpr std::uint64_t kTemplateSeed = 20241213;
-// Long enough for the first full rear (the schedule walks for at most 3.3 s, then rears).
-constexpr int kTemplateFrames = 360;
+std::string embedded_text(const std::uint8_t* bytes, std::size_t n) { return {reinterpret_cast<const char*>(bytes), n}; }
 
+// The shipped template (assets/template/, embedded at build time; remade by `ratbody simulate --template`):
+// the mesh, and the keypoints as its vertices, each made a surface point at a corner of a face that holds it.
 RatTemplate make_template() {
-  const sim::Individual ind = sim::make_individual(kTemplateAgeWeeks, 0, kTemplateSeed);
-  sim::SequenceOptions so;
-  so.frames = kTemplateFrames;
-  so.seed = kTemplateSeed;
-  const sim::Sequence seq = sim::make_sequence(ind, so);
-  // The simulator falls back to frame 0 (walking) when a session holds no full rear: not a reference pose.
-  if (seq.reference_frame <= 0) throw std::logic_error("template: the template's behaviour sequence holds no full rear");
-  const auto& fr = seq.frames[static_cast<size_t>(seq.reference_frame)];
-  const sim::Surface s = sim::pose_surface(ind, fr.pose, fr.t);
   RatTemplate t;
-  const auto& faces = ind.rig.skin.faces;
-  t.surface.V.resize(static_cast<Eigen::Index>(s.vertices.size()), 3);
-  t.surface.F.resize(static_cast<Eigen::Index>(faces.size()), 3);
-  for (size_t i = 0; i < s.vertices.size(); ++i) t.surface.V.row(static_cast<Eigen::Index>(i)) = s.vertices[i].transpose();
-  for (size_t f = 0; f < faces.size(); ++f)
-    for (int k = 0; k < 3; ++k) t.surface.F(static_cast<Eigen::Index>(f), k) = faces[f][k];
-  // Keypoints are skin vertices: as surface points, a corner of a face that holds the vertex.
-  t.keypoint_names = sim::keypoint_names();
-  for (int v : sim::keypoint_vertices()) {
+  std::istringstream ply(embedded_text(embedded::template_ply, embedded::template_ply_size));
+  t.surface = geom::read_ply(ply, "assets/template/rat_reference_pose.ply");
+  std::istringstream csv(embedded_text(embedded::template_keypoints, embedded::template_keypoints_size));
+  std::string line;
+  std::getline(csv, line);  // keypoint,vertex
+  while (std::getline(csv, line)) {
+    const auto comma = line.find(',');
+    if (comma == std::string::npos) throw std::logic_error("template: bad row in rat_reference_keypoints.csv: " + line);
+    const int v = std::stoi(line.substr(comma + 1));
     geom::SurfacePoint p{-1, Eigen::Vector3d::Zero()};
     for (Eigen::Index f = 0; f < t.surface.F.rows() && p.face < 0; ++f)
       for (int k = 0; k < 3; ++k)
         if (t.surface.F(f, k) == v) p.face = static_cast<int>(f), p.bary(k) = 1;
     if (p.face < 0) throw std::logic_error("template: keypoint vertex " + std::to_string(v) + " is in no face");
+    t.keypoint_names.push_back(line.substr(0, comma));
     t.keypoints.push_back(p);
   }
   return t;

@@ -10,8 +10,9 @@ foreach(pair "rodent.xml:rodent_xml" "rodent_walker_skin.skn:rodent_skin")
   list(GET pair 1 ident)
   set(out ${CMAKE_CURRENT_BINARY_DIR}/embedded_${ident}.cpp)
   add_custom_command(OUTPUT ${out}
-    COMMAND ${CMAKE_COMMAND} -DIN=${_assets}/${file} -DOUT=${out} -DNAME=${ident} -P ${CMAKE_CURRENT_SOURCE_DIR}/EmbedAsset.cmake
-    DEPENDS ${_assets}/${file} ${CMAKE_CURRENT_SOURCE_DIR}/EmbedAsset.cmake
+    COMMAND ${CMAKE_COMMAND} -DIN=${_assets}/${file} -DOUT=${out} -DNAME=${ident} -DNAMESPACE=ratbody::sim::embedded
+            -P ${CMAKE_SOURCE_DIR}/cmake/EmbedAsset.cmake
+    DEPENDS ${_assets}/${file} ${CMAKE_SOURCE_DIR}/cmake/EmbedAsset.cmake
     COMMENT "Embedding ${file}" VERBATIM)
   target_sources(ratbody PRIVATE ${out})
   list(APPEND _embedded ${out})

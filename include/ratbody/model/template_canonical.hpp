@@ -21,7 +21,7 @@ struct RatTemplate {
   std::vector<geom::SurfacePoint> keypoints;
 };
 
-// Built once per process (it runs the simulator's behaviour up to the first full rear).
+// Read once per process from the embedded assets/template/ (made by `ratbody simulate --template`).
 const RatTemplate& rat_template();
 
 struct TemplateCanonicalOptions {
