@@ -1,0 +1,133 @@
+// The GaussianRat commands end to end on a tiny simulated dataset with images: splat train (and --resume), splat eval
+// (report files), splat export (.ply), render (PNG, orbit); and the bad inputs that must exit 2 naming the file or
+// option: an unknown camera, a frame range without frames, an image of the wrong size, a Gaussians file of another
+// surface, a baseline file given as GaussianRat.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+#include <unistd.h>
+
+#include "ratbody/data/dataset.hpp"
+#include "ratbody/io/safetensors.hpp"
+#include "ratbody/splat/camera.hpp"
+#include "ratbody/splat/ply.hpp"
+#include "support/run_cli.hpp"
+
+namespace {
+namespace fs = std::filesystem;
+using ratbody::test::run_cli;
+
+struct Env {
+  std::string dir, data, model;
+};
+
+const Env& env() {
+  static Env e = [] {
+    Env x;
+    x.dir = (fs::temp_directory_path() / ("ratbody_splat_cli_" + std::to_string(::getpid()))).string();
+    fs::create_directories(x.dir);
+    x.data = x.dir + "/data";
+    x.model = x.dir + "/model.safetensors";
+    auto s = run_cli("simulate --out " + x.data + " --frames 24 --images");
+    EXPECT_EQ(s.code, 0) << s.out;
+    auto t = run_cli("train --data " + x.data + " --split D1-a --out " + x.model +
+                     " --epochs 1 --d 16 --heads 2 --layers 1 --hidden 32 --arap-iterations 2 --ct-every 2");
+    EXPECT_EQ(t.code, 0) << t.out;
+    return x;
+  }();
+  struct Cleanup {
+    std::string dir;
+    ~Cleanup() {
+      std::error_code ec;
+      fs::remove_all(dir, ec);
+    }
+  };
+  static const Cleanup cleanup{e.dir};
+  return e;
+}
+
+std::string common(const Env& e) { return " --backend ref --data " + e.data + " --model " + e.model + " --session s07w"; }
+
+TEST(SplatCli, TrainEvalExportRender) {
+  const Env& e = env();
+  const std::string g = e.dir + "/g.safetensors", b = e.dir + "/b.safetensors";
+  auto t = run_cli("splat train" + common(e) + " --frames 0:3 --train-cameras 0,2,4 --iterations 20 --out " + g);
+  ASSERT_EQ(t.code, 0) << t.out;
+  EXPECT_NE(t.out.find("20/20"), std::string::npos) << t.out;
+  // Resuming a finished run to a longer one continues from its iteration.
+  auto r = run_cli("splat train" + common(e) + " --frames 0:3 --train-cameras 0,2,4 --iterations 30 --resume --out " + g);
+  ASSERT_EQ(r.code, 0) << r.out;
+  EXPECT_NE(r.out.find("resumed " + g + " at iteration 20"), std::string::npos) << r.out;
+  auto tb = run_cli("splat train" + common(e) + " --frames 0:0 --train-cameras 0,2,4 --iterations 20 --baseline --out " + b);
+  ASSERT_EQ(tb.code, 0) << tb.out;
+  const std::string rep = e.dir + "/report";
+  auto ev = run_cli("splat eval" + common(e) + " --frames 10:11 --cameras 1,3 --gaussians " + g + " --baseline " + b +
+                    " --report " + rep + " --pictures 1");
+  ASSERT_EQ(ev.code, 0) << ev.out;
+  EXPECT_TRUE(fs::exists(rep + "/report.md"));
+  EXPECT_TRUE(fs::exists(rep + "/report.json"));
+  std::ifstream md(rep + "/report.md");
+  const std::string text((std::istreambuf_iterator<char>(md)), {});
+  EXPECT_NE(text.find("| GaussianRat |"), std::string::npos) << text;
+  EXPECT_NE(text.find("| one-scene 3DGS |"), std::string::npos) << text;
+  int pictures = 0;
+  for (const auto& f : fs::directory_iterator(rep)) pictures += f.path().extension() == ".png";
+  EXPECT_EQ(pictures, 1);
+  const std::string ply = e.dir + "/frame5.ply";
+  auto ex = run_cli("splat export" + common(e) + " --frame 5 --gaussians " + g + " --out " + ply);
+  ASSERT_EQ(ex.code, 0) << ex.out;
+  EXPECT_GT(ratbody::splat::read_gaussians_ply(ply).size(), 0);
+  const std::string out = e.dir + "/render";
+  auto rd = run_cli("render --backend ref --gaussians " + g + " --model " + e.model + " --keypoints " + e.data +
+                    " --session s07w --individual rat_7w --calibration " + e.data + "/calibration.toml --camera cam01 --orbit 2 --out " + out);
+  ASSERT_EQ(rd.code, 0) << rd.out;
+  EXPECT_TRUE(fs::exists(out + "/orbit/000000_1.png")) << rd.out;
+}
+
+TEST(SplatCli, BadInputExitsTwoNamingTheFileOrOption) {
+  const Env& e = env();
+  auto cam = run_cli("splat train" + common(e) + " --frames 0:3 --train-cameras cam99 --iterations 2 --out " + e.dir + "/x.safetensors");
+  EXPECT_EQ(cam.code, 2) << cam.out;
+  EXPECT_NE(cam.out.find("cam99"), std::string::npos) << cam.out;
+  auto range = run_cli("splat train" + common(e) + " --frames 500:600 --iterations 2 --out " + e.dir + "/x.safetensors");
+  EXPECT_EQ(range.code, 2) << range.out;
+  EXPECT_NE(range.out.find("--frames"), std::string::npos) << range.out;
+  EXPECT_FALSE(fs::exists(e.dir + "/x.safetensors"));
+  // An image of the wrong size, in a copy of the dataset.
+  const std::string copy = e.dir + "/data_bad";
+  fs::copy(e.data, copy, fs::copy_options::recursive);
+  const std::string img = ratbody::data::frame_image_path(copy, "images", "s07w", "cam00", 2);
+  ratbody::splat::write_png(img, ratbody::splat::Image{10, 10, std::vector<float>(300, 0.5f)});
+  auto size = run_cli("splat train --backend ref --data " + copy + " --model " + e.model +
+                      " --session s07w --frames 0:3 --train-cameras 0 --iterations 2 --out " + e.dir + "/x.safetensors");
+  EXPECT_EQ(size.code, 2) << size.out;
+  EXPECT_NE(size.out.find(img), std::string::npos) << size.out;
+  // Missing images.
+  fs::remove_all(copy + "/images/s07w/cam02");
+  auto none = run_cli("splat train --backend ref --data " + copy + " --model " + e.model +
+                      " --session s07w --frames 0:3 --train-cameras 2 --iterations 2 --out " + e.dir + "/x.safetensors");
+  EXPECT_EQ(none.code, 2) << none.out;
+  EXPECT_NE(none.out.find("no image"), std::string::npos) << none.out;
+  // A Gaussians file of another surface (its face hash changed), and a baseline given as GaussianRat.
+  const std::string g = e.dir + "/g2.safetensors", b = e.dir + "/b2.safetensors";
+  ASSERT_EQ(run_cli("splat train" + common(e) + " --frames 0:1 --train-cameras 0 --iterations 2 --out " + g).code, 0);
+  ASSERT_EQ(run_cli("splat train" + common(e) + " --frames 0:0 --train-cameras 0 --iterations 2 --baseline --out " + b).code, 0);
+  auto f = ratbody::io::read_safetensors(g);
+  f.metadata["mesh.hash"] = "12345";
+  const std::string other = e.dir + "/other.safetensors";
+  ratbody::io::write_safetensors(other, f);
+  auto mis = run_cli("splat eval" + common(e) + " --frames 10:10 --cameras 1 --gaussians " + other + " --report " + e.dir + "/r2");
+  EXPECT_EQ(mis.code, 2) << mis.out;
+  EXPECT_NE(mis.out.find(other), std::string::npos) << mis.out;
+  EXPECT_FALSE(fs::exists(e.dir + "/r2/report.md"));
+  auto kind = run_cli("splat eval" + common(e) + " --frames 10:10 --cameras 1 --gaussians " + b + " --report " + e.dir + "/r3");
+  EXPECT_EQ(kind.code, 2) << kind.out;
+  EXPECT_NE(kind.out.find("--gaussians"), std::string::npos) << kind.out;
+  auto rcam = run_cli("render --backend ref --gaussians " + g + " --model " + e.model + " --keypoints " + e.data +
+                      " --session s07w --individual rat_7w --calibration " + e.data + "/calibration.toml --camera nope --out " + e.dir + "/r4");
+  EXPECT_EQ(rcam.code, 2) << rcam.out;
+  EXPECT_NE(rcam.out.find("nope"), std::string::npos) << rcam.out;
+}
+
+}  // namespace
