@@ -32,6 +32,9 @@ target_include_directories(ratbody
   PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src ${CMAKE_CURRENT_SOURCE_DIR})
 target_sources(ratbody PRIVATE ${RATBODY_SHADER_SOURCES})
 target_link_libraries(ratbody PRIVATE Vulkan::Vulkan Threads::Threads)
+# Eigen is part of the public API (the geometry, model and splat headers take and return Eigen types).
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+target_link_libraries(ratbody PUBLIC Eigen3::Eigen)
 
 # kernels_ref/: the CPU reference of every kernel (plain code, the truth the shaders are tested against).
 file(GLOB RATBODY_REF_SOURCES CONFIGURE_DEPENDS kernels_ref/*.cpp)
@@ -49,8 +52,7 @@ file(GLOB RATBODY_CLI_SOURCES CONFIGURE_DEPENDS src/cli/*.cpp)
 add_executable(ratbody_cli ${RATBODY_CLI_SOURCES})
 set_target_properties(ratbody_cli PROPERTIES OUTPUT_NAME ratbody)
 target_include_directories(ratbody_cli PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
-find_package(Eigen3 3.3 REQUIRED NO_MODULE)  # the model's and geometry's headers use Eigen
-target_link_libraries(ratbody_cli PRIVATE ratbody Eigen3::Eigen)
+target_link_libraries(ratbody_cli PRIVATE ratbody)
 
 # ---- install: headers, library, CMake package (find_package(ratbody)) ------------------------------
 include(CMakePackageConfigHelpers)

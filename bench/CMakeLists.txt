@@ -5,6 +5,3 @@ file(GLOB bench_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/bench_*.cp
 add_executable(ratbody_bench ${bench_sources})
 target_include_directories(ratbody_bench PRIVATE ${CMAKE_SOURCE_DIR}/src ${CMAKE_SOURCE_DIR})
 target_link_libraries(ratbody_bench PRIVATE ratbody benchmark::benchmark benchmark::benchmark_main PkgConfig::OPENBLAS)
-# bench_arap.cpp uses the geometry headers, which expose Eigen types.
-find_package(Eigen3 3.3 REQUIRED NO_MODULE)
-target_link_libraries(ratbody_bench PRIVATE Eigen3::Eigen)

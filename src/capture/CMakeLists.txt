@@ -2,5 +2,3 @@
 # assignment of triangulated beads to a model's predictions).
 file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
 target_sources(ratbody PRIVATE ${sources})
-find_package(Eigen3 3.3 REQUIRED NO_MODULE)
-target_link_libraries(ratbody PRIVATE Eigen3::Eigen)

@@ -1,21 +1,17 @@
-# src/geom: meshes, Laplace–Beltrami, ARAP, the canonical surface. Private dependencies: Eigen (also in the
-# public headers), CHOLMOD (SuiteSparse), CGAL (closest points only, one .cpp), Spectra (headers), OpenCV
+# src/geom: meshes, Laplace–Beltrami, ARAP, the canonical surface. Dependencies: Eigen (public, linked by the
+# top CMakeLists), CHOLMOD (SuiteSparse), CGAL (closest points only, one .cpp), Spectra (headers), OpenCV
 # (PNG writing in render_mesh.cpp).
 file(GLOB RATBODY_GEOM_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
 target_sources(ratbody PRIVATE ${RATBODY_GEOM_SOURCES})
 
-find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(CGAL REQUIRED)
 find_path(CHOLMOD_INCLUDE_DIR cholmod.h PATH_SUFFIXES suitesparse REQUIRED)
 find_library(CHOLMOD_LIBRARY cholmod REQUIRED)
 find_package(OpenCV REQUIRED COMPONENTS core imgcodecs)  # render_mesh.cpp: PNG output
 find_path(SPECTRA_INCLUDE_DIR Spectra/SymGEigsShiftSolver.h REQUIRED)
 
-# kernels_ref/arap_* and polar3 use no Eigen; src/geom and the tests do.
 target_include_directories(ratbody PRIVATE ${CHOLMOD_INCLUDE_DIR} ${SPECTRA_INCLUDE_DIR})
-# Eigen stays PRIVATE so the installed package does not depend on an exported Eigen target; a consumer of
-# include/ratbody/geom/ adds Eigen itself (the tests do, in tests/test_geom_*.cmake).
-target_link_libraries(ratbody PRIVATE Eigen3::Eigen ${CHOLMOD_LIBRARY} opencv_core opencv_imgcodecs)
+target_link_libraries(ratbody PRIVATE ${CHOLMOD_LIBRARY} opencv_core opencv_imgcodecs)
 
 # CGAL: only src/geom/closest_point.cpp includes it. Linking CGAL::CGAL would put its -frounding-math on every
 # source of the library (measured: polar3 about 1.5x slower with it), so that flag goes on that one file only.

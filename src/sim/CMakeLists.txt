@@ -24,11 +24,8 @@ add_dependencies(ratbody ratbody_sim_assets)
 
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(RATBODY_TINYXML2 REQUIRED IMPORTED_TARGET tinyxml2)
-find_package(Eigen3 REQUIRED NO_MODULE)
 find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs)
 # nlohmann/json.hpp lives in /usr/include: no target to link (its imported target would mark /usr/include as a
 # system directory for the whole library, which breaks sources that add /usr/include themselves).
 find_file(RATBODY_NLOHMANN_JSON nlohmann/json.hpp REQUIRED)
-# Eigen stays private: the internal sim headers (src/sim/*.hpp) use it, the public ones (include/ratbody/sim/)
-# use plain std types.
-target_link_libraries(ratbody PRIVATE PkgConfig::RATBODY_TINYXML2 ${OpenCV_LIBS} Eigen3::Eigen)
+target_link_libraries(ratbody PRIVATE PkgConfig::RATBODY_TINYXML2 ${OpenCV_LIBS})
