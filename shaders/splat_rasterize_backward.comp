@@ -1,13 +1,14 @@
 #version 450
 #extension GL_EXT_control_flow_attributes : require
 // The backward of splat_rasterize (reference kernels_ref/splat_rasterize.hpp, splat_rasterize_backward): one
-// workgroup of 64 invocations per tile, four pixels each (rows r, r + 4, r + 8, r + 12 of column c), walking the
-// tile's list back to front from the largest `last` of its pixels. For each intersection every invocation sums its
-// four pixels' gradients in order, and a fixed tree over the 64 invocations in shared memory (32, 16, …, 1) gives
-// the intersection's slot: the same sums in the same order on every run, no atomics on floats. Slots are zeroed by
+// workgroup of 16 invocations per tile, one pixel column each (16 pixels), walking the tile's list back to front
+// from the largest `last` of its pixels, in batches of SUB records. For each intersection every invocation sums its
+// column's gradients in order (rows 0 … 15), and a fixed tree over the 16 invocations in shared memory (8, 4, 2, 1)
+// gives the intersection's slot: the same sums in the same order on every run, no atomics on floats. Few invocations
+// with many pixels each keep the barriers (coroutine switches on lavapipe) per intersection low. Slots are zeroed by
 // the host first (those past every pixel's last stay 0). One dispatch walks the entries [top − k1, top − k0) of each
 // tile, top = the tile's largest last; the per-pixel state (T, the colour behind) lives in `state` between them.
-layout(local_size_x = 64) in;
+layout(local_size_x = 16) in;
 
 layout(std430, binding = 0) readonly buffer BufP { vec4 proj[]; };
 layout(std430, binding = 1) readonly buffer BufR { uint ranges[]; };
@@ -24,12 +25,16 @@ layout(push_constant) uniform Params {
   uint off_T, off_last, off_d, off_proj4, off_ranges, off_sg, off_slots4;
 } p;
 
-const uint SUB = 8u;  // intersections per tree
-shared vec4 s_a[64];
-shared vec4 s_b[64];
-shared float s_c[64];
-shared vec4 red[SUB * 3u][64];
+const uint SUB = 32u;  // records per batch (and per tree)
+shared vec4 s_a[SUB];
+shared vec4 s_b[SUB];
+shared float s_c[SUB];
+shared vec4 red[SUB * 3u][16];
 shared uint s_top;
+
+float T[16], TN[16];
+vec3 acc[16], g[16];
+uint last[16];
 
 void main() {
   const uint tx = gl_WorkGroupID.x, ty = gl_WorkGroupID.y;
@@ -37,18 +42,14 @@ void main() {
   const uint t = ty * p.tiles_x + tx;
   const uint start = ranges[p.off_ranges + 2u * t];
   const vec3 bg = vec3(p.bg_r, p.bg_g, p.bg_b);
+  const uint px = tx * 16u + li;
+  const float fx = float(px);
 
-  float T[4], TN[4];
-  vec3 acc[4], g[4];
-  uint last[4], qpix[4];
-  vec2 pix[4];
   uint my_top = 0u;
-  [[unroll]] for (uint k = 0u; k < 4u; ++k) {
-    const uint px = tx * 16u + (li & 15u), py = ty * 16u + (li >> 4u) + 4u * k;
+  [[unroll]] for (uint k = 0u; k < 16u; ++k) {
+    const uint py = ty * 16u + k;
     const bool inside = px < p.width && py < p.height;
     const uint q = inside ? py * p.width + px : 0u;
-    qpix[k] = q;
-    pix[k] = vec2(float(px), float(py));
     last[k] = inside ? last_c[p.off_last + q] : 0u;
     TN[k] = inside ? final_T[p.off_T + q] : 1.0;
     g[k] = inside ? vec3(d_image[p.off_d + 3u * q], d_image[p.off_d + 3u * q + 1u], d_image[p.off_d + 3u * q + 2u]) : vec3(0.0);
@@ -70,72 +71,70 @@ void main() {
   // This dispatch: positions [lo, hi), walked downwards.
   const uint hi = top > start + p.k0 ? top - p.k0 : start;
   const uint lo = hi > start + (p.k1 - p.k0) ? hi - (p.k1 - p.k0) : start;
+  const float fy0 = float(ty * 16u);
 
   for (uint cur = hi; cur > lo;) {
-    const uint cnt = min(64u, cur - lo), base = cur - cnt;
+    const uint cnt = min(SUB, cur - lo), base = cur - cnt;
     barrier();
-    if (li < cnt) {
-      const uint gi = sorted_gaussian[p.off_sg + base + li];
-      const uint r = p.off_proj4 + 3u * gi;
-      s_a[li] = proj[r];
-      s_b[li] = proj[r + 1u];
-      s_c[li] = proj[r + 2u].x;
+    for (uint r = li; r < cnt; r += 16u) {
+      const uint gi = sorted_gaussian[p.off_sg + base + r];
+      const uint o = p.off_proj4 + 3u * gi;
+      s_a[r] = proj[o];
+      s_b[r] = proj[o + 1u];
+      s_c[r] = proj[o + 2u].x;
     }
     barrier();
-    for (uint j0 = 0u; j0 < cnt; j0 += SUB) {
-      [[unroll]] for (uint jj = 0u; jj < SUB; ++jj) {
-        vec4 ga = vec4(0.0), gb = vec4(0.0), gc = vec4(0.0);
-        const uint j = j0 + jj;
-        if (j < cnt) {
-          const uint idx = cnt - 1u - j, s = base + idx;
-          const vec4 A = s_a[idx], B = s_b[idx];
-          const vec3 col = vec3(B.z, B.w, s_c[idx]);
-          [[unroll]] for (uint k = 0u; k < 4u; ++k) {
-            if (s >= last[k]) continue;
-            const vec2 d = A.xy - pix[k];
-            const float power = -0.5 * (A.z * d.x * d.x + B.x * d.y * d.y) - A.w * d.x * d.y;
-            if (power > 0.0) continue;
-            const float e = exp(power), alpha = min(0.99, B.y * e);
-            if (alpha < 1.0 / 255.0) continue;
-            T[k] = T[k] / (1.0 - alpha);
-            const vec3 dc = alpha * T[k] * g[k];
-            const float d_alpha = dot(g[k], T[k] * (col - acc[k]) - TN[k] * bg / (1.0 - alpha));
-            acc[k] = alpha * col + (1.0 - alpha) * acc[k];
-            float d_op = 0.0;
-            vec2 d_mean = vec2(0.0);
-            vec3 d_conic = vec3(0.0);
-            if (B.y * e < 0.99) {
-              const float d_power = alpha * d_alpha;
-              d_op = e * d_alpha;
-              d_mean = -d_power * vec2(A.z * d.x + A.w * d.y, A.w * d.x + B.x * d.y);
-              d_conic = d_power * vec3(-0.5 * d.x * d.x, -d.x * d.y, -0.5 * d.y * d.y);
-            }
-            ga += vec4(d_mean, d_conic.x, d_conic.y);
-            gb += vec4(d_conic.z, d_op, dc.x, dc.y);
-            gc += vec4(dc.z, 0.0, 0.0, 0.0);
+    for (uint j = 0u; j < SUB; ++j) {
+      vec4 ga = vec4(0.0), gb = vec4(0.0), gc = vec4(0.0);
+      if (j < cnt) {
+        const uint idx = cnt - 1u - j, s = base + idx;
+        const vec4 A = s_a[idx], B = s_b[idx];
+        const vec3 col = vec3(B.z, B.w, s_c[idx]);
+        const float du = A.x - fx;
+        [[unroll]] for (uint k = 0u; k < 16u; ++k) {
+          if (s >= last[k]) continue;
+          const float dv = A.y - (fy0 + float(k));
+          const float power = -0.5 * (A.z * du * du + B.x * dv * dv) - A.w * du * dv;
+          if (power > 0.0 || power < -5.55) continue;  // below −5.55, α ≤ o e^power < 1/255 for o ≤ 1
+          const float e = exp(power), alpha = min(0.99, B.y * e);
+          if (alpha < 1.0 / 255.0) continue;
+          T[k] = T[k] / (1.0 - alpha);
+          const vec3 dc = alpha * T[k] * g[k];
+          const float d_alpha = dot(g[k], T[k] * (col - acc[k]) - TN[k] * bg / (1.0 - alpha));
+          acc[k] = alpha * col + (1.0 - alpha) * acc[k];
+          float d_op = 0.0;
+          vec2 d_mean = vec2(0.0);
+          vec3 d_conic = vec3(0.0);
+          if (B.y * e < 0.99) {
+            const float d_power = alpha * d_alpha;
+            d_op = e * d_alpha;
+            d_mean = -d_power * vec2(A.z * du + A.w * dv, A.w * du + B.x * dv);
+            d_conic = d_power * vec3(-0.5 * du * du, -du * dv, -0.5 * dv * dv);
           }
+          ga += vec4(d_mean, d_conic.x, d_conic.y);
+          gb += vec4(d_conic.z, d_op, dc.x, dc.y);
+          gc += vec4(dc.z, 0.0, 0.0, 0.0);
         }
-        red[3u * jj][li] = ga;
-        red[3u * jj + 1u][li] = gb;
-        red[3u * jj + 2u][li] = gc;
+      }
+      red[3u * j][li] = ga;
+      red[3u * j + 1u][li] = gb;
+      red[3u * j + 2u][li] = gc;
+    }
+    barrier();
+    [[unroll]] for (uint w = 8u; w > 0u; w >>= 1u) {
+      if (li < w) {
+        for (uint v = 0u; v < SUB * 3u; ++v) red[v][li] += red[v][li + w];
       }
       barrier();
-      [[unroll]] for (uint w = 32u; w > 0u; w >>= 1u) {
-        if (li < w) {
-          [[unroll]] for (uint v = 0u; v < SUB * 3u; ++v) red[v][li] += red[v][li + w];
-        }
-        barrier();
-      }
-      if (li < SUB * 3u) {
-        const uint j = j0 + li / 3u;
-        if (j < cnt) slots[p.off_slots4 + 3u * (base + cnt - 1u - j) + li % 3u] = red[li][0];
-      }
-      barrier();
+    }
+    for (uint v = li; v < 3u * cnt; v += 16u) {
+      const uint j = v / 3u;
+      slots[p.off_slots4 + 3u * (base + cnt - 1u - j) + v % 3u] = red[v][0];
     }
     cur = base;
   }
-  [[unroll]] for (uint k = 0u; k < 4u; ++k) {
-    const uint py = ty * 16u + (li >> 4u) + 4u * k, px = tx * 16u + (li & 15u);
-    if (px < p.width && py < p.height) state[qpix[k]] = vec4(T[k], acc[k]);
+  [[unroll]] for (uint k = 0u; k < 16u; ++k) {
+    const uint py = ty * 16u + k;
+    if (px < p.width && py < p.height) state[py * p.width + px] = vec4(T[k], acc[k]);
   }
 }
