@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <limits>
 
 #include "cli/args.hpp"
 #include "cli/backend_choice.hpp"
@@ -61,6 +62,7 @@ int run(const std::vector<std::string>& argv) {
       .option("camera", "all", "camera name, or all")
       .option("width", "0", "image width (0: the calibration's)")
       .option("height", "0", "image height (0: the calibration's)")
+      .option("frames", "", "only these frames of the file: A:B (inclusive)")
       .option("orbit", "0", "instead of the cameras: this many views on a circle around the first frame's rat")
       .option("out", "", "output directory: CAMERA/FRAME.png (or orbit/FRAME_VIEW.png)");
   add_backend_options(a);
@@ -95,7 +97,19 @@ int run(const std::vector<std::string>& argv) {
   const io::KeypointTrack kp = io::read_keypoints(kp_path, io::parse_keypoint_format(a.str("format")), map, ko);
   if (kp.keypoint_names != cm.keypoint_names) throw BadInput(kp_path + ": keypoints differ from the model's");
   std::vector<model::Frame> frames;
+  int first = std::numeric_limits<int>::min(), last = std::numeric_limits<int>::max();
+  if (a.given("frames")) {
+    const std::string r = a.str("frames");
+    const auto colon = r.find(':');
+    try {
+      first = std::stoi(r.substr(0, colon));
+      last = colon == std::string::npos ? first : std::stoi(r.substr(colon + 1));
+    } catch (const std::exception&) {
+      throw BadInput("--frames: '" + r + "' is not a frame or a range A:B");
+    }
+  }
   for (size_t f = 0; f < kp.num_frames(); ++f) {
+    if (kp.frames[f] < first || kp.frames[f] > last) continue;
     model::Frame fr;
     fr.session = "render", fr.individual = ko.individual.empty() ? "rat" : ko.individual, fr.frame = kp.frames[f];
     fr.keypoints = Eigen::MatrixXd::Zero(cm.K(), 3);
@@ -107,6 +121,7 @@ int run(const std::vector<std::string>& argv) {
       }
     frames.push_back(std::move(fr));
   }
+  if (frames.empty()) throw BadInput("--frames: no frame of " + kp_path + " in the range");
   const FrameSurfaces fs_ = frame_surfaces(*m, frames);
   if (fs_.frames.empty()) throw BadInput(kp_path + ": no frame with enough keypoints for a surface");
   RenderOptions ro;
