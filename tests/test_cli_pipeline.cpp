@@ -68,7 +68,9 @@ const std::string& model_path() {
     Result s = run("simulate --out " + data + " --frames 120");
     EXPECT_EQ(s.code, 0) << s.out;
     Result t = run("train --data " + data + " --split D1-a --out " + model +
-                   " --epochs 3 --d 16 --heads 2 --layers 1 --hidden 32 --arap-iterations 2 --ct-every 2");
+                   " --epochs 3 --d 16 --heads 2 --layers 1 --hidden 32 --arap-iterations 2 --ct-every 2 --initial-guess arap");
+    // ARAP's initial guess, not the default ridge: this rat model also predicts the mouse fixtures below, and a
+    // ridge fitted on rats extrapolates a mouse's points off any surface (11-13 mm from the fitted dense mesh).
     EXPECT_EQ(t.code, 0) << t.out;
     EXPECT_NE(t.out.find("epoch 3/3"), std::string::npos) << t.out;
     Result e = run("eval --model " + model + " --data " + data + " --split D1-a --report " + test::temp_path("pipeline_report"));

@@ -200,7 +200,7 @@ TEST(EvalReport, JsonHoldsEveryFigure) {
   for (const auto& [k, v] : j.items()) keys.push_back(k);
   EXPECT_EQ(keys, (std::vector<std::string>{"format", "version", "title", "dataset", "split", "model", "date",
                                             "details", "units", "definitions", "num_frames", "rats", "points",
-                                            "methods", "histogram"}));
+                                            "methods", "window_frames", "other_frames", "histogram"}));
   EXPECT_EQ(j["title"], "Small evaluation");
   EXPECT_EQ(j["dataset"], "synthetic/small");
   EXPECT_EQ(j["split"], "test");
@@ -397,4 +397,43 @@ TEST(EvalErrors, UnwritableDirectoryAndFailedWriteLeaveNoPartialFiles) {
   EXPECT_NE(error_of([&] { write_report(dir2, small()); }).find("cannot rename"), std::string::npos);
   for (const auto& e : fs::directory_iterator(dir2)) EXPECT_NE(e.path().extension(), ".tmp") << e.path();
   EXPECT_FALSE(fs::exists(fs::path(dir2) / "histogram.png"));
+}
+
+// Worst window: runs of consecutive scored frames per rat. A over 100 frames of r1 with error 1, except frames 60-69
+// at 11; a 50-frame window holding all ten bad frames has mean (40·1 + 10·11)/50 = 3. B is 2 everywhere but
+// frames 0-9 at 5: its own worst (5·10 + 2·40)/50 = 2.6, and on A's worst window 2 (frames 20-69 … any window
+// holding 60-69 and not 0-9 is A's worst; the first such is 20-69).
+TEST(EvalReport, WorstWindowAndOtherFrames) {
+  Evaluation ev;
+  for (int f = 0; f < 100; ++f) {
+    ev.add("A", "r1", "p", f, f >= 60 && f < 70 ? 11.0 : 1.0);
+    ev.add("B", "r1", "p", f, f < 10 ? 5.0 : 2.0);
+  }
+  ev.other_frames.push_back({"A", "training", 0.5, 200});
+  ev.other_frames.push_back({"A", "validation", 1.5, 20});
+  const Summary s = summarize(ev);
+  EXPECT_EQ(s.window_frames, 50u);
+  const auto& a = s.method("A").worst_window;
+  EXPECT_DOUBLE_EQ(a.mean, 3.0);
+  EXPECT_EQ(a.frames, 50u);
+  EXPECT_EQ(a.first_frame, 20);
+  EXPECT_EQ(a.last_frame, 69);
+  EXPECT_DOUBLE_EQ(s.method("B").worst_window.mean, 2.6);
+  EXPECT_EQ(s.method("B").worst_window.first_frame, 0);
+  EXPECT_DOUBLE_EQ(s.method("B").on_first_worst_window, 2.0);
+  EXPECT_DOUBLE_EQ(s.method("A").on_first_worst_window, 3.0);
+  // A rat with fewer frames than the window: its one run is all of them.
+  Evaluation few;
+  for (int f = 0; f < 7; ++f) few.add("A", "r", "p", f, f);
+  EXPECT_DOUBLE_EQ(summarize(few).method("A").worst_window.mean, 3.0);
+  EXPECT_EQ(summarize(few).method("A").worst_window.frames, 7u);
+  const std::string md = report_markdown(ev, s);
+  EXPECT_NE(md.find("## Worst 50-frame window"), std::string::npos);
+  EXPECT_NE(md.find("| A | r1, 20–69 | 3.00 | 3.00 |"), std::string::npos) << md;
+  EXPECT_NE(md.find("| A | 2.00 | 0.50 (n 200) | 1.50 (n 20) |"), std::string::npos) << md;
+  const auto j = nlohmann::json::parse(report_json(ev, s, make_histogram(ev)));
+  EXPECT_DOUBLE_EQ(j["methods"][1]["worst_window"]["mean_mm"].get<double>(), 2.6);
+  EXPECT_DOUBLE_EQ(j["other_frames"][1]["mean_mm"].get<double>(), 1.5);
+  ev.other_frames.push_back({"A", "", 1, 1});
+  EXPECT_THROW(summarize(ev), InputError);
 }

@@ -1,11 +1,13 @@
 // ratbody eval: a trained model on a split's test frames against ground-truth markers, with the ARAP initial
-// guess and a MAMMAL-style template fit as baselines; report.json, report.md and histogram.png (include/ratbody/eval/report.hpp).
+// guess, a ridge regression in the body frame and a MAMMAL-style template fit as baselines, the worst 50-frame
+// window and the train / validation gap; report.json, report.md and histogram.png (include/ratbody/eval/report.hpp).
 #include <cstdio>
 #include <ctime>
 #include <filesystem>
 #include <algorithm>
 #include <random>
 #include <map>
+#include <optional>
 #include <set>
 #include <tuple>
 
@@ -18,6 +20,8 @@
 #include "ratbody/model/checkpoint.hpp"
 #include "ratbody/model/fit_rat.hpp"
 #include "ratbody/model/new_rat.hpp"
+#include "ratbody/model/observed_keypoints.hpp"
+#include "ratbody/model/ridge_baseline.hpp"
 #include "ratbody/model/template_fit.hpp"
 #include "ratbody/model/train.hpp"
 
@@ -81,6 +85,7 @@ int run(const std::vector<std::string>& argv) {
       .option("tto-keypoint-params", "1", "1: test-time optimisation also fits C_P, T_P through the network's inputs; 0: C_B, T_B only")
       .option("keypoint-noise", "0", "add Gaussian noise of this per-axis sigma (mm) to the test keypoints")
       .option("noise-seed", "1", "seed of --keypoint-noise")
+      .option("train-frames", "400", "at most this many of the split's training frames (evenly spaced) are scored for the train / validation gap (0: none)")
       .flag("no-template-fit", "leave out the template-fit (MAMMAL-style) baseline");
   add_smoothing_option(a);
   add_backend_options(a);
@@ -96,12 +101,19 @@ int run(const std::vector<std::string>& argv) {
   if (!(tto_contour >= 0 && tto_contour < 1e6)) throw BadInput("eval: --tto-contour must be in [0, 1e6)");
   const long tto_kp = a.integer("tto-keypoint-params");
   if (tto_kp != 0 && tto_kp != 1) throw BadInput("eval: --tto-keypoint-params must be 0 or 1");
+  const long gap_frames = a.integer("train-frames");
+  if (gap_frames < 0) throw BadInput("eval: --train-frames must be >= 0");
   const long guises_flag = a.integer("new-rat-guises");
   if (guises_flag != 0 && guises_flag != 1) throw BadInput("eval: --new-rat-guises must be 0 or 1");
   const bool in_guises = guises_flag == 1;
   auto be = backend_from(a, "eval");
   auto m = model::load_checkpoint(model_path, *be);
-  const data::Dataset d = data::read_dataset(dir);
+  const data::Dataset d = [&] {
+    data::Dataset x = data::read_dataset(dir);
+    // A model trained on this dataset left out the keypoints no frame observes (train does so): so does eval.
+    if (x.keypoint_names != m->canonical().keypoint_names) model::drop_unobserved_keypoints(x);
+    return x;
+  }();
   auto it = d.splits.find(split_name);
   if (it == d.splits.end()) throw BadInput(dir + "/splits.json: no split named '" + split_name + "'");
   if (d.keypoint_names != m->canonical().keypoint_names)
@@ -220,11 +232,24 @@ int run(const std::vector<std::string>& argv) {
   auto test = m->prepare(test_raw, &skipped);
   // The ARAP baseline has no silhouettes: a new rat's initial guess is prepared with its starting C, T
   // (new_rat_params), not those the model's test-time round fitted (else the baseline would move with the method).
+  // A model that starts from the ridge (set_ridge) has the ridge as its b̂: the ARAP baseline is prepared without it.
   std::vector<model::PreparedFrame> baseline_frames;
-  if (tto > 0 && !at_start.empty()) {
+  const std::optional<model::RidgeBaseline> model_ridge = m->ridge();
+  auto arap_prepare = [&](const std::vector<model::Frame>& frames) {
+    m->set_ridge(std::nullopt);
+    try {
+      auto out = m->prepare(frames);
+      m->set_ridge(model_ridge);
+      return out;
+    } catch (...) {
+      m->set_ridge(model_ridge);
+      throw;
+    }
+  };
+  if ((tto > 0 && !at_start.empty()) || model_ridge) {
     const auto fitted = m->canonical().rats;
-    for (const auto& [i, params] : at_start) m->canonical().rats[i] = params;
-    baseline_frames = m->prepare(test_raw);
+    if (tto > 0) for (const auto& [i, params] : at_start) m->canonical().rats[i] = params;
+    baseline_frames = arap_prepare(test_raw);
     m->canonical().rats = fitted;
   }
   const std::vector<model::PreparedFrame>& baseline = baseline_frames.empty() ? test : baseline_frames;
@@ -249,10 +274,38 @@ int run(const std::vector<std::string>& argv) {
       posed_clean.push_back(rigid.apply(pred_clean[k]));
     }
   }
+  // The ridge baseline in the body frame: fitted on the split's labelled training frames (the rats' own points), λ
+  // chosen on its validation frames (or folds of the training frames where it has none).
+  const auto& cm0 = m->canonical();
+  const std::vector<model::Frame> train_lab = model::frames_in(all, it->second.train, true);
+  const std::vector<model::Frame> val_lab = model::frames_in(all, it->second.val, true);
+  std::optional<model::RidgeBaseline> ridge;
+  if (!train_lab.empty())
+    ridge = model::RidgeBaseline::fit(d.keypoint_names, model::ridge_frames(train_lab, cm0.point_names),
+                                      model::ridge_frames(val_lab, cm0.point_names));
+  // A point the ridge cannot predict (the frame has no tail base or head, or the point no training frame) takes the
+  // ARAP initial guess; counted in the report.
+  long ridge_fallbacks = 0;
+  auto ridge_points = [&](const model::Frame& raw, const Eigen::MatrixXd& initial) {
+    Eigen::MatrixXd out = initial;
+    const auto r = ridge ? ridge->predict(raw.keypoints, raw.observed) : std::nullopt;
+    for (Eigen::Index j = 0; j < out.rows(); ++j)
+      if (r && ridge->has_point(static_cast<int>(j))) out.row(j) = r->row(j);
+    return out;
+  };
+  auto ridge_misses = [&](const model::Frame& raw, const std::vector<bool>& mask) {
+    const bool framed = ridge && ridge->predict(raw.keypoints, raw.observed).has_value();
+    long n = 0;
+    for (size_t j = 0; j < mask.size(); ++j) n += mask[j] && (!framed || !ridge->has_point(static_cast<int>(j)));
+    return n;
+  };
+
   eval::Evaluation ev;
   ev.title = "RatBodyFormer on " + split_name + " (test)";
   ev.dataset = dir, ev.split = split_name, ev.model = model_path, ev.date = today();
   ev.details.push_back({"backend", be->name()});
+  ev.details.push_back({"initial guess of the model", model_ridge ? "ridge in the body frame (the network corrects it; ARAP where the ridge has no prediction)"
+                                                                  : "ARAP-deformed canonical surface"});
   ev.details.push_back({"frames", std::to_string(test.size()) + " labelled test frames" +
                                       (skipped ? " (" + std::to_string(skipped) + " skipped: too few keypoints)" : "")});
   if (truth_frames > 0)
@@ -261,13 +314,18 @@ int run(const std::vector<std::string>& argv) {
   const char* kModel = "RatBodyFormer";
   const char* kArap = "ARAP initial guess";
   const char* kTemplate = "template fit (MAMMAL-style)";
+  const char* kRidge = "ridge (body frame)";
   const char* kPosedClean = "clean-keypoint prediction, posed by the noisy keypoints";
   ev.add_method(kModel);
   ev.add_method(kArap);
+  ev.add_method(kRidge);
   if (noise > 0) ev.add_method(kPosedClean);
   const auto& cm = m->canonical();
-  const bool with_template = !a.on("no-template-fit") && d.calibration;
+  // Without calibration (a lab's keypoints alone) the template is fitted to the keypoints only (no silhouettes).
+  const bool with_template = !a.on("no-template-fit");
   if (with_template) ev.add_method(kTemplate);
+  if (with_template && !d.calibration)
+    ev.details.push_back({"template fit", "keypoints only (the dataset has no calibration.toml, so no silhouettes)"});
   if (noise > 0) ev.details.push_back({"keypoint noise", std::to_string(noise) + " mm per axis (Gaussian)"});
   if (a.str("smooth-keypoints") != "off") ev.details.push_back({"keypoints smoothed in time", a.str("smooth-keypoints")});
   const model::TemplateFit templ(cm);
@@ -279,25 +337,82 @@ int run(const std::vector<std::string>& argv) {
     const Eigen::MatrixXd initial = bp.transform.to_world(bp.initial.array().colwise() * base_rat.c_b.array());
     const Eigen::MatrixXd truth = p.transform.to_world(p.target);
     Eigen::MatrixXd fitted;
+    // The raw frame of this prepared one (prepare keeps session, individual and frame).
+    const auto& raw = *std::find_if(test_raw.begin(), test_raw.end(), [&](const model::Frame& f) {
+      return f.session == p.session && f.individual == p.individual && f.frame == p.frame;
+    });
+    const Eigen::MatrixXd ridged = ridge_points(raw, initial);
+    ridge_fallbacks += ridge_misses(raw, p.target_mask);
     if (with_template) {
-      // The raw frame of this prepared one (prepare keeps session, individual and frame).
-      const auto& raw = *std::find_if(test_raw.begin(), test_raw.end(), [&](const model::Frame& f) {
-        return f.session == p.session && f.individual == p.individual && f.frame == p.frame;
-      });
-      fitted = templ.points(templ.fit(raw.keypoints, raw.observed, model::frame_silhouettes(dir, *d.calibration, p.session, p.frame)));
+      fitted = templ.points(templ.fit(raw.keypoints, raw.observed,
+                                      d.calibration ? model::frame_silhouettes(dir, *d.calibration, p.session, p.frame)
+                                                    : std::vector<model::SilhouetteView>{}));
     }
     for (int j = 0; j < cm.N(); ++j) {
       if (!p.target_mask[j]) continue;
       ev.add(kModel, p.individual, cm.point_names[j], p.frame, (pred[k].row(j) - truth.row(j)).norm());
       ev.add(kArap, p.individual, cm.point_names[j], p.frame, (initial.row(j) - truth.row(j)).norm());
+      ev.add(kRidge, p.individual, cm.point_names[j], p.frame, (ridged.row(j) - truth.row(j)).norm());
       if (noise > 0) ev.add(kPosedClean, p.individual, cm.point_names[j], p.frame, (posed_clean[k].row(j) - truth.row(j)).norm());
       if (with_template) ev.add(kTemplate, p.individual, cm.point_names[j], p.frame, (fitted.row(j) - truth.row(j)).norm());
     }
   }
+  if (ridge) {
+    char b[256];
+    std::snprintf(b, sizeof b, "lambda %.3g (chosen on the %s), fitted on %zu labelled training frames; %ld of the test samples "
+                  "take the ARAP guess (no body frame or no training frame for the point)", ridge->lambda(),
+                  ridge->chosen_on_validation() ? "validation frames" : "training frames' folds", train_lab.size(), ridge_fallbacks);
+    ev.details.push_back({"ridge (body frame)", b});
+  }
+  // The train / validation gap: the model and the baselines on (up to --train-frames of) the training frames and on
+  // the validation frames of the rats it has met.
+  auto score_set = [&](const std::vector<model::Frame>& raw_in, const std::string& label) {
+    std::vector<model::Frame> raw;
+    for (const auto& f : raw_in)
+      if (m->canonical().rat_index(f.individual) >= 0) raw.push_back(f);
+    if (raw.empty()) return;
+    const auto prepared = m->prepare(raw);
+    if (prepared.empty()) return;
+    const auto predicted = m->predict_world(prepared);
+    const auto arap = model_ridge ? arap_prepare(raw) : prepared;  // the ARAP baseline's b̂ (see above)
+    double sm = 0, sa = 0, sr = 0;
+    size_t n = 0;
+    for (size_t k = 0; k < prepared.size(); ++k) {
+      const auto& p = prepared[k];
+      const auto& r = *std::find_if(raw.begin(), raw.end(), [&](const model::Frame& f) {
+        return f.session == p.session && f.individual == p.individual && f.frame == p.frame;
+      });
+      const Eigen::MatrixXd initial = arap[k].transform.to_world(arap[k].initial.array().colwise() * m->canonical().rats[p.rat].c_b.array());
+      const Eigen::MatrixXd truth = p.transform.to_world(p.target);
+      const Eigen::MatrixXd ridged = ridge_points(r, initial);
+      for (int j = 0; j < m->canonical().N(); ++j) {
+        if (!p.target_mask[j]) continue;
+        sm += (predicted[k].row(j) - truth.row(j)).norm();
+        sa += (initial.row(j) - truth.row(j)).norm();
+        sr += (ridged.row(j) - truth.row(j)).norm();
+        ++n;
+      }
+    }
+    if (n == 0) return;
+    ev.other_frames.push_back({kModel, label, sm / double(n), n});
+    ev.other_frames.push_back({kArap, label, sa / double(n), n});
+    ev.other_frames.push_back({kRidge, label, sr / double(n), n});
+  };
+  if (gap_frames > 0) {
+    std::vector<model::Frame> some;
+    const size_t n = std::min<size_t>(train_lab.size(), static_cast<size_t>(gap_frames));
+    for (size_t i = 0; i < n; ++i) some.push_back(train_lab[i * train_lab.size() / n]);
+    score_set(some, "training (" + std::to_string(n) + " of " + std::to_string(train_lab.size()) + " frames)");
+    score_set(val_lab, "validation");
+  }
   const eval::Summary s = eval::write_report(report_dir, ev);
   for (const auto& ms : s.methods)
-    std::printf("eval: %-20s mean %.2f mm, median %.2f mm, p90 %.2f mm over %zu points\n", ms.name.c_str(),
-                ms.overall.mean, ms.overall.median, ms.overall.p90, ms.overall.count);
+    std::printf("eval: %-20s mean %.2f mm, median %.2f mm, p90 %.2f mm over %zu points; worst %zu-frame window %.2f mm (%s %lld-%lld), on the model's worst %.2f mm\n",
+                ms.name.c_str(), ms.overall.mean, ms.overall.median, ms.overall.p90, ms.overall.count, s.window_frames,
+                ms.worst_window.mean, ms.worst_window.rat.c_str(), static_cast<long long>(ms.worst_window.first_frame),
+                static_cast<long long>(ms.worst_window.last_frame), ms.on_first_worst_window);
+  for (const auto& o : ev.other_frames)
+    std::printf("eval: %-20s %s: mean %.2f mm over %zu points\n", o.method.c_str(), o.frames.c_str(), o.mean_mm, o.count);
   const auto path = [&](const char* f) { return (std::filesystem::path(report_dir) / f).string(); };
   std::printf("eval: wrote %s, %s and %s\n", path(eval::kReportMarkdown).c_str(), path(eval::kReportJson).c_str(),
               path(eval::kHistogramPng).c_str());

@@ -42,6 +42,35 @@ std::map<std::string, json> read_report(const fs::path& dir, std::map<std::strin
   return out;
 }
 
+// The worst-window and train / validation figures of a report.json: "model / ridge / ARAP" on the model's worst
+// window, and "train / val" of a method.
+json read_report_json(const fs::path& dir) {
+  std::ifstream f(dir / "report.json");
+  if (!f) throw InputError((dir / "report.json").string() + ": missing after eval");
+  return json::parse(f);
+}
+std::string on_worst_window(const json& j, const std::vector<std::string>& methods) {
+  std::string out;
+  for (const auto& name : methods)
+    for (const auto& m : j.at("methods"))
+      if (m.at("name") == name) {
+        char b[32];
+        std::snprintf(b, sizeof b, "%.2f", m.at("on_first_method_worst_window_mm").get<double>());
+        out += (out.empty() ? "" : " / ") + std::string(b);
+      }
+  return out;
+}
+std::string train_val(const json& j, const std::string& method) {
+  std::string tr = "–", va = "–";
+  for (const auto& o : j.at("other_frames")) {
+    if (o.at("method") != method) continue;
+    char b[32];
+    std::snprintf(b, sizeof b, "%.2f", o.at("mean_mm").get<double>());
+    (o.at("frames").get<std::string>().rfind("training", 0) == 0 ? tr : va) = b;
+  }
+  return tr + " / " + va;
+}
+
 std::string mm(const json& o, const char* key) {
   char b[32];
   std::snprintf(b, sizeof b, "%.2f", o.at(key).get<double>());
@@ -103,6 +132,7 @@ int run(const std::vector<std::string>& argv) {
   const char* kModel = "RatBodyFormer";
   const char* kArap = "ARAP initial guess";
   const char* kTemplate = "template fit (MAMMAL-style)";
+  const char* kRidge = "ridge (body frame)";
   const char* kPosedClean = "clean-keypoint prediction, posed by the noisy keypoints";  // eval, with --keypoint-noise
   std::ostringstream md;
   md << "# The paper's experiments on simulated data\n\n`ratbody experiment paper --out " << out.string()
@@ -111,8 +141,14 @@ int run(const std::vector<std::string>& argv) {
      << "over every labelled marker observation of the split's test frames.\n\n";
 
   // D1 and D2: one model per split.
-  md << "## D1 (one rat) and D2 (two rats)\n\n| split | RatBodyFormer | ARAP initial guess | template fit | model / ARAP |\n"
-     << "|---|---|---|---|---|\n";
+  md << "## D1 (one rat) and D2 (two rats)\n\nThe ridge is a linear regression from the keypoints in a body frame (origin the "
+        "tail base, x the floor-projected tail-to-nose direction, z up), fitted on the split's training frames with λ chosen "
+        "on its validation frames. Worst window: mean over the 50 consecutive test frames where RatBodyFormer does worst, "
+        "for it / the ridge / the ARAP guess on those frames. Train / val: mean L2 on (up to 400 of) the training frames "
+        "and on the validation frames.\n\n"
+     << "| split | RatBodyFormer | ARAP initial guess | ridge (body frame) | template fit | model / ARAP | model / ridge | "
+        "worst window: model / ridge / ARAP | model train / val | ridge train / val |\n"
+     << "|---|---|---|---|---|---|---|---|---|---|\n";
   std::map<std::string, std::map<std::string, json>> results;
   for (const char* split : {"D1-a", "D1-b", "D1-c", "D1-d", "D2-a", "D2-b"}) {
     if (!d.splits.count(split) || !wanted.count(split)) continue;
@@ -122,9 +158,14 @@ int run(const std::vector<std::string>& argv) {
     auto cell = [&](const char* m) {
       return r.count(m) ? mm(r[m], "mean_mm") + " / " + mm(r[m], "median_mm") + " / " + mm(r[m], "p90_mm") : std::string("–");
     };
-    char ratio[32];
+    char ratio[32], ratio_ridge[64];
     std::snprintf(ratio, sizeof ratio, "%.2f", r[kModel].at("mean_mm").get<double>() / r[kArap].at("mean_mm").get<double>());
-    md << "| " << split << " | " << cell(kModel) << " | " << cell(kArap) << " | " << cell(kTemplate) << " | " << ratio << " |\n";
+    const double vs_ridge = r[kModel].at("mean_mm").get<double>() / r[kRidge].at("mean_mm").get<double>();
+    std::snprintf(ratio_ridge, sizeof ratio_ridge, "%.2f%s", vs_ridge, vs_ridge > 1 ? " (loses to the linear model)" : "");
+    const json rj = read_report_json(out / (std::string("report_") + split));
+    md << "| " << split << " | " << cell(kModel) << " | " << cell(kArap) << " | " << cell(kRidge) << " | " << cell(kTemplate) << " | "
+       << ratio << " | " << ratio_ridge << " | " << on_worst_window(rj, {kModel, kRidge, kArap}) << " | " << train_val(rj, kModel)
+       << " | " << train_val(rj, kRidge) << " |\n";
   }
   // Keypoint noise and the normalisation ablation on D1-a.
   if (results.count("D1-a")) {
@@ -135,9 +176,9 @@ int run(const std::vector<std::string>& argv) {
        << "The last two columns smooth each keypoint's track in time before predicting (`--smooth-keypoints auto`: a local "
           "parabola, Gaussian σ per keypoint by leave-one-out cross-validation on the noisy test tracks themselves, no "
           "ground truth; the simulated noise is independent from frame to frame, as that choice assumes).\n\n"
-       << "| noise | RatBodyFormer | ARAP initial guess | template fit | model: rise over 0 mm | clean prediction posed by the noisy keypoints: rise "
+       << "| noise | RatBodyFormer | ARAP initial guess | ridge (body frame) | template fit | model: rise over 0 mm | clean prediction posed by the noisy keypoints: rise "
           "| RatBodyFormer, keypoints smoothed in time | smoothed: rise over 0 mm |\n"
-       << "|---|---|---|---|---|---|---|---|\n";
+       << "|---|---|---|---|---|---|---|---|---|\n";
     const double base = results["D1-a"][kModel].at("mean_mm").get<double>();
     for (const char* n : {"0", "3", "8"}) {
       auto r = std::string(n) == "0" ? results["D1-a"] : evaluate("D1-a", "D1-a", std::string("report_D1-a_noise") + n, {"--keypoint-noise", n});
@@ -149,7 +190,7 @@ int run(const std::vector<std::string>& argv) {
         return std::string(b);
       };
       md << "| " << n << " mm | " << mm(r[kModel], "mean_mm") << " | " << mm(r[kArap], "mean_mm") << " | "
-         << (r.count(kTemplate) ? mm(r[kTemplate], "mean_mm") : "–") << " | " << rise(r[kModel]) << " | "
+         << (r.count(kRidge) ? mm(r[kRidge], "mean_mm") : "–") << " | " << (r.count(kTemplate) ? mm(r[kTemplate], "mean_mm") : "–") << " | " << rise(r[kModel]) << " | "
          << (r.count(kPosedClean) ? rise(r[kPosedClean]) : "–") << " | " << mm(sm[kModel], "mean_mm") << " | " << rise(sm[kModel]) << " |\n";
     }
     md << "\n## Normalisation ablation (D1-a)\n\n| model | mean | median | p90 |\n|---|---|---|---|\n";
@@ -184,8 +225,8 @@ int run(const std::vector<std::string>& argv) {
           "its bead, at the new rat's size; `--new-rat-guises 1`, the default). Ground truth: `truth_markers.csv`, the "
           "training rats' bead places on the unseen rats' skins, observed like beads (seen by two cameras or more, about "
           "1 mm triangulation noise). Mean / median / p90 in mm.\n\n"
-       << "| rat | RatBodyFormer, test-time optimised | RatBodyFormer, no test-time round | no round, every point with the met rats' mean C, T (`--new-rat-guises 0`) | ARAP initial guess | template fit |\n"
-       << "|---|---|---|---|---|---|\n";
+       << "| rat | RatBodyFormer, test-time optimised | RatBodyFormer, no test-time round | no round, every point with the met rats' mean C, T (`--new-rat-guises 0`) | ARAP initial guess | ridge (body frame) | template fit |\n"
+       << "|---|---|---|---|---|---|---|\n";
     auto cell = [&](std::map<std::string, json>& per_rat, const char* m, const std::string& rat) {
       if (!per_rat.count(m) || !per_rat[m].contains(rat)) return std::string("–");
       const json& r = per_rat[m];
@@ -194,11 +235,12 @@ int run(const std::vector<std::string>& argv) {
     for (const auto& item : rats_tto[kModel].items()) {
       const std::string rat = item.key();
       md << "| " << rat << " | " << cell(rats_tto, kModel, rat) << " | " << cell(rats_none, kModel, rat) << " | "
-         << cell(rats_mean, kModel, rat) << " | " << cell(rats_tto, kArap, rat) << " | " << cell(rats_tto, kTemplate, rat) << " |\n";
+         << cell(rats_mean, kModel, rat) << " | " << cell(rats_tto, kArap, rat) << " | " << cell(rats_tto, kRidge, rat) << " | "
+         << cell(rats_tto, kTemplate, rat) << " |\n";
     }
     auto all = [&](const json& r) { return mm(r, "mean_mm") + " / " + mm(r, "median_mm") + " / " + mm(r, "p90_mm"); };
     md << "| all | " << all(with[kModel]) << " | " << all(without[kModel]) << " | " << all(mean[kModel])
-       << " | " << mm(with[kArap], "mean_mm") << " | " << (with.count(kTemplate) ? mm(with[kTemplate], "mean_mm") : "–") << " |\n";
+       << " | " << mm(with[kArap], "mean_mm") << " | " << (with.count(kRidge) ? mm(with[kRidge], "mean_mm") : "–") << " | " << (with.count(kTemplate) ? mm(with[kTemplate], "mean_mm") : "–") << " |\n";
     // The seen ages' error: the D2-a model (the 7 and 11 week rats) on its own held-out test frames.
     if (results.count("D2-a")) {
       char ratio[160];

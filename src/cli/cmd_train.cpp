@@ -2,12 +2,16 @@
 #include <cstdio>
 #include <filesystem>
 #include <random>
+#include <optional>
 #include <set>
 
 #include "cli/args.hpp"
 #include "cli/backend_choice.hpp"
 #include "cli/command.hpp"
 #include "ratbody/geom/mesh_io.hpp"
+#include "ratbody/model/augment.hpp"
+#include "ratbody/model/observed_keypoints.hpp"
+#include "ratbody/model/ridge_baseline.hpp"
 #include "ratbody/model/template_canonical.hpp"
 #include "ratbody/model/train.hpp"
 
@@ -40,7 +44,9 @@ int run(const std::vector<std::string>& argv) {
       .option("layers", "3", "encoder and decoder layers (each)")
       .option("hidden", "512", "feed-forward hidden width")
       .option("arap-iterations", "10", "ARAP iterations of the initial guess")
+      .option("initial-guess", "ridge", "ridge: the network corrects a ridge regression from the keypoints in the body frame (fitted on the training frames, λ on the validation frames; ARAP where it has no prediction); arap: it corrects the ARAP-deformed canonical surface (the paper's)")
       .option("augment-noise", "0", "add copies of the training frames with Gaussian keypoint noise up to this sigma (mm)")
+      .flag("augment-mirror", "add every training frame mirrored through the body's sagittal plane, left and right keypoints and markers swapped by name (_left/_right, Left/Right, a final L/R); markers without a twin are taken to lie on the midline: only for named skeleton points, not for beads")
       .option("augment-copies", "2", "noisy copies per training frame (sigma k/copies x --augment-noise, k = 1..copies)")
       .flag("no-rotate", "ablation: do not turn frames to face +x (θ = 0; centring and scale stay)")
       .flag("resume", "resume from OUT.train (same options) and end as an uninterrupted run would");
@@ -78,7 +84,18 @@ int run(const std::vector<std::string>& argv) {
   mc.rotate = !a.on("no-rotate");
   if (mc.network.d % mc.network.heads) throw BadInput("train: --d must be a multiple of --heads");
 
-  const data::Dataset d = data::read_dataset(dir);
+  const data::Dataset d = [&] {
+    data::Dataset x = data::read_dataset(dir);
+    // Keypoints that no frame observes (a skeleton without eyes) are left out of the model.
+    const auto dropped = model::drop_unobserved_keypoints(x);
+    if (!dropped.empty()) {
+      std::string names;
+      for (const auto& n : dropped) names += (names.empty() ? "" : ", ") + n;
+      std::printf("train: %s lists keypoints that no frame observes (%s): the model leaves them out and uses the other %zu\n",
+                  (dir + "/dataset.json").c_str(), names.c_str(), x.keypoint_names.size());
+    }
+    return x;
+  }();
   auto it = d.splits.find(split_name);
   if (it == d.splits.end()) throw BadInput(dir + "/splits.json: no split named '" + split_name + "'");
   const data::Split& split = it->second;
@@ -92,11 +109,23 @@ int run(const std::vector<std::string>& argv) {
   const long copies = a.integer("augment-copies");
   if (!(aug >= 0) || copies < 0 || copies > 100) throw BadInput("train: --augment-noise must be >= 0, --augment-copies in [0, 100]");
   std::vector<model::Frame> train_all = train_raw;
+  if (a.on("augment-mirror")) {
+    std::set<std::string> ids;
+    for (const auto& f : train_raw)
+      for (const auto& [id, x] : f.markers) ids.insert(id);
+    size_t twins = 0;
+    for (const auto& id : ids) twins += model::mirror_name(id) && ids.count(*model::mirror_name(id));
+    for (const auto& f : train_raw)
+      if (auto g = model::mirror_frame(f, d.keypoint_names, ids)) train_all.push_back(std::move(*g));
+    std::printf("train: %zu mirrored copies added (%zu of %zu marker ids have a left/right twin; the others are taken as midline points)\n",
+                train_all.size() - train_raw.size(), twins, ids.size());
+  }
+  const std::vector<model::Frame> train_base = train_all;
   if (aug > 0) {
     std::mt19937_64 rng(o.seed * 7919 + 17);
     for (long k = 1; k <= copies; ++k) {
       std::normal_distribution<double> g(0, aug * double(k) / double(copies));
-      for (const auto& f : train_raw) {
+      for (const auto& f : train_base) {
         model::Frame c = f;
         for (Eigen::Index i = 0; i < c.keypoints.rows(); ++i)
           if (c.observed[i])
@@ -124,10 +153,20 @@ int run(const std::vector<std::string>& argv) {
   auto canonical = model::build_canonical(d, all, surface, {rats.begin(), rats.end()});
   std::printf("train: canonical surface %d vertices, %d keypoints, %d surface points, 1 unit = %.1f mm\n",
               canonical.surface.num_vertices(), canonical.K(), canonical.N(), canonical.unit_mm);
+  const std::string guess = a.str("initial-guess");
+  if (guess != "ridge" && guess != "arap") throw BadInput("train: --initial-guess must be ridge or arap");
+  std::optional<model::RidgeBaseline> ridge;
+  if (guess == "ridge") {
+    ridge = model::RidgeBaseline::fit(d.keypoint_names, model::ridge_frames(train_raw, canonical.point_names),
+                                      model::ridge_frames(val_raw, canonical.point_names));
+    std::printf("train: initial guess: ridge in the body frame, lambda %.3g (chosen on the %s: %.2f mm mean L2)\n", ridge->lambda(),
+                ridge->chosen_on_validation() ? "validation frames" : "training frames' folds", ridge->selection_error_mm());
+  }
   model::RatBodyFormer m(*be, std::move(canonical), mc);
+  m.set_ridge(std::move(ridge));
   int skipped = 0, skipped_val = 0;
   const auto train_frames = m.prepare(train_all, &skipped);
-  if (aug > 0) std::printf("train: %zu noisy copies added (sigma up to %.1f mm)\n", train_all.size() - train_raw.size(), aug);
+  if (aug > 0) std::printf("train: %zu noisy copies added (sigma up to %.1f mm)\n", train_all.size() - train_base.size(), aug);
   // Validation frames of rats the model has no parameters for cannot be scored during training.
   std::vector<model::Frame> val_known;
   for (const auto& f : val_raw)
@@ -137,7 +176,7 @@ int run(const std::vector<std::string>& argv) {
   o.dataset_dir = dir;
   o.calibration = d.calibration ? &*d.calibration : nullptr;
   const auto init = model::evaluate_frames(m, val_frames);
-  if (init.points) std::printf("train: validation, ARAP initial guess alone: %.2f mm mean L2\n", init.initial_mm);
+  if (init.points) std::printf("train: validation, %s initial guess alone: %.2f mm mean L2\n", guess == "ridge" ? "ridge" : "ARAP", init.initial_mm);
   if (o.new_rat_practice > 0)
     std::printf("train: new-rat practice: each epoch %.0f %% of the frames enter with the C, T a new rat starts from\n",
                 100 * o.new_rat_practice);

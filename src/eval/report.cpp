@@ -119,9 +119,21 @@ std::string report_json(const Evaluation& ev, const Summary& s, const Histogram&
     for (const auto& g : m.per_point) per_point[g.name] = stats_json(g.stats);
     jm["per_rat"] = per_rat;
     jm["per_point"] = per_point;
+    Json ww;
+    ww["rat"] = m.worst_window.rat;
+    ww["first_frame"] = m.worst_window.first_frame;
+    ww["last_frame"] = m.worst_window.last_frame;
+    ww["frames"] = m.worst_window.frames;
+    ww["mean_mm"] = m.worst_window.mean;
+    jm["worst_window"] = ww;
+    jm["on_first_method_worst_window_mm"] = m.on_first_worst_window;
     methods.push_back(jm);
   }
   j["methods"] = methods;
+  j["window_frames"] = s.window_frames;
+  Json other = Json::array();
+  for (const auto& o : ev.other_frames) other.push_back({{"method", o.method}, {"frames", o.frames}, {"mean_mm", o.mean_mm}, {"count", o.count}});
+  j["other_frames"] = other;
   Json hist;
   hist["file"] = kHistogramPng;
   hist["bin_width_mm"] = h.bin_width;
@@ -158,6 +170,41 @@ std::string report_markdown(const Evaluation& ev, const Summary& s, const Report
 
   md += "\n## Overall\n\n| method | n | mean (mm) | median (mm) | p90 (mm) | max (mm) |\n|---|---:|---:|---:|---:|---:|\n";
   for (const auto& m : s.methods) md += "| " + cell(m.name) + " | " + stats_cells(m.overall) + " |\n";
+
+  const std::string W = std::to_string(s.window_frames);
+  md += "\n## Worst " + W + "-frame window\n\nPer rat, every run of " + W + " consecutive scored frames; the mean over the "
+        "run's samples. Each method's own worst run, and every method on " + cell(first.name) + "'s worst run (rat " +
+        cell(first.worst_window.rat) + ", frames " + std::to_string(first.worst_window.first_frame) + "–" +
+        std::to_string(first.worst_window.last_frame) + ").\n\n| method | its worst window: rat, frames | mean (mm) | on " +
+        cell(first.name) + "'s worst window (mm) |\n|---|---|---:|---:|\n";
+  for (const auto& m : s.methods)
+    md += "| " + cell(m.name) + " | " + cell(m.worst_window.rat) + ", " + std::to_string(m.worst_window.first_frame) + "–" +
+          std::to_string(m.worst_window.last_frame) + " | " + fixed2(m.worst_window.mean) + " | " + fixed2(m.on_first_worst_window) + " |\n";
+  if (!ev.other_frames.empty()) {
+    std::vector<std::string> sets, names;
+    for (const auto& o : ev.other_frames) {
+      if (std::find(sets.begin(), sets.end(), o.frames) == sets.end()) sets.push_back(o.frames);
+      if (std::find(names.begin(), names.end(), o.method) == names.end()) names.push_back(o.method);
+    }
+    md += "\n## Other frames of the split (the train / validation gap)\n\nMean L2 error (mm).\n\n| method | test |";
+    for (const auto& f : sets) md += " " + cell(f) + " |";
+    md += "\n|---|---:|";
+    for (size_t i = 0; i < sets.size(); ++i) md += "---:|";
+    md += "\n";
+    for (const auto& n : names) {
+      std::string test = "–";
+      for (const auto& m : s.methods)
+        if (m.name == n) test = fixed2(m.overall.mean);
+      md += "| " + cell(n) + " | " + test + " |";
+      for (const auto& f : sets) {
+        std::string v = "–";
+        for (const auto& o : ev.other_frames)
+          if (o.method == n && o.frames == f) v = fixed2(o.mean_mm) + " (n " + std::to_string(o.count) + ")";
+        md += " " + v + " |";
+      }
+      md += "\n";
+    }
+  }
 
   md += "\n## Per rat\n\n| rat | method | n | mean (mm) | median (mm) | p90 (mm) | max (mm) |\n"
         "|---|---|---:|---:|---:|---:|---:|\n";

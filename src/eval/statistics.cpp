@@ -1,6 +1,11 @@
 // Error statistics (mean, median, p90 by linear interpolation) and the Evaluation's checks and grouping.
 #include <algorithm>
 #include <cmath>
+#include <climits>
+#include <cstdint>
+#include <iterator>
+#include <map>
+#include <cmath>
 #include <cstdio>
 #include <iterator>
 #include <string>
@@ -161,6 +166,70 @@ Summary summarize(const Evaluation& ev) {
         ms.per_point.push_back(
             {ev.points()[p], compute_stats(std::move(by_point[p]), "point '" + ev.points()[p] + "'")});
     out.methods.push_back(std::move(ms));
+  }
+  // Worst windows: per rat, runs of window_frames consecutive scored frames.
+  if (ev.window_frames < 1) throw InputError("evaluation: window_frames must be >= 1");
+  out.window_frames = ev.window_frames;
+  struct Run {
+    uint32_t rat;
+    int64_t first, last;
+    size_t frames;
+  };
+  std::vector<Run> runs;
+  {
+    std::vector<std::vector<int64_t>> frames_of(ev.rats().size());
+    for (const auto& t : ref) frames_of[std::get<0>(t)].push_back(std::get<2>(t));
+    for (uint32_t r = 0; r < frames_of.size(); ++r) {
+      auto& f = frames_of[r];
+      std::sort(f.begin(), f.end());
+      f.erase(std::unique(f.begin(), f.end()), f.end());
+      if (f.empty()) continue;
+      const size_t w = std::min(ev.window_frames, f.size());
+      for (size_t a = 0; a + w <= f.size(); ++a) runs.push_back({r, f[a], f[a + w - 1], w});
+    }
+  }
+  auto run_mean = [&](size_t m, const Run& run) {
+    double sum = 0;
+    size_t n = 0;
+    for (const auto& s : ev.samples(m))
+      if (s.rat == run.rat && s.frame >= run.first && s.frame <= run.last) sum += s.error_mm, ++n;
+    return n ? sum / double(n) : 0.0;
+  };
+  std::vector<Run> worst(methods.size());
+  for (size_t m = 0; m < methods.size(); ++m) {
+    // Per rat, prefix sums over its frames make every run's mean O(1).
+    std::map<std::pair<uint32_t, int64_t>, std::pair<double, size_t>> by_frame;
+    for (const auto& s : ev.samples(m)) {
+      auto& e = by_frame[{s.rat, s.frame}];
+      e.first += s.error_mm, ++e.second;
+    }
+    std::map<std::pair<uint32_t, int64_t>, std::pair<double, size_t>> prefix;  // sums over the rat's frames <= key
+    uint32_t rat = UINT32_MAX;
+    double acc = 0;
+    size_t cnt = 0;
+    for (const auto& [key, e] : by_frame) {
+      if (key.first != rat) rat = key.first, acc = 0, cnt = 0;
+      acc += e.first, cnt += e.second;
+      prefix[key] = {acc, cnt};
+    }
+    double best = -1;
+    for (const Run& run : runs) {
+      const auto hi = prefix.at({run.rat, run.last});
+      auto it = prefix.find({run.rat, run.first});
+      const auto lo = it == prefix.begin() || std::prev(it)->first.first != run.rat ? std::pair<double, size_t>{0, 0} : std::prev(it)->second;
+      const size_t n = hi.second - lo.second;
+      const double mean = n ? (hi.first - lo.first) / double(n) : 0;
+      if (mean > best) best = mean, worst[m] = run;
+    }
+    Window& w = out.methods[m].worst_window;
+    w.rat = ev.rats()[worst[m].rat], w.first_frame = worst[m].first, w.last_frame = worst[m].last, w.frames = worst[m].frames;
+    w.mean = run_mean(m, worst[m]);
+  }
+  for (size_t m = 0; m < methods.size(); ++m) out.methods[m].on_first_worst_window = run_mean(m, worst[0]);
+  for (size_t i = 0; i < ev.other_frames.size(); ++i) {
+    const auto& o = ev.other_frames[i];
+    if (o.method.empty() || o.frames.empty()) throw InputError("evaluation: other_frames entry " + std::to_string(i) + " has an empty name");
+    if (!std::isfinite(o.mean_mm) || o.mean_mm < 0) throw InputError("evaluation: other_frames entry " + std::to_string(i) + " (" + o.method + ", " + o.frames + ") is not a finite error");
   }
   return out;
 }

@@ -121,6 +121,17 @@ void save_checkpoint(const std::string& path, RatBodyFormer& model, const Traini
     if (cm.rats[r].size > 0) f.tensors[p + "size"] = vector_tensor(Eigen::VectorXd::Constant(1, cm.rats[r].size));
     rats.push_back(cm.rats[r].individual);
   }
+  if (const auto& rg = model.ridge()) {  // the ridge initial guess (RatBodyFormer::set_ridge)
+    const auto D = static_cast<Eigen::Index>(rg->feature_mean().size());
+    Eigen::MatrixXd w(3 * rg->N(), D), fitted(rg->N(), 1);
+    for (int j = 0; j < rg->N(); ++j) w.middleRows(3 * j, 3) = rg->weights()[static_cast<size_t>(j)], fitted(j, 0) = rg->has_point(j);
+    f.tensors["ridge.mean"] = vector_tensor(rg->feature_mean());
+    f.tensors["ridge.std"] = vector_tensor(rg->feature_std());
+    f.tensors["ridge.weights"] = matrix_tensor(w);
+    f.tensors["ridge.bias"] = matrix_tensor(rg->bias());
+    f.tensors["ridge.fitted"] = matrix_tensor(fitted);
+    f.metadata["initial_guess"] = json{{"kind", "ridge"}, {"lambda", rg->lambda()}}.dump();
+  }
   f.metadata["format"] = "ratbody-model";
   f.metadata["version"] = "1";
   f.metadata["config"] = json{{"d", nc.d}, {"heads", nc.heads}, {"hidden", nc.hidden}, {"encoder_layers", nc.encoder_layers},
@@ -204,7 +215,26 @@ std::unique_ptr<RatBodyFormer> load_checkpoint(const std::string& path, Backend&
     }
   }
   cm.derive();
+  // The ridge initial guess, where the model was trained with one (absent: ARAP).
+  std::optional<RidgeBaseline> ridge;
+  if (f.metadata.count("initial_guess")) {
+    const json g = r.meta_json("initial_guess");
+    if (!g.contains("kind") || g["kind"] != "ridge" || !g.contains("lambda") || !g["lambda"].is_number())
+      r.fail("__metadata__ \"initial_guess\" must be {\"kind\": \"ridge\", \"lambda\": number}");
+    const uint64_t D = 3 * K;
+    const Eigen::MatrixXd w = r.matrix("ridge.weights", 3 * N, D), fitted = r.matrix("ridge.fitted", N, 1);
+    std::vector<Eigen::MatrixXd> weights;
+    std::vector<bool> has;
+    for (uint64_t j = 0; j < N; ++j) weights.push_back(w.middleRows(3 * j, 3)), has.push_back(fitted(j, 0) != 0);
+    try {
+      ridge = RidgeBaseline::from_parts(cm.keypoint_names, r.vector("ridge.mean", D), r.vector("ridge.std", D), std::move(weights),
+                                        r.matrix("ridge.bias", N, 3), std::move(has), g["lambda"].get<double>());
+    } catch (const InputError& e) {
+      r.fail(std::string("the ridge initial guess: ") + e.what());
+    }
+  }
   auto model = std::make_unique<RatBodyFormer>(be, std::move(cm), mc);
+  model->set_ridge(std::move(ridge));
   auto params = model->network().parameters();
   for (const auto& p : params) be.write(*p.value, r.tensor(p.name, {uint64_t(p.value->size())}).data);
   if (state) {

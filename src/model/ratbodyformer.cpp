@@ -64,6 +64,8 @@ std::vector<PreparedFrame> RatBodyFormer::prepare(const std::vector<Frame>& fram
       p.target.row(j) = t->to_model(it->second.transpose());
       p.target_mask[j] = true;
     }
+    if (ridge_)
+      if (auto r = ridge_->predict(f.keypoints, f.observed)) p.ridge_world = std::move(*r);
     out.push_back(std::move(p));
   }
   if (skipped) *skipped = skip;
@@ -106,6 +108,12 @@ void RatBodyFormer::refresh(std::vector<PreparedFrame>& frames) {
       p.initial.resize(cm.N(), 3);
       for (int j = 0; j < cm.N(); ++j)
         p.initial.row(j) = geom::surface_point_position(solved[g], cm.surface.F, cm.point_places[j]).transpose();
+      if (p.ridge_world.rows() == cm.N()) {  // the ridge's points where it has them (set_ridge)
+        const Eigen::MatrixXd r = p.transform.to_model(p.ridge_world);
+        const RatParams& rp = cm.rats[p.rat];
+        for (int j = 0; j < cm.N(); ++j)
+          if (r.row(j).allFinite()) p.initial.row(j) = r.row(j) / rp.c_b(j);
+      }
     }
   }
 }

@@ -19,6 +19,14 @@
 // Groups: overall (all samples of the method), per rat (all its points and frames), per point (all rats and
 // frames that have it).
 //
+// Worst window. Per rat, its scored frames in ascending order; every run of `window_frames` (50) consecutive ones
+// (all of them when the rat has fewer); a method's mean over the samples of a run. A method's worst window is its
+// largest such mean; every method's mean on the first method's worst window (the same frames) is given too, so a
+// table can say how the baselines do where the model does worst.
+//
+// Other frames. Errors on other frames of the split (its training and validation frames, say), given by the caller
+// per method and set (SetError), are shown beside the test figures as the train / validation gap.
+//
 // Histogram. Common bins for all methods: width w = a "nice" step (1, 2, 2.5 or 5 × 10ᵏ mm) giving about 30
 // bins up to U = the largest per-method 99th percentile, rounded up to a multiple of w; bin b holds
 // b·w ≤ e < (b+1)·w, and the last bin also holds every error ≥ U (so nothing is dropped). The bar height is
@@ -81,6 +89,14 @@ class Evaluation {
   std::string model;                 // model file evaluated
   std::string date;                  // supplied by the caller (not read from the clock: same input, same bytes)
   std::vector<std::pair<std::string, std::string>> details;  // further header lines, in order (e.g. backend)
+  size_t window_frames = 50;  // the worst window's length in scored frames (>= 1)
+  // Mean error of a method on other frames of the split ("training", "validation"); see "Other frames".
+  struct SetError {
+    std::string method, frames;
+    double mean_mm = 0;
+    size_t count = 0;  // samples
+  };
+  std::vector<SetError> other_frames;
 
   // Declares a method (no-op if present); methods keep the order of their first declaration or add().
   void add_method(const std::string& method);
@@ -112,9 +128,19 @@ struct GroupStats {
   Stats stats;
 };
 
+// A run of consecutive scored frames of one rat and a method's mean error over it.
+struct Window {
+  std::string rat;
+  int64_t first_frame = 0, last_frame = 0;
+  size_t frames = 0;
+  double mean = 0;
+};
+
 struct MethodSummary {
   std::string name;
   Stats overall;
+  Window worst_window;               // this method's worst window
+  double on_first_worst_window = 0;  // this method's mean on the first method's worst window
   std::vector<GroupStats> per_rat;    // in Evaluation::rats() order, rats this method has samples of
   std::vector<GroupStats> per_point;  // in Evaluation::points() order, points this method has samples of
 };
@@ -122,6 +148,7 @@ struct MethodSummary {
 struct Summary {
   std::vector<MethodSummary> methods;  // in Evaluation::methods() order
   size_t num_frames = 0;               // distinct (rat, frame) pairs evaluated, per method
+  size_t window_frames = 50;           // Evaluation::window_frames
   // The method called `name` (InputError when there is none).
   const MethodSummary& method(const std::string& name) const;
 };

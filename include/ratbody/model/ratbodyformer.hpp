@@ -12,6 +12,7 @@
 #include <Eigen/Core>
 #include <map>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -20,6 +21,7 @@
 #include "ratbody/geom/arap_batch.hpp"
 #include "ratbody/model/canonical.hpp"
 #include "ratbody/model/frames.hpp"
+#include "ratbody/model/ridge_baseline.hpp"
 #include "ratbody/nn/network.hpp"
 
 namespace ratbody::model {
@@ -41,6 +43,9 @@ struct PreparedFrame {
   Eigen::MatrixXd initial;      // b̂ (N×3), canonical scale
   Eigen::MatrixXd target;       // ground truth in model units (N×3; rows outside target_mask are 0)
   std::vector<bool> target_mask;  // N: labelled in this frame and one of this rat's points
+  // With a ridge initial guess (RatBodyFormer::set_ridge): the ridge's points in world mm (N×3, NaN rows where it has
+  // none); empty otherwise. refresh() puts them into `initial` for the rat's current c_B.
+  Eigen::MatrixXd ridge_world;
   int targets() const;
 };
 
@@ -53,6 +58,13 @@ class RatBodyFormer {
   const ModelConfig& config() const { return config_; }
   nn::Network& network() { return *network_; }
   Backend& backend() { return be_; }
+
+  // The initial guess b̂ from a ridge regression in the body frame (issue 20) instead of ARAP: for every point the
+  // ridge predicts, b̂_j = transform(ridge_j) / c_Bj, so an untrained network (head at zero) reproduces the ridge
+  // and the network learns the residual over the linear model; ARAP's b̂ stays where the ridge has no prediction
+  // (a frame without a body frame, a point without training frames). Kept in the checkpoint. Empty: ARAP only.
+  void set_ridge(std::optional<RidgeBaseline> ridge) { ridge_ = std::move(ridge); }
+  const std::optional<RidgeBaseline>& ridge() const { return ridge_; }
 
   // Model-frame inputs and ARAP initial guesses of frames whose rats the model has parameters for
   // (InputError otherwise). Frames without a heading (too few keypoints) are skipped and counted in *skipped.
@@ -100,6 +112,7 @@ class RatBodyFormer {
   ModelConfig config_;
   std::unique_ptr<nn::Network> network_;
   std::map<std::vector<bool>, ArapSolver> arap_;  // one per observed set
+  std::optional<RidgeBaseline> ridge_;
 };
 
 }  // namespace ratbody::model

@@ -1,0 +1,177 @@
+// `ratbody import` end to end on the shipped DANNCE fixture (../shared/fixtures/dannce/save_data_AVG.mat, a mouse,
+// 1000 frames, 22 points): the dataset has the 8 keypoints the mouse22 skeleton has (no eyes), the 8 mapped other
+// joints as manual markers, the paper's temporal splits; a small model trains on it without canonical.ply or eyes,
+// and eval reports the ridge beside ARAP and the template fit, with the worst window and the train / validation gap.
+// Bad input: exit 2, a message naming the file and the field, nothing written.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <map>
+#include <set>
+#include <string>
+
+#include "ratbody/data/dataset.hpp"
+#include "support/files.hpp"
+#include "support/run_cli.hpp"
+
+namespace ratbody {
+namespace {
+namespace fs = std::filesystem;
+using ratbody::test::run_cli;
+
+const std::string kFixture = std::string(RATBODY_SHARED_DIR) + "/fixtures/dannce/save_data_AVG.mat";
+const std::string kMap = std::string(RATBODY_SOURCE_DIR) + "/assets/maps/dannce_mouse22_markers.json";
+
+const std::string& imported() {
+  static const std::string dir = [] {
+    const std::string out = test::temp_path("import_dannce");
+    fs::remove_all(out);
+    const auto r = run_cli("import --keypoints " + kFixture + " --map " + kMap + " --out " + out + " --fps 50 --age-weeks 12");
+    EXPECT_EQ(r.code, 0) << r.out;
+    EXPECT_NE(r.out.find("left out: eye_left (not in the map), eye_right (not in the map)"), std::string::npos) << r.out;
+    return out;
+  }();
+  return dir;
+}
+
+TEST(CliImport, dannce_fixture_becomes_a_dataset_with_the_papers_splits) {
+  if (!fs::exists(kFixture)) GTEST_SKIP() << kFixture << " not present";
+  const data::Dataset d = data::read_dataset(imported());
+  EXPECT_EQ(d.fps, 50);
+  EXPECT_EQ(d.keypoint_names, (std::vector<std::string>{"nose", "ear_left", "ear_right", "paw_front_left", "paw_front_right",
+                                                        "paw_back_left", "paw_back_right", "tail_base"}));
+  ASSERT_EQ(d.individuals.size(), 1u);
+  std::set<std::string> markers;
+  std::set<int> frames;
+  for (const auto& m : d.markers) {
+    markers.insert(m.marker);
+    EXPECT_EQ(m.label, "manual");
+  }
+  for (const auto& k : d.keypoints) frames.insert(k.frame);
+  EXPECT_EQ(markers, (std::set<std::string>{"SpineF", "SpineM", "ShoulderL", "ShoulderR", "ElbowL", "ElbowR", "KneeL", "KneeR"}));
+  EXPECT_EQ(frames.size(), 1000u);
+  // 12 parts of 1000 frames: part k holds frame indices [k·1000/12, (k+1)·1000/12 − 1].
+  const std::vector<int> order(frames.begin(), frames.end());
+  const auto& a = d.splits.at("D1-a");
+  ASSERT_EQ(a.test.size(), 1u);
+  EXPECT_EQ(a.test[0].first, order[0]);
+  EXPECT_EQ(a.test[0].last, order[82]);
+  EXPECT_EQ(a.val[0].first, order[83]);
+  EXPECT_EQ(a.val[0].last, order[165]);
+  EXPECT_EQ(a.train.size(), 10u);
+  EXPECT_EQ(a.train.front().first, order[166]);
+  EXPECT_EQ(a.train.back().last, order[999]);
+  const auto& b = d.splits.at("D1-b");
+  EXPECT_EQ(b.test[0].first, order[916]);
+  EXPECT_EQ(b.test[0].last, order[999]);
+  EXPECT_EQ(b.val[0].first, order[833]);
+  EXPECT_EQ(b.train.back().last, order[832]);
+  // The reference frame is a training frame of both splits.
+  const int ref = d.individuals[0].reference_frame;
+  EXPECT_GE(ref, order[166]);
+  EXPECT_LE(ref, order[832]);
+}
+
+TEST(CliImport, a_dataset_without_eyes_trains_and_eval_reports_the_ridge) {
+  if (!fs::exists(kFixture)) GTEST_SKIP() << kFixture << " not present";
+  const std::string model = test::temp_path("import_dannce.safetensors"), report = test::temp_path("import_dannce_report");
+  auto t = run_cli("train --data " + imported() + " --split D1-a --out " + model +
+                   " --epochs 2 --d 16 --heads 2 --layers 1 --hidden 32 --arap-iterations 2 --backend ref");
+  ASSERT_EQ(t.code, 0) << t.out;
+  EXPECT_NE(t.out.find("initial guess: ridge"), std::string::npos) << t.out;
+  auto e = run_cli("eval --model " + model + " --data " + imported() + " --split D1-a --report " + report + " --backend ref");
+  ASSERT_EQ(e.code, 0) << e.out;
+  std::ifstream f(report + "/report.json");
+  const auto j = nlohmann::json::parse(f);
+  std::map<std::string, double> mean;
+  for (const auto& m : j["methods"]) mean[m["name"].get<std::string>()] = m["overall"]["mean_mm"].get<double>();
+  ASSERT_TRUE(mean.count("ridge (body frame)")) << e.out;
+  ASSERT_TRUE(mean.count("ARAP initial guess"));
+  ASSERT_TRUE(mean.count("template fit (MAMMAL-style)"));
+  // The linear model in the body frame is far better than deforming a rat template onto a mouse's keypoints.
+  EXPECT_LT(mean["ridge (body frame)"], 0.6 * mean["ARAP initial guess"]) << e.out;
+  EXPECT_LT(mean["ridge (body frame)"], 8.0) << e.out;
+  // 83 test frames: a 50-frame worst window, no better than the mean; the train / validation gap for every method.
+  EXPECT_EQ(j["window_frames"], 50);
+  for (const auto& m : j["methods"]) {
+    EXPECT_EQ(m["worst_window"]["frames"], 50);
+    EXPECT_GE(m["worst_window"]["mean_mm"].get<double>(), m["overall"]["mean_mm"].get<double>() - 1e-9);
+  }
+  size_t train_rows = 0, val_rows = 0;
+  for (const auto& o : j["other_frames"]) {
+    const std::string s = o["frames"];
+    train_rows += s.rfind("training", 0) == 0, val_rows += s == "validation";
+  }
+  EXPECT_EQ(train_rows, 3u);
+  EXPECT_EQ(val_rows, 3u);
+}
+
+TEST(CliImport, bad_input_exits_2_naming_the_field_and_writes_nothing) {
+  if (!fs::exists(kFixture)) GTEST_SKIP() << kFixture << " not present";
+  const std::string out = test::temp_path("import_bad");
+  fs::remove_all(out);
+  // A marker the file does not have.
+  auto r = run_cli("import --keypoints " + kFixture + " --map " + kMap + " --out " + out + " --fps 50 --age-weeks 12 --markers Tailtip");
+  EXPECT_EQ(r.code, 2) << r.out;
+  EXPECT_NE(r.out.find("marker Tailtip is not a point of"), std::string::npos) << r.out;
+  EXPECT_FALSE(fs::exists(out));
+  EXPECT_FALSE(fs::exists(out + ".partial"));
+  // A marker that is also a keypoint.
+  r = run_cli("import --keypoints " + kFixture + " --map " + kMap + " --out " + out + " --fps 50 --age-weeks 12 --markers Snout");
+  EXPECT_EQ(r.code, 2) << r.out;
+  EXPECT_NE(r.out.find("also mapped to a keypoint"), std::string::npos) << r.out;
+  // A map whose markers field is not a list.
+  const std::string bad_map = test::temp_path("import_bad_map.json");
+  {
+    std::ifstream in(kMap);
+    auto j = nlohmann::json::parse(in);
+    j["markers"] = "SpineF";
+    std::ofstream(bad_map) << j.dump();
+  }
+  r = run_cli("import --keypoints " + kFixture + " --map " + bad_map + " --out " + out + " --fps 50 --age-weeks 12");
+  EXPECT_EQ(r.code, 2) << r.out;
+  EXPECT_NE(r.out.find(bad_map + ": field markers"), std::string::npos) << r.out;
+  // No fps; an existing directory.
+  r = run_cli("import --keypoints " + kFixture + " --map " + kMap + " --out " + out + " --age-weeks 12");
+  EXPECT_EQ(r.code, 2) << r.out;
+  EXPECT_NE(r.out.find("--fps is required"), std::string::npos) << r.out;
+  EXPECT_FALSE(fs::exists(out));
+  r = run_cli("import --keypoints " + kFixture + " --map " + kMap + " --out " + imported() + " --fps 50 --age-weeks 12");
+  EXPECT_EQ(r.code, 2) << r.out;
+  EXPECT_NE(r.out.find("exists"), std::string::npos) << r.out;
+}
+
+}  // namespace
+}  // namespace ratbody
+
+namespace ratbody {
+namespace {
+
+// A dataset that lists the eyes but never observes them (issue 19, item 2) trains as it is: the model leaves them
+// out and says so; eval of that model on the same dataset works.
+TEST(CliImport, keypoints_no_frame_observes_are_left_out_by_train_and_eval) {
+  if (!fs::exists(kFixture)) GTEST_SKIP() << kFixture << " not present";
+  const std::string copy = test::temp_path("import_dannce_with_eyes");
+  fs::remove_all(copy);
+  fs::copy(imported(), copy);
+  {
+    std::ifstream in(copy + "/dataset.json");
+    auto j = nlohmann::json::parse(in);
+    j["keypoints"] = {"nose", "eye_left", "eye_right", "ear_left", "ear_right", "paw_front_left", "paw_front_right",
+                      "paw_back_left", "paw_back_right", "tail_base"};
+    std::ofstream(copy + "/dataset.json") << j.dump();
+  }
+  const std::string model = test::temp_path("import_eyes.safetensors");
+  auto t = run_cli("train --data " + copy + " --split D1-b --out " + model +
+                   " --epochs 1 --d 16 --heads 2 --layers 1 --hidden 32 --arap-iterations 2 --backend ref");
+  ASSERT_EQ(t.code, 0) << t.out;
+  EXPECT_NE(t.out.find("no frame observes (eye_left, eye_right): the model leaves them out and uses the other 8"), std::string::npos) << t.out;
+  auto e = run_cli("eval --model " + model + " --data " + copy + " --split D1-b --report " + test::temp_path("import_eyes_report") +
+                   " --backend ref --no-template-fit --train-frames 0");
+  EXPECT_EQ(e.code, 0) << e.out;
+}
+
+}  // namespace
+}  // namespace ratbody
