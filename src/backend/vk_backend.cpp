@@ -498,14 +498,14 @@ class VkBackend final : public Backend {
     if (op.tiles_x() > 65535 || op.tiles_y() > 65535) throw std::invalid_argument(std::string(k) + ": too many tiles");
   }
 
-  // One workgroup of 64 per tile (four pixels each), front to back; a tile's list is walked in dispatches of kChunk
+  // One workgroup of 16 per tile (a 16-pixel column each), front to back; a tile's list is walked in dispatches of kChunk
   // entries (limits.glsl), the state (C, T with its sign as the stop flag, last) carried in the outputs.
   void run_splat_rasterize(const SplatRasterizeOp& op, const Tensor& proj, const Tensor& ranges,
                            const Tensor& sorted_gaussian, Tensor& image, Tensor& final_T, Tensor& last) override {
     check_tiles(op, "splat_rasterize");
-    // Entries per dispatch: an entry costs 1 loop iteration, or 5 if the driver keeps the [[unroll]] loop over the
-    // four pixels; a batch of 64 one more.
-    constexpr uint32_t kChunk = 8192;
+    // Entries per dispatch: an entry costs 1 loop iteration, or 17 if the driver keeps the [[unroll]] loop over a
+    // column's 16 pixels; a batch of 64 a few more.
+    constexpr uint32_t kChunk = 2048;
     struct {
       uint32_t width, height, tiles_x, k0, k1, first, final;
       float bg_r, bg_g, bg_b;
