@@ -1,4 +1,4 @@
-// io::write_file_atomically: the one way a file users keep is written. A finished write leaves exactly the
+// ratbody::write_file_atomically: the one way a file users keep is written. A finished write leaves exactly the
 // file; every kind of failure leaves what stood there before (or nothing) and no temporary, with an error
 // naming the path.
 #include <gtest/gtest.h>
@@ -13,7 +13,7 @@
 #include "ratbody/geom/mesh.hpp"
 #include "ratbody/geom/mesh_io.hpp"
 #include "ratbody/geom/primitives.hpp"
-#include "ratbody/io/atomic_file.hpp"
+#include "ratbody/atomic_file.hpp"
 #include "support/files.hpp"
 
 using namespace ratbody;
@@ -47,31 +47,31 @@ std::string error_of(const std::function<void()>& f) {
 
 }  // namespace
 
-TEST(io_atomic_file, writes_the_file_and_nothing_else) {
+TEST(atomic_file, writes_the_file_and_nothing_else) {
   const std::string dir = fresh_dir("ok");
   const std::string p = dir + "/out.txt";
-  io::write_file_atomically(p, [](std::ostream& os) { os << "hello\n"; });
+  ratbody::write_file_atomically(p, [](std::ostream& os) { os << "hello\n"; });
   EXPECT_EQ(test::read_file(p), "hello\n");
   EXPECT_EQ(listing(dir), std::vector<std::string>{"out.txt"});
   // Over an existing file: replaced whole.
-  io::write_file_atomically(p, [](std::ostream& os) { os << "second"; });
+  ratbody::write_file_atomically(p, [](std::ostream& os) { os << "second"; });
   EXPECT_EQ(test::read_file(p), "second");
   EXPECT_EQ(listing(dir), std::vector<std::string>{"out.txt"});
 }
 
-TEST(io_atomic_file, temporary_is_beside_the_file_and_keeps_its_extension) {
-  const std::string t = io::temporary_path("/a/b/frame.png");
+TEST(atomic_file, temporary_is_beside_the_file_and_keeps_its_extension) {
+  const std::string t = ratbody::temporary_path("/a/b/frame.png");
   EXPECT_EQ(fs::path(t).parent_path(), fs::path("/a/b"));
   EXPECT_EQ(fs::path(t).extension(), ".png");  // OpenCV picks the format by it
   EXPECT_NE(t, "/a/b/frame.png");
   EXPECT_NE(fs::path(t).filename().string().find(".tmp"), std::string::npos);
 }
 
-TEST(io_atomic_file, a_body_that_throws_leaves_the_old_file_and_no_temporary) {
+TEST(atomic_file, a_body_that_throws_leaves_the_old_file_and_no_temporary) {
   const std::string dir = fresh_dir("throws");
   const std::string p = dir + "/keep.csv";
-  io::write_file_atomically(p, [](std::ostream& os) { os << "old\n"; });
-  EXPECT_THROW(io::write_file_atomically(p,
+  ratbody::write_file_atomically(p, [](std::ostream& os) { os << "old\n"; });
+  EXPECT_THROW(ratbody::write_file_atomically(p,
                                          [](std::ostream& os) {
                                            os << "half of the new";
                                            throw std::runtime_error("a value went bad");
@@ -81,11 +81,11 @@ TEST(io_atomic_file, a_body_that_throws_leaves_the_old_file_and_no_temporary) {
   EXPECT_EQ(listing(dir), std::vector<std::string>{"keep.csv"});
 }
 
-TEST(io_atomic_file, a_stream_that_fails_is_an_error_naming_the_path) {
+TEST(atomic_file, a_stream_that_fails_is_an_error_naming_the_path) {
   const std::string dir = fresh_dir("badstream");
   const std::string p = dir + "/never.bin";
   const std::string msg = error_of([&] {
-    io::write_file_atomically(p, [](std::ostream& os) {
+    ratbody::write_file_atomically(p, [](std::ostream& os) {
       os << "some bytes";
       os.setstate(std::ios::badbit);  // what a full disk does to the stream
     });
@@ -95,28 +95,28 @@ TEST(io_atomic_file, a_stream_that_fails_is_an_error_naming_the_path) {
   EXPECT_TRUE(listing(dir).empty());
 }
 
-TEST(io_atomic_file, a_missing_folder_is_an_error_naming_the_path) {
+TEST(atomic_file, a_missing_folder_is_an_error_naming_the_path) {
   const std::string dir = fresh_dir("nofolder");
   const std::string p = dir + "/not/there/out.txt";
-  const std::string msg = error_of([&] { io::write_file_atomically(p, [](std::ostream& os) { os << "x"; }); });
+  const std::string msg = error_of([&] { ratbody::write_file_atomically(p, [](std::ostream& os) { os << "x"; }); });
   EXPECT_NE(msg.find(p), std::string::npos) << msg;
   EXPECT_TRUE(listing(dir).empty());
 }
 
-TEST(io_atomic_file, a_rename_that_fails_removes_the_temporary) {
+TEST(atomic_file, a_rename_that_fails_removes_the_temporary) {
   const std::string dir = fresh_dir("rename");
   const std::string p = dir + "/a_folder.txt";
   fs::create_directories(p + "/inside");  // a non-empty directory cannot be replaced by a file
-  const std::string msg = error_of([&] { io::write_file_atomically(p, [](std::ostream& os) { os << "x"; }); });
+  const std::string msg = error_of([&] { ratbody::write_file_atomically(p, [](std::ostream& os) { os << "x"; }); });
   EXPECT_NE(msg.find("cannot rename"), std::string::npos) << msg;
   EXPECT_EQ(listing(dir), std::vector<std::string>{"a_folder.txt"});
   EXPECT_TRUE(fs::is_directory(p + "/inside"));
 }
 
-TEST(io_atomic_file, via_a_file_name_commits_what_the_writer_made) {
+TEST(atomic_file, via_a_file_name_commits_what_the_writer_made) {
   const std::string dir = fresh_dir("via");
   const std::string p = dir + "/frame.png";
-  io::write_file_atomically_via(p, [&](const std::string& tmp) {
+  ratbody::write_file_atomically_via(p, [&](const std::string& tmp) {
     EXPECT_EQ(fs::path(tmp).extension(), ".png");
     std::ofstream(tmp, std::ios::binary) << "png bytes";
     return true;
@@ -126,7 +126,7 @@ TEST(io_atomic_file, via_a_file_name_commits_what_the_writer_made) {
 
   // A writer that says it failed, after leaving half a file: error, old file kept, temporary gone.
   std::string msg = error_of([&] {
-    io::write_file_atomically_via(p, [](const std::string& tmp) {
+    ratbody::write_file_atomically_via(p, [](const std::string& tmp) {
       std::ofstream(tmp, std::ios::binary) << "half";
       return false;
     });
@@ -136,12 +136,12 @@ TEST(io_atomic_file, via_a_file_name_commits_what_the_writer_made) {
   EXPECT_EQ(listing(dir), std::vector<std::string>{"frame.png"});
 
   // A writer that says it succeeded but made nothing.
-  msg = error_of([&] { io::write_file_atomically_via(dir + "/ghost.exr", [](const std::string&) { return true; }); });
+  msg = error_of([&] { ratbody::write_file_atomically_via(dir + "/ghost.exr", [](const std::string&) { return true; }); });
   EXPECT_NE(msg.find("ghost.exr"), std::string::npos) << msg;
   EXPECT_EQ(listing(dir), std::vector<std::string>{"frame.png"});
 }
 
-TEST(io_atomic_file, the_library_writers_use_it) {
+TEST(atomic_file, the_library_writers_use_it) {
   // A mesh writer onto a path it cannot take: the error names the path and no temporary is left beside it.
   const std::string dir = fresh_dir("writers");
   const std::string p = dir + "/mesh.ply";

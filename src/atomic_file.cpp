@@ -1,4 +1,4 @@
-#include "ratbody/io/atomic_file.hpp"
+#include "ratbody/atomic_file.hpp"
 
 #include <unistd.h>
 
@@ -7,7 +7,7 @@
 
 #include "ratbody/error.hpp"
 
-namespace ratbody::io {
+namespace ratbody {
 namespace fs = std::filesystem;
 
 namespace {
@@ -64,4 +64,4 @@ void write_file_atomically_via(const std::string& path, const std::function<bool
   });
 }
 
-}  // namespace ratbody::io
+}  // namespace ratbody

@@ -1,8 +1,9 @@
 // One way to write a file that a user keeps: through a temporary beside it, renamed into place when complete,
-// so that a crash, a full disk or a bad value never leaves a half-written file under the final name.
+// so that a crash, a full disk or a bad value never leaves a half-written file under the final name. Every
+// part writes files this way, so it sits beside error.hpp, below all of them.
 //
-//   io::write_file_atomically("out/report.json", [&](std::ostream& os) { os << json; });
-//   io::write_file_atomically_via("out/frame.png", [&](const std::string& tmp) { cv::imwrite(tmp, img); });
+//   write_file_atomically("out/report.json", [&](std::ostream& os) { os << json; });
+//   write_file_atomically_via("out/frame.png", [&](const std::string& tmp) { return cv::imwrite(tmp, img); });
 //
 // On any failure (the temporary cannot be made, the body throws, the stream goes bad, the file the body was
 // to make is missing, the rename fails) the temporary is removed, whatever stood at `path` before is left as
@@ -12,7 +13,7 @@
 #include <iosfwd>
 #include <string>
 
-namespace ratbody::io {
+namespace ratbody {
 
 // The temporary beside `path`: PATH.tmp-PID.EXT (the extension kept, for writers that pick a format by it;
 // the process id, so two processes writing one name do not share a temporary).
@@ -25,4 +26,4 @@ void write_file_atomically(const std::string& path, const std::function<void(std
 // that reports failure by returning false gets the same error as one that leaves no file.
 void write_file_atomically_via(const std::string& path, const std::function<bool(const std::string& tmp)>& body);
 
-}  // namespace ratbody::io
+}  // namespace ratbody
