@@ -40,8 +40,12 @@ target_link_libraries(ratbody PUBLIC Eigen3::Eigen)
 file(GLOB RATBODY_REF_SOURCES CONFIGURE_DEPENDS kernels_ref/*.cpp)
 target_sources(ratbody PRIVATE ${RATBODY_REF_SOURCES})
 
-# One folder per part under src/; each folder's CMakeLists.txt adds its sources and private dependencies.
-foreach(part gpu backend io data geom sim nn model capture splat eval)
+# What every part uses: writing a file through a temporary (include/ratbody/atomic_file.hpp).
+target_sources(ratbody PRIVATE src/atomic_file.cpp)
+
+# One folder per part under src/, lowest first (docs/architecture.md): a part uses only the parts before it.
+# Each part's CMakeLists.txt adds its sources and private dependencies.
+foreach(part gpu backend nn geom data io model splat capture eval sim)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/src/${part}/CMakeLists.txt)
     add_subdirectory(src/${part})
   endif()

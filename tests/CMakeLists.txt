@@ -30,6 +30,18 @@ add_test(NAME install.example_links_installed_package
           -P ${CMAKE_CURRENT_SOURCE_DIR}/install_example.cmake)
 set_tests_properties(install.example_links_installed_package PROPERTIES TIMEOUT 600)
 
+# The layering of docs/architecture.md over every include line, and a made-up tree that breaks it, to show that
+# the check fails (and says why) when a part uses a part above it or the library includes a kernel reference.
+add_test(NAME layering.parts_use_only_lower_parts
+  COMMAND ${CMAKE_COMMAND} -DSOURCE_DIR=${CMAKE_SOURCE_DIR} -P ${CMAKE_SOURCE_DIR}/cmake/CheckLayering.cmake)
+set(_bad ${CMAKE_CURRENT_BINARY_DIR}/layering_fixture)
+file(WRITE ${_bad}/src/geom/uses_model.cpp "#include \"ratbody/model/train.hpp\"\n#include \"ratbody/backend.hpp\"\n")
+file(WRITE ${_bad}/src/model/uses_reference.cpp "#include \"kernels_ref/gemm.hpp\"\n#include \"ratbody/geom/mesh.hpp\"\n")
+add_test(NAME layering.check_fails_on_a_broken_tree
+  COMMAND ${CMAKE_COMMAND} -DSOURCE_DIR=${_bad} -DFIXTURE=ON -P ${CMAKE_SOURCE_DIR}/cmake/CheckLayering.cmake)
+set_tests_properties(layering.check_fails_on_a_broken_tree PROPERTIES
+  PASS_REGULAR_EXPRESSION "src/geom/uses_model.cpp -> ratbody/model/train.hpp: part geom uses part model.*src/model/uses_reference.cpp -> kernels_ref/gemm.hpp: the library includes a kernel reference")
+
 # The command-line tool's tests run the built binary.
 if(TARGET test_cli)
   target_compile_definitions(test_cli PRIVATE RATBODY_CLI_PATH="$<TARGET_FILE:ratbody_cli>")

@@ -10,7 +10,7 @@
 #include "ratbody/geom/arap_file.hpp"
 #include "ratbody/geom/mesh_io.hpp"
 #include "ratbody/geom/primitives.hpp"
-#include "ratbody/io/atomic_file.hpp"
+#include "ratbody/atomic_file.hpp"
 #include "support/files.hpp"
 
 using namespace ratbody;
@@ -93,7 +93,7 @@ TEST(ArapIo, DeformFileWritesTheResultAndHoldsHardConstraints) {
   const Mesh out = read_mesh(out_path);
   EXPECT_EQ(out.F, m.F);
   EXPECT_GT(out.V.col(2).maxCoeff(), m.V.col(2).maxCoeff() + 7);
-  EXPECT_FALSE(std::filesystem::exists(io::temporary_path(out_path)));
+  EXPECT_FALSE(std::filesystem::exists(ratbody::temporary_path(out_path)));
   // Bad input: no output file is written.
   const std::string bad = write_text("bad.txt", "hard 0 1 0 0 1 2\n");
   std::filesystem::remove(out_path);

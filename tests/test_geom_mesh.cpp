@@ -17,7 +17,7 @@
 #include "ratbody/geom/mesh_io.hpp"
 #include "ratbody/geom/primitives.hpp"
 #include "ratbody/geom/weld.hpp"
-#include "ratbody/io/atomic_file.hpp"
+#include "ratbody/atomic_file.hpp"
 #include "support/files.hpp"
 
 using namespace ratbody;
@@ -70,7 +70,7 @@ TEST(GeomMesh, ObjAndPlyRoundTripExactly) {
   for (const char* name : {"rt.obj", "rt.ply"}) {
     const std::string p = temp_path(name);
     write_mesh(p, m);
-    EXPECT_FALSE(std::filesystem::exists(io::temporary_path(p)));
+    EXPECT_FALSE(std::filesystem::exists(ratbody::temporary_path(p)));
     const Mesh r = read_mesh(p);
     EXPECT_EQ(r.V, m.V) << name;
     EXPECT_EQ(r.F, m.F) << name;

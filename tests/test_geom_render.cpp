@@ -14,7 +14,7 @@
 #include "ratbody/geom/laplace_beltrami.hpp"
 #include "ratbody/geom/primitives.hpp"
 #include "ratbody/geom/render_mesh.hpp"
-#include "ratbody/io/atomic_file.hpp"
+#include "ratbody/atomic_file.hpp"
 #include "sim/assets.hpp"
 #include "sim/skin.hpp"
 
@@ -55,7 +55,7 @@ TEST(GeomRender, ColoursFollowTheFunctionAndPngIsWritten) {
   char sig[8] = {};
   is.read(sig, 8);
   EXPECT_EQ(std::string(sig + 1, 3), "PNG");
-  EXPECT_FALSE(std::filesystem::exists(io::temporary_path(path)));
+  EXPECT_FALSE(std::filesystem::exists(ratbody::temporary_path(path)));
   std::filesystem::remove(path);
   EXPECT_THROW(render_mesh(m, Eigen::MatrixXd::Zero(3, 3), view), InputError);
 }

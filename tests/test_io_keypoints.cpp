@@ -17,7 +17,7 @@
 #include "ratbody/io/keypoints.hpp"
 #include "ratbody/io/surface.hpp"
 #include "ratbody/data/dataset.hpp"
-#include "ratbody/io/atomic_file.hpp"
+#include "ratbody/atomic_file.hpp"
 #include "support/files.hpp"
 
 using namespace ratbody;
@@ -135,7 +135,7 @@ std::string read_then_write(const std::string& path, KeypointFormat fmt, const s
     write_surface_csv(out, s);
   });
   EXPECT_FALSE(fs::exists(out)) << "output written despite: " << msg;
-  EXPECT_FALSE(fs::exists(io::temporary_path(out)));
+  EXPECT_FALSE(fs::exists(ratbody::temporary_path(out)));
   return msg;
 }
 

@@ -9,7 +9,7 @@
 #include "ratbody/check.hpp"
 #include "ratbody/error.hpp"
 #include "ratbody/io/safetensors.hpp"
-#include "ratbody/io/atomic_file.hpp"
+#include "ratbody/atomic_file.hpp"
 #include "support/files.hpp"
 
 using namespace ratbody;
@@ -63,7 +63,7 @@ TEST(io_safetensors, round_trip_keeps_tensors_and_metadata) {
     EXPECT_EQ(back.tensors[name].data, t.data);
   }
   EXPECT_EQ(back.metadata, want.metadata);
-  EXPECT_FALSE(fs::exists(io::temporary_path(p.string())));
+  EXPECT_FALSE(fs::exists(ratbody::temporary_path(p.string())));
 }
 
 TEST(io_safetensors, layout_is_the_standard_one) {
@@ -113,5 +113,5 @@ TEST(io_safetensors, writer_rejects_inconsistent_tensors_and_leaves_nothing) {
   f.tensors["w"] = {{2, 2}, {1, 2, 3}};
   EXPECT_THROW(write_safetensors(p.string(), f), InputError);
   EXPECT_FALSE(fs::exists(p));
-  EXPECT_FALSE(fs::exists(io::temporary_path(p.string())));
+  EXPECT_FALSE(fs::exists(ratbody::temporary_path(p.string())));
 }

@@ -12,7 +12,7 @@
 #include "ratbody/error.hpp"
 #include "ratbody/geom/mesh_io.hpp"
 #include "ratbody/io/surface.hpp"
-#include "ratbody/io/atomic_file.hpp"
+#include "ratbody/atomic_file.hpp"
 #include "support/files.hpp"
 
 using namespace ratbody;
@@ -148,19 +148,19 @@ TEST(IoSurface, FailedWritesLeaveExistingFilesAndNoTemporary) {
   const std::string dir = fresh_dir("atomic");
   const std::string existing = dir + "/keep.csv";
   write_text("atomic/keep.csv", "old contents\n");
-  fs::create_directories(io::temporary_path(existing));  // the temporary cannot be made
+  fs::create_directories(ratbody::temporary_path(existing));  // the temporary cannot be made
   std::string msg = error_of([&] { write_surface_csv(existing, s); });
   EXPECT_NE(msg.find("keep.csv: cannot open"), std::string::npos) << msg;
   EXPECT_EQ(test::read_file(existing), "old contents\n");
-  fs::remove(io::temporary_path(existing));
+  fs::remove(ratbody::temporary_path(existing));
 
   const std::string h5 = dir + "/keep.h5";
   write_text("atomic/keep.h5", "old h5\n");
-  fs::create_directories(io::temporary_path(h5));
+  fs::create_directories(ratbody::temporary_path(h5));
   msg = error_of([&] { write_surface_h5(h5, s); });
   EXPECT_NE(msg.find("keep.h5: cannot create"), std::string::npos) << msg;
   EXPECT_EQ(test::read_file(h5), "old h5\n");
-  fs::remove(io::temporary_path(h5));
+  fs::remove(ratbody::temporary_path(h5));
 
   const std::string target_dir = dir + "/a_directory.h5";
   fs::create_directories(target_dir + "/inside");

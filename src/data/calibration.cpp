@@ -12,7 +12,7 @@
 #include <sstream>
 
 #include "ratbody/error.hpp"
-#include "ratbody/io/atomic_file.hpp"
+#include "ratbody/atomic_file.hpp"
 
 namespace ratbody::data {
 namespace {
@@ -280,7 +280,7 @@ std::string format_calibration(const Calibration& c) {
 
 void write_calibration(const std::string& path, const Calibration& c) {
   const std::string text = format_calibration(c);
-  io::write_file_atomically(path, [&](std::ostream& f) { f << text; });
+  write_file_atomically(path, [&](std::ostream& f) { f << text; });
 }
 
 }  // namespace ratbody::data

@@ -13,7 +13,7 @@
 #include <tuple>
 
 #include "ratbody/error.hpp"
-#include "ratbody/io/atomic_file.hpp"
+#include "ratbody/atomic_file.hpp"
 
 namespace ratbody::data {
 namespace fs = std::filesystem;
@@ -22,7 +22,7 @@ using nlohmann::json;
 namespace {
 
 void write_file(const fs::path& path, const std::string& text) {
-  io::write_file_atomically(path.string(), [&](std::ostream& f) { f << text; });
+  write_file_atomically(path.string(), [&](std::ostream& f) { f << text; });
 }
 
 std::string slurp(const fs::path& path) {

@@ -10,7 +10,7 @@
 #include <vector>
 
 #include "ratbody/error.hpp"
-#include "ratbody/io/atomic_file.hpp"
+#include "ratbody/atomic_file.hpp"
 
 namespace ratbody::geom {
 
@@ -96,7 +96,7 @@ ArapConstraintFile read_arap_constraints(const std::string& path, const Mesh& me
 }
 
 void write_arap_constraints(const std::string& path, const ArapConstraintFile& file) {
-  io::write_file_atomically(path, [&](std::ostream& os) {
+  write_file_atomically(path, [&](std::ostream& os) {
     char buf[256];
     os << "# ratbody ARAP constraints (docs/geometry.md), mm\n";
     const auto& c = file.constraints;

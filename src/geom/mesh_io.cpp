@@ -17,7 +17,7 @@
 #include <vector>
 
 #include "ratbody/error.hpp"
-#include "ratbody/io/atomic_file.hpp"
+#include "ratbody/atomic_file.hpp"
 
 namespace ratbody::geom {
 namespace {
@@ -342,7 +342,7 @@ Mesh read_mesh(const std::string& path) {
 }
 
 void write_obj(const std::string& path, const Mesh& mesh) {
-  io::write_file_atomically(path, [&](std::ostream& os) {
+  write_file_atomically(path, [&](std::ostream& os) {
     char buf[128];
     os << "# ratbody mesh: " << mesh.num_vertices() << " vertices, " << mesh.num_faces() << " faces\n";
     for (int i = 0; i < mesh.num_vertices(); ++i) {
@@ -355,7 +355,7 @@ void write_obj(const std::string& path, const Mesh& mesh) {
 }
 
 void write_ply(const std::string& path, const Mesh& mesh) {
-  io::write_file_atomically(path, [&](std::ostream& os) {
+  write_file_atomically(path, [&](std::ostream& os) {
     os << "ply\nformat binary_little_endian 1.0\ncomment ratbody mesh, units mm\n"
        << "element vertex " << mesh.num_vertices() << "\nproperty double x\nproperty double y\nproperty double z\n"
        << "element face " << mesh.num_faces() << "\nproperty list uchar int vertex_indices\nend_header\n";

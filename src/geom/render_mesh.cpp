@@ -10,7 +10,7 @@
 #include <opencv2/imgcodecs.hpp>
 
 #include "ratbody/error.hpp"
-#include "ratbody/io/atomic_file.hpp"
+#include "ratbody/atomic_file.hpp"
 
 namespace ratbody::geom {
 
@@ -92,7 +92,7 @@ void write_png(const std::string& path, const std::vector<Image>& panels) {
       }
     x0 += p.width;
   }
-  io::write_file_atomically_via(path, [&](const std::string& tmp) { return cv::imwrite(tmp, out); });
+  write_file_atomically_via(path, [&](const std::string& tmp) { return cv::imwrite(tmp, out); });
 }
 
 }  // namespace ratbody::geom

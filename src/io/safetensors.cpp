@@ -10,7 +10,7 @@
 #include <sstream>
 
 #include "ratbody/error.hpp"
-#include "ratbody/io/atomic_file.hpp"
+#include "ratbody/atomic_file.hpp"
 
 namespace ratbody::io {
 namespace {

@@ -1,7 +1,7 @@
 // Predicted surfaces out to CSV, HDF5 and PLY, and ratbody's own CSV and HDF5 back in.
 #include "ratbody/io/surface.hpp"
 
-#include "ratbody/io/atomic_file.hpp"
+#include "ratbody/atomic_file.hpp"
 
 #include <charconv>
 #include <cmath>
@@ -14,7 +14,7 @@
 #include <unordered_map>
 
 #include "io/io_util.hpp"
-#include "ratbody/io/atomic_file.hpp"
+#include "ratbody/atomic_file.hpp"
 #include "ratbody/geom/mesh_io.hpp"
 
 namespace ratbody::io {

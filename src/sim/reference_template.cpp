@@ -6,7 +6,7 @@
 
 #include "ratbody/geom/mesh.hpp"
 #include "ratbody/geom/mesh_io.hpp"
-#include "ratbody/io/atomic_file.hpp"
+#include "ratbody/atomic_file.hpp"
 #include "sim/behaviour.hpp"
 #include "sim/individual.hpp"
 
@@ -42,7 +42,7 @@ void write_reference_template(const std::string& dir) {
 
   std::filesystem::create_directories(dir);
   geom::write_ply(dir + "/rat_reference_pose.ply", m);
-  io::write_file_atomically(dir + "/rat_reference_keypoints.csv", [&](std::ostream& os) {
+  write_file_atomically(dir + "/rat_reference_keypoints.csv", [&](std::ostream& os) {
     os << "keypoint,vertex\n";
     const auto& names = keypoint_names();
     const auto& verts = keypoint_vertices();

@@ -13,7 +13,7 @@
 #include "ratbody/error.hpp"
 #include "ratbody/geom/mesh_io.hpp"
 #include "ratbody/data/dataset.hpp"
-#include "ratbody/io/atomic_file.hpp"
+#include "ratbody/atomic_file.hpp"
 #include "sim/behaviour.hpp"
 #include "sim/dome.hpp"
 #include "sim/observe.hpp"
@@ -83,13 +83,13 @@ void write_png(const std::string& path, int w, int h, int type, const void* data
   cv::Mat m(h, w, type, const_cast<void*>(data));
   cv::Mat out = m;
   if (type == CV_8UC3) cv::cvtColor(m, out, cv::COLOR_RGB2BGR);
-  io::write_file_atomically_via(path, [&](const std::string& tmp) { return cv::imwrite(tmp, out); });
+  write_file_atomically_via(path, [&](const std::string& tmp) { return cv::imwrite(tmp, out); });
 }
 
 void write_exr(const std::string& path, int w, int h, const float* data) {
   fs::create_directories(fs::path(path).parent_path());
   cv::Mat m(h, w, CV_32FC1, const_cast<float*>(data));
-  io::write_file_atomically_via(path, [&](const std::string& tmp) { return cv::imwrite(tmp, m); });
+  write_file_atomically_via(path, [&](const std::string& tmp) { return cv::imwrite(tmp, m); });
 }
 
 std::uint64_t mix(std::uint64_t seed, std::uint64_t k) { return mix_seed(seed, k); }  // sim/seeds.hpp
@@ -271,7 +271,7 @@ void contact_sheet(const SimulateOptions& opt, int frame, const std::string& png
   char label[128];
   std::snprintf(label, sizeof label, "%s frame %d (%s)", ind.name.c_str(), frame, behaviour_name(fr.behaviour));
   cv::putText(sheet, label, cv::Point(4, 3 * h - 8), cv::FONT_HERSHEY_SIMPLEX, 0.5, cv::Scalar(255, 255, 255), 1, cv::LINE_AA);
-  io::write_file_atomically_via(png_path, [&](const std::string& tmp) { return cv::imwrite(tmp, sheet); });
+  write_file_atomically_via(png_path, [&](const std::string& tmp) { return cv::imwrite(tmp, sheet); });
 }
 
 }  // namespace ratbody::sim

@@ -3,7 +3,7 @@
 // The readers are strict: anything they do not understand is an InputError naming the file and the line
 // (OBJ, ascii PLY header) or the element (binary/ascii PLY body). Polygons with more than three corners are
 // fan-triangulated (0,1,2), (0,2,3), ...; texture coordinates, normals, groups and materials are ignored.
-// The writers write through a temporary and rename (io/atomic_file.hpp), so no file is ever half-written.
+// The writers write through a temporary and rename (ratbody/atomic_file.hpp), so no file is ever half-written.
 #pragma once
 #include <iosfwd>
 #include <string>
