@@ -63,8 +63,8 @@ int run(const std::vector<std::string>& argv) {
       .option("width", "0", "image width (0: the calibration's)")
       .option("height", "0", "image height (0: the calibration's)")
       .option("frames", "", "only these frames of the file: A:B (inclusive)")
-      .option("orbit", "0", "instead of the cameras: this many views on a circle around the first frame's rat")
-      .option("out", "", "output directory: CAMERA/FRAME.png (or orbit/FRAME_VIEW.png)");
+      .option("orbit", "0", "instead of the cameras: this many views on a circle framing the first frame's rat")
+      .option("out", "", "output directory: CAMERA/FRAME.png (or orbit/FRAME_VIEW.png and orbit/FRAME_strip.png, the views side by side)");
   add_backend_options(a);
   if (!a.parse(argv)) return kExitOk;
   const std::string gpath = a.required("gaussians"), out = a.required("out"), cal_path = a.required("calibration");
@@ -128,24 +128,29 @@ int run(const std::vector<std::string>& argv) {
   ro.background = sm.background;
   int written = 0;
   if (orbit > 0) {
-    // A circle at the first camera's distance from the rat, 25° above it, the first camera's intrinsics.
+    // A circle 25° above the rat at a distance that frames it, the first camera's intrinsics.
     const Eigen::MatrixXd& V0 = fs_.surfaces[0].vertices;
     const Eigen::Vector3d centre = V0.colwise().mean().transpose();
     const PinholeCamera& c0 = cams[0];
-    const Eigen::Vector3d eye0(-(c0.R[0] * c0.t[0] + c0.R[3] * c0.t[1] + c0.R[6] * c0.t[2]),
-                               -(c0.R[1] * c0.t[0] + c0.R[4] * c0.t[1] + c0.R[7] * c0.t[2]),
-                               -(c0.R[2] * c0.t[0] + c0.R[5] * c0.t[1] + c0.R[8] * c0.t[2]));
-    const double dist = (eye0 - centre).norm(), el = 25.0 * M_PI / 180;
+    // The rat's bounding sphere (radius r) spans 40 % of the shorter image side: fx r / d = 0.4 min(w, h).
+    const double r = (V0.rowwise() - centre.transpose()).rowwise().norm().maxCoeff();
+    const double dist = std::max(c0.fx * r / (0.4 * std::min(c0.width, c0.height)), 2 * c0.near + r);
+    const double el = 25.0 * M_PI / 180;
     for (size_t k = 0; k < fs_.frames.size(); ++k) {
       const WorldGaussians w = sm.world(F, fs_.surfaces[k]);
+      Image strip{int(c0.width * orbit), int(c0.height), std::vector<float>(size_t(c0.width) * orbit * c0.height * 3)};
       for (long i = 0; i < orbit; ++i) {
         const double az = 2 * M_PI * double(i) / double(orbit);
         const Eigen::Vector3d eye = centre + dist * Eigen::Vector3d(std::cos(el) * std::cos(az), std::cos(el) * std::sin(az), std::sin(el));
         const PinholeCamera c = look_at(c0, eye, centre);
         Image im{int(c.width), int(c.height), render_image(*be, c, w, ro)};
         write_png((fs::path(out) / "orbit" / (padded(fs_.frames[k]) + "_" + std::to_string(i) + ".png")).string(), im);
+        for (int y = 0; y < im.height; ++y)
+          std::copy_n(im.rgb.begin() + size_t(y) * im.width * 3, size_t(im.width) * 3,
+                      strip.rgb.begin() + (size_t(y) * strip.width + size_t(i) * im.width) * 3);
         ++written;
       }
+      write_png((fs::path(out) / "orbit" / (padded(fs_.frames[k]) + "_strip.png")).string(), strip);
     }
   } else {
     for (size_t k = 0; k < fs_.frames.size(); ++k) {

@@ -388,7 +388,9 @@ int run_eval(const std::vector<std::string>& argv) {
   }
   md << "\nPer camera (PSNR box / SSIM box):\n\n| camera |";
   for (const auto& me : methods) md << " " << me.first << " |";
-  md << "\n|---|" << std::string(methods.size() * 4, '-') << "|\n";
+  md << "\n|---|";
+  for (size_t mi = 0; mi < methods.size(); ++mi) md << "---|";
+  md << "\n";
   for (const auto& cam : cams) {
     md << "| " << cam << " |";
     for (size_t mi = 0; mi < methods.size(); ++mi) {
