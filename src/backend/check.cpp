@@ -323,6 +323,50 @@ std::vector<NamedCase> standard_cases(uint64_t seed) {
       cases.push_back({"arap_subst", shape, 1e-10, std::move(kc)});
     }
   }
+  {
+    // GaussianRat's projection (records) and its backward, 1000 Gaussians in front of a 160x120 camera, means
+    // inside the image (so float and double keep the same ones); and the SSIM loss's gradient at 61x47.
+    const uint32_t n = 1000;
+    SplatCamera cam;
+    cam.width = 160, cam.height = 120, cam.fx = cam.fy = 150, cam.cx = 79.5, cam.cy = 59.5;
+    std::mt19937_64 rng(seed + 100);
+    std::uniform_real_distribution<float> u(0, 1);
+    std::vector<float> means, covs, opacity, colour, count;
+    for (uint32_t i = 0; i < n; ++i) {
+      const float z = 200 + 300 * u(rng), px = 10 + 140 * u(rng), py = 10 + 100 * u(rng);
+      means.insert(means.end(), {(px - 79.5f) / 150 * z, (py - 59.5f) / 150 * z, z});
+      const float a = 1 + 4 * u(rng), b = 1 + 4 * u(rng), c = 1 + 4 * u(rng), r = 0.8f * (u(rng) - 0.5f);
+      covs.insert(covs.end(), {a * a, r * a * b, 0.3f * r * a * c, b * b, 0.0f, c * c});
+      opacity.push_back(0.05f + 0.9f * u(rng));
+      colour.insert(colour.end(), {u(rng), u(rng), u(rng)});
+      count.push_back(std::bit_cast<float>(1u));
+    }
+    KernelCase fwd;
+    fwd.inputs = {means, covs, opacity, colour};
+    fwd.output_size = size_t(kSplatRecordFloats) * n;
+    fwd.run = [=](Backend& be, std::vector<Tensor>& t, Tensor& proj) {
+      Tensor rect = be.tensor(4 * n), key = be.tensor(n), cnt = be.tensor(n);
+      be.splat_project({n, cam}, t[0], t[1], t[2], t[3], proj, rect, key, cnt);
+    };
+    cases.push_back({"splat_project", "1000 Gaussians, 160x120", 1e-10, std::move(fwd)});
+    KernelCase bwd;
+    bwd.inputs = {means, covs, count, random_vector(size_t(kSplatRecordFloats) * n, seed + 101)};
+    bwd.output_size = size_t(13) * n;
+    bwd.run = [=](Backend& be, std::vector<Tensor>& t, Tensor& out) {
+      Tensor dm = out.slice(0, 3 * n), dc = out.slice(3 * n, 6 * n), dop = out.slice(9 * n, n), dcol = out.slice(10 * n, 3 * n);
+      be.splat_project_backward({n, cam}, t[0], t[1], t[2], t[3], dm, dc, dop, dcol);
+    };
+    cases.push_back({"splat_project_bwd", "1000 Gaussians, 160x120", 1e-9, std::move(bwd)});
+    const uint32_t w = 61, h = 47;
+    KernelCase ssim;
+    ssim.inputs = {random_vector(3 * w * h, seed + 102, 0.0f, 1.0f), random_vector(3 * w * h, seed + 103, 0.0f, 1.0f)};
+    ssim.output_size = 3 * w * h;
+    ssim.run = [=](Backend& be, std::vector<Tensor>& t, Tensor& d) {
+      Tensor sums = be.tensor(2);
+      be.splat_ssim({w, h, 0.8f}, t[0], t[1], sums, &d);
+    };
+    cases.push_back({"splat_ssim", "61x47, gradient", 1e-9, std::move(ssim)});
+  }
   return cases;
 }
 
