@@ -50,7 +50,7 @@ struct GaussiansWorld {
   uint32_t n = 0;
   Tensor means;    // 3n  xyz (mm)
   Tensor covs;     // 6n  upper triangle xx xy xz yy yz zz (mm²)
-  Tensor opacity;  // n   in (0, 1) (the caller applies the sigmoid)
+  Tensor opacity;  // n   in (0, 1] (the caller applies the sigmoid; the kernels rely on o ≤ 1)
   Tensor colour;   // 3n  RGB in [0, 1]
 };
 
@@ -79,8 +79,9 @@ struct RenderOutput {
 RenderOutput render(Backend& backend, const PinholeCamera& camera, const GaussiansWorld& gaussians,
                     const RenderOptions& options = {});
 
-// Gradients of a scalar loss, in the layouts of GaussiansWorld (means 3n, covs 6n upper triangle with the
-// off-diagonal entries' gradients as ∂L/∂Σ_ij for the one shared parameter, opacity n, colour 3n).
+// Gradients of a scalar loss, in the layouts of GaussiansWorld: means 3n, covs 6n (the gradient with respect to each
+// stored parameter; an off-diagonal parameter sets Σ_ij and Σ_ji together, so its entry is ∂L/∂Σ_ij + ∂L/∂Σ_ji),
+// opacity n, colour 3n. Culled Gaussians (behind the near plane, off screen, opacity ≤ 1/255) get zeros.
 struct GaussianGrads {
   Tensor means, covs, opacity, colour;
 };
