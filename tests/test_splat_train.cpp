@@ -11,7 +11,10 @@
 
 #include "ratbody/backend.hpp"
 #include "ratbody/error.hpp"
+#include "ratbody/splat/camera.hpp"
 #include "ratbody/splat/train.hpp"
+#include <opencv2/imgcodecs.hpp>
+#include <cstdlib>
 
 namespace ratbody::splat {
 namespace {
@@ -201,6 +204,51 @@ TEST(SplatTrain, MetricsOnABox) {
   EXPECT_EQ(box.x1, 4);
   EXPECT_EQ(box.y1, 3);
   EXPECT_TRUE(mask_box(std::vector<float>(12, 0.0f), 4, 3, 1).empty());
+}
+
+TEST(SplatTrain, RenderViewGivesAlphaAndDepth) {
+  auto be = make_backend("ref");
+  // A wall of opaque Gaussians 120 mm in front of a camera looking along +z.
+  PinholeCamera c;
+  c.width = 40, c.height = 32, c.fx = c.fy = 40, c.cx = 19.5, c.cy = 15.5;
+  c.R = {1, 0, 0, 0, 1, 0, 0, 0, 1};
+  c.t = {0, 0, 0};
+  WorldGaussians w;
+  const int n = 15 * 15;
+  w.means.resize(n, 3), w.covs.resize(n, 6), w.opacity.resize(n), w.colour.resize(n, 3);
+  for (int i = 0; i < n; ++i) {
+    w.means.row(i) << 10.0 * (i % 15 - 7), 10.0 * (i / 15 - 7), 120;
+    w.covs.row(i) << 36, 0, 0, 36, 0, 1;
+    w.opacity[i] = 0.95;
+    w.colour.row(i) << 0.8, 0.4, 0.2;
+  }
+  const RenderedView v = render_view(*be, c, w, {});
+  ASSERT_EQ(v.alpha.size(), 40u * 32u);
+  EXPECT_EQ(v.rgb, render_image(*be, c, w, {}));
+  int covered = 0;
+  for (size_t p = 0; p < v.alpha.size(); ++p) {
+    EXPECT_GE(v.alpha[p], 0.0f);
+    EXPECT_LE(v.alpha[p], 1.0f);
+    if (v.alpha[p] > 0.5f) {
+      ++covered;
+      EXPECT_NEAR(v.depth[p], 120.0f, 0.05f) << p;
+    }
+  }
+  EXPECT_GT(covered, 1000);
+  // OpenEXR round trip (RGBA and depth).
+  const fs::path dir = scratch();
+  const std::string rgba = (dir / "v.exr").string(), depth = (dir / "v_depth.exr").string();
+  write_exr_rgba(rgba, Image{40, 32, v.rgb}, v.alpha);
+  write_exr_map(depth, 40, 32, v.depth);
+  setenv("OPENCV_IO_ENABLE_OPENEXR", "1", 1);  // OpenCV reads EXR only when asked to
+  const cv::Mat a = cv::imread(rgba, cv::IMREAD_UNCHANGED), d = cv::imread(depth, cv::IMREAD_UNCHANGED);
+  ASSERT_EQ(a.type(), CV_32FC4);
+  ASSERT_EQ(d.type(), CV_32FC1);
+  const cv::Vec4f px = a.at<cv::Vec4f>(16, 20);
+  EXPECT_EQ(px[2], v.rgb[(16 * 40 + 20) * 3]);  // OpenCV's BGRA: R third
+  EXPECT_EQ(px[3], v.alpha[16 * 40 + 20]);
+  EXPECT_EQ(d.at<float>(16, 20), v.depth[16 * 40 + 20]);
+  fs::remove_all(dir);
 }
 
 }  // namespace

@@ -49,6 +49,19 @@ PinholeCamera resized(PinholeCamera c, int w, int h) {
   return c;
 }
 
+// STEM.png, and with exr STEM.exr (RGBA) and STEM_depth.exr.
+Image write_view(Backend& be, const PinholeCamera& c, const WorldGaussians& w, const RenderOptions& ro,
+                 const std::string& stem, bool exr) {
+  const RenderedView v = render_view(be, c, w, ro, exr);
+  const Image im{int(c.width), int(c.height), v.rgb};
+  write_png(stem + ".png", im);
+  if (exr) {
+    write_exr_rgba(stem + ".exr", im, v.alpha);
+    write_exr_map(stem + "_depth.exr", im.width, im.height, v.depth);
+  }
+  return im;
+}
+
 int run(const std::vector<std::string>& argv) {
   Args a("render", "Render GaussianRat offscreen from a keypoint file: PNG per frame and camera, or an orbit of new views.");
   a.option("gaussians", "", "GaussianRat file (`ratbody splat train`)")
@@ -63,6 +76,7 @@ int run(const std::vector<std::string>& argv) {
       .option("width", "0", "image width (0: the calibration's)")
       .option("height", "0", "image height (0: the calibration's)")
       .option("frames", "", "only these frames of the file: A:B (inclusive)")
+      .flag("exr", "also write FRAME.exr (RGBA float) and FRAME_depth.exr (expected depth, mm) beside each PNG")
       .option("orbit", "0", "instead of the cameras: this many views on a circle framing the first frame's rat")
       .option("out", "", "output directory: CAMERA/FRAME.png (or orbit/FRAME_VIEW.png and orbit/FRAME_strip.png, the views side by side)");
   add_backend_options(a);
@@ -143,8 +157,8 @@ int run(const std::vector<std::string>& argv) {
         const double az = 2 * M_PI * double(i) / double(orbit);
         const Eigen::Vector3d eye = centre + dist * Eigen::Vector3d(std::cos(el) * std::cos(az), std::cos(el) * std::sin(az), std::sin(el));
         const PinholeCamera c = look_at(c0, eye, centre);
-        Image im{int(c.width), int(c.height), render_image(*be, c, w, ro)};
-        write_png((fs::path(out) / "orbit" / (padded(fs_.frames[k]) + "_" + std::to_string(i) + ".png")).string(), im);
+        const std::string stem = (fs::path(out) / "orbit" / (padded(fs_.frames[k]) + "_" + std::to_string(i))).string();
+        const Image im = write_view(*be, c, w, ro, stem, a.on("exr"));
         for (int y = 0; y < im.height; ++y)
           std::copy_n(im.rgb.begin() + size_t(y) * im.width * 3, size_t(im.width) * 3,
                       strip.rgb.begin() + (size_t(y) * strip.width + size_t(i) * im.width) * 3);
@@ -156,8 +170,7 @@ int run(const std::vector<std::string>& argv) {
     for (size_t k = 0; k < fs_.frames.size(); ++k) {
       const WorldGaussians w = sm.world(F, fs_.surfaces[k]);
       for (size_t c = 0; c < cams.size(); ++c) {
-        Image im{int(cams[c].width), int(cams[c].height), render_image(*be, cams[c], w, ro)};
-        write_png((fs::path(out) / names[c] / (padded(fs_.frames[k]) + ".png")).string(), im);
+        write_view(*be, cams[c], w, ro, (fs::path(out) / names[c] / padded(fs_.frames[k])).string(), a.on("exr"));
         ++written;
       }
     }

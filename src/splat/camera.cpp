@@ -241,4 +241,44 @@ void write_png(const std::string& path, const Image& image) {
   std::filesystem::rename(tmp, path);
 }
 
+namespace {
+void write_exr(const std::string& path, const cv::Mat& m) {
+  const std::filesystem::path p(path);
+  if (p.extension() != ".exr") throw InputError(path + ": an EXR file's name must end in .exr");
+  if (p.has_parent_path()) std::filesystem::create_directories(p.parent_path());
+  const std::string tmp = (p.parent_path() / (p.stem().string() + ".tmp.exr")).string();
+  bool ok = false;
+  try {
+    ok = cv::imwrite(tmp, m);
+  } catch (const cv::Exception&) {
+    ok = false;
+  }
+  if (!ok) {
+    std::error_code ec;
+    std::filesystem::remove(tmp, ec);
+    throw InputError(path + ": cannot be written as OpenEXR");
+  }
+  std::filesystem::rename(tmp, path);
+}
+}  // namespace
+
+void write_exr_rgba(const std::string& path, const Image& image, const std::vector<float>& alpha) {
+  const size_t n = size_t(image.width) * image.height;
+  if (image.width <= 0 || image.height <= 0 || image.rgb.size() != 3 * n || alpha.size() != n)
+    throw InputError(path + ": image and alpha sizes disagree");
+  cv::Mat m(image.height, image.width, CV_32FC4);
+  for (int y = 0; y < image.height; ++y)
+    for (int x = 0; x < image.width; ++x) {
+      const size_t i = size_t(y) * image.width + x;
+      m.at<cv::Vec4f>(y, x) = cv::Vec4f(image.rgb[3 * i + 2], image.rgb[3 * i + 1], image.rgb[3 * i], alpha[i]);  // BGRA
+    }
+  write_exr(path, m);
+}
+
+void write_exr_map(const std::string& path, int width, int height, const std::vector<float>& values) {
+  if (width <= 0 || height <= 0 || values.size() != size_t(width) * height) throw InputError(path + ": map size disagrees");
+  cv::Mat m(height, width, CV_32FC1, const_cast<float*>(values.data()));
+  write_exr(path, m);
+}
+
 }  // namespace ratbody::splat

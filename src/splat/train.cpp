@@ -614,6 +614,30 @@ std::vector<float> render_image(Backend& be, const PinholeCamera& camera, const 
   return be.read(out.image);
 }
 
+RenderedView render_view(Backend& be, const PinholeCamera& camera, const WorldGaussians& w, const RenderOptions& options,
+                         bool with_depth) {
+  RenderedView r;
+  const GaussiansWorld g = upload(be, w);
+  const RenderOutput out = render(be, camera, g, options);
+  r.rgb = be.read(out.image);
+  r.alpha = be.read(out.final_T);
+  for (float& a : r.alpha) a = 1.0f - a;
+  if (!with_depth) return r;
+  WorldGaussians zw = w;
+  for (int i = 0; i < w.size(); ++i) {
+    double z = camera.t[2];
+    for (int k = 0; k < 3; ++k) z += camera.R[6 + k] * w.means(i, k);
+    zw.colour.row(i).setConstant(z);
+  }
+  RenderOptions black = options;
+  black.background = {0, 0, 0};
+  const GaussiansWorld gz = upload(be, zw);
+  const std::vector<float> acc = be.read(render(be, camera, gz, black).image);
+  r.depth.resize(r.alpha.size());
+  for (size_t p = 0; p < r.alpha.size(); ++p) r.depth[p] = r.alpha[p] >= 1.0f / 255 ? acc[3 * p] / r.alpha[p] : 0.0f;
+  return r;
+}
+
 double psnr(const std::vector<float>& image, const std::vector<float>& target, int width, int height, Box box) {
   if (image.size() != size_t(width) * height * 3 || target.size() != image.size())
     throw InputError("psnr: images of different sizes");

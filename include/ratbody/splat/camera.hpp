@@ -76,5 +76,9 @@ Image read_image(const std::string& path, int expected_width = 0, int expected_h
 std::vector<float> read_mask(const std::string& path, int expected_width, int expected_height);
 // Writes an RGB image (values clamped to [0, 1]) as an 8-bit PNG, to a temporary name then renamed.
 void write_png(const std::string& path, const Image& image);
+// OpenEXR (through OpenCV), float32, to a temporary name then renamed: RGBA (channels R G B A) from an image and
+// its alpha (height·width), and a one-channel map (depth in mm).
+void write_exr_rgba(const std::string& path, const Image& image, const std::vector<float>& alpha);
+void write_exr_map(const std::string& path, int width, int height, const std::vector<float>& values);
 
 }  // namespace ratbody::splat

@@ -131,6 +131,15 @@ class SplatTrainer {
 std::vector<float> render_image(Backend& backend, const PinholeCamera& camera, const WorldGaussians& w,
                                 const RenderOptions& options = {});
 
+// A render with its coverage and depth: alpha = 1 − the transmittance left (height·width), depth the
+// alpha-normalised expected camera depth z (mm) of the blended Gaussians' means (a second render with each
+// Gaussian's colour set to its mean's z and a black background, divided by alpha; 0 where alpha < 1/255).
+struct RenderedView {
+  std::vector<float> rgb, alpha, depth;
+};
+RenderedView render_view(Backend& backend, const PinholeCamera& camera, const WorldGaussians& w,
+                         const RenderOptions& options = {}, bool with_depth = true);
+
 // Peak signal-to-noise ratio (images in [0, 1]) over the pixels of the box [x0, x1) × [y0, y1) (whole image
 // when the box is empty), and the mean SSIM there (the box cut out, then ssim_loss's SSIM on the cut-out).
 struct Box {
