@@ -92,6 +92,7 @@ RenderOutput render(Backend& be, const PinholeCamera& camera, const GaussiansWor
   }
   be.splat_tile_ranges({m, tiles}, sorted_tile, sorted_value, gaussian, out.tile_ranges, out.sorted_gaussian, out.slot_of);
   const uint32_t max_len = m > 0 ? max_tile_len(be, out.tile_ranges) : 0;
+  out.max_tile_len = max_len;
   out.image = be.tensor(3 * size_t(np));
   out.final_T = be.tensor(np);
   out.last_contributor = be.tensor(np);
@@ -118,8 +119,8 @@ GaussianGrads render_backward(Backend& be, const PinholeCamera& camera, const Ga
   if (n == 0) return out;
   Tensor slots = be.tensor(kSplatRecordFloats * size_t(std::max<uint32_t>(m, 1)));
   Tensor grad2d = be.tensor(kSplatRecordFloats * size_t(n));
-  const uint32_t max_len = m > 0 ? max_tile_len(be, fw.tile_ranges) : 0;
-  be.splat_rasterize_backward(raster_op(camera, options, m, max_len), fw.projected, fw.tile_ranges, fw.sorted_gaussian,
+  if (fw.max_tile_len > m) throw std::invalid_argument("render_backward: forward.max_tile_len exceeds its intersections");
+  be.splat_rasterize_backward(raster_op(camera, options, m, fw.max_tile_len), fw.projected, fw.tile_ranges, fw.sorted_gaussian,
                               fw.final_T, fw.last_contributor, d_image, slots);
   be.splat_gather({n, m}, fw.depth_order, fw.offsets, fw.slot_of, slots, grad2d);
   be.splat_project_backward({n, cam}, g.means, g.covs, fw.tile_count, grad2d, out.means, out.covs, out.opacity, out.colour);

@@ -66,6 +66,7 @@ struct RenderOutput {
                             // intersection of the pixel (0: none)
   // Saved state.
   uint32_t intersections = 0;  // M, the number of (Gaussian, tile) pairs
+  uint32_t max_tile_len = 0;   // the longest tile list
   Tensor projected;        // 12n: per Gaussian mean2d (2), conic a b c (3), opacity, colour (3), depth, 0, 0
   Tensor rect;             // 4n u32: tile box [x0, x1) × [y0, y1) as x0 y0 x1 y1
   Tensor tile_count;       // n u32
