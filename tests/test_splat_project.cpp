@@ -183,6 +183,12 @@ TEST(SplatProject, BadInputNamesTheOperand) {
   EXPECT_NE(message([&] { be->splat_project({10, camera_op(s.camera)}, g.means, g.covs, g.opacity, g.colour, proj, rect, key, count); })
                 .find("count"),
             std::string::npos);
+  Tensor big = be->tensor(kSplatRecordFloats * 10 + 4);
+  Tensor misaligned = big.slice(1, kSplatRecordFloats * 10);
+  count = be->tensor(10);
+  EXPECT_NE(message([&] { be->splat_project({10, camera_op(s.camera)}, g.means, g.covs, g.opacity, g.colour, misaligned, rect, key, count); })
+                .find("proj must start at a multiple of 4"),
+            std::string::npos);
   SplatCamera c = camera_op(s.camera);
   c.fx = 0;
   count = be->tensor(10);

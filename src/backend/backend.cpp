@@ -213,6 +213,12 @@ void check_camera(const SplatCamera& c, const char* op) {
   for (double v : c.t) if (!std::isfinite(v)) bad("t must be finite");
   if (!(c.near > 0) || !std::isfinite(c.near)) bad("near must be positive");
 }
+// Records (projected Gaussians, boxes, gradient slots) are read as vec4s by the kernels.
+void check_aligned(const Tensor& t, const char* op, const char* what) {
+  if (t.offset() % 4 != 0)
+    throw std::invalid_argument(std::string(op) + ": " + what + " must start at a multiple of 4 floats (offset " +
+                                std::to_string(t.offset()) + ")");
+}
 void check_raster(const SplatRasterizeOp& op, const char* name) {
   if (op.width == 0 || op.height == 0)
     throw std::invalid_argument(std::string(name) + ": width and height must be positive (got " + std::to_string(op.width) +
@@ -236,6 +242,8 @@ void Backend::splat_project(const SplatProjectOp& op, const Tensor& means, const
   detail::need(rect, 4ull * op.n, k, "rect");
   detail::need(key, op.n, k, "key");
   detail::need(count, op.n, k, "count");
+  check_aligned(proj, k, "proj");
+  check_aligned(rect, k, "rect");
   if (op.n == 0) return;
   run_splat_project(op, means, covs, opacity, colour, proj, rect, key, count);
 }
@@ -274,6 +282,7 @@ void Backend::splat_expand(const SplatExpandOp& op, const Tensor& rect, const Te
   detail::need(offsets, uint64_t(op.n) + 1, k, "offsets");
   detail::need(tile, op.intersections, k, "tile");
   detail::need(gaussian, op.intersections, k, "gaussian");
+  check_aligned(rect, k, "rect");
   if (op.n == 0 || op.intersections == 0) return;
   run_splat_expand(op, rect, order, offsets, tile, gaussian);
 }
@@ -306,6 +315,7 @@ void Backend::splat_rasterize(const SplatRasterizeOp& op, const Tensor& proj, co
   detail::need(image, 3 * px, k, "image");
   detail::need(final_T, px, k, "final_T");
   detail::need(last, px, k, "last");
+  check_aligned(proj, k, "proj");
   run_splat_rasterize(op, proj, ranges, sorted_gaussian, image, final_T, last);
 }
 
@@ -322,6 +332,8 @@ void Backend::splat_rasterize_backward(const SplatRasterizeOp& op, const Tensor&
   detail::need(last, px, k, "last");
   detail::need(d_image, 3 * px, k, "d_image");
   detail::need(slots, uint64_t(kSplatRecordFloats) * op.intersections, k, "slots");
+  check_aligned(proj, k, "proj");
+  check_aligned(slots, k, "slots");
   if (op.intersections == 0) return;
   run_splat_rasterize_backward(op, proj, ranges, sorted_gaussian, final_T, last, d_image, slots);
 }
@@ -335,6 +347,8 @@ void Backend::splat_gather(const SplatGatherOp& op, const Tensor& order, const T
   detail::need(slot_of, op.intersections, k, "slot_of");
   detail::need(slots, uint64_t(kSplatRecordFloats) * op.intersections, k, "slots");
   detail::need(grad, uint64_t(kSplatRecordFloats) * op.n, k, "grad");
+  check_aligned(slots, k, "slots");
+  check_aligned(grad, k, "grad");
   if (op.n == 0) return;
   run_splat_gather(op, order, offsets, slot_of, slots, grad);
 }
@@ -355,6 +369,7 @@ void Backend::splat_project_backward(const SplatProjectOp& op, const Tensor& mea
   detail::need(d_covs, 6ull * op.n, k, "d_covs");
   detail::need(d_opacity, op.n, k, "d_opacity");
   detail::need(d_colour, 3ull * op.n, k, "d_colour");
+  check_aligned(grad2d, k, "grad2d");
   if (op.n == 0) return;
   run_splat_project_backward(op, means, covs, count, grad2d, d_means, d_covs, d_opacity, d_colour);
 }
