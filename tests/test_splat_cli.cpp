@@ -80,11 +80,12 @@ TEST(SplatCli, TrainEvalExportRender) {
   EXPECT_GT(ratbody::splat::read_gaussians_ply(ply).size(), 0);
   const std::string out = e.dir + "/render";
   auto rd = run_cli("render --backend ref --gaussians " + g + " --model " + e.model + " --keypoints " + e.data +
-                    " --session s07w --individual rat_7w --calibration " + e.data + "/calibration.toml --camera cam01 --orbit 2 --frames 0:1 --exr --out " + out);
+                    " --session s07w --individual rat_7w --calibration " + e.data + "/calibration.toml --camera cam01 --orbit 2 --frames 0:1 --exr --strip --out " + out);
   ASSERT_EQ(rd.code, 0) << rd.out;
   EXPECT_TRUE(fs::exists(out + "/orbit/000000_1.png")) << rd.out;
   EXPECT_TRUE(fs::exists(out + "/orbit/000001_1.exr")) << rd.out;
   EXPECT_TRUE(fs::exists(out + "/orbit/000001_1_depth.exr")) << rd.out;
+  EXPECT_TRUE(fs::exists(out + "/orbit/sequence_1.png")) << rd.out;
   EXPECT_FALSE(fs::exists(out + "/orbit/000002_0.png")) << "--frames 0:1 rendered frame 2";
 }
 

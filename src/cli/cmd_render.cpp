@@ -76,6 +76,7 @@ int run(const std::vector<std::string>& argv) {
       .option("width", "0", "image width (0: the calibration's)")
       .option("height", "0", "image height (0: the calibration's)")
       .option("frames", "", "only these frames of the file: A:B (inclusive)")
+      .flag("strip", "also write the frames side by side: CAMERA/strip.png, or with --orbit orbit/sequence_VIEW.png")
       .flag("exr", "also write FRAME.exr (RGBA float) and FRAME_depth.exr (expected depth, mm) beside each PNG")
       .option("orbit", "0", "instead of the cameras: this many views on a circle framing the first frame's rat")
       .option("out", "", "output directory: CAMERA/FRAME.png (or orbit/FRAME_VIEW.png and orbit/FRAME_strip.png, the views side by side)");
@@ -150,6 +151,10 @@ int run(const std::vector<std::string>& argv) {
     const double r = (V0.rowwise() - centre.transpose()).rowwise().norm().maxCoeff();
     const double dist = std::max(c0.fx * r / (0.4 * std::min(c0.width, c0.height)), 2 * c0.near + r);
     const double el = 25.0 * M_PI / 180;
+    std::vector<Image> seq(a.on("strip") ? orbit : 0);
+    for (auto& q : seq)
+      q = Image{int(c0.width * fs_.frames.size()), int(c0.height),
+                std::vector<float>(size_t(c0.width) * fs_.frames.size() * c0.height * 3)};
     for (size_t k = 0; k < fs_.frames.size(); ++k) {
       const WorldGaussians w = sm.world(F, fs_.surfaces[k]);
       Image strip{int(c0.width * orbit), int(c0.height), std::vector<float>(size_t(c0.width) * orbit * c0.height * 3)};
@@ -162,18 +167,35 @@ int run(const std::vector<std::string>& argv) {
         for (int y = 0; y < im.height; ++y)
           std::copy_n(im.rgb.begin() + size_t(y) * im.width * 3, size_t(im.width) * 3,
                       strip.rgb.begin() + (size_t(y) * strip.width + size_t(i) * im.width) * 3);
+        if (!seq.empty())
+          for (int y = 0; y < im.height; ++y)
+            std::copy_n(im.rgb.begin() + size_t(y) * im.width * 3, size_t(im.width) * 3,
+                        seq[i].rgb.begin() + (size_t(y) * seq[i].width + k * im.width) * 3);
         ++written;
       }
       write_png((fs::path(out) / "orbit" / (padded(fs_.frames[k]) + "_strip.png")).string(), strip);
     }
+    for (size_t i = 0; i < seq.size(); ++i)
+      write_png((fs::path(out) / "orbit" / ("sequence_" + std::to_string(i) + ".png")).string(), seq[i]);
   } else {
+    const bool strip = a.on("strip");
+    std::vector<Image> strips(cams.size());
+    for (size_t c = 0; c < cams.size() && strip; ++c)
+      strips[c] = Image{int(cams[c].width * fs_.frames.size()), int(cams[c].height),
+                        std::vector<float>(size_t(cams[c].width) * fs_.frames.size() * cams[c].height * 3)};
     for (size_t k = 0; k < fs_.frames.size(); ++k) {
       const WorldGaussians w = sm.world(F, fs_.surfaces[k]);
       for (size_t c = 0; c < cams.size(); ++c) {
-        write_view(*be, cams[c], w, ro, (fs::path(out) / names[c] / padded(fs_.frames[k])).string(), a.on("exr"));
+        const Image im =
+            write_view(*be, cams[c], w, ro, (fs::path(out) / names[c] / padded(fs_.frames[k])).string(), a.on("exr"));
+        if (strip)
+          for (int y = 0; y < im.height; ++y)
+            std::copy_n(im.rgb.begin() + size_t(y) * im.width * 3, size_t(im.width) * 3,
+                        strips[c].rgb.begin() + (size_t(y) * strips[c].width + k * im.width) * 3);
         ++written;
       }
     }
+    for (size_t c = 0; c < cams.size() && strip; ++c) write_png((fs::path(out) / names[c] / "strip.png").string(), strips[c]);
   }
   std::printf("render: %zu frames (%d without enough keypoints), wrote %d PNGs in %s\n", fs_.frames.size(), fs_.skipped,
               written, out.c_str());
