@@ -1,4 +1,5 @@
 #version 450
+#extension GL_EXT_control_flow_attributes : require
 // One separable pass of SSIM's 11 × 11 Gaussian window with zero padding (ratbody::SplatSsimOp; reference
 // kernels_ref/splat_ssim.hpp): one pixel per invocation, CH values per pixel blurred along rows (VERTICAL 0) or
 // columns. MODE 0 makes the 15 maps (x, y, x², y², xy per channel) from image and target on the fly; MODE 1 blurs
@@ -20,20 +21,19 @@ layout(push_constant) uniform Params {
 
 #include "splat_ssim_window.glsl"
 
-float acc[15];
-
 void main() {
+  float acc[15];  // a local array, every index a constant after unrolling
   const uint q = p.base + gl_GlobalInvocationID.x;
   if (q >= p.width * p.height) return;
   const int x = int(q % p.width), y = int(q / p.width);
-  for (uint c = 0u; c < 15u; ++c) acc[c] = 0.0;
-  for (int k = -5; k <= 5; ++k) {
+  [[unroll]] for (uint c = 0u; c < 15u; ++c) acc[c] = 0.0;
+  [[unroll]] for (int k = -5; k <= 5; ++k) {
     const int xx = VERTICAL != 0u ? x : x + k, yy = VERTICAL != 0u ? y + k : y;
     if (xx < 0 || yy < 0 || xx >= int(p.width) || yy >= int(p.height)) continue;
     const uint r = uint(yy) * p.width + uint(xx);
     const float w = ssim_w(k);
     if (MODE == 0u) {
-      for (uint ch = 0u; ch < 3u; ++ch) {
+      [[unroll]] for (uint ch = 0u; ch < 3u; ++ch) {
         const float a = a_in[p.off_x + 3u * r + ch], b = target[p.off_y + 3u * r + ch];
         acc[5u * ch] += w * a;
         acc[5u * ch + 1u] += w * b;
@@ -42,8 +42,10 @@ void main() {
         acc[5u * ch + 4u] += w * a * b;
       }
     } else {
-      for (uint c = 0u; c < CH; ++c) acc[c] += w * a_in[CH * r + c];
+      [[unroll]] for (uint c = 0u; c < 15u; ++c)
+        if (c < CH) acc[c] += w * a_in[CH * r + c];
     }
   }
-  for (uint c = 0u; c < CH; ++c) out_maps[CH * q + c] = acc[c];
+  [[unroll]] for (uint c = 0u; c < 15u; ++c)
+    if (c < CH) out_maps[CH * q + c] = acc[c];
 }
