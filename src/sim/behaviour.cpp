@@ -200,176 +200,200 @@ std::vector<Segment> schedule(double seconds, std::mt19937_64& rng) {
   return segs;
 }
 
-}  // namespace
+// The four passes of make_sequence over a session's frames, and what they share: the rat, its skeleton, which
+// skin vertices are tail, the tube's limit, and the per-frame results of pass 1 that the later passes read.
+class SequenceBuilder {
+ public:
+  SequenceBuilder(const Individual& ind, const SequenceOptions& opt)
+      : ind_(ind), opt_(opt), sk_(ind.rig.skeleton), nj_(static_cast<int>(sk_.joints.size())), rng_(opt.seed) {
+    segs_ = schedule(opt.frames / opt.fps + kFade, rng_);
+    // Per-joint slow random drift (sum of two sinusoids), so no two repetitions are identical.
+    std::uniform_real_distribution<double> u(0, 1);
+    drift_.resize(nj_);
+    for (auto& d : drift_) d = {0.2 + 0.5 * u(rng_), 2 * M_PI * u(rng_), 0.7 + 0.9 * u(rng_), 2 * M_PI * u(rng_)};
 
-Sequence make_sequence(const Individual& ind, const SequenceOptions& opt) {
-  std::mt19937_64 rng(opt.seed);
-  const Skeleton& sk = ind.rig.skeleton;
-  const int nj = static_cast<int>(sk.joints.size());
-  auto segs = schedule(opt.frames / opt.fps + kFade, rng);
+    for (int j = 0; j < nj_; ++j) {
+      const auto& n = sk_.joints[j].name;
+      if (n.rfind("vertebra_C", 0) == 0 && n.find("_extend") != std::string::npos) tail_extend_.push_back(j);
+      if (n.rfind("vertebra_C", 0) == 0 && n.find("_bend") != std::string::npos) tail_bend_.push_back(j);
+    }
+    Pose rest;
+    rest.q.assign(nj_, 0.0);
+    auto rest_world = forward_kinematics(sk_, rest);
+    hip_ = rest_world[ind.rig.body("pelvis")].translation();
+    centre_ = rest_world[ind.rig.body("vertebra_3")].translation();
+    body_scale_ = ind.length_mm / 100.0;
 
-  // Per-joint slow random drift (sum of two sinusoids), so no two repetitions are identical.
-  std::uniform_real_distribution<double> u(0, 1);
-  std::vector<std::array<double, 4>> drift(nj);
-  for (auto& d : drift) d = {0.2 + 0.5 * u(rng), 2 * M_PI * u(rng), 0.7 + 0.9 * u(rng), 2 * M_PI * u(rng)};
-
-  std::vector<int> tail_extend, tail_bend;
-  for (int j = 0; j < nj; ++j) {
-    const auto& n = sk.joints[j].name;
-    if (n.rfind("vertebra_C", 0) == 0 && n.find("_extend") != std::string::npos) tail_extend.push_back(j);
-    if (n.rfind("vertebra_C", 0) == 0 && n.find("_bend") != std::string::npos) tail_bend.push_back(j);
+    // Which skin vertices are tail: the tail may curl to fit, the body is pushed off the wall.
+    is_tail_.assign(ind.rig.skin.vertices.size(), 0);
+    for (size_t v = 0; v < is_tail_.size(); ++v) {
+      double w = 0;
+      for (const auto& [b, x] : ind.rig.skin.weights[v])
+        if (ind.rig.skin.bone_body[b].rfind("vertebra_C", 0) == 0) w += x;
+      is_tail_[v] = w > 0.5;
+    }
+    limit_ = opt.tube_radius_mm - 3.0;  // girth, breathing and fur add a little on top of skinning
+    for (size_t b = 0; b < sk_.bodies.size(); ++b)
+      if (sk_.bodies[b].name.rfind("vertebra_C", 0) == 0) tail_bodies_.push_back(static_cast<int>(b));
+    tail_radius_ = 3.0 * body_scale_ / 2.12;
+    lb2_ = sk_.joint("vertebra_2_bend"), lb5_ = sk_.joint("vertebra_5_bend");
+    cb4_ = sk_.joint("vertebra_cervical_4_bend"), cb1_ = sk_.joint("vertebra_cervical_1_bend");
+    for (int v = 0; v < static_cast<int>(is_tail_.size()); ++v)  // every third vertex and all of the tail
+      if (v % 3 == 0 || is_tail_[v]) sample_.push_back(v);
   }
-  Pose rest;
-  rest.q.assign(nj, 0.0);
-  auto rest_world = forward_kinematics(sk, rest);
-  Eigen::Vector3d hip = rest_world[ind.rig.body("pelvis")].translation();
-  Eigen::Vector3d centre = rest_world[ind.rig.body("vertebra_3")].translation();
-  double body_scale = ind.length_mm / 100.0;
 
-  // Which skin vertices are tail: the tail may curl to fit, the body is pushed off the wall.
-  std::vector<char> is_tail(ind.rig.skin.vertices.size(), 0);
-  for (size_t v = 0; v < is_tail.size(); ++v) {
-    double w = 0;
-    for (const auto& [b, x] : ind.rig.skin.weights[v])
-      if (ind.rig.skin.bone_body[b].rfind("vertebra_C", 0) == 0) w += x;
-    is_tail[v] = w > 0.5;
+  Sequence build() {
+    behaviour_and_root_motion();
+    const std::vector<double> curl = curl_to_fit();
+    settle_in_the_tube(curl);
+    // Pass 4: the feet (see foot_contact.hpp). They come last: a shift of the rat after them would slide them.
+    put_feet_on_the_floor(ind_, seq_.frames, ContactInputs{gait_w_, ground_w_, limit_});
+    rest_on_the_floor();
+    choose_reference_frame();
+    return std::move(seq_);
   }
-  const double limit = opt.tube_radius_mm - 3.0;  // girth, breathing and fur add a little on top of skinning
-  auto place = [&](const Eigen::Vector2d& P, double z, double heading, double pitch) {
-    return Eigen::Isometry3d(Eigen::Translation3d(P.x(), P.y(), z) * Eigen::AngleAxisd(heading, Eigen::Vector3d::UnitZ()) *
-                             Eigen::Translation3d(-centre) * Eigen::Translation3d(hip) *
-                             Eigen::AngleAxisd(-pitch, Eigen::Vector3d::UnitY()) * Eigen::Translation3d(-hip));
+
+ private:
+  // What the behaviours under way ask of one frame, blended by their cross-fade weights.
+  struct Blend {
+    std::map<std::string, double> q;
+    double pitch = 0, speed = 0, turn = 0, lift = 0, upright = 0, walk_w = 0, ph = 0;
+    Behaviour dom = Behaviour::Walk;
   };
   struct Extent {
     double zmin = 1e9, body_r = 0, tail_r = 0;
     Eigen::Vector2d body_far = Eigen::Vector2d::Zero(), all_far = Eigen::Vector2d::Zero();
     double all_r = 0;
   };
-  auto extent = [&](const Pose& pose) {
-    auto v = skin_vertices(ind.rig.skin, ind.rig.bone_body, forward_kinematics(sk, pose));
+
+  std::vector<Eigen::Vector3d> skin(const Pose& pose) const {
+    return skin_vertices(ind_.rig.skin, ind_.rig.bone_body, forward_kinematics(sk_, pose));
+  }
+
+  // The lowest point of the body, not the tail (it cannot hold the rat up).
+  double lowest_body_point(const std::vector<Eigen::Vector3d>& v) const {
+    double zbody = 1e9;
+    for (size_t i = 0; i < v.size(); ++i)
+      if (!is_tail_[i]) zbody = std::min(zbody, v[i].z());
+    return zbody;
+  }
+
+  Eigen::Isometry3d place(const Eigen::Vector2d& P, double z, double heading, double pitch) const {
+    return Eigen::Isometry3d(Eigen::Translation3d(P.x(), P.y(), z) * Eigen::AngleAxisd(heading, Eigen::Vector3d::UnitZ()) *
+                             Eigen::Translation3d(-centre_) * Eigen::Translation3d(hip_) *
+                             Eigen::AngleAxisd(-pitch, Eigen::Vector3d::UnitY()) * Eigen::Translation3d(-hip_));
+  }
+
+  Extent extent(const Pose& pose) const {
+    auto v = skin(pose);
     Extent e;
     for (size_t i = 0; i < v.size(); ++i) {
       e.zmin = std::min(e.zmin, v[i].z());
       double r = std::hypot(v[i].x(), v[i].y());
       if (r > e.all_r) e.all_r = r, e.all_far = {v[i].x(), v[i].y()};
-      if (is_tail[i]) e.tail_r = std::max(e.tail_r, r);
+      if (is_tail_[i]) e.tail_r = std::max(e.tail_r, r);
       else if (r > e.body_r) e.body_r = r, e.body_far = {v[i].x(), v[i].y()};
     }
     return e;
-  };
+  }
 
   // Drape the tail on the floor: from its base to its tip, each caudal "_extend" joint takes the value (of 9
   // across its range, the nearest to its own when several do) that keeps the tail's vertebrae, from there
   // on, just above the floor (their lowest at the tail's radius). A uniform lift would curl the tail into a
   // loop; joint by joint it lies down.
-  std::vector<int> tail_bodies;
-  for (size_t b = 0; b < sk.bodies.size(); ++b)
-    if (sk.bodies[b].name.rfind("vertebra_C", 0) == 0) tail_bodies.push_back(static_cast<int>(b));
-  const double tail_radius = 3.0 * body_scale / 2.12;
   // From the second frame on, each joint moves at most kDrapeStep from where it was the frame before (so
   // the tail does not jump between the 9 values from one frame to the next).
   // `draped`: the previous frame's joints (empty on the first frame); updated.
-  auto drape_tail = [&](Pose& pose, std::vector<double>& draped) {
-    for (int j : tail_extend) {
-      int from = sk.joints[j].body;
-      const double lo = sk.joints[j].lo, hi = sk.joints[j].hi;
+  void drape_tail(Pose& pose, std::vector<double>& draped) const {
+    for (int j : tail_extend_) {
+      int from = sk_.joints[j].body;
+      const double lo = sk_.joints[j].lo, hi = sk_.joints[j].hi;
       const double was = draped.empty() ? pose.q[j] : draped[j];
       double best = pose.q[j], best_score = 1e18;
       for (int k = 0; k <= 8; ++k) {
         double q = draped.empty() ? lo + (hi - lo) * k / 8.0 : std::clamp(was + kDrapeStep * (k - 4) / 4.0, lo, hi);
         pose.q[j] = q;
-        auto world = forward_kinematics(sk, pose);
+        auto world = forward_kinematics(sk_, pose);
         double zmin = 1e9;
-        for (int b : tail_bodies)
+        for (int b : tail_bodies_)
           if (b >= from) zmin = std::min(zmin, world[b].translation().z());
-        double score = std::abs(zmin - tail_radius) + 0.5 * std::abs(q - was);
-        if (zmin < tail_radius) score += 10.0 * (tail_radius - zmin);  // under the floor is worse than above
+        double score = std::abs(zmin - tail_radius_) + 0.5 * std::abs(q - was);
+        if (zmin < tail_radius_) score += 10.0 * (tail_radius_ - zmin);  // under the floor is worse than above
         if (score < best_score) best_score = score, best = q;
       }
       pose.q[j] = best;
     }
     draped = pose.q;
-  };
+  }
 
-  // Pass 1: behaviour mix, root motion, the body (not the tail) kept off the wall.
-  Sequence seq;
-  std::vector<double> draped;
-  std::uniform_real_distribution<double> ang(-M_PI, M_PI);
-  Eigen::Vector2d P(0, 0);
-  double heading = ang(rng);
-  std::vector<double> pitches, zs;
-  std::vector<double> gait_w, gait_ph, ground_w;  // per frame: weight and phase of the walk, front paws down
-  std::vector<std::vector<double>> bases;
-  double best_rear = -1;
-  for (int f = 0; f < opt.frames; ++f) {
-    double t = f / opt.fps;
-    // Cross-fade: each segment's weight rises over kFade at its start and falls over kFade after its end.
-    std::map<std::string, double> q;
-    double pitch = 0, speed = 0, turn = 0, lift = 0, wsum = 0, wmax = 0, upright = 0, walk_w = 0, walk_best = 0, ph = 0;
-    Behaviour dom = Behaviour::Walk;
+  // The behaviour mix at frame f (time t). Cross-fade: each segment's weight rises over kFade at its start and
+  // falls over kFade after its end. Marks the first full rear as the reference frame on the way.
+  Blend blend(int f, double t, double& best_rear) {
+    Blend m;
+    double wsum = 0, wmax = 0, walk_best = 0;
     auto weight = [&](const Segment& s) {
       return smoothstep((t - s.start + kFade) / kFade) * smoothstep((s.end + kFade - t) / kFade);
     };
     // How upright the mix is; the gait fades out faster than it cross-fades (no steps while rising).
     double up = 0, all = 0;
-    for (const auto& s : segs) {
+    for (const auto& s : segs_) {
       double w = weight(s);
       all += w;
       if (s.b == Behaviour::Rear || s.b == Behaviour::Groom) up += w;
     }
     if (all > 0) up /= all;
-    for (const auto& s : segs) {
+    for (const auto& s : segs_) {
       double w = weight(s);
       if (s.b == Behaviour::Walk) w *= (1 - up) * (1 - up);
       if (w <= 0) continue;
       Targets T = targets(s, t);
-      for (const auto& [name, v] : T.q) q[name] += w * v;
-      pitch += w * T.pitch, speed += w * T.speed, turn += w * T.turn_rate, lift += w * T.tail_lift, wsum += w;
-      if (s.b == Behaviour::Rear || s.b == Behaviour::Groom) upright += w;
+      for (const auto& [name, v] : T.q) m.q[name] += w * v;
+      m.pitch += w * T.pitch, m.speed += w * T.speed, m.turn += w * T.turn_rate, m.lift += w * T.tail_lift, wsum += w;
+      if (s.b == Behaviour::Rear || s.b == Behaviour::Groom) m.upright += w;
       if (s.b == Behaviour::Walk) {
-        walk_w += w;
-        if (w > walk_best) walk_best = w, ph = gait_phase(s, t - s.start);
+        m.walk_w += w;
+        if (w > walk_best) walk_best = w, m.ph = gait_phase(s, t - s.start);
       }
-      if (w > wmax) wmax = w, dom = s.b;
-      if (s.b == Behaviour::Rear && w > best_rear && t - s.start > 0.7 && s.end - t > 0.5 && seq.reference_frame < 0) {
+      if (w > wmax) wmax = w, m.dom = s.b;
+      if (s.b == Behaviour::Rear && w > best_rear && t - s.start > 0.7 && s.end - t > 0.5 && seq_.reference_frame < 0) {
         best_rear = w;
-        if (w >= 1.0) seq.reference_frame = f;
+        if (w >= 1.0) seq_.reference_frame = f;
       }
     }
     if (wsum > 0) {
-      for (auto& [name, v] : q) v /= wsum;
-      pitch /= wsum, speed /= wsum, turn /= wsum, lift /= wsum, upright /= wsum, walk_w /= wsum;
+      for (auto& [name, v] : m.q) v /= wsum;
+      m.pitch /= wsum, m.speed /= wsum, m.turn /= wsum, m.lift /= wsum, m.upright /= wsum, m.walk_w /= wsum;
     }
-    SequenceFrame fr;
-    fr.t = t;
-    fr.behaviour = dom;
-    fr.pose.q.assign(nj, 0.0);
-    for (const auto& [name, v] : q) {
-      int j = sk.joint(name);
-      if (j >= 0) fr.pose.q[j] = v;
+    return m;
+  }
+
+  // The joints of a blend, with the per-joint drift, the tail's lift and swing, within the joints' ranges.
+  std::vector<double> joints(const Blend& m, double t) const {
+    std::vector<double> q(nj_, 0.0);
+    for (const auto& [name, v] : m.q) {
+      int j = sk_.joint(name);
+      if (j >= 0) q[j] = v;
     }
-    for (int j = 0; j < nj; ++j) {
-      const auto& d = drift[j];
-      fr.pose.q[j] += 0.04 * (std::sin(d[0] * t + d[1]) + std::sin(d[2] * t + d[3])) / 2;
+    for (int j = 0; j < nj_; ++j) {
+      const auto& d = drift_[j];
+      q[j] += 0.04 * (std::sin(d[0] * t + d[1]) + std::sin(d[2] * t + d[3])) / 2;
     }
     // Tail: lifted by the first caudal joints (it lies back on the floor when the body pitches up), swinging.
     // The model's caudal "_extend" joints, like the lumbar ones, turn the tail down when positive.
-    for (size_t k = 0; k < tail_extend.size(); ++k)
-      fr.pose.q[tail_extend[k]] += -lift * std::exp(-double(k) / 2.5) / 1.6 + 0.02;  // > 0 droops
-    for (size_t k = 0; k < tail_bend.size(); ++k) fr.pose.q[tail_bend[k]] += 0.06 * std::sin(1.1 * t - 0.5 * k);
-    for (int j = 0; j < nj; ++j)
-      if (sk.joints[j].limited) fr.pose.q[j] = std::clamp(fr.pose.q[j], sk.joints[j].lo, sk.joints[j].hi);
+    for (size_t k = 0; k < tail_extend_.size(); ++k)
+      q[tail_extend_[k]] += -m.lift * std::exp(-double(k) / 2.5) / 1.6 + 0.02;  // > 0 droops
+    for (size_t k = 0; k < tail_bend_.size(); ++k) q[tail_bend_[k]] += 0.06 * std::sin(1.1 * t - 0.5 * k);
+    for (int j = 0; j < nj_; ++j)
+      if (sk_.joints[j].limited) q[j] = std::clamp(q[j], sk_.joints[j].lo, sk_.joints[j].hi);
+    return q;
+  }
 
-    // Walk round the tube: the body centre stays near the axis, so the rat circles and turns back.
-    heading += turn / opt.fps;
-    P += Eigen::Vector2d(std::cos(heading), std::sin(heading)) * speed * body_scale / opt.fps;
-    if (P.norm() > 45.0) P *= 45.0 / P.norm();
-    // On all fours, level the body so the front paws come down to the hind paws' height (skinning has no
-    // contact: without this, a longer hind stance would leave the front paws in the air).
-    double ground = 1.0 - smoothstep(upright / 0.5);  // not while rising onto the hind feet
+  // On all fours, level the body so the front paws come down to the hind paws' height (skinning has no
+  // contact: without this, a longer hind stance would leave the front paws in the air). Returns the pitch.
+  double level_on_all_fours(SequenceFrame& fr, const Eigen::Vector2d& P, double heading, double pitch, double ground) const {
     for (int pass = 0; pass < 2 && ground > 0; ++pass) {
       fr.pose.root = place(P, 0, heading, pitch);
-      auto v = skin_vertices(ind.rig.skin, ind.rig.bone_body, forward_kinematics(sk, fr.pose));
+      auto v = skin(fr.pose);
       const auto& kv = keypoint_vertices();
       Eigen::Vector3d front = v[kv[5]].z() < v[kv[6]].z() ? v[kv[5]] : v[kv[6]];
       Eigen::Vector3d back = v[kv[7]].z() < v[kv[8]].z() ? v[kv[7]] : v[kv[8]];
@@ -377,31 +401,53 @@ Sequence make_sequence(const Individual& ind, const SequenceOptions& opt) {
       if (d.norm() < 1.0) break;
       pitch -= ground * std::atan2(front.z() - back.z(), d.norm());
     }
-    for (int pass = 0; pass < 6; ++pass) {
-      fr.pose.root = place(P, 0, heading, pitch);
-      Extent e = extent(fr.pose);
-      if (e.body_r <= limit) break;
-      P -= e.body_far.normalized() * (e.body_r - limit + 0.5);
+    return pitch;
+  }
+
+  // Pass 1: behaviour mix, root motion, the body (not the tail) kept off the wall.
+  void behaviour_and_root_motion() {
+    std::vector<double> draped;
+    std::uniform_real_distribution<double> ang(-M_PI, M_PI);
+    Eigen::Vector2d P(0, 0);
+    double heading = ang(rng_);
+    double best_rear = -1;
+    for (int f = 0; f < opt_.frames; ++f) {
+      double t = f / opt_.fps;
+      const Blend m = blend(f, t, best_rear);
+      double pitch = m.pitch;
+      SequenceFrame fr;
+      fr.t = t;
+      fr.behaviour = m.dom;
+      fr.pose.q = joints(m, t);
+
+      // Walk round the tube: the body centre stays near the axis, so the rat circles and turns back.
+      heading += m.turn / opt_.fps;
+      P += Eigen::Vector2d(std::cos(heading), std::sin(heading)) * m.speed * body_scale_ / opt_.fps;
+      if (P.norm() > 45.0) P *= 45.0 / P.norm();
+      double ground = 1.0 - smoothstep(m.upright / 0.5);  // not while rising onto the hind feet
+      pitch = level_on_all_fours(fr, P, heading, pitch, ground);
+      for (int pass = 0; pass < 6; ++pass) {
+        fr.pose.root = place(P, 0, heading, pitch);
+        Extent e = extent(fr.pose);
+        if (e.body_r <= limit_) break;
+        P -= e.body_far.normalized() * (e.body_r - limit_ + 0.5);
+      }
+      {  // stand on the floor for a moment and drape the tail there (pass 3 settles the height for good)
+        Pose stood = fr.pose;
+        stood.root.pretranslate(Eigen::Vector3d(0, 0, -lowest_body_point(skin(stood))));
+        drape_tail(stood, draped);
+        fr.pose.q = stood.q;
+      }
+      pitches_.push_back(pitch);
+      gait_w_.push_back(m.walk_w), gait_ph_.push_back(m.ph), ground_w_.push_back(ground);
+      bases_.push_back(fr.pose.q);
+      seq_.frames.push_back(fr);
     }
-    {  // stand on the floor for a moment and drape the tail there (pass 3 settles the height for good)
-      Pose stood = fr.pose;
-      auto v = skin_vertices(ind.rig.skin, ind.rig.bone_body, forward_kinematics(sk, stood));
-      double zbody = 1e9;
-      for (size_t i = 0; i < v.size(); ++i)
-        if (!is_tail[i]) zbody = std::min(zbody, v[i].z());
-      stood.root.pretranslate(Eigen::Vector3d(0, 0, -zbody));
-      drape_tail(stood, draped);
-      fr.pose.q = stood.q;
-    }
-    pitches.push_back(pitch);
-    gait_w.push_back(walk_w), gait_ph.push_back(ph), ground_w.push_back(ground);
-    bases.push_back(fr.pose.q);
-    seq.frames.push_back(fr);
   }
 
   // The least rigid shift d (xy) that brings every point within `limit` of the axis: move the points'
   // enclosing circle just inside the tube. False when the circle is wider than the tube (d then centres it).
-  auto fit_shift = [&](const std::vector<Eigen::Vector3d>& v, Eigen::Vector2d& d, double limit, double* radius = nullptr) {
+  static bool fit_shift(const std::vector<Eigen::Vector3d>& v, Eigen::Vector2d& d, double limit, double* radius = nullptr) {
     std::vector<Eigen::Vector2d> xy;
     xy.reserve(v.size());
     for (const auto& p : v) xy.emplace_back(p.x(), p.y());
@@ -415,30 +461,27 @@ Sequence make_sequence(const Individual& ind, const SequenceOptions& opt) {
     double off = c.centre.norm();
     d = off > room ? Eigen::Vector2d(-c.centre * (1 - room / off)) : Eigen::Vector2d::Zero();
     return true;
-  };
+  }
+
   // Curl kappa in [-1, 1]: the tail bends to one side, the back and neck bow the same way (a C in the tube).
-  int lb2 = sk.joint("vertebra_2_bend"), lb5 = sk.joint("vertebra_5_bend");
-  int cb4 = sk.joint("vertebra_cervical_4_bend"), cb1 = sk.joint("vertebra_cervical_1_bend");
-  auto apply_curl = [&](Pose& pose, const std::vector<double>& base, double kappa, double pitch) {
+  void apply_curl(Pose& pose, const std::vector<double>& base, double kappa, double pitch) const {
     pose.q = base;
-    for (int j : tail_bend) pose.q[j] = base[j] + 0.27 * kappa;
+    for (int j : tail_bend_) pose.q[j] = base[j] + 0.27 * kappa;
     // Upright (rearing, grooming) a sideways bend of the back would swing a hind foot off the floor: there
     // the tail alone curls.
     double flat = 1.0 - smoothstep(pitch / 0.3);
-    for (int j : {lb2, lb5}) pose.q[j] = base[j] - 0.5 * flat * kappa;
-    for (int j : {cb4, cb1}) pose.q[j] = base[j] - 0.45 * flat * kappa;
-    for (int j = 0; j < nj; ++j)
-      if (sk.joints[j].limited) pose.q[j] = std::clamp(pose.q[j], sk.joints[j].lo, sk.joints[j].hi);
-  };
-  std::vector<int> sample;  // every third vertex and all of the tail: enough to bound the rat
-  for (int v = 0; v < static_cast<int>(is_tail.size()); ++v)
-    if (v % 3 == 0 || is_tail[v]) sample.push_back(v);
-  auto sampled = [&](const Pose& pose) {
-    auto v = skin_vertices(ind.rig.skin, ind.rig.bone_body, forward_kinematics(sk, pose));
+    for (int j : {lb2_, lb5_}) pose.q[j] = base[j] - 0.5 * flat * kappa;
+    for (int j : {cb4_, cb1_}) pose.q[j] = base[j] - 0.45 * flat * kappa;
+    for (int j = 0; j < nj_; ++j)
+      if (sk_.joints[j].limited) pose.q[j] = std::clamp(pose.q[j], sk_.joints[j].lo, sk_.joints[j].hi);
+  }
+
+  std::vector<Eigen::Vector3d> sampled(const Pose& pose) const {
+    auto v = skin(pose);
     std::vector<Eigen::Vector3d> out;
-    for (int i : sample) out.push_back(v[i]);
+    for (int i : sample_) out.push_back(v[i]);
     return out;
-  };
+  }
 
   // Pass 2: the curl nearest the previous frame's that lets the rat fit with a small shift, then smoothed.
   // A turning rat bows the way it turns (kappa < 0 bends the back like a left turn), so the search charges a
@@ -446,112 +489,86 @@ Sequence make_sequence(const Individual& ind, const SequenceOptions& opt) {
   // rat is upright, where it bends only the tail. Sniffing and stretching keep the curl they have (changing it
   // on all fours moves the body over planted paws). Without this the first curl's side held for the whole
   // session, and a session's opening walk was the only one bowed the other way.
-  std::vector<double> bow_side(opt.frames, 0.0);  // the sign of kappa that bows with the turn; 0: either
-  for (int f = 0; f < opt.frames; ++f) {
-    const Behaviour b = seq.frames[f].behaviour;
-    if (b == Behaviour::Sniff || b == Behaviour::Stretch) continue;
-    auto next_walk = std::find_if(segs.begin(), segs.end(), [&](const Segment& s) { return s.b == Behaviour::Walk && s.end > seq.frames[f].t; });
-    if (next_walk != segs.end()) bow_side[f] = next_walk->turn > 0 ? -1.0 : 1.0;
-  }
-  std::vector<double> kappa(opt.frames, 0.0);
-  double prev = 0;
-  for (int f = 0; f < opt.frames; ++f) {
-    Pose pose = seq.frames[f].pose;
-    auto cost = [&](double k) {  // the shift needed; when no shift fits, 1000 + how wide the rat is
-      apply_curl(pose, bases[f], k, pitches[f]);
-      Eigen::Vector2d d;
-      double r = 0;
-      return fit_shift(sampled(pose), d, limit, &r) ? d.norm() : 1000.0 + r;
-    };
-    auto against = [&](double k) { return k * bow_side[f] < 0 ? 0.2 + std::abs(k) : 0.0; };
-    double k0 = prev * 0.985;
-    double best = k0, best_cost = cost(k0);
-    if (best_cost > 8.0) {
-      auto score = [&](double k, double c) { return c + 40.0 * std::abs(k - prev) + 60.0 * against(k); };
-      for (int i = -5; i <= 5; ++i) {
-        double k = std::clamp(prev + 0.2 * i, -1.0, 1.0);
-        double c = cost(k);
-        // Prefer fitting, then a small shift, then staying close to the previous curl, on the turn's side.
-        if (score(k, c) < score(best, best_cost)) best = k, best_cost = c;
+  std::vector<double> curl_to_fit() {
+    std::vector<double> bow_side(opt_.frames, 0.0);  // the sign of kappa that bows with the turn; 0: either
+    for (int f = 0; f < opt_.frames; ++f) {
+      const Behaviour b = seq_.frames[f].behaviour;
+      if (b == Behaviour::Sniff || b == Behaviour::Stretch) continue;
+      auto next_walk = std::find_if(segs_.begin(), segs_.end(), [&](const Segment& s) { return s.b == Behaviour::Walk && s.end > seq_.frames[f].t; });
+      if (next_walk != segs_.end()) bow_side[f] = next_walk->turn > 0 ? -1.0 : 1.0;
+    }
+    std::vector<double> kappa(opt_.frames, 0.0);
+    double prev = 0;
+    for (int f = 0; f < opt_.frames; ++f) {
+      Pose pose = seq_.frames[f].pose;
+      auto cost = [&](double k) {  // the shift needed; when no shift fits, 1000 + how wide the rat is
+        apply_curl(pose, bases_[f], k, pitches_[f]);
+        Eigen::Vector2d d;
+        double r = 0;
+        return fit_shift(sampled(pose), d, limit_, &r) ? d.norm() : 1000.0 + r;
+      };
+      auto against = [&](double k) { return k * bow_side[f] < 0 ? 0.2 + std::abs(k) : 0.0; };
+      double k0 = prev * 0.985;
+      double best = k0, best_cost = cost(k0);
+      if (best_cost > 8.0) {
+        auto score = [&](double k, double c) { return c + 40.0 * std::abs(k - prev) + 60.0 * against(k); };
+        for (int i = -5; i <= 5; ++i) {
+          double k = std::clamp(prev + 0.2 * i, -1.0, 1.0);
+          double c = cost(k);
+          // Prefer fitting, then a small shift, then staying close to the previous curl, on the turn's side.
+          if (score(k, c) < score(best, best_cost)) best = k, best_cost = c;
+        }
       }
+      kappa[f] = prev = best;
     }
-    kappa[f] = prev = best;
-  }
-  // Smooth without losing curl where it is needed: the strongest curl within +-10 frames (with its sign),
-  // then a Gaussian over the same window.
-  std::vector<double> strongest(opt.frames, 0.0), smooth(opt.frames, 0.0);
-  for (int f = 0; f < opt.frames; ++f)
-    for (int k = -10; k <= 10; ++k) {
-      int g = std::clamp(f + k, 0, opt.frames - 1);
-      if (std::abs(kappa[g]) > std::abs(strongest[f])) strongest[f] = kappa[g];
+    // Smooth without losing curl where it is needed: the strongest curl within +-10 frames (with its sign),
+    // then a Gaussian over the same window.
+    std::vector<double> strongest(opt_.frames, 0.0), smooth(opt_.frames, 0.0);
+    for (int f = 0; f < opt_.frames; ++f)
+      for (int k = -10; k <= 10; ++k) {
+        int g = std::clamp(f + k, 0, opt_.frames - 1);
+        if (std::abs(kappa[g]) > std::abs(strongest[f])) strongest[f] = kappa[g];
+      }
+    for (int f = 0; f < opt_.frames; ++f) {
+      double s = 0, w = 0;
+      for (int k = -10; k <= 10; ++k) {
+        int g = std::clamp(f + k, 0, opt_.frames - 1);
+        double wk = std::exp(-k * k / 30.0);
+        s += wk * strongest[g], w += wk;
+      }
+      smooth[f] = s / w;
     }
-  for (int f = 0; f < opt.frames; ++f) {
-    double s = 0, w = 0;
-    for (int k = -10; k <= 10; ++k) {
-      int g = std::clamp(f + k, 0, opt.frames - 1);
-      double wk = std::exp(-k * k / 30.0);
-      s += wk * strongest[g], w += wk;
-    }
-    smooth[f] = s / w;
+    return smooth;
   }
 
-  // Pass 3: settle every frame. (a) The body (not the tail) inside the tube: a rigid shift found per frame,
-  // smoothed over time, then topped up. (b) The tail lies on the floor and curls along the wall (tail_solve).
-  // (c) Whatever the tail could not bring in is a last rigid shift (smoothed, topped up) of the whole rat.
-  // (d) The lowest body point goes on the floor.
-  auto smooth_shifts = [&](const std::vector<Eigen::Vector2d>& s, int f) {
+  // A rigid shift per frame, smoothed over +-15 frames.
+  Eigen::Vector2d smooth_shifts(const std::vector<Eigen::Vector2d>& s, int f) const {
     Eigen::Vector2d d = Eigen::Vector2d::Zero();
     double wsum = 0;
     for (int k = -15; k <= 15; ++k) {
-      int g = std::clamp(f + k, 0, opt.frames - 1);
+      int g = std::clamp(f + k, 0, opt_.frames - 1);
       double wk = std::exp(-k * k / 50.0);
       d += wk * s[g], wsum += wk;
     }
     return Eigen::Vector2d(d / wsum);
-  };
-  auto shift_root = [](Pose& pose, const Eigen::Vector2d& d) { pose.root.pretranslate(Eigen::Vector3d(d.x(), d.y(), 0)); };
-  auto body_points = [&](const Pose& pose) {
-    auto v = skin_vertices(ind.rig.skin, ind.rig.bone_body, forward_kinematics(sk, pose));
+  }
+
+  std::vector<Eigen::Vector3d> body_points(const Pose& pose) const {
+    auto v = skin(pose);
     std::vector<Eigen::Vector3d> out;
     for (size_t i = 0; i < v.size(); ++i)
-      if (!is_tail[i]) out.push_back(v[i]);
+      if (!is_tail_[i]) out.push_back(v[i]);
     return out;
-  };
-  const double body_limit = limit - 4.0;  // room for the tail to turn along the wall
-  std::vector<Eigen::Vector2d> shift(opt.frames, Eigen::Vector2d::Zero());
-  for (int f = 0; f < opt.frames; ++f) {
-    apply_curl(seq.frames[f].pose, bases[f], smooth[f], pitches[f]);
-    fit_shift(body_points(seq.frames[f].pose), shift[f], body_limit);
   }
-  for (int f = 0; f < opt.frames; ++f) {
-    Pose& pose = seq.frames[f].pose;
-    shift_root(pose, smooth_shifts(shift, f));
-    Eigen::Vector2d top;
-    fit_shift(body_points(pose), top, body_limit);  // top up what smoothing gave back
-    shift_root(pose, top);
-  }
-  auto settle_height = [&](Pose& pose) {  // the lowest body point (not the tail: it cannot hold the rat up) on the floor
-    auto v = skin_vertices(ind.rig.skin, ind.rig.bone_body, forward_kinematics(sk, pose));
-    double zbody = 1e9;
-    for (size_t i = 0; i < v.size(); ++i)
-      if (!is_tail[i]) zbody = std::min(zbody, v[i].z());
-    pose.root.pretranslate(Eigen::Vector3d(0, 0, -zbody));
-  };
-  for (auto& fr : seq.frames) settle_height(fr.pose);
-  // (b) The tail on the floor, curled along the wall where it must (see tail_solve.hpp), frame by frame from
-  // the last frame's tail; the behaviour's curl is what the sideways joints lean to.
-  const TailChain chain = make_tail_chain(ind.rig, is_tail);
-  const std::vector<std::vector<double>> wishes = [&] {
-    std::vector<std::vector<double>> w;
-    for (const auto& fr : seq.frames) w.push_back(fr.pose.q);
-    return w;
-  }();
-  auto solve_tails = [&](int first_iterations) {
-    std::vector<std::vector<double>> solved(opt.frames);
-    for (int f = 0; f < opt.frames; ++f) {
-      Pose& pose = seq.frames[f].pose;
+
+  // (b) of pass 3: the tail on the floor, curled along the wall where it must (see tail_solve.hpp), frame by
+  // frame from the last frame's tail; the behaviour's curl (`wishes`) is what the sideways joints lean to.
+  void solve_tails(const TailChain& chain, const std::vector<std::vector<double>>& wishes, int first_iterations) {
+    std::vector<std::vector<double>> solved(opt_.frames);
+    for (int f = 0; f < opt_.frames; ++f) {
+      Pose& pose = seq_.frames[f].pose;
       TailGoal g;
-      g.tube_radius = limit;
+      g.tube_radius = limit_;
       g.wish = &wishes[f];
       if (f > 0) {
         g.prev = &solved[f - 1];
@@ -559,84 +576,133 @@ Sequence make_sequence(const Individual& ind, const SequenceOptions& opt) {
       }
       if (f > 1) g.prev2 = &solved[f - 2];
       g.iterations = f == 0 ? first_iterations : 10;
-      solve_tail(sk, chain, pose, g);
+      solve_tail(sk_, chain, pose, g);
       solved[f] = pose.q;
     }
-  };
-  // (c) Whatever the tail could not bring in: a rigid shift of the whole rat (smoothed, topped up), and the
-  // lowest body point on the floor.
-  auto shift_in = [&] {
+  }
+
+  // (c) of pass 3: whatever the tail could not bring in: a rigid shift of the whole rat (smoothed, topped up),
+  // and the lowest body point on the floor.
+  void shift_in(std::vector<Eigen::Vector2d>& shift) {
     std::fill(shift.begin(), shift.end(), Eigen::Vector2d::Zero());
-    for (int f = 0; f < opt.frames; ++f)
-      fit_shift(skin_vertices(ind.rig.skin, ind.rig.bone_body, forward_kinematics(sk, seq.frames[f].pose)), shift[f], limit);
-    for (int f = 0; f < opt.frames; ++f) {
-      auto& fr = seq.frames[f];
+    for (int f = 0; f < opt_.frames; ++f) fit_shift(skin(seq_.frames[f].pose), shift[f], limit_);
+    for (int f = 0; f < opt_.frames; ++f) {
+      auto& fr = seq_.frames[f];
       Eigen::Vector2d d = smooth_shifts(shift, f);
-      auto v = skin_vertices(ind.rig.skin, ind.rig.bone_body, forward_kinematics(sk, fr.pose));
+      auto v = skin(fr.pose);
       for (auto& p : v) p.head<2>() += d;
       Eigen::Vector2d top;
-      fit_shift(v, top, limit);  // when nothing fits, this centres the rat (it sticks out the least)
+      fit_shift(v, top, limit_);  // when nothing fits, this centres the rat (it sticks out the least)
       d += top;
       for (auto& p : v) p.head<2>() += top;
       // The body, not the tail, decides the height: the tail cannot hold the rat up.
-      double zbody = 1e9;
-      for (size_t i = 0; i < v.size(); ++i)
-        if (!is_tail[i]) zbody = std::min(zbody, v[i].z());
-      fr.pose.root.pretranslate(Eigen::Vector3d(d.x(), d.y(), -zbody));
+      fr.pose.root.pretranslate(Eigen::Vector3d(d.x(), d.y(), -lowest_body_point(v)));
     }
-  };
-  // Where the tail had no room (a rear at the wall), the shift moved the rat in: the tail is solved again
-  // there, from where it was, and what it still lacks shifted once more.
-  solve_tails(60);
-  shift_in();
-  solve_tails(10);
-  shift_in();
+  }
 
-  // Pass 4: the feet (see foot_contact.hpp). They come last: a shift of the rat after them would slide them.
-  put_feet_on_the_floor(ind, seq.frames, ContactInputs{gait_w, ground_w, limit});
+  // Pass 3: settle every frame. (a) The body (not the tail) inside the tube: a rigid shift found per frame,
+  // smoothed over time, then topped up. (b) The tail lies on the floor and curls along the wall (tail_solve).
+  // (c) Whatever the tail could not bring in is a last rigid shift (smoothed, topped up) of the whole rat.
+  // (d) The lowest body point goes on the floor.
+  void settle_in_the_tube(const std::vector<double>& curl) {
+    auto shift_root = [](Pose& pose, const Eigen::Vector2d& d) { pose.root.pretranslate(Eigen::Vector3d(d.x(), d.y(), 0)); };
+    const double body_limit = limit_ - 4.0;  // room for the tail to turn along the wall
+    std::vector<Eigen::Vector2d> shift(opt_.frames, Eigen::Vector2d::Zero());
+    for (int f = 0; f < opt_.frames; ++f) {
+      apply_curl(seq_.frames[f].pose, bases_[f], curl[f], pitches_[f]);
+      fit_shift(body_points(seq_.frames[f].pose), shift[f], body_limit);
+    }
+    for (int f = 0; f < opt_.frames; ++f) {
+      Pose& pose = seq_.frames[f].pose;
+      shift_root(pose, smooth_shifts(shift, f));
+      Eigen::Vector2d top;
+      fit_shift(body_points(pose), top, body_limit);  // top up what smoothing gave back
+      shift_root(pose, top);
+    }
+    for (auto& fr : seq_.frames) fr.pose.root.pretranslate(Eigen::Vector3d(0, 0, -lowest_body_point(skin(fr.pose))));
+    chain_ = make_tail_chain(ind_.rig, is_tail_);
+    wishes_.clear();
+    for (const auto& fr : seq_.frames) wishes_.push_back(fr.pose.q);
+    // Where the tail had no room (a rear at the wall), the shift moved the rat in: the tail is solved again
+    // there, from where it was, and what it still lacks shifted once more.
+    solve_tails(chain_, wishes_, 60);
+    shift_in(shift);
+    solve_tails(chain_, wishes_, 10);
+    shift_in(shift);
+  }
+
   // Resting on the floor: a body point the legs put under it lifts the rat; a rat that touches it nowhere
   // (paws lifted off at once) comes down until its body or its tail does. Not the plain lowest body point on
   // the floor: that would push the tail, lying on the floor, under it where the paws lifted off.
-  for (int f = 0; f < opt.frames; ++f) {
-    auto& fr = seq.frames[f];
-    auto v = skin_vertices(ind.rig.skin, ind.rig.bone_body, forward_kinematics(sk, fr.pose));
-    double zbody = 1e9, zall = 1e9, ztail = 1e9;
-    for (size_t i = 0; i < v.size(); ++i) {
-      zall = std::min(zall, v[i].z());
-      (is_tail[i] ? ztail : zbody) = std::min(is_tail[i] ? ztail : zbody, v[i].z());
+  void rest_on_the_floor() {
+    for (int f = 0; f < opt_.frames; ++f) {
+      auto& fr = seq_.frames[f];
+      auto v = skin(fr.pose);
+      double zbody = 1e9, zall = 1e9, ztail = 1e9;
+      for (size_t i = 0; i < v.size(); ++i) {
+        zall = std::min(zall, v[i].z());
+        (is_tail_[i] ? ztail : zbody) = std::min(is_tail_[i] ? ztail : zbody, v[i].z());
+      }
+      if (ztail < -1.0 && zbody > -1.0) {
+        // The feet brought the rat down onto a hind paw (a straight leg that could not reach the floor): the
+        // tail, pushed under the floor, is laid on it again from the frame before's.
+        TailGoal g;
+        g.tube_radius = limit_;
+        g.wish = &wishes_[f];
+        if (f > 0) g.prev = &seq_.frames[f - 1].pose.q;
+        if (f > 1) g.prev2 = &seq_.frames[f - 2].pose.q;
+        g.iterations = 20;
+        solve_tail(sk_, chain_, fr.pose, g);
+        continue;
+      }
+      double dz = zbody < 0 ? -zbody : zall > 0 ? -zall : 0.0;
+      fr.pose.root.pretranslate(Eigen::Vector3d(0, 0, dz));
     }
-    if (ztail < -1.0 && zbody > -1.0) {
-      // The feet brought the rat down onto a hind paw (a straight leg that could not reach the floor): the
-      // tail, pushed under the floor, is laid on it again from the frame before's.
-      TailGoal g;
-      g.tube_radius = limit;
-      g.wish = &wishes[f];
-      if (f > 0) g.prev = &seq.frames[f - 1].pose.q;
-      if (f > 1) g.prev2 = &seq.frames[f - 2].pose.q;
-      g.iterations = 20;
-      solve_tail(sk, chain, fr.pose, g);
-      continue;
-    }
-    double dz = zbody < 0 ? -zbody : zall > 0 ? -zall : 0.0;
-    fr.pose.root.pretranslate(Eigen::Vector3d(0, 0, dz));
   }
+
   // The reference pose stands on both hind feet: a rear frame near the first full one where neither is in a step.
-  if (seq.reference_frame >= 0) {
-    const int r0 = seq.reference_frame;
-    for (int k = 0; k <= 60; ++k) {
-      int cand[2] = {r0 + k, r0 - k};
-      bool found = false;
-      for (int g : cand)
-        if (g >= 0 && g < opt.frames && seq.frames[g].behaviour == Behaviour::Rear && seq.frames[g].planted[2] &&
-            seq.frames[g].planted[3] && std::abs(pitches[g] - pitches[r0]) < 0.05) {
-          seq.reference_frame = g, found = true;
-          break;
-        }
-      if (found) break;
+  void choose_reference_frame() {
+    if (seq_.reference_frame >= 0) {
+      const int r0 = seq_.reference_frame;
+      for (int k = 0; k <= 60; ++k) {
+        int cand[2] = {r0 + k, r0 - k};
+        bool found = false;
+        for (int g : cand)
+          if (g >= 0 && g < opt_.frames && seq_.frames[g].behaviour == Behaviour::Rear && seq_.frames[g].planted[2] &&
+              seq_.frames[g].planted[3] && std::abs(pitches_[g] - pitches_[r0]) < 0.05) {
+            seq_.reference_frame = g, found = true;
+            break;
+          }
+        if (found) break;
+      }
     }
+    if (seq_.reference_frame < 0) seq_.reference_frame = 0;
   }
-  if (seq.reference_frame < 0) seq.reference_frame = 0;
-  return seq;
-}
+
+  const Individual& ind_;
+  const SequenceOptions& opt_;
+  const Skeleton& sk_;
+  const int nj_;
+  std::mt19937_64 rng_;
+  std::vector<Segment> segs_;
+  std::vector<std::array<double, 4>> drift_;
+  std::vector<int> tail_extend_, tail_bend_, tail_bodies_, sample_;
+  std::vector<char> is_tail_;
+  Eigen::Vector3d hip_, centre_;
+  double body_scale_ = 0, limit_ = 0, tail_radius_ = 0;
+  int lb2_ = -1, lb5_ = -1, cb4_ = -1, cb1_ = -1;
+  // Pass 1's results per frame: the pitch, the walk's weight and phase, the front paws' ground weight, the
+  // joints before the curl.
+  Sequence seq_;
+  std::vector<double> pitches_, gait_w_, gait_ph_, ground_w_;
+  std::vector<std::vector<double>> bases_;
+  // Pass 3's tail: the chain and each frame's joints before the tail was solved (what it leans to).
+  TailChain chain_;
+  std::vector<std::vector<double>> wishes_;
+};
+
+}  // namespace
+
+Sequence make_sequence(const Individual& ind, const SequenceOptions& opt) { return SequenceBuilder(ind, opt).build(); }
 
 }  // namespace ratbody::sim
