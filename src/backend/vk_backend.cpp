@@ -593,7 +593,9 @@ class VkBackend final : public Backend {
                     uint32_t channels, uint32_t vertical) {
       const uint32_t spec[] = {group_, mode, channels, vertical};
       const std::shared_ptr<Buffer> b[] = {mode == 0 ? buffer(image) : in, buffer(target), out};
-      dispatch_items(gpu::pipeline(dev_, "splat_ssim_blur", spec), b, push, np);
+      // Four consecutive pixels of a line per invocation.
+      const uint64_t items = vertical ? uint64_t(op.width) * ceil_div(op.height, 4) : uint64_t(ceil_div(op.width, 4)) * op.height;
+      dispatch_items(gpu::pipeline(dev_, "splat_ssim_blur", spec), b, push, items);
     };
     blur(nullptr, maps, 0, 15, 0);
     blur(maps, maps2, 1, 15, 1);
