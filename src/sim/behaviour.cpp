@@ -224,14 +224,7 @@ class SequenceBuilder {
     centre_ = rest_world[ind.rig.body("vertebra_3")].translation();
     body_scale_ = ind.length_mm / 100.0;
 
-    // Which skin vertices are tail: the tail may curl to fit, the body is pushed off the wall.
-    is_tail_.assign(ind.rig.skin.vertices.size(), 0);
-    for (size_t v = 0; v < is_tail_.size(); ++v) {
-      double w = 0;
-      for (const auto& [b, x] : ind.rig.skin.weights[v])
-        if (ind.rig.skin.bone_body[b].rfind("vertebra_C", 0) == 0) w += x;
-      is_tail_[v] = w > 0.5;
-    }
+    is_tail_ = tail_vertices(ind);  // the tail may curl to fit, the body is pushed off the wall
     limit_ = opt.tube_radius_mm - 3.0;  // girth, breathing and fur add a little on top of skinning
     for (size_t b = 0; b < sk_.bodies.size(); ++b)
       if (sk_.bodies[b].name.rfind("vertebra_C", 0) == 0) tail_bodies_.push_back(static_cast<int>(b));

@@ -86,13 +86,7 @@ void put_feet_on_the_floor(const Individual& ind, std::vector<SequenceFrame>& fr
   const int nf = static_cast<int>(frames.size()), nj = static_cast<int>(sk.joints.size());
   if (nf == 0) return;
   const std::vector<Foot> feet = make_feet(ind);
-  std::vector<char> is_tail(ind.rig.skin.vertices.size(), 0);  // as behaviour.cpp has it: the tail cannot hold the rat up
-  for (size_t v = 0; v < is_tail.size(); ++v) {
-    double w = 0;
-    for (const auto& [b, x] : ind.rig.skin.weights[v])
-      if (ind.rig.skin.bone_body[b].rfind("vertebra_C", 0) == 0) w += x;
-    is_tail[v] = w > 0.5;
-  }
+  const std::vector<char> is_tail = tail_vertices(ind);  // the tail cannot hold the rat up
   std::vector<Eigen::Isometry3d> unbind(ind.rig.skin.bind_pos.size());
   for (size_t b = 0; b < unbind.size(); ++b)
     unbind[b] = (Eigen::Translation3d(ind.rig.skin.bind_pos[b]) * ind.rig.skin.bind_quat[b]).inverse();

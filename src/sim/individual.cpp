@@ -104,4 +104,15 @@ Eigen::Vector3d marker_normal(const Marker& m, const Individual& ind, const std:
   return (v[t[1]] - v[t[0]]).cross(v[t[2]] - v[t[0]]).normalized();
 }
 
+std::vector<char> tail_vertices(const Individual& ind) {
+  std::vector<char> is_tail(ind.rig.skin.vertices.size(), 0);
+  for (size_t v = 0; v < is_tail.size(); ++v) {
+    double w = 0;
+    for (const auto& [b, x] : ind.rig.skin.weights[v])
+      if (ind.rig.skin.bone_body[b].rfind("vertebra_C", 0) == 0) w += x;
+    is_tail[v] = w > 0.5;
+  }
+  return is_tail;
+}
+
 }  // namespace ratbody::sim

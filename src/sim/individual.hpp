@@ -42,6 +42,10 @@ Individual make_individual(int age_weeks, int n_markers, std::uint64_t seed);
 const std::vector<std::string>& keypoint_names();
 const std::vector<int>& keypoint_vertices();
 
+// Which welded-skin vertices are tail (over half their skinning weight on caudal vertebrae): the tail may curl
+// to fit the tube, and it cannot hold the rat up.
+std::vector<char> tail_vertices(const Individual& ind);
+
 // Rest-pose nose-to-tail-base length of the unscaled model (rig units).
 double model_nose_to_tail_base();
 
