@@ -71,6 +71,7 @@ TEST(SplatCli, TrainEvalExportRender) {
   const std::string text((std::istreambuf_iterator<char>(md)), {});
   EXPECT_NE(text.find("| GaussianRat |"), std::string::npos) << text;
   EXPECT_NE(text.find("| one-scene 3DGS |"), std::string::npos) << text;
+  EXPECT_NE(text.find("| 11 |"), std::string::npos) << "no per-frame row for frame 11: " << text;
   int pictures = 0;
   for (const auto& f : fs::directory_iterator(rep)) pictures += f.path().extension() == ".png";
   EXPECT_EQ(pictures, 1);

@@ -346,6 +346,7 @@ int run_eval(const std::vector<std::string>& argv) {
   };
   std::vector<Sum> total(methods.size());
   std::vector<std::map<std::string, Sum>> per_cam(methods.size());
+  std::vector<std::map<int, Sum>> per_frame(methods.size());
   int pictures = 0;
   const int max_pictures = static_cast<int>(a.integer("pictures"));
   for (size_t k = 0; k < fs_.frames.size(); ++k)
@@ -361,7 +362,7 @@ int run_eval(const std::vector<std::string>& argv) {
         const auto img = render_image(*be, v.view.camera, sm.world(F, fs_.surfaces[k]), ro);
         const double p = psnr(img, v.view.image, w, h), s = ssim(*be, img, v.view.image, w, h);
         const double pb = psnr(img, v.view.image, w, h, v.box), sb = ssim(*be, img, v.view.image, w, h, v.box);
-        for (Sum* S : {&total[mi], &per_cam[mi][cam]}) S->psnr += p, S->ssim += s, S->psnr_box += pb, S->ssim_box += sb, ++S->n;
+        for (Sum* S : {&total[mi], &per_cam[mi][cam], &per_frame[mi][fs_.frames[k]]}) S->psnr += p, S->ssim += s, S->psnr_box += pb, S->ssim_box += sb, ++S->n;
         row[methods[mi].first] = {{"psnr", p}, {"ssim", s}, {"psnr_box", pb}, {"ssim_box", sb}};
         renders.push_back(img);
       }
@@ -395,6 +396,20 @@ int run_eval(const std::vector<std::string>& argv) {
     md << "| " << cam << " |";
     for (size_t mi = 0; mi < methods.size(); ++mi) {
       const Sum& S = per_cam[mi][cam];
+      std::snprintf(buf, sizeof buf, " %.2f / %.3f |", S.psnr_box / S.n, S.ssim_box / S.n);
+      md << buf;
+    }
+    md << "\n";
+  }
+  md << "\nPer frame (PSNR box / SSIM box):\n\n| frame |";
+  for (const auto& me : methods) md << " " << me.first << " |";
+  md << "\n|---|";
+  for (size_t mi = 0; mi < methods.size(); ++mi) md << "---|";
+  md << "\n";
+  for (int f : fs_.frames) {
+    md << "| " << f << " |";
+    for (size_t mi = 0; mi < methods.size(); ++mi) {
+      const Sum& S = per_frame[mi][f];
       std::snprintf(buf, sizeof buf, " %.2f / %.3f |", S.psnr_box / S.n, S.ssim_box / S.n);
       md << buf;
     }
