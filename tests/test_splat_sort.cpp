@@ -1,4 +1,5 @@
-// The rasteriser's bookkeeping kernels: splat_scan, splat_sort (radix), splat_expand, splat_tile_ranges against
+// The rasteriser's bookkeeping kernels: splat_scan, splat_sort (the radix passes: splat_sort_count, then
+// splat_scan over the digit counts, then splat_sort_scatter), splat_expand, splat_tile_ranges against
 // kernels_ref/splat_sort.hpp word for word, NaN-poisoned outputs; the whole render's sorted list is exactly
 // std::stable_sort's order on (tile, depth bits, id).
 #include <gtest/gtest.h>

@@ -1,4 +1,5 @@
-// splat_ssim: the loss 0.8·L1 + 0.2·(1 − SSIM) and its gradient, the kernels against kernels_ref/splat_ssim.hpp
+// splat_ssim: the loss 0.8·L1 + 0.2·(1 − SSIM) and its gradient, the kernels (splat_ssim_blur: the separable
+// Gaussian window, splat_ssim: the per-pixel SSIM and L1, splat_ssim_grad: the gradient) against kernels_ref/splat_ssim.hpp
 // (NaN-poisoned gradient), the reference's gradient against central differences in double, SSIM of an image with
 // itself is 1, reproducible bytes, and bad sizes.
 #include <gtest/gtest.h>
