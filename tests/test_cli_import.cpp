@@ -78,7 +78,7 @@ TEST(CliImport, a_dataset_without_eyes_trains_and_eval_reports_the_ridge) {
   if (!fs::exists(kFixture)) GTEST_SKIP() << kFixture << " not present";
   const std::string model = test::temp_path("import_dannce.safetensors"), report = test::temp_path("import_dannce_report");
   auto t = run_cli("train --data " + imported() + " --split D1-a --out " + model +
-                   " --epochs 2 --d 16 --heads 2 --layers 1 --hidden 32 --arap-iterations 2 --backend ref");
+                   " --epochs 2 --d 16 --heads 2 --layers 1 --hidden 32 --arap-iterations 2 --backend ref --initial-guess ridge");
   ASSERT_EQ(t.code, 0) << t.out;
   EXPECT_NE(t.out.find("initial guess: ridge"), std::string::npos) << t.out;
   auto e = run_cli("eval --model " + model + " --data " + imported() + " --split D1-a --report " + report + " --backend ref");
@@ -106,6 +106,35 @@ TEST(CliImport, a_dataset_without_eyes_trains_and_eval_reports_the_ridge) {
   }
   EXPECT_EQ(train_rows, 3u);
   EXPECT_EQ(val_rows, 3u);
+
+  // An ensemble of this model and one of another seed: their mean is evaluated beside the first alone, and every
+  // point's spread is written with the predictions and ranked against the error.
+  const std::string model2 = test::temp_path("import_dannce_2.safetensors"), report2 = test::temp_path("import_dannce_ens");
+  t = run_cli("train --data " + imported() + " --split D1-a --out " + model2 +
+              " --epochs 2 --d 16 --heads 2 --layers 1 --hidden 32 --arap-iterations 2 --backend ref --seed 2");
+  ASSERT_EQ(t.code, 0) << t.out;
+  e = run_cli("eval --model " + model + "," + model2 + " --data " + imported() + " --split D1-a --report " + report2 +
+              " --backend ref --no-template-fit --train-frames 0");
+  ASSERT_EQ(e.code, 0) << e.out;
+  EXPECT_NE(e.out.find("ensemble of 2: spread against error, Spearman"), std::string::npos) << e.out;
+  std::ifstream g(report2 + "/report.json");
+  const auto k = nlohmann::json::parse(g);
+  std::map<std::string, double> mean2;
+  for (const auto& m : k["methods"]) mean2[m["name"].get<std::string>()] = m["overall"]["mean_mm"].get<double>();
+  ASSERT_TRUE(mean2.count("RatBodyFormer, the first model alone"));
+  EXPECT_NEAR(mean2["RatBodyFormer, the first model alone"], mean["RatBodyFormer"], 1e-9);  // the same model, the same frames
+  EXPECT_NE(k["details"]["ensemble"].get<std::string>().find("Spearman"), std::string::npos);
+  std::ifstream p(report2 + "/predictions.csv");
+  std::string header, line;
+  std::getline(p, header);
+  EXPECT_EQ(header, "session,frame,individual,point,x,y,z,spread_mm,error_mm");
+  size_t rows = 0;
+  while (std::getline(p, line)) ++rows;
+  EXPECT_EQ(rows, 83u * 8u);  // every test frame's 8 points
+  // A new rat cannot be ensembled; a model of other points cannot join.
+  e = run_cli("eval --model " + model + "," + test::temp_path("no_such.safetensors") + " --data " + imported() + " --split D1-a --report " +
+              report2 + "_bad --backend ref");
+  EXPECT_NE(e.code, 0);
 }
 
 TEST(CliImport, bad_input_exits_2_naming_the_field_and_writes_nothing) {

@@ -437,3 +437,16 @@ TEST(EvalReport, WorstWindowAndOtherFrames) {
   ev.other_frames.push_back({"A", "", 1, 1});
   EXPECT_THROW(summarize(ev), InputError);
 }
+
+TEST(EvalStats, SpearmanRankCorrelation) {
+  EXPECT_DOUBLE_EQ(spearman({1, 2, 3, 4}, {10, 20, 30, 40}), 1.0);
+  EXPECT_DOUBLE_EQ(spearman({1, 2, 3, 4}, {1, 4, 9, 16}), 1.0);  // any increasing map
+  EXPECT_DOUBLE_EQ(spearman({1, 2, 3, 4}, {4, 3, 2, 1}), -1.0);
+  // Ranks x 1,2,3,4,5 and y 2,1,4,3,5: Σd² = 4, ρ = 1 − 6·4 / (5·24) = 0.8.
+  EXPECT_NEAR(spearman({1, 2, 3, 4, 5}, {2, 1, 4, 3, 5}), 0.8, 1e-12);
+  // Ties take their mean rank: x ranks 1.5,1.5,3; y 1,2,3 → Pearson of (−.5,−.5,1) and (−1,0,1) = 1.5/√(1.5·2).
+  EXPECT_NEAR(spearman({7, 7, 9}, {1, 2, 3}), 1.5 / std::sqrt(3.0), 1e-12);
+  EXPECT_EQ(spearman({1}, {2}), 0.0);
+  EXPECT_EQ(spearman({1, 1, 1}, {1, 2, 3}), 0.0);
+  EXPECT_THROW(spearman({1, 2}, {1}), InputError);
+}

@@ -6,7 +6,9 @@
 #include <filesystem>
 #include <algorithm>
 #include <random>
+#include <fstream>
 #include <map>
+#include <sstream>
 #include <optional>
 #include <set>
 #include <tuple>
@@ -74,7 +76,7 @@ Eigen::MatrixXd observed_rows(const Eigen::MatrixXd& P, const std::vector<bool>&
 
 int run(const std::vector<std::string>& argv) {
   Args a("eval", "Evaluate a model on a split's test frames; write report.json, report.md and histogram.png.");
-  a.option("model", "", "model file from `ratbody train`")
+  a.option("model", "", "model file from `ratbody train`; several, comma-separated (trained on the same split, e.g. with other --seed): their mean is evaluated, and each point's spread over them is written with the predictions (predictions.csv) and ranked against the error")
       .option("data", "", "dataset directory (docs/dataset-format.md)")
       .option("split", "", "split name in splits.json; its test frames are evaluated")
       .option("report", "", "report directory (created)")
@@ -91,7 +93,15 @@ int run(const std::vector<std::string>& argv) {
   add_backend_options(a);
   if (!a.parse(argv)) return kExitOk;
   const SmoothingRequest smoothing = smoothing_request(a, "eval");
-  const std::string model_path = a.required("model"), dir = a.required("data"), split_name = a.required("split");
+  const std::string model_arg = a.required("model"), dir = a.required("data"), split_name = a.required("split");
+  std::vector<std::string> model_paths;
+  {
+    std::stringstream ss(model_arg);
+    for (std::string x; std::getline(ss, x, ',');)
+      if (!x.empty()) model_paths.push_back(x);
+    if (model_paths.empty()) throw BadInput("eval: --model names no file");
+  }
+  const std::string model_path = model_paths[0];
   const std::string report_dir = a.required("report");
   const long tto = a.integer("tto-steps");
   if (tto < 0 || tto > 100000) throw BadInput("eval: --tto-steps must be in [0, 100000]");
@@ -257,6 +267,31 @@ int run(const std::vector<std::string>& argv) {
   const int truth_frames = add_truth_targets(truth, m->canonical(), test);
   auto pred = m->predict_world(test);
   for (const auto& [rat, gs] : guises) model::predict_in_guises(*m, rat, gs, test_raw, test, pred);
+  // An ensemble (several --model): every model predicts the same frames with its own C, T (and ridge); the mean is
+  // the prediction, the RMS distance of the members from it each point's spread.
+  std::vector<Eigen::MatrixXd> pred_first, spread;
+  if (model_paths.size() > 1) {
+    if (!new_rats.empty()) throw BadInput("eval: an ensemble (several --model) is for rats the models have met; " + *new_rats.begin() + " is new");
+    std::vector<std::vector<Eigen::MatrixXd>> members{pred};
+    for (size_t i = 1; i < model_paths.size(); ++i) {
+      auto other = model::load_checkpoint(model_paths[i], *be);
+      if (other->canonical().point_names != m->canonical().point_names || other->canonical().keypoint_names != m->canonical().keypoint_names)
+        throw BadInput("eval: " + model_paths[i] + " has other points or keypoints than " + model_path + " (an ensemble's models share a split)");
+      const auto prepared = other->prepare(test_raw);
+      if (prepared.size() != test.size()) throw BadInput("eval: " + model_paths[i] + " predicts other frames than " + model_path);
+      members.push_back(other->predict_world(prepared));
+    }
+    pred_first = pred;
+    for (size_t k = 0; k < test.size(); ++k) {
+      Eigen::MatrixXd mean = Eigen::MatrixXd::Zero(pred[k].rows(), 3);
+      for (const auto& mem : members) mean += mem[k];
+      mean /= double(members.size());
+      Eigen::VectorXd sq = Eigen::VectorXd::Zero(mean.rows());
+      for (const auto& mem : members) sq += (mem[k] - mean).rowwise().squaredNorm();
+      spread.push_back((sq / double(members.size())).cwiseSqrt());
+      pred[k] = mean;
+    }
+  }
   // With noise, a reference no method that takes its pose from the noisy keypoints can beat by much: the
   // prediction from the clean keypoints, moved by the rigid motion that best maps the clean keypoints onto the
   // noisy ones. Its rise over the clean error is what the pose's uncertainty alone costs.
@@ -316,7 +351,9 @@ int run(const std::vector<std::string>& argv) {
   const char* kTemplate = "template fit (MAMMAL-style)";
   const char* kRidge = "ridge (body frame)";
   const char* kPosedClean = "clean-keypoint prediction, posed by the noisy keypoints";
+  const char* kFirst = "RatBodyFormer, the first model alone";
   ev.add_method(kModel);
+  if (!spread.empty()) ev.add_method(kFirst);
   ev.add_method(kArap);
   ev.add_method(kRidge);
   if (noise > 0) ev.add_method(kPosedClean);
@@ -329,6 +366,9 @@ int run(const std::vector<std::string>& argv) {
   if (noise > 0) ev.details.push_back({"keypoint noise", std::to_string(noise) + " mm per axis (Gaussian)"});
   if (a.str("smooth-keypoints") != "off") ev.details.push_back({"keypoints smoothed in time", a.str("smooth-keypoints")});
   const model::TemplateFit templ(cm);
+  std::vector<std::pair<double, double>> spread_samples;                          // (spread, error) per sample
+  std::vector<std::pair<double, double>> frame_spread(test.size(), {0.0, 0.0});  // sums per frame
+  std::vector<int> frame_count(test.size(), 0);
   for (size_t k = 0; k < test.size(); ++k) {
     const auto& p = test[k];
     const auto& bp = baseline[k];
@@ -352,6 +392,11 @@ int run(const std::vector<std::string>& argv) {
       if (!p.target_mask[j]) continue;
       ev.add(kModel, p.individual, cm.point_names[j], p.frame, (pred[k].row(j) - truth.row(j)).norm());
       ev.add(kArap, p.individual, cm.point_names[j], p.frame, (initial.row(j) - truth.row(j)).norm());
+      if (!spread.empty()) {
+        ev.add(kFirst, p.individual, cm.point_names[j], p.frame, (pred_first[k].row(j) - truth.row(j)).norm());
+        spread_samples.push_back({spread[k](j), (pred[k].row(j) - truth.row(j)).norm()});
+        frame_spread[k].first += spread[k](j), frame_spread[k].second += (pred[k].row(j) - truth.row(j)).norm(), ++frame_count[k];
+      }
       ev.add(kRidge, p.individual, cm.point_names[j], p.frame, (ridged.row(j) - truth.row(j)).norm());
       if (noise > 0) ev.add(kPosedClean, p.individual, cm.point_names[j], p.frame, (posed_clean[k].row(j) - truth.row(j)).norm());
       if (with_template) ev.add(kTemplate, p.individual, cm.point_names[j], p.frame, (fitted.row(j) - truth.row(j)).norm());
@@ -405,7 +450,48 @@ int run(const std::vector<std::string>& argv) {
     score_set(some, "training (" + std::to_string(n) + " of " + std::to_string(train_lab.size()) + " frames)");
     score_set(val_lab, "validation");
   }
+  double rho_points = 0, rho_frames = 0;
+  if (!spread.empty()) {
+    std::vector<double> fs, fe;
+    for (size_t k = 0; k < test.size(); ++k)
+      if (frame_count[k]) fs.push_back(frame_spread[k].first / frame_count[k]), fe.push_back(frame_spread[k].second / frame_count[k]);
+    std::vector<double> ps, pe;
+    for (const auto& [sp, er] : spread_samples) ps.push_back(sp), pe.push_back(er);
+    rho_points = eval::spearman(ps, pe), rho_frames = eval::spearman(fs, fe);
+    char b[320];
+    std::snprintf(b, sizeof b, "%zu models (%s), their mean evaluated; each point's spread (RMS distance of the members from the mean) "
+                  "against its error: Spearman %.3f over %zu samples, %.3f over %zu frames (the frame's mean spread against its mean error)",
+                  model_paths.size(), model_arg.c_str(), rho_points, ps.size(), rho_frames, fs.size());
+    ev.details.push_back({"ensemble", b});
+    ev.model = model_arg;
+  }
   const eval::Summary s = eval::write_report(report_dir, ev);
+  if (!spread.empty()) {  // the ensemble's predictions with each point's spread, beside the report
+    const auto path = (std::filesystem::path(report_dir) / "predictions.csv").string();
+    {
+      std::ofstream f(path + ".tmp");
+      f << "session,frame,individual,point,x,y,z,spread_mm,error_mm\n";
+      char line[256];
+      for (size_t k = 0; k < test.size(); ++k) {
+        const auto& p = test[k];
+        const Eigen::MatrixXd truth = p.transform.to_world(p.target);
+        for (int j = 0; j < cm.N(); ++j) {
+          std::snprintf(line, sizeof line, ",%.3f,%.3f,%.3f,%.3f,", pred[k](j, 0), pred[k](j, 1), pred[k](j, 2), spread[k](j));
+          f << p.session << ',' << p.frame << ',' << p.individual << ',' << cm.point_names[j] << line;
+          if (p.target_mask[j]) {
+            char e[32];
+            std::snprintf(e, sizeof e, "%.3f", (pred[k].row(j) - truth.row(j)).norm());
+            f << e;
+          }
+          f << '\n';
+        }
+      }
+      if (!f) throw BadInput(path + ".tmp: cannot write");
+    }
+    std::filesystem::rename(path + ".tmp", path);
+    std::printf("eval: ensemble of %zu: spread against error, Spearman %.3f (samples), %.3f (frames); wrote %s\n", model_paths.size(),
+                rho_points, rho_frames, path.c_str());
+  }
   for (const auto& ms : s.methods)
     std::printf("eval: %-20s mean %.2f mm, median %.2f mm, p90 %.2f mm over %zu points; worst %zu-frame window %.2f mm (%s %lld-%lld), on the model's worst %.2f mm\n",
                 ms.name.c_str(), ms.overall.mean, ms.overall.median, ms.overall.p90, ms.overall.count, s.window_frames,

@@ -103,6 +103,34 @@ void Evaluation::add(const std::string& method, const std::string& rat, const st
   samples_[m].push_back({intern(rats_, rat_index_, rat), intern(points_, point_index_, point), frame, error_mm});
 }
 
+namespace {
+std::vector<double> ranks(const std::vector<double>& v) {
+  std::vector<size_t> order(v.size());
+  for (size_t i = 0; i < v.size(); ++i) order[i] = i;
+  std::stable_sort(order.begin(), order.end(), [&](size_t a, size_t b) { return v[a] < v[b]; });
+  std::vector<double> r(v.size());
+  for (size_t i = 0; i < order.size();) {
+    size_t j = i;
+    while (j + 1 < order.size() && v[order[j + 1]] == v[order[i]]) ++j;
+    for (size_t k = i; k <= j; ++k) r[order[k]] = 0.5 * double(i + j) + 1;
+    i = j + 1;
+  }
+  return r;
+}
+}  // namespace
+
+double spearman(const std::vector<double>& x, const std::vector<double>& y) {
+  if (x.size() != y.size()) throw InputError("spearman: " + std::to_string(x.size()) + " values against " + std::to_string(y.size()));
+  if (x.size() < 2) return 0;
+  const auto rx = ranks(x), ry = ranks(y);
+  const double n = double(x.size()), mean = (n + 1) / 2;
+  double sxy = 0, sxx = 0, syy = 0;
+  for (size_t i = 0; i < rx.size(); ++i) {
+    sxy += (rx[i] - mean) * (ry[i] - mean), sxx += (rx[i] - mean) * (rx[i] - mean), syy += (ry[i] - mean) * (ry[i] - mean);
+  }
+  return sxx > 0 && syy > 0 ? sxy / std::sqrt(sxx * syy) : 0;
+}
+
 const MethodSummary& Summary::method(const std::string& name) const {
   for (const auto& m : methods)
     if (m.name == name) return m;

@@ -77,6 +77,9 @@ struct Stats {
 
 // P(q) of ascending `sorted` (non-empty, q in [0, 1]) by linear interpolation, as defined above.
 double percentile(const std::vector<double>& sorted, double q);
+// Spearman's rank correlation of x and y (same length): the Pearson correlation of their ranks, ties given their
+// mean rank; 0 when fewer than 2 values or either has no spread. InputError when the lengths differ.
+double spearman(const std::vector<double>& x, const std::vector<double>& y);
 // Statistics of `values` (any order; non-empty and finite, else InputError naming `what`).
 Stats compute_stats(std::vector<double> values, const std::string& what = "errors");
 
