@@ -439,7 +439,7 @@ int run(const std::vector<std::string>& argv) {
       }
     }
     if (n == 0) return;
-    ev.other_frames.push_back({kModel, label, sm / double(n), n});
+    ev.other_frames.push_back({spread.empty() ? kModel : kFirst, label, sm / double(n), n});  // an ensemble's gap: its first model's
     ev.other_frames.push_back({kArap, label, sa / double(n), n});
     ev.other_frames.push_back({kRidge, label, sr / double(n), n});
   };
