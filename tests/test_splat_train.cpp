@@ -7,6 +7,8 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <functional>
+#include <random>
 #include <unistd.h>
 
 #include "ratbody/backend.hpp"
@@ -249,6 +251,100 @@ TEST(SplatTrain, RenderViewGivesAlphaAndDepth) {
   EXPECT_EQ(px[3], v.alpha[16 * 40 + 20]);
   EXPECT_EQ(d.at<float>(16, 20), v.depth[16 * 40 + 20]);
   fs::remove_all(dir);
+}
+
+// The whole chain (binding, render, loss and their backwards on ref) against central differences of the loss
+// along the gradient, one parameter field at a time; and the rasteriser alone in world space.
+TEST(SplatTrain, ChainedGradientMatchesDirectionalDifferences) {
+  auto be = make_backend("ref");
+  Scene s = scene(*be);
+  const SplatView& view = s.views[1];
+  BoundGaussians g = s.truth;
+  for (int i = 0; i < g.size(); ++i) g.opacity[i] = 0.3, g.colour.row(i) *= 0.8;  // away from the target, α well above 1/255
+  const Tensor target = be->tensor(view.image);
+  auto to_vec = [](const Eigen::MatrixXd& m) {
+    std::vector<float> v(size_t(m.rows()) * m.cols());
+    for (Eigen::Index i = 0; i < m.rows(); ++i)
+      for (Eigen::Index c = 0; c < m.cols(); ++c) v[size_t(i) * m.cols() + c] = float(m(i, c));
+    return v;
+  };
+  auto upload = [&](const WorldGaussians& w) {
+    return GaussiansWorld{uint32_t(w.size()), be->tensor(to_vec(w.means)), be->tensor(to_vec(w.covs)),
+                          be->tensor(to_vec(w.opacity)), be->tensor(to_vec(w.colour))};
+  };
+  Eigen::MatrixXd V = s.frames[0].vertices;
+  const Eigen::VectorXd pose = s.frames[0].pose;
+  auto loss = [&](const BoundGaussians& gg, const Eigen::MatrixXd& VV) {
+    const GaussiansWorld gw = upload(bind(VV, s.F, gg, pose));
+    const RenderOutput out = render(*be, view.camera, gw, {});
+    return ssim_loss(*be, view.camera.width, view.camera.height, out.image, target).value;
+  };
+  const GaussiansWorld gw = upload(bind(V, s.F, g, pose));
+  const RenderOutput out = render(*be, view.camera, gw, {});
+  const SsimLoss L = ssim_loss(*be, view.camera.width, view.camera.height, out.image, target);
+  const GaussianGrads gg = render_backward(*be, view.camera, gw, {}, out, L.d_image);
+  auto down = [&](const Tensor& t, int cols) {
+    const std::vector<float> v = be->read(t);
+    Eigen::MatrixXd m(g.size(), cols);
+    for (int i = 0; i < g.size(); ++i)
+      for (int c = 0; c < cols; ++c) m(i, c) = v[size_t(i) * cols + c];
+    return m;
+  };
+  WorldGradients wg;
+  wg.means = down(gg.means, 3), wg.covs = down(gg.covs, 6), wg.opacity = down(gg.opacity, 1), wg.colour = down(gg.colour, 3);
+  const BindingGradients bg = bind_backward(V, s.F, g, pose, wg);
+  // Tolerance: colour 1 %; the geometric fields 20 %: the rasteriser's cut-offs (α < 1/255 skipped, the tile
+  // boxes) make the loss jump where a Gaussian's tail crosses them, and central differences see the jumps — measured
+  // on this scene +10-13 % on the world means and covariances (the rasteriser alone) and the same through the binding,
+  // against 0.05 % for the colours, which move no cut-off. What it catches: a sign, a field's gradient missing or
+  // off by a factor well above 1.2 (the check of the binding alone, test_splat_binding, is exact).
+  auto check = [&](const std::string& what, Eigen::MatrixXd& x, const Eigen::MatrixXd& grad, double h,
+                   const std::function<double()>& f, double tol = 0.2) {
+    // Along the gradient itself (largest step h): a random direction's derivative is a small sum of cancelling
+    // terms, which the rasteriser's cut-offs (α < 1/255, tile boxes) would swamp.
+    const Eigen::MatrixXd d = grad / grad.cwiseAbs().maxCoeff();
+    const Eigen::MatrixXd x0 = x;
+    x = x0 + h * d;
+    const double lp = f();
+    x = x0 - h * d;
+    const double lm = f();
+    x = x0;
+    const double numeric = (lp - lm) / (2 * h), analytic = (grad.array() * d.array()).sum();
+    EXPECT_GT(analytic, 0) << what;  // along the gradient
+    EXPECT_NEAR(numeric, analytic, tol * std::abs(analytic)) << what;
+    RecordProperty(what, std::to_string(numeric) + " vs " + std::to_string(analytic));
+  };
+  Eigen::MatrixXd m;
+  m = g.colour;
+  check("colour", m, bg.params.colour, 1e-2, [&] { BoundGaussians t = g; t.colour = m; return loss(t, V); }, 0.01);
+  m = g.opacity;
+  check("opacity", m, bg.params.opacity, 1e-2, [&] { BoundGaussians t = g; t.opacity = m; return loss(t, V); });
+  m = g.log_scale;
+  check("log_scale", m, bg.params.log_scale, 1e-3, [&] { BoundGaussians t = g; t.log_scale = m; return loss(t, V); });
+  m = g.bary;
+  check("bary", m, bg.params.bary, 1e-2, [&] { BoundGaussians t = g; t.bary = m; return loss(t, V); });
+  m = g.offset;
+  check("offset", m, bg.params.offset, 2e-2, [&] { BoundGaussians t = g; t.offset = m; return loss(t, V); });
+  m = g.rotation;
+  check("rotation", m, bg.params.rotation, 3e-2, [&] { BoundGaussians t = g; t.rotation = m; return loss(t, V); });
+  m = V;
+  check("vertices", m, bg.vertices, 2e-2, [&] { return loss(g, m); });
+  // The rasteriser alone, in world space: means and the six covariance entries.
+  const WorldGaussians w0 = bind(V, s.F, g, pose);
+  auto world_loss = [&](const WorldGaussians& w) {
+    const GaussiansWorld t = upload(w);
+    const RenderOutput o = render(*be, view.camera, t, {});
+    return ssim_loss(*be, view.camera.width, view.camera.height, o.image, target).value;
+  };
+  m = w0.means;
+  check("world.means", m, wg.means, 1e-2, [&] { WorldGaussians t = w0; t.means = m; return world_loss(t); });
+  m = w0.covs;
+  const double cov_step = 1e-2 * w0.covs.cwiseAbs().maxCoeff();
+  check("world.covs", m, wg.covs, cov_step, [&] { WorldGaussians t = w0; t.covs = m; return world_loss(t); });
+  Eigen::MatrixXd diag_only = wg.covs;
+  diag_only.col(1).setZero(), diag_only.col(2).setZero(), diag_only.col(4).setZero();
+  m = w0.covs;
+  check("world.covs_diagonal", m, diag_only, cov_step, [&] { WorldGaussians t = w0; t.covs = m; return world_loss(t); });
 }
 
 }  // namespace
