@@ -10,8 +10,8 @@ set(parts gpu backend nn geom data io model splat capture eval sim cli)
 
 # Known exceptions, each a debt of issue 21 ("The house in order") to pay off, not a rule:
 #  - the Vulkan backend records through gpu's internal buffer, pipeline and recorder classes;
-#  - geom's ARAP and two model losses build their kernels' tables (and geom's double ARAP runs its steps)
-#    with functions of kernels_ref/ (issue 21 item 2);
+#  - geom's double-precision ARAP runs its local and right-hand-side steps with the kernels' references
+#    (kernels_ref/arap_local, arap_rhs, arap_topology; issue 21 item 2);
 #  - tests and the ARAP benchmark reach into the simulator's and gpu's internals (issue 21 item 3: testing headers).
 set(known
   "src/backend/vk_backend.cpp -> gpu/buffer.hpp"
@@ -20,10 +20,6 @@ set(known
   "src/geom/arap.cpp -> kernels_ref/arap_local.hpp"
   "src/geom/arap.cpp -> kernels_ref/arap_rhs.hpp"
   "src/geom/arap.cpp -> kernels_ref/arap_topology.hpp"
-  "src/geom/arap_batch.cpp -> kernels_ref/arap_subst.hpp"
-  "src/geom/arap_batch.cpp -> kernels_ref/arap_topology.hpp"
-  "src/model/batch_losses.cpp -> kernels_ref/position_consistency.hpp"
-  "src/model/silhouette_batch.cpp -> kernels_ref/silhouette_loss.hpp"
   "bench/bench_arap.cpp -> sim/assets.hpp"
   "bench/bench_arap.cpp -> sim/skin.hpp"
   "tests/support/welded_rat.hpp -> sim/assets.hpp"

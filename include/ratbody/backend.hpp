@@ -6,6 +6,7 @@
 //   be->gemm({.M = m, .N = n, .K = k}, a, b, c);
 //   be->read(c, host_c);                             // waits for the work
 #pragma once
+#include <array>
 #include <cstddef>
 #include <cstdint>
 #include <memory>
@@ -60,6 +61,13 @@ struct ArapRingTensors {
 // neighbours (3 words per point), coef (4 floats per point), user_offset (n + 1 words), users (words).
 struct PositionConsistencyTensors {
   Tensor neighbours, coef, user_offset, users;
+};
+
+// The blocked form of one sparse triangular walk (kernels_ref/arap_subst.hpp), uploaded once: what arap_subst
+// runs. `blocks` is ArapSubstOp::blocks.
+struct ArapSubstTensors {
+  uint32_t blocks = 0;
+  Tensor block_words, entry_words;
 };
 
 class Backend {
@@ -121,6 +129,17 @@ class Backend {
   // blocks: 24·op.blocks words, entries: 8 words per union entry (offsets % 4 == 0), the last block's end equal
   // to the number of entries. x may not overlap b.
   void arap_subst(const ArapSubstOp& op, const Tensor& blocks, const Tensor& entries, const Tensor& b, Tensor& x);
+
+  // The tables of the operations above, built on the host from what their callers hold and uploaded to this
+  // backend. Their layouts are the kernels', defined once with the references; building them here keeps the
+  // library's other parts off kernels_ref/.
+  // ARAP's ring form of a rest mesh (V: n×3, F: m×3, row-major, indices valid).
+  ArapRingTensors arap_ring_tensors(int n, int m, const double* V, const int* F);
+  // L_p's tables: for point j its three neighbours, their barycentric weights (3n) and eta (n).
+  PositionConsistencyTensors position_consistency_tensors(uint32_t n, const std::vector<std::array<int, 3>>& neighbours,
+                                                          const std::vector<double>& weights, const std::vector<double>& eta);
+  // A row-form walk (4 words per row, 2 per entry: kernels_ref/arap_subst.hpp) over x rows < x_rows, blocked.
+  ArapSubstTensors arap_subst_tensors(uint32_t rows, const uint32_t* row_words, const uint32_t* entry_words, uint32_t x_rows);
 
   // GaussianRat's rasteriser, stage by stage (ops.hpp "GaussianRat's rasteriser"; the composition is
   // include/ratbody/splat/rasterize.hpp). Words (indices, counts) travel in tensors by their bits; the device

@@ -98,6 +98,12 @@ struct PositionConsistencyOp {
 // of the camera, loss[2 b + 1] = their number, and grad = ∂(sum / count)/∂x (0 when count is 0). Sums in a
 // fixed order (per point over views, then per frame over points in 64 strided partial sums and a tree).
 inline constexpr uint32_t kSilhouetteCameraFloats = 28;
+// Packs one camera record of the silhouette loss into `record` (kSilhouetteCameraFloats floats): K row-major 3×3,
+// dist = k1 k2 p1 p2 k3, R row-major 3×3, t (mm), the image size and the offset of its distance map in `dt`.
+void silhouette_camera_record(const double K[9], const double dist[5], const double R[9], const double t[3],
+                              uint32_t width, uint32_t height, uint32_t dt_offset, float* record);
+// An empty slot (a frame with fewer views than the batch's): width 0.
+void silhouette_empty_record(float* record);
 struct SilhouetteLossOp {
   uint32_t frames = 0, n = 0, views = 0;
 };

@@ -3,6 +3,9 @@
 #include <stdexcept>
 
 #include "backend/checks.hpp"
+#include "kernels_ref/arap_subst.hpp"
+#include "kernels_ref/arap_topology.hpp"
+#include "kernels_ref/position_consistency.hpp"
 #include "ratbody/backend.hpp"
 #include "ratbody/error.hpp"
 
@@ -401,6 +404,22 @@ std::unique_ptr<Backend> make_backend(const std::string& name, std::shared_ptr<g
   if (name == "ref") return make_ref_backend();
   if (name == "vk") return make_vk_backend(std::move(context));
   throw InputError("unknown backend '" + name + "' (expected vk or ref)");
+}
+
+ArapRingTensors Backend::arap_ring_tensors(int n, int m, const double* V, const int* F) {
+  const ref::ArapRingData<float> ring = ref::arap_ring<float>(n, m, V, F);
+  return {tensor_u32(ring.offset), tensor(ring.local), tensor(ring.rhs)};
+}
+
+PositionConsistencyTensors Backend::position_consistency_tensors(uint32_t n, const std::vector<std::array<int, 3>>& neighbours,
+                                                                 const std::vector<double>& weights, const std::vector<double>& eta) {
+  const ref::PositionConsistencyTables t = ref::position_consistency_tables(n, neighbours, weights, eta);
+  return {tensor_u32(t.neighbours), tensor(t.coef), tensor_u32(t.user_offset), tensor_u32(t.users)};
+}
+
+ArapSubstTensors Backend::arap_subst_tensors(uint32_t rows, const uint32_t* row_words, const uint32_t* entry_words, uint32_t x_rows) {
+  const ref::ArapSubstBlocks b = ref::arap_subst_blocks(rows, row_words, entry_words, x_rows);
+  return {b.blocks, tensor_u32(b.block_words), tensor_u32(b.entry_words)};
 }
 
 }  // namespace ratbody

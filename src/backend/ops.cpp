@@ -3,6 +3,8 @@
 
 #include "ratbody/ops.hpp"
 
+#include "kernels_ref/silhouette_loss.hpp"
+
 namespace ratbody {
 
 GemmOp GemmOp::resolved() const {
@@ -51,5 +53,12 @@ std::string to_string(EwOp op) {
   }
   return "?";
 }
+
+void silhouette_camera_record(const double K[9], const double dist[5], const double R[9], const double t[3], uint32_t width,
+                              uint32_t height, uint32_t dt_offset, float* record) {
+  ref::silhouette_camera_record(K, dist, R, t, width, height, dt_offset, record);
+}
+
+void silhouette_empty_record(float* record) { ref::silhouette_empty_record(record); }
 
 }  // namespace ratbody

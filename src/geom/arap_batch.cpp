@@ -12,8 +12,6 @@
 #include <cstring>
 #include <string>
 
-#include "kernels_ref/arap_subst.hpp"
-#include "kernels_ref/arap_topology.hpp"
 #include "ratbody/backend.hpp"
 #include "ratbody/error.hpp"
 
@@ -72,10 +70,7 @@ ArapBatch::ArapBatch(Backend& backend, const Arap& arap) : impl_(std::make_uniqu
   // Mesh data of the local step and the right-hand side: the ring form (kernels_ref/arap_topology.hpp).
   const Eigen::Matrix<double, Eigen::Dynamic, 3, Eigen::RowMajor> Vr = I.rest.V;
   const Eigen::Matrix<int, Eigen::Dynamic, 3, Eigen::RowMajor> Fr = I.rest.F;
-  const ref::ArapRingData<float> ring = ref::arap_ring<float>(I.n, I.rest.num_faces(), Vr.data(), Fr.data());
-  I.ring.offset = backend.tensor_u32(ring.offset);
-  I.ring.local = backend.tensor(ring.local);
-  I.ring.rhs = backend.tensor(ring.rhs);
+  I.ring = backend.arap_ring_tensors(I.n, I.rest.num_faces(), Vr.data(), Fr.data());
 
   // P A Pᵀ = L Lᵀ in double (AMD ordering), stored in float. Pivot r is vertex perm[r].
   Eigen::SimplicialLLT<SpMat, Eigen::Lower, Eigen::AMDOrdering<int>> llt(A);
@@ -107,14 +102,14 @@ ArapBatch::ArapBatch(Backend& backend, const Arap& arap) : impl_(std::make_uniqu
   }
   I.factor_nnz = fwd.entries.size() / 2;
   // The kernels run the walks in blocks of rows (kernels_ref/arap_subst.hpp).
-  const ref::ArapSubstBlocks fb = ref::arap_subst_blocks(fwd.count(), fwd.rows.data(), fwd.entries.data(), uint32_t(I.n));
-  const ref::ArapSubstBlocks bb = ref::arap_subst_blocks(bwd.count(), bwd.rows.data(), bwd.entries.data(), uint32_t(I.n + I.h));
+  const ArapSubstTensors fb = backend.arap_subst_tensors(fwd.count(), fwd.rows.data(), fwd.entries.data(), uint32_t(I.n));
+  const ArapSubstTensors bb = backend.arap_subst_tensors(bwd.count(), bwd.rows.data(), bwd.entries.data(), uint32_t(I.n + I.h));
   I.fwd_count = fb.blocks;
   I.bwd_count = bb.blocks;
-  I.fwd_blocks = backend.tensor_u32(fb.block_words);
-  I.fwd_entries = backend.tensor_u32(fb.entry_words);
-  I.bwd_blocks = backend.tensor_u32(bb.block_words);
-  I.bwd_entries = backend.tensor_u32(bb.entry_words);
+  I.fwd_blocks = fb.block_words;
+  I.fwd_entries = fb.entry_words;
+  I.bwd_blocks = bb.block_words;
+  I.bwd_entries = bb.entry_words;
 
   // [G | V | 0] (n × kp), G = W_h S⁻¹ with W_h = A⁻¹ Cᵀ, S = C W_h: the hard constraints' correction.
   I.kp = (I.h + 3 + 3) / 4 * 4;

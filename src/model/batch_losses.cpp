@@ -2,7 +2,6 @@
 
 #include <string>
 
-#include "kernels_ref/position_consistency.hpp"
 #include "ratbody/error.hpp"
 
 namespace ratbody::model {
@@ -13,8 +12,7 @@ BatchLosses::BatchLosses(Backend& be, const PositionConsistency& pc) : be_(be), 
     for (int q = 0; q < 3; ++q) w[3 * j + q] = pc.weights(j, q);
     eta[j] = pc.eta(j);
   }
-  const auto t = ref::position_consistency_tables(uint32_t(n_), pc.neighbours, w, eta);
-  tables_ = {be.tensor_u32(t.neighbours), be.tensor(t.coef), be.tensor_u32(t.user_offset), be.tensor_u32(t.users)};
+  tables_ = be.position_consistency_tensors(uint32_t(n_), pc.neighbours, w, eta);
 }
 
 BatchLossValues BatchLosses::evaluate(const std::vector<const PreparedFrame*>& frames, const std::vector<Eigen::MatrixXd>& x,

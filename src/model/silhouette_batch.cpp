@@ -3,7 +3,6 @@
 #include <algorithm>
 #include <string>
 
-#include "kernels_ref/silhouette_loss.hpp"
 #include "ratbody/error.hpp"
 
 namespace ratbody::model {
@@ -60,7 +59,7 @@ void SilhouetteBatch::build(const std::vector<const std::vector<SilhouetteView>*
       for (uint32_t v = 0; v < views_; ++v) {
         float* r = &records[(size_t(f - f0) * views_ + v) * kSilhouetteCameraFloats];
         if (v >= frames[f]->size()) {
-          ref::silhouette_empty_record(r);
+          silhouette_empty_record(r);
           continue;
         }
         const SilhouetteView& view = (*frames[f])[v];
@@ -70,7 +69,7 @@ void SilhouetteBatch::build(const std::vector<const std::vector<SilhouetteView>*
           for (int j = 0; j < 3; ++j) K[3 * i + j] = c.K(i, j), R[3 * i + j] = c.R(i, j);
           t[i] = c.t(i);
         }
-        ref::silhouette_camera_record(K, d, R, t, uint32_t(c.width), uint32_t(c.height), uint32_t(dt.size()), r);
+        silhouette_camera_record(K, d, R, t, uint32_t(c.width), uint32_t(c.height), uint32_t(dt.size()), r);
         dt.insert(dt.end(), view.distance.begin(), view.distance.end());
       }
     if (dt.size() < 4) dt.resize(4, 0.0f);  // the op wants at least one 2 x 2 image's worth
