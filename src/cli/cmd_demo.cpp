@@ -1,6 +1,8 @@
 // `ratbody demo`: the main job of `make demo` on built-in data. The device list and the kernel self-check,
-// then the pipeline a lab runs: simulate the small preset, train RatBodyFormer on D1-a, evaluate it on D1-a's
-// test frames against the ARAP initial guess, predict on the test keypoints, and say where everything is.
+// then the pipeline a lab runs: simulate the small preset (with colour images), train RatBodyFormer on D1-a,
+// evaluate it on D1-a's test frames against the baselines, predict on the test keypoints, train GaussianRat on a
+// few frames and views of one rat and render a frame it has not seen from a view it was not trained on, and say
+// where everything is.
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
@@ -25,7 +27,7 @@ int step(const char* title, const std::string& name, const std::vector<std::stri
 }
 
 int run(const std::vector<std::string>& argv) {
-  Args args("demo", "The main job on built-in data: devices, kernel self-check, simulate, train, evaluate, predict.");
+  Args args("demo", "The main job on built-in data: devices, kernel self-check, simulate, train, evaluate, predict, GaussianRat.");
   args.option("device", "", "index or name substring of the device (default: $RATBODY_DEVICE, else the best)")
       .option("seed", "1", "seed of the self-check, the simulation and the training")
       .option("out", "demo-output", "directory for the dataset, the model and the report")
@@ -38,6 +40,7 @@ int run(const std::vector<std::string>& argv) {
   const fs::path out = args.str("out");
   const std::string data = (out / "data").string(), model = (out / "model.safetensors").string();
   const std::string report = (out / "report").string(), pred = (out / "predictions").string();
+  const std::string gaussians = (out / "gaussians.safetensors").string(), renders = (out / "renders").string();
   const std::string seed = args.str("seed"), device = args.str("device"), backend = args.str("backend");
   const auto t0 = std::chrono::steady_clock::now();
   std::vector<std::string> dev = {"--backend", backend};
@@ -46,24 +49,35 @@ int run(const std::vector<std::string>& argv) {
     a.insert(a.end(), dev.begin(), dev.end());
     return a;
   };
-  int rc = step("1/4 simulate the small preset", "simulate", {"--out", data, "--preset", "small", "--seed", seed});
+  int rc = step("1/6 simulate the small preset", "simulate", {"--out", data, "--preset", "small", "--seed", seed, "--images"});
   // A compact network (d = 64, 4 heads, 2 + 2 layers) so the demo trains in minutes on two cores; two copies of
   // each training frame with keypoint noise (up to 8 mm) make it robust to a detector's errors.
   if (!rc)
-    rc = step("2/4 train on D1-a", "train",
+    rc = step("2/6 train on D1-a", "train",
               with({"--data", data, "--split", "D1-a", "--out", model, "--epochs", args.str("epochs"), "--seed", seed,
                     "--d", "64", "--heads", "4", "--layers", "2", "--hidden", "256", "--ct-every", "10",
                     "--augment-noise", "8"}));
-  if (!rc) rc = step("3/4 evaluate on D1-a's test frames", "eval", with({"--model", model, "--data", data, "--split", "D1-a", "--report", report}));
+  if (!rc) rc = step("3/6 evaluate on D1-a's test frames", "eval", with({"--model", model, "--data", data, "--split", "D1-a", "--report", report}));
   if (!rc)
-    rc = step("4/4 predict from the dataset's keypoints", "predict",
+    rc = step("4/6 predict from the dataset's keypoints", "predict",
               with({"--model", model, "--keypoints", data, "--session", "s07w", "--individual", "rat_7w", "--out", pred, "--meshes"}));
+  // GaussianRat, briefly (a few hundred steps: a look at the pipeline, not its quality; docs/RESULTS.md has that):
+  // even views of frames 0-9 to train on, an odd view of frame 20 to render.
+  if (!rc)
+    rc = step("5/6 train GaussianRat on frames 0-9 of s07w, six views", "splat",
+              with({"train", "--data", data, "--model", model, "--session", "s07w", "--frames", "0:9", "--train-cameras",
+                    "0,2,4,6,8,10", "--iterations", "300", "--seed", seed, "--out", gaussians}));
+  if (!rc)
+    rc = step("6/6 render frame 20 from a view it was not trained on", "render",
+              with({"--gaussians", gaussians, "--model", model, "--keypoints", data, "--session", "s07w", "--individual",
+                    "rat_7w", "--calibration", data + "/calibration.toml", "--camera", "cam01", "--frames", "20:20",
+                    "--out", renders}));
   if (rc) return rc;
-  std::printf("\ndemo: done in %.0f s. Report: %s/report.md, histogram: %s/histogram.png; predictions: %s\n",
+  std::printf("\ndemo: done in %.0f s. Report: %s/report.md, histogram: %s/histogram.png; predictions: %s; GaussianRat render: %s\n",
               std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(), report.c_str(), report.c_str(),
-              pred.c_str());
+              pred.c_str(), renders.c_str());
   return kExitOk;
 }
-CommandRegistration reg("demo", {"the main job of `make demo`: simulate, train, evaluate, predict on built-in data", run});
+CommandRegistration reg("demo", {"the main job of `make demo`: simulate, train, evaluate, predict, GaussianRat on built-in data", run});
 }  // namespace
 }  // namespace ratbody::cli
