@@ -8,6 +8,7 @@
 #include <functional>
 #include <unistd.h>
 
+#include "ratbody/atomic_file.hpp"
 #include "ratbody/error.hpp"
 #include "ratbody/splat/camera.hpp"
 
@@ -170,7 +171,7 @@ TEST(SplatCamera, BadInputNamesTheFileOrCamera) {
   const Image back = read_image(png, 32, 24);
   ASSERT_EQ(back.rgb.size(), im.rgb.size());
   for (size_t i = 0; i < im.rgb.size(); ++i) EXPECT_NEAR(back.rgb[i], std::clamp(im.rgb[i], 0.0f, 1.0f), 0.5f / 255 + 1e-6);
-  EXPECT_FALSE(fs::exists(png + ".tmp"));
+  EXPECT_FALSE(fs::exists(ratbody::temporary_path(png)));
   expect_error([&] { read_image(png, 64, 48); }, png);
   expect_error([&] { read_image((dir / "none.png").string()); }, "none.png");
   const auto mask = read_mask(png, 32, 24);

@@ -9,6 +9,7 @@
 #include <random>
 #include <unistd.h>
 
+#include "ratbody/atomic_file.hpp"
 #include "ratbody/error.hpp"
 #include "ratbody/splat/ply.hpp"
 
@@ -57,7 +58,7 @@ TEST(SplatPly, WritesTheStandardLayoutAndReadsItBack) {
   const fs::path dir = scratch();
   const std::string path = (dir / "frame.ply").string();
   write_gaussians_ply(path, p);
-  EXPECT_FALSE(fs::exists(path + ".tmp"));
+  EXPECT_FALSE(fs::exists(ratbody::temporary_path(path)));
   // The header: 17 float properties in the INRIA order, binary little-endian.
   std::ifstream in(path, std::ios::binary);
   std::string line, header;

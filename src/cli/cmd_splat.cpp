@@ -14,6 +14,7 @@
 #include "cli/args.hpp"
 #include "cli/backend_choice.hpp"
 #include "cli/command.hpp"
+#include "ratbody/atomic_file.hpp"
 #include "ratbody/data/dataset.hpp"
 #include "ratbody/error.hpp"
 #include "ratbody/model/checkpoint.hpp"
@@ -416,13 +417,7 @@ int run_eval(const std::vector<std::string>& argv) {
     md << "\n";
   }
   auto write_atomic = [](const fs::path& p, const std::string& text) {
-    const fs::path tmp = p.string() + ".tmp";
-    {
-      std::ofstream o(tmp);
-      o << text;
-      if (!o) throw InputError(p.string() + ": cannot be written");
-    }
-    fs::rename(tmp, p);
+    write_file_atomically(p.string(), [&](std::ostream& o) { o << text; });
   };
   write_atomic(fs::path(report) / "report.json", j.dump(2) + "\n");
   write_atomic(fs::path(report) / "report.md", md.str());

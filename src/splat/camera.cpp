@@ -9,6 +9,7 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include "ratbody/atomic_file.hpp"
 #include "ratbody/error.hpp"
 
 namespace ratbody::splat {
@@ -232,13 +233,9 @@ void write_png(const std::string& path, const Image& image) {
   if (!cv::imencode(".png", m, bytes)) throw InputError(path + ": PNG encoding failed");
   const std::filesystem::path p(path);
   if (p.has_parent_path()) std::filesystem::create_directories(p.parent_path());
-  const std::string tmp = path + ".tmp";
-  {
-    std::ofstream out(tmp, std::ios::binary);
+  write_file_atomically(path, [&](std::ostream& out) {
     out.write(reinterpret_cast<const char*>(bytes.data()), static_cast<std::streamsize>(bytes.size()));
-    if (!out) throw InputError(path + ": cannot be written");
-  }
-  std::filesystem::rename(tmp, path);
+  });
 }
 
 namespace {
@@ -246,19 +243,13 @@ void write_exr(const std::string& path, const cv::Mat& m) {
   const std::filesystem::path p(path);
   if (p.extension() != ".exr") throw InputError(path + ": an EXR file's name must end in .exr");
   if (p.has_parent_path()) std::filesystem::create_directories(p.parent_path());
-  const std::string tmp = (p.parent_path() / (p.stem().string() + ".tmp.exr")).string();
-  bool ok = false;
-  try {
-    ok = cv::imwrite(tmp, m);
-  } catch (const cv::Exception&) {
-    ok = false;
-  }
-  if (!ok) {
-    std::error_code ec;
-    std::filesystem::remove(tmp, ec);
-    throw InputError(path + ": cannot be written as OpenEXR");
-  }
-  std::filesystem::rename(tmp, path);
+  write_file_atomically_via(path, [&](const std::string& tmp) {
+    try {
+      return cv::imwrite(tmp, m);
+    } catch (const cv::Exception&) {
+      throw InputError(path + ": cannot be written as OpenEXR");
+    }
+  });
 }
 }  // namespace
 

@@ -12,6 +12,7 @@
 #include <sstream>
 #include <vector>
 
+#include "ratbody/atomic_file.hpp"
 #include "ratbody/error.hpp"
 
 namespace ratbody::splat {
@@ -115,19 +116,11 @@ void write_gaussians_ply(const std::string& path, const PlyGaussians& g) {
   static_assert(std::endian::native == std::endian::little, "the .ply writer assumes a little-endian host");
   const std::filesystem::path p(path);
   if (p.has_parent_path()) std::filesystem::create_directories(p.parent_path());
-  const std::string tmp = path + ".tmp";
-  {
-    std::ofstream out(tmp, std::ios::binary);
-    const std::string head = h.str();
+  const std::string head = h.str();
+  write_file_atomically(path, [&](std::ostream& out) {
     out.write(head.data(), static_cast<std::streamsize>(head.size()));
     out.write(reinterpret_cast<const char*>(body.data()), static_cast<std::streamsize>(body.size() * sizeof(float)));
-    if (!out) {
-      std::error_code ec;
-      std::filesystem::remove(tmp, ec);
-      throw InputError(path + ": cannot be written");
-    }
-  }
-  std::filesystem::rename(tmp, path);
+  });
 }
 
 PlyGaussians read_gaussians_ply(const std::string& path) {
