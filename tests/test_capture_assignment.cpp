@@ -128,7 +128,17 @@ TEST(CaptureAssignment, complete_form_equals_brute_force_on_random_rectangles) {
     ++checked;
   }
   EXPECT_GT(checked, 400);
-  EXPECT_GT(infeasible, 0) << "some matrices with forbidden pairs have no complete matching";
+  // Random forbidden pairs make a matrix with no complete matching in most runs, not in all (seed
+  // 6285549608935054781 made none in 600 draws): the infeasible case is also checked on matrices that have it
+  // by construction, so the test never depends on the draw to cover it.
+  std::printf("%d of 600 random matrices had no complete matching\n", infeasible);
+  Eigen::MatrixXd row_forbidden(2, 3), column_short(3, 2);
+  row_forbidden << kInf, kInf, kInf, 1, 2, 3;          // the first point can go nowhere
+  column_short << 1, kInf, 2, kInf, 3, kInf;           // only one column takes anyone, two are needed
+  for (const Eigen::MatrixXd& c : {row_forbidden, column_short}) {
+    ASSERT_EQ(brute_complete(c), kInf) << c;
+    EXPECT_NE(test::error_of([&] { capture::min_cost_assignment(c); }).find("finite cost"), std::string::npos) << c;
+  }
 }
 
 TEST(CaptureAssignment, gated_form_equals_brute_force_and_never_matches_above_the_gate) {
