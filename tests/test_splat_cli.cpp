@@ -88,6 +88,15 @@ TEST(SplatCli, TrainEvalExportRender) {
   EXPECT_TRUE(fs::exists(out + "/orbit/000001_1_depth.exr")) << rd.out;
   EXPECT_TRUE(fs::exists(out + "/orbit/sequence_1.png")) << rd.out;
   EXPECT_FALSE(fs::exists(out + "/orbit/000002_0.png")) << "--frames 0:1 rendered frame 2";
+  // One camera's frames as an MP4 beside its PNGs (the video's own read-back is test_splat_video's).
+  const std::string mp4 = e.dir + "/cam01.mp4";
+  auto rv = run_cli("render --backend ref --gaussians " + g + " --model " + e.model + " --keypoints " + e.data +
+                    " --session s07w --individual rat_7w --calibration " + e.data + "/calibration.toml --camera cam01 --frames 0:2 --video " +
+                    mp4 + " --fps 10 --out " + out + "_video");
+  ASSERT_EQ(rv.code, 0) << rv.out;
+  EXPECT_GT(fs::file_size(mp4), 100u) << rv.out;
+  EXPECT_NE(rv.out.find("3 frames at 10 fps"), std::string::npos) << rv.out;
+  EXPECT_TRUE(fs::exists(out + "_video/cam01/000002.png")) << rv.out;
 }
 
 TEST(SplatCli, BadInputExitsTwoNamingTheFileOrOption) {
@@ -133,6 +142,12 @@ TEST(SplatCli, BadInputExitsTwoNamingTheFileOrOption) {
                       " --session s07w --individual rat_7w --calibration " + e.data + "/calibration.toml --camera nope --out " + e.dir + "/r4");
   EXPECT_EQ(rcam.code, 2) << rcam.out;
   EXPECT_NE(rcam.out.find("nope"), std::string::npos) << rcam.out;
+  auto rvid = run_cli("render --backend ref --gaussians " + g + " --model " + e.model + " --keypoints " + e.data +
+                      " --session s07w --individual rat_7w --calibration " + e.data + "/calibration.toml --camera all --video " +
+                      e.dir + "/all.mp4 --out " + e.dir + "/r5");
+  EXPECT_EQ(rvid.code, 2) << rvid.out;
+  EXPECT_NE(rvid.out.find("--video"), std::string::npos) << rvid.out;
+  EXPECT_FALSE(fs::exists(e.dir + "/all.mp4"));
 }
 
 }  // namespace

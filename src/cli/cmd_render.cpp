@@ -5,6 +5,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <limits>
+#include <memory>
 
 #include "cli/args.hpp"
 #include "cli/backend_choice.hpp"
@@ -15,6 +16,7 @@
 #include "ratbody/splat/camera.hpp"
 #include "ratbody/splat/surfaces.hpp"
 #include "ratbody/splat/train.hpp"
+#include "ratbody/splat/video.hpp"
 
 namespace ratbody::cli {
 namespace {
@@ -78,6 +80,8 @@ int run(const std::vector<std::string>& argv) {
       .option("frames", "", "only these frames of the file: A:B (inclusive)")
       .flag("strip", "also write the frames side by side: CAMERA/strip.png, or with --orbit orbit/sequence_VIEW.png")
       .flag("exr", "also write FRAME.exr (RGBA float) and FRAME_depth.exr (expected depth, mm) beside each PNG")
+      .option("video", "", "also write the frames of the one --camera as an MP4 (OpenCV VideoWriter, mp4v) at this path")
+      .option("fps", "30", "frames per second of --video")
       .option("orbit", "0", "instead of the cameras: this many views on a circle framing the first frame's rat")
       .option("out", "", "output directory: CAMERA/FRAME.png (or orbit/FRAME_VIEW.png and orbit/FRAME_strip.png, the views side by side)");
   add_backend_options(a);
@@ -97,6 +101,13 @@ int run(const std::vector<std::string>& argv) {
     names.push_back(a.str("camera"));
   }
   if (cams.empty()) throw BadInput(cal_path + ": no cameras");
+  const std::string video_path = a.str("video");
+  const double fps = a.number("fps");
+  if (!video_path.empty() && (orbit > 0 || cams.size() != 1))
+    throw BadInput("--video: give one --camera (not all, not with --orbit); the video is that camera's frames");
+  if (!video_path.empty() && !(fps > 0 && fps <= 1000)) throw BadInput("--fps must be in (0, 1000]");
+  std::unique_ptr<VideoFile> video;
+  if (!video_path.empty()) video = std::make_unique<VideoFile>(video_path, int(cams[0].width), int(cams[0].height), fps);
   auto be = backend_from(a, "render");
   auto m = model::load_checkpoint(a.required("model"), *be);
   auto& cm = m->canonical();
@@ -192,10 +203,15 @@ int run(const std::vector<std::string>& argv) {
           for (int y = 0; y < im.height; ++y)
             std::copy_n(im.rgb.begin() + size_t(y) * im.width * 3, size_t(im.width) * 3,
                         strips[c].rgb.begin() + (size_t(y) * strips[c].width + k * im.width) * 3);
+        if (video) video->add(im);
         ++written;
       }
     }
     for (size_t c = 0; c < cams.size() && strip; ++c) write_png((fs::path(out) / names[c] / "strip.png").string(), strips[c]);
+  }
+  if (video) {
+    video->commit();
+    std::printf("render: wrote %s (%d frames at %g fps)\n", video_path.c_str(), video->frames(), fps);
   }
   std::printf("render: %zu frames (%d without enough keypoints), wrote %d PNGs in %s\n", fs_.frames.size(), fs_.skipped,
               written, out.c_str());
