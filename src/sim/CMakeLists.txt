@@ -3,24 +3,9 @@ file(GLOB RATBODY_SIM_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cp
 target_sources(ratbody PRIVATE ${RATBODY_SIM_SOURCES})
 
 # The dm_control rodent is embedded into the library: assets/dm_control_rodent/* -> C++ byte arrays.
-set(_assets ${CMAKE_SOURCE_DIR}/assets/dm_control_rodent)
-foreach(pair "rodent.xml:rodent_xml" "rodent_walker_skin.skn:rodent_skin")
-  string(REPLACE ":" ";" pair ${pair})
-  list(GET pair 0 file)
-  list(GET pair 1 ident)
-  set(out ${CMAKE_CURRENT_BINARY_DIR}/embedded_${ident}.cpp)
-  add_custom_command(OUTPUT ${out}
-    COMMAND ${CMAKE_COMMAND} -DIN=${_assets}/${file} -DOUT=${out} -DNAME=${ident} -DNAMESPACE=ratbody::sim::embedded
-            -P ${CMAKE_SOURCE_DIR}/cmake/EmbedAsset.cmake
-    DEPENDS ${_assets}/${file} ${CMAKE_SOURCE_DIR}/cmake/EmbedAsset.cmake
-    COMMENT "Embedding ${file}" VERBATIM)
-  target_sources(ratbody PRIVATE ${out})
-  list(APPEND _embedded ${out})
-endforeach()
-# The rule for a generated file lives in this directory; the library target is in the top directory,
-# so a custom target here builds the files first.
-add_custom_target(ratbody_sim_assets DEPENDS ${_embedded})
-add_dependencies(ratbody ratbody_sim_assets)
+include(${CMAKE_SOURCE_DIR}/cmake/EmbedAssets.cmake)
+ratbody_embed_assets(ratbody_sim_assets ratbody::sim::embedded ${CMAKE_SOURCE_DIR}/assets/dm_control_rodent
+  "rodent.xml:rodent_xml" "rodent_walker_skin.skn:rodent_skin")
 
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(RATBODY_TINYXML2 REQUIRED IMPORTED_TARGET tinyxml2)
