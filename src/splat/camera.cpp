@@ -47,6 +47,22 @@ void check_calibration(const data::CameraCalibration& c, const std::string& sour
 struct CameraView::Maps {
   cv::Mat map_x, map_y;  // source-size undistortion maps (CV_32FC1); empty without distortion
   cv::Size target;       // after scaling
+
+  // A source-size image undistorted (when the camera has distortion; `interpolation` for the remap) and brought
+  // to the target size by area averaging: a new matrix, never a view of `src`.
+  cv::Mat apply(const cv::Mat& src, bool distorted, int interpolation) const {
+    cv::Mat und;
+    if (distorted)
+      cv::remap(src, und, map_x, map_y, interpolation, cv::BORDER_CONSTANT, cv::Scalar::all(0));
+    else
+      und = src;
+    cv::Mat out;
+    if (target != und.size())
+      cv::resize(und, out, target, 0, 0, cv::INTER_AREA);
+    else
+      out = und.clone();
+    return out;
+  }
 };
 
 CameraView::CameraView(const data::CameraCalibration& c, const Options& o, const std::string& source)
@@ -90,17 +106,8 @@ Image CameraView::undistort(const Image& image, const std::string& what) const {
                      std::to_string(source_height_));
   if (image.rgb.size() != size_t(image.width) * image.height * 3)
     throw InputError(what + ": image data does not match its size");
-  cv::Mat src(image.height, image.width, CV_32FC3, const_cast<float*>(image.rgb.data()));
-  cv::Mat und;
-  if (distorted_)
-    cv::remap(src, und, maps_->map_x, maps_->map_y, cv::INTER_LINEAR, cv::BORDER_CONSTANT, cv::Scalar::all(0));
-  else
-    und = src;
-  cv::Mat out;
-  if (maps_->target != und.size())
-    cv::resize(und, out, maps_->target, 0, 0, cv::INTER_AREA);
-  else
-    out = und.clone();
+  const cv::Mat src(image.height, image.width, CV_32FC3, const_cast<float*>(image.rgb.data()));
+  const cv::Mat out = maps_->apply(src, distorted_, cv::INTER_LINEAR);
   Image r;
   r.width = out.cols;
   r.height = out.rows;
@@ -114,17 +121,8 @@ std::vector<float> CameraView::undistort_mask(const std::vector<float>& mask, in
     throw InputError(what + ": mask is " + std::to_string(width) + "x" + std::to_string(height) + ", camera " + name_ +
                      " is calibrated at " + std::to_string(source_width_) + "x" + std::to_string(source_height_));
   if (mask.size() != size_t(width) * height) throw InputError(what + ": mask data does not match its size");
-  cv::Mat src(height, width, CV_32FC1, const_cast<float*>(mask.data()));
-  cv::Mat und;
-  if (distorted_)
-    cv::remap(src, und, maps_->map_x, maps_->map_y, cv::INTER_NEAREST, cv::BORDER_CONSTANT, cv::Scalar::all(0));
-  else
-    und = src;
-  cv::Mat out;
-  if (maps_->target != und.size())
-    cv::resize(und, out, maps_->target, 0, 0, cv::INTER_AREA);
-  else
-    out = und.clone();
+  const cv::Mat src(height, width, CV_32FC1, const_cast<float*>(mask.data()));
+  const cv::Mat out = maps_->apply(src, distorted_, cv::INTER_NEAREST);
   std::vector<float> r(size_t(out.cols) * out.rows);
   for (int y = 0; y < out.rows; ++y)
     for (int x = 0; x < out.cols; ++x) r[size_t(y) * out.cols + x] = out.at<float>(y, x) >= 0.5f ? 1.0f : 0.0f;
