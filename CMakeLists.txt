@@ -12,6 +12,8 @@ if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
   set(CMAKE_BUILD_TYPE Release)
 endif()
 include(GNUInstallDirs)
+# `make test-asan` / `make test-tsan`: RATBODY_SANITIZE=address|thread instruments the whole tree.
+include(cmake/Sanitizers.cmake)
 # Installed programs find the installed library next to them.
 set(CMAKE_INSTALL_RPATH "$ORIGIN/../${CMAKE_INSTALL_LIBDIR}")
 

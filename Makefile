@@ -15,7 +15,7 @@ PACKAGES := cmake make g++ pkg-config \
 # Only `make bench` needs these: the PyTorch peer of the network benchmark (bench/peer_torch.py).
 BENCH_PACKAGES := python3-torch
 
-.PHONY: all deps deps-bench configure build demo test bench install clean
+.PHONY: all deps deps-bench configure build demo test bench install clean test-asan test-tsan
 
 all: build
 
@@ -53,3 +53,27 @@ install: build
 
 clean:
 	rm -rf $(BUILD)
+
+# ---- sanitizer builds (docs/reliability.md) ------------------------------------------------------------
+# Each in its own build folder, RelWithDebInfo at -O1 with assertions on; tests/sanitizers/run_tests.sh runs the
+# named test binaries and fails on any report, in a test or in a tool it runs.
+#   make test-asan: AddressSanitizer + UndefinedBehaviorSanitizer, the readers', writers' and model's tests.
+#   make test-tsan: ThreadSanitizer, the thread pool's (kernels_ref/parallel.cpp) and the Vulkan recorder's tests.
+ASAN_BUILD ?= build-asan
+TSAN_BUILD ?= build-tsan
+ASAN_TESTS ?= test_io_keypoints test_io_safetensors test_io_surface test_arap_io test_atomic_file test_geom_mesh \
+  test_cli_import test_model_train test_model_new_rat test_model_losses test_model_ridge \
+  test_model_keypoint_smoothing test_nn_network test_adamw
+TSAN_TESTS ?= test_gemm test_reduce test_elementwise test_gpu_context
+SANITIZER_CMAKE := -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -g" \
+  -DCMAKE_C_FLAGS_RELWITHDEBINFO="-O1 -g" -DRATBODY_BUILD_BENCH=OFF
+
+test-asan: deps
+	@[ -f $(ASAN_BUILD)/CMakeCache.txt ] || cmake -S . -B $(ASAN_BUILD) $(SANITIZER_CMAKE) -DRATBODY_SANITIZE=address
+	cmake --build $(ASAN_BUILD) -j$(JOBS) --target ratbody_cli $(ASAN_TESTS)
+	tests/sanitizers/run_tests.sh address $(ASAN_BUILD) $(JOBS) $(ASAN_TESTS)
+
+test-tsan: deps
+	@[ -f $(TSAN_BUILD)/CMakeCache.txt ] || cmake -S . -B $(TSAN_BUILD) $(SANITIZER_CMAKE) -DRATBODY_SANITIZE=thread
+	cmake --build $(TSAN_BUILD) -j$(JOBS) --target $(TSAN_TESTS)
+	tests/sanitizers/run_tests.sh thread $(TSAN_BUILD) $(JOBS) $(TSAN_TESTS)
