@@ -94,6 +94,13 @@ struct Csv {
       fail(r, std::string(name) + ": '" + s + "' is not a number");
     return v;
   }
+  // A position in mm: a number within 10 km of the origin (farther is no rat in a lab, and would overflow the
+  // model's float arithmetic; the keypoint readers drop such points of a lab's file the same way).
+  double coordinate(size_t r, size_t col, const char* name) const {
+    const double v = number(r, col, name);
+    if (std::fabs(v) > 1e7) fail(r, std::string(name) + ": '" + rows[r][col] + "' is farther than 10 km (1e7 mm) from the origin");
+    return v;
+  }
   int integer(size_t r, size_t col, const char* name) const {
     const std::string& s = rows[r][col];
     int v = 0;
@@ -158,8 +165,18 @@ std::string frame_image_path(const std::string& dir, const std::string& kind, co
   return (fs::path(dir) / kind / session / camera / f).string();
 }
 
+namespace {
+// The dataset folder, made if missing; an InputError naming it when it cannot be (a path under a regular
+// file, a folder the user may not write to).
+void make_folder(const std::string& dir) {
+  std::error_code ec;
+  fs::create_directories(dir, ec);
+  if (ec) throw InputError(dir + ": cannot create the dataset folder: " + ec.message());
+}
+}  // namespace
+
 void write_dataset(const std::string& dir, const Dataset& d) {
-  fs::create_directories(dir);
+  make_folder(dir);
   json info = {{"format", "ratbody-dataset"}, {"version", 1},  {"units", "mm"},
                {"up", "+z"},               {"fps", d.fps}, {"keypoints", d.keypoint_names}};
   write_file(fs::path(dir) / "dataset.json", info.dump(2) + "\n");
@@ -235,7 +252,7 @@ Dataset read_dataset(const std::string& dir) {
   std::set<std::string> sessions;
   for (size_t r = 0; r < kp.rows.size(); ++r) {
     KeypointRow row{kp.name(r, 0, "session"), kp.integer(r, 1, "frame"), kp.name(r, 2, "individual"), kp.name(r, 3, "keypoint"),
-                    kp.number(r, 4, "x"), kp.number(r, 5, "y"), kp.number(r, 6, "z")};
+                    kp.coordinate(r, 4, "x"), kp.coordinate(r, 5, "y"), kp.coordinate(r, 6, "z")};
     if (!individuals.count(row.individual)) kp.fail(r, "individual '" + row.individual + "' is not in individuals.csv");
     if (!kp_names.count(row.keypoint)) kp.fail(r, "keypoint '" + row.keypoint + "' is not in dataset.json");
     if (!seen.insert({row.session, row.frame, row.individual, row.keypoint}).second) kp.fail(r, "duplicate row");
@@ -247,7 +264,7 @@ Dataset read_dataset(const std::string& dir) {
   std::set<std::tuple<std::string, int, std::string, std::string>> mseen;
   for (size_t r = 0; r < mk.rows.size(); ++r) {
     MarkerRow row{mk.name(r, 0, "session"), mk.integer(r, 1, "frame"), mk.name(r, 2, "individual"), mk.rows[r][3],
-                  mk.number(r, 4, "x"), mk.number(r, 5, "y"), mk.number(r, 6, "z"), mk.rows[r][7]};
+                  mk.coordinate(r, 4, "x"), mk.coordinate(r, 5, "y"), mk.coordinate(r, 6, "z"), mk.rows[r][7]};
     if (!individuals.count(row.individual)) mk.fail(r, "individual '" + row.individual + "' is not in individuals.csv");
     if (row.label != "manual" && row.label != "semi_auto" && row.label != "unlabelled")
       mk.fail(r, "label '" + row.label + "' is not manual, semi_auto or unlabelled");
@@ -287,7 +304,7 @@ Dataset read_dataset(const std::string& dir) {
 }
 
 void write_truth_markers(const std::string& dir, const std::vector<TruthMarkerRow>& rows) {
-  fs::create_directories(dir);
+  make_folder(dir);
   std::string t = "session,frame,individual,marker,x,y,z\n";
   for (const auto& r : rows)
     t += r.session + "," + std::to_string(r.frame) + "," + r.individual + "," + r.marker + "," + num(r.x) + "," + num(r.y) + "," +
@@ -307,7 +324,7 @@ std::vector<TruthMarkerRow> read_truth_markers(const std::string& dir, const Dat
   std::set<std::tuple<std::string, int, std::string, std::string>> seen;
   for (size_t r = 0; r < c.rows.size(); ++r) {
     TruthMarkerRow row{c.name(r, 0, "session"), c.integer(r, 1, "frame"), c.name(r, 2, "individual"), c.name(r, 3, "marker"),
-                       c.number(r, 4, "x"), c.number(r, 5, "y"), c.number(r, 6, "z")};
+                       c.coordinate(r, 4, "x"), c.coordinate(r, 5, "y"), c.coordinate(r, 6, "z")};
     if (!sessions.count(row.session)) c.fail(r, "session: '" + row.session + "' has no rows in keypoints.csv or markers.csv");
     if (!individuals.count(row.individual)) c.fail(r, "individual: '" + row.individual + "' is not in individuals.csv");
     const size_t slash = row.marker.find('/');

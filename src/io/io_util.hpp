@@ -4,6 +4,7 @@
 #include <hdf5.h>
 
 #include <cerrno>
+#include <cctype>
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
@@ -42,6 +43,14 @@ std::string join(const Names& names) {
 }
 
 inline bool is_nan_text(const std::string& s) { return s == "nan" || s == "NaN" || s == "NAN"; }
+// "inf", "-Infinity", ... as strtod spells infinity (pandas writes "inf" and "-inf").
+inline bool is_inf_text(const std::string& s) {
+  std::string t = s.substr(!s.empty() && (s[0] == '-' || s[0] == '+'));
+  for (char& c : t) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  return t == "inf" || t == "infinity";
+}
+// A coordinate a point keeps: finite once stored as float (a finite double past float's range becomes inf).
+inline bool fits_float(double v) { return std::fabs(v) <= 3.4028234663852886e38; }
 
 inline bool parse_int(const std::string& s, long& out) {
   if (s.empty()) return false;

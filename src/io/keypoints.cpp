@@ -229,6 +229,9 @@ void check_or_convert_units(KeypointTrack& t, const KeypointReadOptions& o) {
       std::snprintf(buf, sizeof buf, "%.4g", e);
       if (std::isnan(e))
         fail(t.source_path, "", "cannot check the units: no frame has two observed points (state the units, e.g. --units mm)");
+      if (e == 0)
+        fail(t.source_path, "", "cannot check the units: in most frames every observed point is at the same place (median body "
+                                "extent 0); the keypoints are degenerate");
       if (e < 1.5)
         fail(t.source_path, "", std::string("looks like metres, not millimetres: the median body extent is ") + buf +
                                     " (a rodent in mm is 50-500); convert it or state the units (--units m)");
@@ -246,6 +249,20 @@ void check_or_convert_units(KeypointTrack& t, const KeypointReadOptions& o) {
     case Units::m: scale = 1000; t.source_units = "m"; break;
   }
   for (float& v : t.xyz) v = static_cast<float>(v * scale);
+}
+
+// Farther than this from the origin (10 km) a point is no position of a rat in a lab: missing, as NaN is. It also
+// keeps the model's float arithmetic finite (squared distances of such points stay below float's range).
+constexpr double kFarthestMm = 1e7;
+
+void drop_far_points(KeypointTrack& t) {
+  for (size_t i = 0; i < t.observed.size(); ++i) {
+    float* p = t.xyz.data() + 3 * i;
+    if (!t.observed[i] || (std::fabs(p[0]) <= kFarthestMm && std::fabs(p[1]) <= kFarthestMm && std::fabs(p[2]) <= kFarthestMm))
+      continue;
+    t.observed[i] = 0;
+    p[0] = p[1] = p[2] = std::numeric_limits<float>::quiet_NaN();
+  }
 }
 
 // Rotations (determinant +1) that take the named axis onto +z.
@@ -363,17 +380,19 @@ void check_up_axis(const KeypointTrack& t) {
   int best = 0;
   for (int c = 1; c < 3; ++c)
     if (std::fabs(normal[c]) > std::fabs(normal[best])) best = c;
-  char buf[320];
+  char buf[480];
   if (std::fabs(normal[best]) >= 0.9)
     std::snprintf(buf, sizeof buf,
                   "+z is not up: the paws' floor normal (towards the head) is (%.2f, %.2f, %.2f); up looks like %c%c "
-                  "(state it: --up %c%c)",
+                  "(state it: --up %c%c). If the file is +z up after all (a rat rearing in most frames tilts the paws' "
+                  "plane), say so: --up +z",
                   normal[0], normal[1], normal[2], normal[best] < 0 ? '-' : '+', "xyz"[best], normal[best] < 0 ? '-' : '+',
                   "xyz"[best]);
   else
     std::snprintf(buf, sizeof buf,
                   "+z is not up: the paws' floor normal (towards the head) is (%.2f, %.2f, %.2f), along no axis of the "
-                  "file; rotate the keypoints into a +z-up frame first",
+                  "file; rotate the keypoints into a +z-up frame first. If the file is +z up after all (a rat rearing "
+                  "in most frames tilts the paws' plane), say so: --up +z",
                   normal[0], normal[1], normal[2]);
   fail(t.source_path, "", buf);
 }
@@ -410,6 +429,7 @@ KeypointTrack read_source_points(const std::string& path, KeypointFormat format,
     fail(path, "", "its points (" + got + ") are not the map's source_keypoints, in the same order");
   }
   check_or_convert_units(t, o);
+  drop_far_points(t);
   if (o.up != UpAxis::automatic) rotate_up(t, o.up);
   static const char* up_names[] = {"+z", "+z", "-z", "+y", "-y", "+x", "-x"};
   t.source_up = up_names[static_cast<int>(o.up)];

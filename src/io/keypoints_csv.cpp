@@ -13,9 +13,10 @@ namespace {
 
 constexpr float kNaN = std::numeric_limits<float>::quiet_NaN();
 
-// A coordinate or score field: a number, or empty / "nan" (pandas writes NaN as an empty field).
+// A coordinate or score field: a number, or empty / "nan" (pandas writes NaN as an empty field). Infinity
+// ("inf", "-inf": a division by zero upstream) is missing too, as the HDF5 and MAT readers take it.
 double number_or_nan(const std::string& path, const std::string& s, size_t line, size_t col, const std::string& header) {
-  if (s.empty() || is_nan_text(s)) return std::numeric_limits<double>::quiet_NaN();
+  if (s.empty() || is_nan_text(s) || is_inf_text(s)) return std::numeric_limits<double>::quiet_NaN();
   double v;
   if (!parse_double(s, v)) fail(path, where_csv(line, col, header), "expected a number or an empty field, got '" + s + "'");
   return v;
@@ -107,7 +108,7 @@ KeypointTrack read_anipose_csv(const std::string& path, const KeypointReadOption
       for (int a = 0; a < 3; ++a) {
         const double v = number_or_nan(path, fields[c[a]], ln, c[a] + 1, header[c[a]]);
         p[a] = static_cast<float>(v);
-        ok = ok && !std::isnan(v);
+        ok = ok && fits_float(v);
       }
       for (int s = 3; s < 6; ++s)
         if (c[s] >= 0) number_or_nan(path, fields[c[s]], ln, c[s] + 1, header[c[s]]);  // checked, not used
@@ -208,7 +209,7 @@ KeypointTrack read_dlc_csv(const std::string& path, const KeypointReadOptions& o
       for (int a = 0; a < 3; ++a) {
         const double v = number_or_nan(path, fields[c[a]], ln, c[a] + 1, bp + " " + "xyz"[a]);
         p[a] = static_cast<float>(v);
-        ok = ok && !std::isnan(v);
+        ok = ok && fits_float(v);
       }
       if (c[3] >= 0) {
         const double l = number_or_nan(path, fields[c[3]], ln, c[3] + 1, bp + " likelihood");

@@ -44,7 +44,7 @@ KeypointTrack read_sleap_h5(const std::string& path, const KeypointMap* map, con
     t.frames[f] = static_cast<int>(f);
     for (size_t k = 0; k < K; ++k) {
       const double* p = v.data() + ((f * T + o.track) * K + k) * 3;
-      const bool ok = std::isfinite(p[0]) && std::isfinite(p[1]) && std::isfinite(p[2]);
+      const bool ok = fits_float(p[0]) && fits_float(p[1]) && fits_float(p[2]);
       t.observed[f * K + k] = ok;
       for (int c = 0; c < 3; ++c) t.xyz[(f * K + k) * 3 + c] = ok ? static_cast<float>(p[c]) : kNaN;
     }
@@ -118,7 +118,7 @@ KeypointTrack read_dlc_h5(const std::string& path, const KeypointMap* map, const
     for (size_t k = 0; k < K; ++k) {
       double p[3];
       std::memcpy(p, buf.data() + f * row_size + sizeof(int64_t) + 3 * k * sizeof(double), sizeof p);
-      const bool ok = std::isfinite(p[0]) && std::isfinite(p[1]) && std::isfinite(p[2]);
+      const bool ok = fits_float(p[0]) && fits_float(p[1]) && fits_float(p[2]);
       t.observed[f * K + k] = ok;
       for (int c = 0; c < 3; ++c) t.xyz[(f * K + k) * 3 + c] = ok ? static_cast<float>(p[c]) : kNaN;
     }

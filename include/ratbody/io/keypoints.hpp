@@ -4,8 +4,9 @@
 //
 // Two steps: read_source_points gives the file's own points (its names, in its order); a KeypointMap (JSON,
 // assets/maps/) then says which of them is which of the model's 10 keypoints. read_keypoints does both.
-// Points the user's skeleton does not have are missing (observed = 0, xyz NaN), never invented; NaN points
-// and points whose score is below KeypointReadOptions::min_score are missing too.
+// Points the user's skeleton does not have are missing (observed = 0, xyz NaN), never invented; points with a
+// NaN or infinite coordinate (or one past float's range), points farther than 10 km (1e7 mm) from the origin
+// and points whose score is below KeypointReadOptions::min_score are missing too (docs/reliability.md).
 //
 // Units are checked: the median body extent (largest distance between two observed points of a frame,
 // median over frames) of a millimetre file is tens to hundreds; a file that looks like metres or centimetres
