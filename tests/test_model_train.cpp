@@ -348,6 +348,48 @@ TEST(ModelTrain, resume_ends_with_the_same_bytes_as_an_uninterrupted_run_and_che
   EXPECT_TRUE(a[0].allFinite());
 }
 
+// Weight averaging: the model written is the mean of the last epochs' weights when it validates better (or
+// with no validation frames); cut after the first averaged epoch, a resumed run sums the same and ends with the
+// same bytes.
+TEST(ModelTrain, weight_averaging_writes_the_mean_of_the_last_epochs_and_resumes_to_the_same_bytes) {
+  auto be = test::vk_backend();
+  model::TrainOptions o;
+  o.epochs = 4, o.batch = 8, o.ct_every = 0, o.average_epochs = 2;
+  o.out = test::temp_path("avg_whole.safetensors");
+  model::RatBodyFormer whole(*be, canonical(), small_config());
+  const auto frames = whole.prepare(data().train);
+  std::vector<std::vector<std::vector<float>>> seen;  // the weights after each epoch
+  const auto r = model::train(whole, frames, {}, o, [&](const model::EpochReport&) { seen.push_back(weights(whole)); });
+  ASSERT_EQ(seen.size(), 4u);
+  EXPECT_TRUE(r.kept_average) << "no validation frames: the average is kept";
+  auto written = model::load_checkpoint(o.out, *be);
+  const auto w = weights(*written);
+  ASSERT_EQ(w.size(), seen[3].size());
+  size_t differs_from_last = 0;
+  for (size_t i = 0; i < w.size(); ++i)
+    for (size_t k = 0; k < w[i].size(); ++k) {
+      const float mean = (0.0f + seen[2][i][k] + seen[3][i][k]) / 2.0f;
+      ASSERT_FLOAT_EQ(w[i][k], mean) << "parameter " << i << " element " << k;
+      differs_from_last += w[i][k] != seen[3][i][k];
+    }
+  EXPECT_GT(differs_from_last, 100u) << "the average is not the last epoch";
+
+  o.out = test::temp_path("avg_cut.safetensors");
+  model::RatBodyFormer cut(*be, canonical(), small_config());
+  struct Interrupt {};
+  EXPECT_THROW(model::train(cut, frames, {}, o, [](const model::EpochReport& e) {
+                 if (e.epoch == 3) throw Interrupt{};  // one epoch of the two averaged is in the checkpoint
+               }),
+               Interrupt);
+  model::RatBodyFormer resumed(*be, canonical(), small_config());
+  o.resume = true;
+  model::train(resumed, frames, {}, o);
+  EXPECT_EQ(weights(*model::load_checkpoint(o.out, *be)), w);
+
+  o.resume = false, o.average_epochs = 5;
+  EXPECT_NE(test::error_of([&] { model::train(cut, frames, {}, o); }).find("averaged"), std::string::npos);
+}
+
 TEST(ModelTrain, a_damaged_checkpoint_names_the_field) {
   auto be = test::ref_backend();
   model::RatBodyFormer m(*be, canonical(), small_config());

@@ -10,6 +10,7 @@
 #include "cli/command.hpp"
 #include "ratbody/geom/mesh_io.hpp"
 #include "ratbody/model/augment.hpp"
+#include "ratbody/model/keypoint_dropout.hpp"
 #include "ratbody/model/observed_keypoints.hpp"
 #include "ratbody/model/ridge_baseline.hpp"
 #include "ratbody/model/template_canonical.hpp"
@@ -39,6 +40,8 @@ int run(const std::vector<std::string>& argv) {
       .option("ct-keypoint-params", "1", "1: the C, T rounds also fit C_P, T_P through the network's inputs; 0: C_B, T_B only, network output held")
       .option("new-rat-practice", "0", "fraction of the training frames that each epoch enter the network with the C, T a rat it has not met starts from (the met rats' mean T, their size-relative C at the rat's own size) instead of the rat's own: trains it for new rats (D3); in [0, 1]")
       .option("lambda-p", "0.1", "weight of L_p")
+      .option("weight-decay", "0.0001", "AdamW's decoupled weight decay")
+      .option("average-epochs", "0", "average the network's weights over the last N epochs and keep the average when it validates better than the best epoch (0: the best epoch)")
       .option("d", "64", "model width (the compact network by default: 64 wide, 4 heads, 2 + 2 layers, FFN 256, as `ratbody experiment` uses; the paper's is --d 128 --heads 8 --layers 3 --hidden 512)")
       .option("heads", "4", "attention heads")
       .option("layers", "2", "encoder and decoder layers (each)")
@@ -48,6 +51,7 @@ int run(const std::vector<std::string>& argv) {
       .option("augment-noise", "8", "add copies of the training frames with Gaussian keypoint noise up to this sigma (mm)")
       .flag("augment-mirror", "add every training frame mirrored through the body's sagittal plane, left and right keypoints and markers swapped by name (_left/_right, Left/Right, a final L/R); markers without a twin are taken to lie on the midline: only for named skeleton points, not for beads")
       .option("augment-copies", "2", "noisy copies per training frame (sigma k/copies x --augment-noise, k = 1..copies)")
+      .option("augment-dropout", "0", "in each noisy copy, drop every observed keypoint with this probability (a detector's misses; at least 3 stay), in [0, 0.9]")
       .flag("no-rotate", "ablation: do not turn frames to face +x (θ = 0; centring and scale stay)")
       .flag("resume", "resume from OUT.train (same options) and end as an uninterrupted run would");
   add_backend_options(a);
@@ -66,6 +70,11 @@ int run(const std::vector<std::string>& argv) {
   o.ct_every = static_cast<int>(a.integer("ct-every"));
   if (o.ct_every < 0) throw BadInput("train: --ct-every must be >= 0");
   o.lambda_p = a.number("lambda-p");
+  o.weight_decay = a.number("weight-decay");
+  if (!(o.weight_decay >= 0 && o.weight_decay < 1)) throw BadInput("train: --weight-decay must be in [0, 1)");
+  const long average = a.integer("average-epochs");
+  if (average < 0 || average > o.epochs) throw BadInput("train: --average-epochs must be in [0, --epochs]");
+  o.average_epochs = static_cast<int>(average);
   o.new_rat_practice = a.number("new-rat-practice");
   if (!(o.new_rat_practice >= 0 && o.new_rat_practice <= 1)) throw BadInput("train: --new-rat-practice must be in [0, 1]");
   const long ct_kp = a.integer("ct-keypoint-params");
@@ -108,6 +117,8 @@ int run(const std::vector<std::string>& argv) {
   const double aug = a.number("augment-noise");
   const long copies = a.integer("augment-copies");
   if (!(aug >= 0) || copies < 0 || copies > 100) throw BadInput("train: --augment-noise must be >= 0, --augment-copies in [0, 100]");
+  const double dropout = a.number("augment-dropout");
+  if (!(dropout >= 0 && dropout <= 0.9)) throw BadInput("train: --augment-dropout must be in [0, 0.9]");
   std::vector<model::Frame> train_all = train_raw;
   if (a.on("augment-mirror")) {
     std::set<std::string> ids;
@@ -121,8 +132,9 @@ int run(const std::vector<std::string>& argv) {
                 train_all.size() - train_raw.size(), twins, ids.size());
   }
   const std::vector<model::Frame> train_base = train_all;
-  if (aug > 0) {
+  if (aug > 0 || dropout > 0) {
     std::mt19937_64 rng(o.seed * 7919 + 17);
+    std::mt19937_64 drop_rng(o.seed * 104729 + 29);  // its own stream: dropout 0 leaves the noise draws as they were
     for (long k = 1; k <= copies; ++k) {
       std::normal_distribution<double> g(0, aug * double(k) / double(copies));
       for (const auto& f : train_base) {
@@ -130,6 +142,7 @@ int run(const std::vector<std::string>& argv) {
         for (Eigen::Index i = 0; i < c.keypoints.rows(); ++i)
           if (c.observed[i])
             for (int x = 0; x < 3; ++x) c.keypoints(i, x) += g(rng);
+        if (dropout > 0) model::drop_keypoints(c, dropout, 3, drop_rng);
         train_all.push_back(std::move(c));
       }
     }
@@ -166,7 +179,9 @@ int run(const std::vector<std::string>& argv) {
   m.set_ridge(std::move(ridge));
   int skipped = 0, skipped_val = 0;
   const auto train_frames = m.prepare(train_all, &skipped);
-  if (aug > 0) std::printf("train: %zu noisy copies added (sigma up to %.1f mm)\n", train_all.size() - train_base.size(), aug);
+  if (aug > 0 || dropout > 0)
+    std::printf("train: %zu noisy copies added (sigma up to %.1f mm, keypoint dropout %.2f)\n", train_all.size() - train_base.size(),
+                aug, dropout);
   // Validation frames of rats the model has no parameters for cannot be scored during training.
   std::vector<model::Frame> val_known;
   for (const auto& f : val_raw)
@@ -187,7 +202,14 @@ int run(const std::vector<std::string>& argv) {
     std::printf("lr %.2g  %s/epoch  left %s\n", r.lr, duration(r.seconds).c_str(), duration(r.eta_seconds).c_str());
     std::fflush(stdout);
   });
-  if (result.best_val_mm >= 0)
+  if (result.average_val_mm >= 0)
+    std::printf("train: weights averaged over the last %d epochs: validation %.2f mm (best epoch %.2f): kept %s\n",
+                o.average_epochs, result.average_val_mm, result.best_val_mm, result.kept_average ? "the average" : "the best epoch");
+  else if (o.average_epochs > 0)
+    std::printf("train: weights averaged over the last %d epochs (no validation frames: the average is kept)\n", o.average_epochs);
+  if (result.kept_average)
+    std::printf("train: wrote %s (the averaged weights)\n", out.c_str());
+  else if (result.best_val_mm >= 0)
     std::printf("train: best validation %.2f mm at epoch %d; wrote %s\n", result.best_val_mm, result.best_epoch, out.c_str());
   else  // a split without validation frames (D3): the last epoch is kept
     std::printf("train: no validation frames, kept the last epoch (%d); wrote %s\n", result.best_epoch, out.c_str());

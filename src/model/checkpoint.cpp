@@ -155,10 +155,17 @@ void save_checkpoint(const std::string& path, RatBodyFormer& model, const Traini
       f.tensors["adam.m." + params[i].name] = {{uint64_t(state->adam_m[i].size())}, state->adam_m[i]};
       f.tensors["adam.v." + params[i].name] = {{uint64_t(state->adam_v[i].size())}, state->adam_v[i]};
     }
+    if (state->averaged > 0) {
+      if (state->weight_sum.size() != params.size())
+        throw std::invalid_argument("checkpoint: weight sums do not match the parameters");
+      for (size_t i = 0; i < params.size(); ++i)
+        f.tensors["average.sum." + params[i].name] = {{uint64_t(state->weight_sum[i].size())}, state->weight_sum[i]};
+    }
     char best[32];
     std::snprintf(best, sizeof best, "%.17g", state->best_val_mm);
     f.metadata["training"] = json{{"epoch", state->epoch}, {"steps", state->steps}, {"best_val_mm", std::string(best)},
-                                  {"best_epoch", state->best_epoch}, {"options", state->options_json}}
+                                  {"best_epoch", state->best_epoch}, {"options", state->options_json},
+                                  {"averaged", state->averaged}}
                                  .dump();
   }
   io::write_safetensors(path, f);
@@ -245,6 +252,7 @@ std::unique_ptr<RatBodyFormer> load_checkpoint(const std::string& path, Backend&
       state->best_val_mm = std::stod(t.at("best_val_mm").get<std::string>());
       state->best_epoch = t.at("best_epoch").get<int>();
       state->options_json = t.at("options").get<std::string>();
+      state->averaged = t.contains("averaged") ? t.at("averaged").get<int>() : 0;  // absent in older checkpoints
     } catch (const std::exception& e) {
       r.fail(std::string("__metadata__ \"training\" is malformed: ") + e.what());
     }
@@ -253,6 +261,11 @@ std::unique_ptr<RatBodyFormer> load_checkpoint(const std::string& path, Backend&
       state->adam_m.push_back(r.tensor("adam.m." + p.name, {uint64_t(p.value->size())}).data);
       state->adam_v.push_back(r.tensor("adam.v." + p.name, {uint64_t(p.value->size())}).data);
     }
+    state->weight_sum.clear();
+    if (state->averaged < 0) r.fail("__metadata__ \"training\".averaged must be >= 0");
+    if (state->averaged > 0)
+      for (const auto& p : params)
+        state->weight_sum.push_back(r.tensor("average.sum." + p.name, {uint64_t(p.value->size())}).data);
   }
   return model;
 }

@@ -21,6 +21,7 @@ std::string TrainOptions::to_json() const {
                    {"fit_lr", fit.lr}, {"fit_weight_p", fit.weight_p}, {"fit_max_frames", fit.max_frames},
                    {"fit_keypoint_params", fit.keypoint_params}};
   if (new_rat_practice > 0) j["new_rat_practice"] = new_rat_practice;  // absent when 0: older checkpoints resume
+  if (average_epochs > 0) j["average_epochs"] = average_epochs;
   return j.dump();
 }
 
@@ -85,6 +86,8 @@ TrainResult train(RatBodyFormer& model, const std::vector<PreparedFrame>& train_
   if (train_frames.empty()) throw InputError("train: the split has no labelled training frames");
   if (o.epochs < 1 || o.batch < 1) throw InputError("train: epochs and batch must be >= 1");
   if (o.out.empty()) throw InputError("train: --out is required");
+  if (o.average_epochs < 0 || o.average_epochs > o.epochs)
+    throw InputError("train: the epochs averaged must be in [0, epochs]");
   if (!(o.new_rat_practice >= 0 && o.new_rat_practice <= 1))
     throw InputError("train: the new-rat practice fraction must be in [0, 1]");
   Backend& be = model.backend();
@@ -95,6 +98,8 @@ TrainResult train(RatBodyFormer& model, const std::vector<PreparedFrame>& train_
   const std::string state_path = o.out + ".train";
   TrainResult result;
   int start = 0;
+  std::vector<std::vector<float>> weight_sum;  // weight averaging: the weights summed over the epochs averaged so far
+  int averaged = 0;
   if (o.resume) {
     if (!std::filesystem::exists(state_path)) throw InputError(state_path + ": no training checkpoint to resume from");
     TrainingState st;
@@ -110,6 +115,7 @@ TrainResult train(RatBodyFormer& model, const std::vector<PreparedFrame>& train_
     if (moves_c_p) refresh();  // the initial guesses of the restored c_P, as the interrupted run had them
     result.best_val_mm = st.best_val_mm;
     result.best_epoch = st.best_epoch;
+    weight_sum = std::move(st.weight_sum), averaged = st.averaged;
   }
 
   // New-rat practice (TrainOptions::new_rat_practice): a copy of every training frame whose rat is that rat as a
@@ -203,9 +209,20 @@ TrainResult train(RatBodyFormer& model, const std::vector<PreparedFrame>& train_
       save(o.out, nullptr);
     }
     rep.best_val_mm = result.best_val_mm, rep.best_epoch = result.best_epoch;
+    if (o.average_epochs > 0 && epoch >= o.epochs - o.average_epochs) {
+      // Summed in float in a fixed order, so a resumed run sums the same bytes.
+      if (weight_sum.empty())
+        for (const auto& p : params) weight_sum.emplace_back(p.value->size(), 0.0f);
+      for (size_t i = 0; i < params.size(); ++i) {
+        const std::vector<float> w = be.read(*params[i].value);
+        for (size_t k = 0; k < w.size(); ++k) weight_sum[i][k] += w[k];
+      }
+      ++averaged;
+    }
     TrainingState st = capture(model, adam);
     st.epoch = epoch + 1, st.best_val_mm = result.best_val_mm, st.best_epoch = result.best_epoch;
     st.options_json = o.to_json();
+    st.weight_sum = weight_sum, st.averaged = averaged;
     save(state_path, &st);
     const auto t1 = std::chrono::steady_clock::now();
     rep.seconds = std::chrono::duration<double>(t1 - t0).count();
@@ -213,6 +230,17 @@ TrainResult train(RatBodyFormer& model, const std::vector<PreparedFrame>& train_
     rep.eta_seconds = per_epoch * (o.epochs - epoch - 1);
     result.epochs.push_back(rep);
     if (progress) progress(rep);
+  }
+  if (averaged > 0) {
+    // The averaged weights replace the network's (the run is over); kept when they validate better than the best epoch.
+    for (size_t i = 0; i < params.size(); ++i) {
+      std::vector<float> w = weight_sum[i];
+      for (float& x : w) x /= float(averaged);
+      be.write(*params[i].value, w);
+    }
+    result.average_val_mm = val_frames.empty() ? -1 : evaluate_frames(model, val_frames).model_mm;
+    result.kept_average = val_frames.empty() || result.average_val_mm < result.best_val_mm;
+    if (result.kept_average) save(o.out, nullptr);
   }
   return result;
 }

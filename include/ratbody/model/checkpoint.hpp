@@ -25,6 +25,10 @@ struct TrainingState {
   double best_val_mm = -1;    // < 0: none yet
   int best_epoch = -1;
   std::vector<std::vector<float>> adam_m, adam_v;  // per parameter, in Network::parameters() order
+  // Weight averaging (TrainOptions::average_epochs): the sum of the weights at the ends of the `averaged` epochs
+  // summed so far, per parameter; empty while none is.
+  std::vector<std::vector<float>> weight_sum;
+  int averaged = 0;
   std::string options_json;   // the training options, so a resumed run can check they are the same
 };
 

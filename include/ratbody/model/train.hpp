@@ -29,6 +29,10 @@ struct TrainOptions {
   // size) instead of the rat's own. Eval and predict give a new rat exactly those inputs, which the rats' own
   // parameters drift away from as the C, T rounds fit them; practice trains the network on them (0: none).
   double new_rat_practice = 0;
+  // Weight averaging (issue 20): with N > 0 the network's weights at the ends of the last N epochs are averaged
+  // (after the last C, T round when N <= ct_every), and the average is kept when its validation error is below the
+  // best single epoch's (or when there are no validation frames). 0: the best epoch alone.
+  int average_epochs = 0;
   FitOptions fit;
   std::string out;              // best model (safetensors); the training checkpoint is out + ".train"
   bool resume = false;
@@ -51,6 +55,9 @@ struct TrainResult {
   std::vector<EpochReport> epochs;
   double best_val_mm = -1;
   int best_epoch = -1;
+  // With weight averaging: the averaged weights' validation error (-1: none), and whether they were kept.
+  double average_val_mm = -1;
+  bool kept_average = false;
 };
 
 // Mean L2 error in mm of the model on prepared frames (their targets), and the same for the initial guess.
