@@ -10,13 +10,15 @@
 //   mean2d = (fx x/z + cx, fy y/z + cy) (unclamped).
 //   Opacity-aware box: o·exp(−½ d) ≥ 1/255 ⇔ d ≤ k = 2 ln(255 o) (culled when 255 o ≤ 1); the ellipse dᵀΣ'⁻¹d ≤ k
 //   has half-extents r_u = √(k Σ'_uu), r_v = √(k Σ'_vv); tiles x0 = floor((u − r_u)/16), x1 = floor((u + r_u)/16) + 1
-//   clamped to [0, tiles_x] (y likewise); culled when the box is empty.
+//   clamped to [0, tiles_x] (y likewise); culled when the box is empty. (1/255 is SplatCutoffs::alpha_min,
+//   kernels_ref/splat_cutoffs.hpp; a test may pass 0: every Gaussian in front of the camera covers every tile.)
 #pragma once
 #include <algorithm>
 #include <bit>
 #include <cmath>
 #include <cstdint>
 
+#include "kernels_ref/splat_cutoffs.hpp"
 #include "ratbody/ops.hpp"
 
 namespace ratbody::ref {
@@ -70,7 +72,7 @@ inline SplatView splat_view(const SplatCamera& cam, const double* X, const doubl
 // Forward (ratbody::SplatProjectOp for the layouts).
 template <class T>
 void splat_project(const SplatProjectOp& op, const T* means, const T* covs, const T* opacity, const T* colour, T* proj,
-                   uint32_t* rect, uint32_t* key, uint32_t* count) {
+                   uint32_t* rect, uint32_t* key, uint32_t* count, const SplatCutoffs& cut = {}) {
   const SplatCamera& cam = op.camera;
   const int tiles_x = int(cam.tiles_x()), tiles_y = int(cam.tiles_y());
   for (uint32_t i = 0; i < op.n; ++i) {
@@ -88,8 +90,9 @@ void splat_project(const SplatProjectOp& op, const T* means, const T* covs, cons
     if (!(z >= cam.near)) continue;
     const double det = v.cov2[0] * v.cov2[2] - v.cov2[1] * v.cov2[1];
     if (!(det > 0)) continue;
-    if (!(255.0 * o > 1.0)) continue;
-    const double k2 = 2.0 * std::log(255.0 * o);
+    const double inv_min = 1.0 / cut.alpha_min;  // 255 (exactly) by default; +inf with alpha_min 0
+    if (!(inv_min * o > 1.0)) continue;
+    const double k2 = 2.0 * std::log(inv_min * o);
     const double u = cam.fx * v.x[0] / z + cam.cx, w = cam.fy * v.x[1] / z + cam.cy;
     const double ru = std::sqrt(k2 * v.cov2[0]), rv = std::sqrt(k2 * v.cov2[2]);
     auto tile = [](double c, int lim) {  // floor(c / 16) clamped to [0, lim], safe for huge c

@@ -4,7 +4,8 @@
 //
 // Forward, pixel p in tile t, over s in ranges of t in order (g = sorted_gaussian[s], record of g):
 //   d = mean2d − p, power = −½(a d_u² + c d_v²) − b d_u d_v;  skip when power > 0;
-//   α = min(0.99, o e^power);  skip when α < 1/255;  stop (without g) when T (1 − α) < 1e-4;
+//   α = min(0.99, o e^power);  skip when α < 1/255;  stop (without g) when T (1 − α) < 1e-4
+//   (the three cut-offs of kernels_ref/splat_cutoffs.hpp: a test may pass others; the backends never do);
 //   C += c α T, T ← T (1 − α), last = s + 1.   image = C + T bg, final_T = T.
 // Backward, back to front from s = last − 1 (pixels skip what they skipped): with T_k = T_{k+1} / (1 − α_k) and
 // accum the colour behind k (accum ← α c + (1 − α) accum after k),
@@ -19,15 +20,14 @@
 #include <cstdint>
 #include <vector>
 
+#include "kernels_ref/splat_cutoffs.hpp"
 #include "ratbody/ops.hpp"
 
 namespace ratbody::ref {
 
-inline constexpr double kSplatAlphaMin = 1.0 / 255.0, kSplatAlphaMax = 0.99, kSplatTMin = 1e-4;
-
 template <class T>
 void splat_rasterize(const SplatRasterizeOp& op, const T* proj, const uint32_t* ranges, const uint32_t* sorted_gaussian,
-                     T* image, T* final_T, uint32_t* last) {
+                     T* image, T* final_T, uint32_t* last, const SplatCutoffs& cut = {}) {
   const uint32_t tiles_x = op.tiles_x();
   for (uint32_t py = 0; py < op.height; ++py)
     for (uint32_t px = 0; px < op.width; ++px) {
@@ -39,10 +39,10 @@ void splat_rasterize(const SplatRasterizeOp& op, const T* proj, const uint32_t* 
         const double du = double(r[0]) - px, dv = double(r[1]) - py;
         const double power = -0.5 * (double(r[2]) * du * du + double(r[4]) * dv * dv) - double(r[3]) * du * dv;
         if (power > 0) continue;
-        const double alpha = std::min(kSplatAlphaMax, double(r[5]) * std::exp(power));
-        if (alpha < kSplatAlphaMin) continue;
+        const double alpha = std::min(cut.alpha_max, double(r[5]) * std::exp(power));
+        if (alpha < cut.alpha_min) continue;
         const double next = Tr * (1 - alpha);
-        if (next < kSplatTMin) break;
+        if (next < cut.t_min) break;
         for (int k = 0; k < 3; ++k) C[k] += double(r[6 + k]) * alpha * Tr;
         Tr = next;
         l = s + 1;
@@ -57,7 +57,7 @@ void splat_rasterize(const SplatRasterizeOp& op, const T* proj, const uint32_t* 
 template <class T>
 void splat_rasterize_backward(const SplatRasterizeOp& op, const T* proj, const uint32_t* ranges,
                               const uint32_t* sorted_gaussian, const T* final_T, const uint32_t* last, const T* d_image,
-                              T* slots) {
+                              T* slots, const SplatCutoffs& cut = {}) {
   std::vector<double> acc(size_t(op.intersections) * kSplatRecordFloats, 0.0);
   const uint32_t tiles_x = op.tiles_x();
   for (uint32_t py = 0; py < op.height; ++py)
@@ -74,8 +74,8 @@ void splat_rasterize_backward(const SplatRasterizeOp& op, const T* proj, const u
         const double a = double(r[2]), b = double(r[3]), c = double(r[4]), o = double(r[5]);
         const double power = -0.5 * (a * du * du + c * dv * dv) - b * du * dv;
         if (power > 0) continue;
-        const double e = std::exp(power), alpha = std::min(kSplatAlphaMax, o * e);
-        if (alpha < kSplatAlphaMin) continue;
+        const double e = std::exp(power), alpha = std::min(cut.alpha_max, o * e);
+        if (alpha < cut.alpha_min) continue;
         Tr = Tr / (1 - alpha);
         double* out = acc.data() + size_t(s) * kSplatRecordFloats;
         double d_alpha = 0;
@@ -85,7 +85,7 @@ void splat_rasterize_backward(const SplatRasterizeOp& op, const T* proj, const u
           d_alpha += g[k] * (Tr * (ck - accum[k]) - TN * op.background[k] / (1 - alpha));
           accum[k] = alpha * ck + (1 - alpha) * accum[k];
         }
-        if (o * e < kSplatAlphaMax) {
+        if (o * e < cut.alpha_max) {
           const double d_power = alpha * d_alpha;
           out[5] += e * d_alpha;
           out[0] += -d_power * (a * du + b * dv);

@@ -113,7 +113,8 @@ inline std::vector<float> words_as_floats(const std::vector<uint32_t>& w) {
   return f;
 }
 
-// The whole forward and backward in double through the references (what the ref backend does, without floats).
+// The whole forward and backward in double through the references (what the ref backend does, without floats);
+// `cut` the rasteriser's cut-offs (SplatCutoffs::none() to switch them off, the backends' defaults otherwise).
 struct DoubleRender {
   uint32_t n = 0, m = 0;
   SplatCamera cam;
@@ -121,13 +122,14 @@ struct DoubleRender {
   std::vector<uint32_t> rect, key, count, order, offsets, ranges, sorted_gaussian, slot_of, last;
 };
 
-inline DoubleRender render_double(const SplatScene& s, const std::array<float, 3>& bg = {0, 0, 0}) {
+inline DoubleRender render_double(const SplatScene& s, const std::array<float, 3>& bg = {0, 0, 0},
+                                  const ref::SplatCutoffs& cut = {}) {
   DoubleRender r;
   r.n = s.n, r.cam = camera_op(s.camera);
   const uint32_t n = s.n;
   r.proj.resize(kSplatRecordFloats * n), r.rect.resize(4 * n), r.key.resize(n), r.count.resize(n);
   ref::splat_project<double>({n, r.cam}, s.means.data(), s.covs.data(), s.opacity.data(), s.colour.data(), r.proj.data(),
-                             r.rect.data(), r.key.data(), r.count.data());
+                             r.rect.data(), r.key.data(), r.count.data(), cut);
   std::vector<uint32_t> sk(n);
   r.order.resize(n);
   ref::splat_sort({n, 32}, r.key.data(), nullptr, sk.data(), r.order.data());
@@ -147,7 +149,7 @@ inline DoubleRender render_double(const SplatScene& s, const std::array<float, 3
   const size_t np = size_t(op.width) * op.height;
   r.image.resize(3 * np), r.final_T.resize(np), r.last.resize(np);
   ref::splat_rasterize<double>(op, r.proj.data(), r.ranges.data(), r.sorted_gaussian.data(), r.image.data(),
-                               r.final_T.data(), r.last.data());
+                               r.final_T.data(), r.last.data(), cut);
   return r;
 }
 
@@ -155,13 +157,14 @@ struct DoubleGrads {
   std::vector<double> means, covs, opacity, colour;
 };
 inline DoubleGrads render_backward_double(const SplatScene& s, const DoubleRender& r, const std::vector<double>& d_image,
-                                          const std::array<float, 3>& bg = {0, 0, 0}) {
+                                          const std::array<float, 3>& bg = {0, 0, 0},
+                                          const ref::SplatCutoffs& cut = {}) {
   SplatRasterizeOp op;
   op.width = s.camera.width, op.height = s.camera.height, op.intersections = r.m;
   for (int k = 0; k < 3; ++k) op.background[k] = bg[k];
   std::vector<double> slots(size_t(kSplatRecordFloats) * r.m), g2(size_t(kSplatRecordFloats) * s.n);
   ref::splat_rasterize_backward<double>(op, r.proj.data(), r.ranges.data(), r.sorted_gaussian.data(), r.final_T.data(),
-                                        r.last.data(), d_image.data(), slots.data());
+                                        r.last.data(), d_image.data(), slots.data(), cut);
   ref::splat_gather<double>({s.n, r.m}, r.order.data(), r.offsets.data(), r.slot_of.data(), slots.data(), g2.data());
   DoubleGrads g;
   g.means.resize(3 * s.n), g.covs.resize(6 * s.n), g.opacity.resize(s.n), g.colour.resize(3 * s.n);

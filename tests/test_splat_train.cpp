@@ -15,30 +15,13 @@
 #include "ratbody/error.hpp"
 #include "ratbody/splat/camera.hpp"
 #include "ratbody/splat/train.hpp"
+#include "test_splat_grid.hpp"
 #include <opencv2/imgcodecs.hpp>
 #include <cstdlib>
 
 namespace ratbody::splat {
 namespace {
 namespace fs = std::filesystem;
-
-// A camera at C looking at the origin, OpenCV axes (x right, y down, z forward).
-PinholeCamera look_at(const Eigen::Vector3d& C, int w, int h, double f) {
-  const Eigen::Vector3d z = (-C).normalized();
-  Eigen::Vector3d x = z.cross(Eigen::Vector3d(0, 0, 1));
-  if (x.norm() < 1e-6) x = Eigen::Vector3d(1, 0, 0);
-  x.normalize();
-  const Eigen::Vector3d y = z.cross(x);
-  Eigen::Matrix3d R;
-  R.row(0) = x.transpose(), R.row(1) = y.transpose(), R.row(2) = z.transpose();
-  const Eigen::Vector3d t = -R * C;
-  PinholeCamera c;
-  c.width = w, c.height = h, c.fx = c.fy = f, c.cx = 0.5 * w - 0.5, c.cy = 0.5 * h - 0.5, c.near = 10;
-  for (int i = 0; i < 3; ++i)
-    for (int j = 0; j < 3; ++j) c.R[3 * i + j] = R(i, j);
-  for (int i = 0; i < 3; ++i) c.t[i] = t[i];
-  return c;
-}
 
 struct Scene {
   Eigen::MatrixXi F;
@@ -47,31 +30,13 @@ struct Scene {
   BoundGaussians truth, start;
 };
 
-// A bumpy 6×6 grid (50 faces, 40 mm across) in two poses; targets rendered from coloured "true" Gaussians.
+// The grid of test_splat_grid.hpp in its two poses; targets rendered from its coloured "true" Gaussians.
 Scene scene(Backend& be) {
   Scene s;
-  const int n = 6;
-  Eigen::MatrixXd V(n * n, 3);
-  for (int j = 0; j < n; ++j)
-    for (int i = 0; i < n; ++i) V.row(j * n + i) << 8.0 * i - 20, 8.0 * j - 20, 3 * std::sin(0.9 * i) * std::cos(0.7 * j);
-  s.F.resize(2 * (n - 1) * (n - 1), 3);
-  int f = 0;
-  for (int j = 0; j + 1 < n; ++j)
-    for (int i = 0; i + 1 < n; ++i) {
-      const int a = j * n + i, b = a + 1, c = a + n, d = c + 1;
-      s.F.row(f++) << a, b, d;
-      s.F.row(f++) << a, d, c;
-    }
-  Eigen::MatrixXd V2 = V;
-  for (int v = 0; v < V2.rows(); ++v) V2(v, 2) += 0.05 * V2(v, 0) * V2(v, 0) / 8;  // bent
-  s.frames = {{V, Eigen::VectorXd::Zero(2)}, {V2, Eigen::VectorXd::Constant(2, 0.5)}};
-  BindingInit ti;
-  ti.per_face = 2, ti.opacity = 0.9, ti.scale_in_plane = 0.7, ti.scale_normal = 0.2, ti.seed = 5;
-  s.truth = init_binding(static_cast<int>(s.F.rows()), 2, ti);
-  for (int i = 0; i < s.truth.size(); ++i) {
-    const int fc = s.truth.face[i];
-    s.truth.colour.row(i) << 0.2 + 0.6 * ((fc / 2) % 5) / 4.0, 0.8 - 0.6 * ((fc / 10) % 5) / 4.0, (fc % 2) ? 0.9 : 0.1;
-  }
+  const test::GridMesh grid = test::grid_mesh();
+  s.F = grid.F;
+  s.frames = {{grid.V, Eigen::VectorXd::Zero(2)}, {grid.V_bent, Eigen::VectorXd::Constant(2, 0.5)}};
+  s.truth = test::grid_truth(s.F);
   BindingInit si;
   si.per_face = 1, si.seed = 11;
   s.start = init_binding(static_cast<int>(s.F.rows()), 2, si);
@@ -80,7 +45,7 @@ Scene scene(Backend& be) {
     for (size_t c = 0; c < eyes.size(); ++c) {
       SplatView v;
       v.frame = fr;
-      v.camera = look_at(eyes[c], 48, 40, 45);
+      v.camera = test::look_at_origin(eyes[c], 48, 40, 45);
       v.image = render_image(be, v.camera, bind(s.frames[fr].vertices, s.F, s.truth, s.frames[fr].pose));
       v.name = "frame" + std::to_string(fr) + "/cam" + std::to_string(c);
       s.views.push_back(std::move(v));
@@ -293,11 +258,12 @@ TEST(SplatTrain, ChainedGradientMatchesDirectionalDifferences) {
   WorldGradients wg;
   wg.means = down(gg.means, 3), wg.covs = down(gg.covs, 6), wg.opacity = down(gg.opacity, 1), wg.colour = down(gg.colour, 3);
   const BindingGradients bg = bind_backward(V, s.F, g, pose, wg);
-  // Tolerance: colour 1 %; the geometric fields 20 %: the rasteriser's cut-offs (α < 1/255 skipped, the tile
-  // boxes) make the loss jump where a Gaussian's tail crosses them, and central differences see the jumps — measured
-  // on this scene +10-13 % on the world means and covariances (the rasteriser alone) and the same through the binding,
-  // against 0.05 % for the colours, which move no cut-off. What it catches: a sign, a field's gradient missing or
-  // off by a factor well above 1.2 (the check of the binding alone, test_splat_binding, is exact).
+  // Tolerance: colour 1 %; the geometric fields 20 %: the rasteriser's α ≥ 1/255 cut-off (the skip and the tile
+  // boxes) makes the loss jump where a Gaussian's tail crosses it, and central differences with these steps see the
+  // jumps — measured on this scene +10-13 % on the world means and covariances and 3-14 % through the binding,
+  // against 0.05 % for the colours, which move no cut-off. test_splat_chain shows in double that it is the cut-off
+  // (without it, or with steps too small to cross one, the chain agrees to 1e-8). What this test catches on the
+  // float ref backend: a sign, a field's gradient missing or off by a factor well above 1.2.
   auto check = [&](const std::string& what, Eigen::MatrixXd& x, const Eigen::MatrixXd& grad, double h,
                    const std::function<double()>& f, double tol = 0.2) {
     // Along the gradient itself (largest step h): a random direction's derivative is a small sum of cancelling
