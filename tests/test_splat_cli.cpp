@@ -4,6 +4,7 @@
 // surface, a baseline file given as GaussianRat.
 #include <gtest/gtest.h>
 
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <unistd.h>
@@ -97,6 +98,45 @@ TEST(SplatCli, TrainEvalExportRender) {
   EXPECT_GT(fs::file_size(mp4), 100u) << rv.out;
   EXPECT_NE(rv.out.find("3 frames at 10 fps"), std::string::npos) << rv.out;
   EXPECT_TRUE(fs::exists(out + "_video/cam01/000002.png")) << rv.out;
+  // --crop-margin: every frame of the camera cut to one box around the rat (even sides, inside the 160×120 view),
+  // the strip the three frames of --every 2 side by side, each the full frame's pixels in the box it names. Not exactly: the
+  // Jacobian's clamp at 1.3·tan(half fov) about the optical axis follows the image's width, so in a box off the
+  // axis the Gaussians near its sides are clamped where the full frame's are not (measured here: 3/255 at most).
+  auto rc = run_cli("render --backend ref --gaussians " + g + " --model " + e.model + " --keypoints " + e.data +
+                    " --session s07w --individual rat_7w --calibration " + e.data + "/calibration.toml --camera cam01 --frames 0:4 --every 2 --strip --crop-margin 3 --out " +
+                    out + "_crop");
+  ASSERT_EQ(rc.code, 0) << rc.out;
+  EXPECT_TRUE(fs::exists(out + "_crop/cam01/000004.png")) << rc.out;  // --every 2: frames 0, 2, 4
+  EXPECT_FALSE(fs::exists(out + "_crop/cam01/000001.png")) << rc.out;
+  int cw = 0, ch = 0, x0 = -1, y0 = -1;
+  ASSERT_EQ(std::sscanf(rc.out.c_str() + rc.out.find("cam01 cut to"), "cam01 cut to %dx%d at (%d, %d)", &cw, &ch, &x0, &y0), 4) << rc.out;
+  const ratbody::splat::Image f0 = ratbody::splat::read_image(out + "_crop/cam01/000000.png");
+  const ratbody::splat::Image strip = ratbody::splat::read_image(out + "_crop/cam01/strip.png");
+  EXPECT_EQ(f0.width, cw);
+  EXPECT_EQ(f0.height, ch);
+  EXPECT_LT(f0.width, 160);
+  EXPECT_LT(f0.height, 120);
+  EXPECT_GT(f0.width, 8);
+  EXPECT_EQ(f0.width % 2, 0);
+  EXPECT_EQ(f0.height % 2, 0);
+  EXPECT_EQ(strip.width, 3 * f0.width);
+  EXPECT_EQ(strip.height, f0.height);
+  const ratbody::splat::Image full = ratbody::splat::read_image(out + "_video/cam01/000000.png");
+  ASSERT_TRUE(x0 >= 0 && y0 >= 0 && x0 + cw <= full.width && y0 + ch <= full.height) << rc.out;
+  double worst = 0, rat = 0;
+  for (int y = 0; y < ch; ++y)
+    for (int x = 0; x < cw * 3; ++x) {
+      const float a = f0.rgb[size_t(y) * cw * 3 + x], b = full.rgb[(size_t(y0 + y) * full.width + x0) * 3 + x];
+      worst = std::max(worst, double(std::abs(a - b)));
+      rat = std::max(rat, double(std::abs(b - full.rgb[x % 3])));  // something in the box differs from the corner
+    }
+  EXPECT_LE(worst, 4.5 / 255) << "the crop is not the full frame's box";
+  EXPECT_GT(rat, 0.1) << "the box holds no rat";
+  auto bad = run_cli("render --backend ref --gaussians " + g + " --model " + e.model + " --keypoints " + e.data +
+                     " --session s07w --individual rat_7w --calibration " + e.data + "/calibration.toml --camera cam01 --orbit 2 --crop-margin 3 --out " +
+                     out + "_crop2");
+  EXPECT_EQ(bad.code, 2) << bad.out;
+  EXPECT_NE(bad.out.find("--crop-margin"), std::string::npos) << bad.out;
 }
 
 TEST(SplatCli, BadInputExitsTwoNamingTheFileOrOption) {

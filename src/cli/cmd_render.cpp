@@ -1,6 +1,7 @@
 // ratbody render: offscreen renders of GaussianRat driven by a keypoint file — each frame's surface from
 // RatBodyFormer, the Gaussians bound to it, rendered through calibrated cameras or an orbit of new views (PNG).
 #include <Eigen/Geometry>
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -51,6 +52,39 @@ PinholeCamera resized(PinholeCamera c, int w, int h) {
   return c;
 }
 
+// The camera cut to the box (grown by `margin` pixels, inside the image) around the projections of every vertex
+// in front of it of every surface: one box for the whole sequence, so a strip or video keeps the rat's motion.
+// The principal point moves with the box; pixels keep their place on the sensor. Unchanged when no vertex is seen.
+PinholeCamera cropped_to(const PinholeCamera& c, const std::vector<SplatFrame>& surfaces, long margin) {
+  double u0 = INFINITY, v0 = INFINITY, u1 = -INFINITY, v1 = -INFINITY;
+  for (const SplatFrame& s : surfaces)
+    for (Eigen::Index i = 0; i < s.vertices.rows(); ++i) {
+      double x[3];
+      for (int r = 0; r < 3; ++r)
+        x[r] = c.R[3 * r] * s.vertices(i, 0) + c.R[3 * r + 1] * s.vertices(i, 1) + c.R[3 * r + 2] * s.vertices(i, 2) + c.t[r];
+      if (x[2] < c.near) continue;
+      const double u = c.fx * x[0] / x[2] + c.cx, v = c.fy * x[1] / x[2] + c.cy;
+      u0 = std::min(u0, u), u1 = std::max(u1, u), v0 = std::min(v0, v), v1 = std::max(v1, v);
+    }
+  const double W = c.width, H = c.height;
+  double x0 = std::clamp(std::floor(u0) - margin, 0.0, W), x1 = std::clamp(std::ceil(u1) + 1 + margin, 0.0, W);
+  double y0 = std::clamp(std::floor(v0) - margin, 0.0, H), y1 = std::clamp(std::ceil(v1) + 1 + margin, 0.0, H);
+  if (!(x1 > x0 && y1 > y0)) return c;
+  // Even sizes (video encoders want them) where the image has room.
+  auto even = [](double& lo, double& hi, double limit) {
+    if (int(hi - lo) % 2 == 0) return;
+    if (hi < limit)
+      ++hi;
+    else if (lo > 0)
+      --lo;
+  };
+  even(x0, x1, W), even(y0, y1, H);
+  PinholeCamera out = c;
+  out.cx -= x0, out.cy -= y0;
+  out.width = uint32_t(x1 - x0), out.height = uint32_t(y1 - y0);
+  return out;
+}
+
 // STEM.png, and with exr STEM.exr (RGBA) and STEM_depth.exr.
 Image write_view(Backend& be, const PinholeCamera& c, const WorldGaussians& w, const RenderOptions& ro,
                  const std::string& stem, bool exr) {
@@ -78,11 +112,13 @@ int run(const std::vector<std::string>& argv) {
       .option("width", "0", "image width (0: the calibration's)")
       .option("height", "0", "image height (0: the calibration's)")
       .option("frames", "", "only these frames of the file: A:B (inclusive)")
+      .option("every", "1", "only every N-th of those frames (the first, the N+1-th, ...): a strip of a longer motion")
       .flag("strip", "also write the frames side by side: CAMERA/strip.png, or with --orbit orbit/sequence_VIEW.png")
       .flag("exr", "also write FRAME.exr (RGBA float) and FRAME_depth.exr (expected depth, mm) beside each PNG")
       .option("video", "", "also write the frames of the one --camera as an MP4 (OpenCV VideoWriter, mp4v) at this path")
       .option("fps", "30", "frames per second of --video")
       .option("orbit", "0", "instead of the cameras: this many views on a circle framing the first frame's rat")
+      .option("crop-margin", "", "cut each camera's frames to the box around the rat's surface over all the frames, grown by this many pixels (not with --orbit)")
       .option("out", "", "output directory: CAMERA/FRAME.png (or orbit/FRAME_VIEW.png and orbit/FRAME_strip.png, the views side by side)");
   add_backend_options(a);
   if (!a.parse(argv)) return kExitOk;
@@ -90,6 +126,12 @@ int run(const std::vector<std::string>& argv) {
   const long W = a.integer("width"), H = a.integer("height"), orbit = a.integer("orbit");
   if (W < 0 || H < 0 || (W == 0) != (H == 0)) throw BadInput("--width and --height: both positive, or both 0");
   if (orbit < 0) throw BadInput("--orbit must be non-negative");
+  const long every = a.integer("every");
+  if (every < 1) throw BadInput("--every must be at least 1");
+  const bool crop = a.given("crop-margin");
+  const long crop_margin = crop ? a.integer("crop-margin") : 0;
+  if (crop && crop_margin < 0) throw BadInput("--crop-margin must be non-negative");
+  if (crop && orbit > 0) throw BadInput("--crop-margin: not with --orbit (its views frame the rat already)");
   const SplatModel sm = load_splat_model(gpath);
   const data::Calibration cal = data::read_calibration(cal_path);
   std::vector<PinholeCamera> cams;
@@ -106,8 +148,6 @@ int run(const std::vector<std::string>& argv) {
   if (!video_path.empty() && (orbit > 0 || cams.size() != 1))
     throw BadInput("--video: give one --camera (not all, not with --orbit); the video is that camera's frames");
   if (!video_path.empty() && !(fps > 0 && fps <= 1000)) throw BadInput("--fps must be in (0, 1000]");
-  std::unique_ptr<VideoFile> video;
-  if (!video_path.empty()) video = std::make_unique<VideoFile>(video_path, int(cams[0].width), int(cams[0].height), fps);
   auto be = backend_from(a, "render");
   auto m = model::load_checkpoint(a.required("model"), *be);
   auto& cm = m->canonical();
@@ -134,8 +174,10 @@ int run(const std::vector<std::string>& argv) {
       throw BadInput("--frames: '" + r + "' is not a frame or a range A:B");
     }
   }
+  size_t in_range = 0;
   for (size_t f = 0; f < kp.num_frames(); ++f) {
     if (kp.frames[f] < first || kp.frames[f] > last) continue;
+    if (in_range++ % size_t(every) != 0) continue;
     model::Frame fr;
     fr.session = "render", fr.individual = ko.individual.empty() ? "rat" : ko.individual, fr.frame = kp.frames[f];
     fr.keypoints = Eigen::MatrixXd::Zero(cm.K(), 3);
@@ -150,6 +192,15 @@ int run(const std::vector<std::string>& argv) {
   if (frames.empty()) throw BadInput("--frames: no frame of " + kp_path + " in the range");
   const FrameSurfaces fs_ = frame_surfaces(*m, frames);
   if (fs_.frames.empty()) throw BadInput(kp_path + ": no frame with enough keypoints for a surface");
+  if (crop)
+    for (size_t i = 0; i < cams.size(); ++i) {
+      const PinholeCamera full = cams[i];
+      cams[i] = cropped_to(full, fs_.surfaces, crop_margin);
+      std::printf("render: %s cut to %ux%u at (%.0f, %.0f)\n", names[i].c_str(), cams[i].width, cams[i].height,
+                  full.cx - cams[i].cx, full.cy - cams[i].cy);
+    }
+  std::unique_ptr<VideoFile> video;
+  if (!video_path.empty()) video = std::make_unique<VideoFile>(video_path, int(cams[0].width), int(cams[0].height), fps);
   RenderOptions ro;
   ro.background = sm.background;
   int written = 0;
