@@ -16,7 +16,7 @@ PACKAGES := cmake make g++ pkg-config \
 # Only `make bench` needs these: the PyTorch peer of the network benchmark (bench/peer_torch.py).
 BENCH_PACKAGES := python3-torch
 
-.PHONY: all deps deps-bench configure build demo test bench install clean test-asan test-tsan
+.PHONY: all deps deps-bench configure build demo test bench install clean test-asan test-tsan fuzz
 
 all: build
 
@@ -78,3 +78,16 @@ test-tsan: deps
 	@[ -f $(TSAN_BUILD)/CMakeCache.txt ] || cmake -S . -B $(TSAN_BUILD) $(SANITIZER_CMAKE) -DRATBODY_SANITIZE=thread
 	cmake --build $(TSAN_BUILD) -j$(JOBS) --target $(TSAN_TESTS)
 	tests/sanitizers/run_tests.sh thread $(TSAN_BUILD) $(JOBS) $(TSAN_TESTS)
+
+# ---- fuzzing the readers (docs/reliability.md, "Fuzzing") ---------------------------------------------
+# Only `make fuzz` needs these: clang and libFuzzer. tests/fuzz/ is a project of its own (only the readers'
+# sources, with ASan + UBSan); tests/fuzz/run.sh runs each target FUZZ_SECONDS seconds (`make fuzz FUZZ_SECONDS=N`).
+FUZZ_PACKAGES := clang-14 libclang-rt-14-dev
+FUZZ_BUILD ?= build-fuzz
+FUZZ_SECONDS ?= 60
+
+fuzz: deps
+	@$(MAKE) --no-print-directory deps PACKAGES="$(FUZZ_PACKAGES)"
+	@[ -f $(FUZZ_BUILD)/CMakeCache.txt ] || CC=clang-14 CXX=clang++-14 cmake -S tests/fuzz -B $(FUZZ_BUILD)
+	cmake --build $(FUZZ_BUILD) -j$(JOBS)
+	tests/fuzz/run.sh $(FUZZ_BUILD) $(FUZZ_SECONDS)
