@@ -194,8 +194,7 @@ int run(const std::vector<std::string>& argv) {
 
   // Written whole into OUT.partial, read back by the strict reader, then renamed onto OUT.
   try {
-    fs::create_directories(partial);
-    data::write_dataset(partial, d);
+    data::write_dataset(partial, d);  // makes the folder (an InputError naming it when it cannot)
     (void)data::read_dataset(partial);
     fs::rename(partial, out);
   } catch (...) {
