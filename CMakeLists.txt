@@ -3,6 +3,7 @@ project(ratbody VERSION 0.1.0 DESCRIPTION "Dense rat body surfaces from sparse 3
 
 option(RATBODY_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(RATBODY_BUILD_BENCH "Build the Google Benchmark binary" ON)
+option(RATBODY_BUILD_PYTHON "Build the Python module (pybind11; python/)" ON)
 
 set(CMAKE_CXX_STANDARD 20)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
@@ -80,4 +81,8 @@ if(RATBODY_BUILD_TESTS)
 endif()
 if(RATBODY_BUILD_BENCH)
   add_subdirectory(bench)
+endif()
+# After the tests: the module's tests (pytest) are registered with them.
+if(RATBODY_BUILD_PYTHON)
+  add_subdirectory(python)
 endif()
