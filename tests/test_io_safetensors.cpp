@@ -66,6 +66,28 @@ TEST(io_safetensors, round_trip_keeps_tensors_and_metadata) {
   EXPECT_FALSE(fs::exists(ratbody::temporary_path(p.string())));
 }
 
+// The bytes of a file in memory (an embedded model) parse to what the file reads to; bad bytes name the given name.
+TEST(io_safetensors, bytes_in_memory_parse_as_the_file_does) {
+  auto p = scratch("in_memory.safetensors");
+  write_safetensors(p.string(), sample());
+  std::ifstream in(p, std::ios::binary);
+  const std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  const auto a = read_safetensors(p.string()), b = parse_safetensors(bytes, "embedded model");
+  ASSERT_EQ(a.tensors.size(), b.tensors.size());
+  for (const auto& [name, t] : a.tensors) {
+    ASSERT_TRUE(b.tensors.count(name)) << name;
+    EXPECT_EQ(b.tensors.at(name).shape, t.shape);
+    EXPECT_EQ(b.tensors.at(name).data, t.data);
+  }
+  EXPECT_EQ(a.metadata, b.metadata);
+  try {
+    parse_safetensors(std::string_view(bytes).substr(0, bytes.size() - 3), "embedded model");
+    ADD_FAILURE() << "truncated bytes were accepted";
+  } catch (const InputError& e) {
+    EXPECT_EQ(std::string(e.what()).rfind("embedded model: ", 0), 0u) << e.what();
+  }
+}
+
 TEST(io_safetensors, layout_is_the_standard_one) {
   // 8-byte little-endian length, JSON padded to 8 bytes, then the data: what other readers expect.
   auto p = scratch("layout.safetensors");

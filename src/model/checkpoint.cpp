@@ -172,7 +172,11 @@ void save_checkpoint(const std::string& path, RatBodyFormer& model, const Traini
 }
 
 std::unique_ptr<RatBodyFormer> load_checkpoint(const std::string& path, Backend& be, TrainingState* state) {
-  const io::SafetensorsFile f = io::read_safetensors(path);
+  return load_checkpoint(io::read_safetensors(path), path, be, state);
+}
+
+std::unique_ptr<RatBodyFormer> load_checkpoint(const io::SafetensorsFile& f, const std::string& path, Backend& be,
+                                               TrainingState* state) {
   const Reader r{path, f};
   if (r.meta("format") != "ratbody-model") r.fail("__metadata__ \"format\" must be \"ratbody-model\"");
   if (r.meta("version") != "1") r.fail("__metadata__ \"version\" " + r.meta("version") + " is not supported (1)");

@@ -6,6 +6,7 @@
 #include <cstdint>
 #include <map>
 #include <string>
+#include <string_view>
 #include <vector>
 
 namespace ratbody::io {
@@ -27,5 +28,8 @@ void write_safetensors(const std::string& path, const SafetensorsFile& file);
 // Throws InputError naming the file and what is wrong (truncated, bad header, unsupported dtype,
 // overlapping or out-of-range offsets, shape and size disagreeing, ...).
 SafetensorsFile read_safetensors(const std::string& path);
+
+// The same from a file's bytes already in memory (an embedded asset); `name` stands for the path in messages.
+SafetensorsFile parse_safetensors(std::string_view bytes, const std::string& name);
 
 }  // namespace ratbody::io

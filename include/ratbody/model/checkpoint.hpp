@@ -5,7 +5,7 @@
 //   "canonical.keypoint_places" [K,4] and "canonical.point_places" [N,4] (face, b0, b1, b2),
 //   "rat.<i>.c_p" [K], "rat.<i>.t_p" [K,3], "rat.<i>.c_b" [N], "rat.<i>.t_b" [N,3], "rat.<i>.size" [1] (the rat's
 //   size read off its keypoints, RatParams::size; absent in checkpoints from before it was kept);
-//   training checkpoints also "adam.m.<name>", "adam.v.<name>".
+//   training checkpoints also "adam.m.<name>", "adam.v.<name>" and, while weights are averaged, "average.sum.<name>".
 // __metadata__ (strings; JSON where structured): "format" = "ratbody-model", "version" = "1", "config" (network
 // and model configuration), "keypoint_names", "point_names", "rats" (individual per index), "unit_mm",
 // "normalisation" (how frames are brought into model units), and for training checkpoints "training"
@@ -15,6 +15,7 @@
 #include <string>
 #include <vector>
 
+#include "ratbody/io/safetensors.hpp"
 #include "ratbody/model/ratbodyformer.hpp"
 
 namespace ratbody::model {
@@ -37,5 +38,8 @@ void save_checkpoint(const std::string& path, RatBodyFormer& model, const Traini
 // Loads a model onto `be`; InputError naming the file and the field that is missing or wrong. state (if given)
 // receives the training state (InputError when the file has none).
 std::unique_ptr<RatBodyFormer> load_checkpoint(const std::string& path, Backend& be, TrainingState* state = nullptr);
+// The same from a file already read (`path` names it in messages): an embedded model (shipped_model.hpp).
+std::unique_ptr<RatBodyFormer> load_checkpoint(const io::SafetensorsFile& file, const std::string& path, Backend& be,
+                                               TrainingState* state = nullptr);
 
 }  // namespace ratbody::model
