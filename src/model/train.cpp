@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <filesystem>
 #include <nlohmann/json.hpp>
 #include <numbers>
@@ -195,11 +196,30 @@ TrainResult train(RatBodyFormer& model, const std::vector<PreparedFrame>& train_
       std::vector<Eigen::MatrixXd> dx;
       const double B = double(x.size());
       const BatchLossValues lv = losses.evaluate(b.frames, x, 1.0 / B, o.lambda_p / B, dx);  // on the backend
+      if (!std::isfinite(lv.l3d) || !std::isfinite(lv.lp)) {
+        // Stop before the step: weights that took a NaN or infinite gradient would be saved as the model.
+        std::string which;
+        for (const PreparedFrame* f : b.frames)
+          which += (which.empty() ? "" : ", ") + f->session + "/" + f->individual + "/" + std::to_string(f->frame);
+        char values[96];
+        std::snprintf(values, sizeof values, "L_3D %g, L_p %g", lv.l3d, lv.lp);
+        throw InputError("train: the loss of epoch " + std::to_string(epoch + 1) + ", batch " + std::to_string(s + 1) + " of " +
+                         std::to_string(steps_per_epoch) + " is not finite (" + values + "; its frames " + which +
+                         "): stopped before the weights took it, nothing of this epoch saved (a lower --lr?)");
+      }
       sum3 += lv.l3d, sump += lv.lp;
       model.backward(b, dx);
       rep.lr = learning_rate(o, epoch, s, steps_per_epoch);
       adam.step(be, float(rep.lr));
     }
+    // A finite loss can still take a step to NaN or infinite weights (a learning rate far too high): the last
+    // batch's step is not followed by a loss that would show it, so the weights are checked before they are saved.
+    for (const auto& p : params)
+      for (float w : be.read(*p.value))
+        if (!std::isfinite(w))
+          throw InputError("train: after the step of epoch " + std::to_string(epoch + 1) + ", batch " +
+                           std::to_string(steps_per_epoch) + " of " + std::to_string(steps_per_epoch) + " the weights " +
+                           p.name + " are not finite: stopped, nothing of this epoch saved (a lower --lr?)");
     rep.train_l3d_mm = unit * sum3 / n;
     rep.train_lp_mm = unit * sump / n;
     if (!val_frames.empty()) rep.val_mm = evaluate_frames(model, val_frames).model_mm;
