@@ -8,6 +8,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <cmath>
 #include <csignal>
 #include <cstdio>
 #include <filesystem>
@@ -16,6 +17,7 @@
 
 #include "ratbody/data/dataset.hpp"
 #include "ratbody/io/keypoints.hpp"
+#include "ratbody/io/safetensors.hpp"
 #include "support/files.hpp"
 #include "support/run_cli.hpp"
 
@@ -122,6 +124,29 @@ TEST(ReliabilityCli, an_output_folder_that_cannot_be_made_ends_import_with_exit_
   EXPECT_EQ(r.out.find("internal error"), std::string::npos) << r.out;
   expect_nothing_written(out);
   EXPECT_EQ(test::read_file(file), "not a folder\n");
+}
+
+// Training that meets a NaN loss (here: a learning rate of 1e30, whose first step sends the weights past float's
+// range) stops with exit 2, naming the epoch, the batch and its frames, before the step that would take the NaN;
+// no model it writes holds a NaN weight (train.cpp checks the loss of every batch and the weights before saving).
+TEST(ReliabilityCli, training_that_meets_a_nan_loss_stops_naming_the_batch) {
+  const std::string data = test::temp_path("rel_nan_data"), model = test::temp_path("rel_nan.safetensors");
+  ASSERT_EQ(run_with_file_limit("simulate --out " + data + " --frames 24", 0).code, 0);
+  const CliResult r = run_with_file_limit("train --data " + data + " --split D1-a --out " + model +
+                                              " --epochs 3 --d 16 --heads 2 --layers 1 --hidden 32 --arap-iterations 2"
+                                              " --ct-every 0 --initial-guess arap --lr 1e30",
+                                          0);
+  EXPECT_EQ(r.code, 2) << r.out;
+  EXPECT_NE(r.out.find("ratbody train: train: the loss of epoch 2, batch 1 of 1 is not finite (L_3D -nan, L_p -nan; its frames s07w/rat_7w/"),
+            std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("stopped before the weights took it, nothing of this epoch saved"), std::string::npos) << r.out;
+  EXPECT_EQ(r.out.find("epoch 2/3"), std::string::npos) << r.out;
+  // What epoch 1 saved (its step took a finite loss) has finite weights.
+  if (std::filesystem::exists(model)) {
+    const io::SafetensorsFile f = io::read_safetensors(model);
+    for (const auto& [name, t] : f.tensors)
+      for (float v : t.data) ASSERT_TRUE(std::isfinite(v)) << name;
+  }
 }
 
 }  // namespace
