@@ -5,8 +5,11 @@
 
 #include <cmath>
 #include <filesystem>
+#include <fstream>
+#include <functional>
 #include <map>
 #include <regex>
+#include <sstream>
 
 #include "ratbody/geom/closest_point.hpp"
 #include "ratbody/geom/mesh_io.hpp"
@@ -180,33 +183,51 @@ TEST(ModelTemplateCanonical, fitted_template_holds_the_reference_keypoints_at_th
   EXPECT_NEAR(cm.rats[0].c_b(0), 1.0, 0.03);
 }
 
-TEST(ModelTemplateCanonical, errors_name_the_file_when_the_template_cannot_be_placed) {
-  // Two rats whose reference frames miss a keypoint (the nose of one, everything of the other).
+TEST(ModelTemplateCanonical, errors_name_the_keypoints_found_when_the_template_cannot_be_placed) {
+  // Two rats whose reference frames hold fewer than 3 of the template's keypoints: rat_a's frame 5 only the
+  // nose and the tail base, rat_b's frame 3 nothing.
   data::Dataset d;
   d.keypoint_names = model::rat_template().keypoint_names;
   d.individuals = {{"rat_a", 7, "sa", 5}, {"rat_b", 9, "sb", 3}};
   for (int f = 0; f < 8; ++f)
     for (size_t k = 0; k < d.keypoint_names.size(); ++k) {
-      if (f == 5 && d.keypoint_names[k] == "nose") continue;
-      d.keypoints.push_back({"sa", f, "rat_a", d.keypoint_names[k], double(k), double(k * k % 7), double(f)});
-      if (f != 3) d.keypoints.push_back({"sb", f, "rat_b", d.keypoint_names[k], double(k), double(k * k % 5), double(f)});
+      const std::string& n = d.keypoint_names[k];
+      if (f == 5 && n != "nose" && n != "tail_base") continue;
+      d.keypoints.push_back({"sa", f, "rat_a", n, double(k), double(k * k % 7), double(f)});
+      if (f != 3) d.keypoints.push_back({"sb", f, "rat_b", n, double(k), double(k * k % 5), double(f)});
     }
   const auto frames = model::dataset_frames(d);
   const std::string e = test::error_of([&] { model::template_canonical(d, frames, {"rat_a"}); });
   EXPECT_NE(e.find("individuals.csv"), std::string::npos) << e;
   EXPECT_NE(e.find("reference_frame"), std::string::npos) << e;
-  EXPECT_NE(e.find("rat_a sa frame 5: 9"), std::string::npos) << e;
-  EXPECT_NE(e.find("rat_b sb frame 3: 0"), std::string::npos) << e;
-  // With the nose there, rat_a's frame places the template (its keypoints are only a made-up shape).
-  d.keypoints.push_back({"sa", 5, "rat_a", "nose", 120, 0, 60});
-  EXPECT_EQ(model::template_canonical(d, model::dataset_frames(d), {"rat_a"}).individual, "rat_a");
-  // Keypoint names the template does not know.
+  EXPECT_NE(e.find("rat_a sa frame 5: nose, tail_base"), std::string::npos) << e;
+  EXPECT_NE(e.find("rat_b sb frame 3: not in keypoints.csv"), std::string::npos) << e;
+  // A third keypoint in rat_a's frame places the template there, on the 3 it has (a skeleton without eyes or
+  // paws in that frame still gets its S̃) ...
+  d.keypoints.push_back({"sa", 5, "rat_a", "ear_left", 30, 10, 60});
+  auto t = model::template_canonical(d, model::dataset_frames(d), {"rat_a"});
+  EXPECT_EQ(t.individual, "rat_a");
+  EXPECT_EQ(t.keypoints_used, 3);
+  // ... and a reference frame with every keypoint is preferred to it, even of a rat not trained on.
+  d.individuals[1].reference_frame = 4;
+  t = model::template_canonical(d, model::dataset_frames(d), {"rat_a"});
+  EXPECT_EQ(t.individual, "rat_b");
+  EXPECT_EQ(t.keypoints_used, 10);
+  // Keypoint names the template does not know: the error lists what it found.
   const std::vector<std::string> names = {"a", "b", "c", "d", "e", "f", "g", "h", "nose", "tail_base"};
   const std::string e2 = test::error_of([&] {
     model::fit_template(model::rat_template(), names, Eigen::MatrixXd::Random(10, 3), Eigen::MatrixXd(0, 3));
   });
   EXPECT_NE(e2.find("dataset.json"), std::string::npos) << e2;
   EXPECT_NE(e2.find("canonical.ply"), std::string::npos) << e2;
+  EXPECT_NE(e2.find("finds 2 (found: nose, tail_base; observed but not the template's: a, b, c"), std::string::npos) << e2;
+  // A keypoint not observed is not a constraint, known or not.
+  std::vector<bool> observed(10, true);
+  observed[8] = false;
+  const std::string e3 = test::error_of([&] {
+    model::fit_template(model::rat_template(), names, Eigen::MatrixXd::Random(10, 3), observed, Eigen::MatrixXd(0, 3));
+  });
+  EXPECT_NE(e3.find("finds 1 (found: tail_base;"), std::string::npos) << e3;
 }
 
 double figure(const std::string& out, const std::string& pattern) {
@@ -241,6 +262,79 @@ TEST(ModelTemplateCanonical, train_without_canonical_ply_learns_well_below_the_a
   EXPECT_EQ(r.code, 2) << r.out;
   EXPECT_NE(r.out.find("individuals.csv"), std::string::npos) << r.out;
   EXPECT_FALSE(fs::exists(bad_model));
+}
+
+}  // namespace
+}  // namespace ratbody
+
+namespace ratbody {
+namespace {
+
+// A simulated rat dataset made to look like a DANNCE rat's (issue 19, item 2): no canonical.ply, the eyes
+// listed in dataset.json but `keep_eye(session, frame)` decides which frames have eye rows.
+const std::string& short_simulation() {
+  static const std::string dir = [] {
+    const std::string d = test::temp_path("dannce_style_sim");
+    const auto r = test::run_cli("simulate --out " + d + " --frames 120");
+    EXPECT_EQ(r.code, 0) << r.out;
+    return d;
+  }();
+  return dir;
+}
+
+std::string dannce_style_copy(const std::string& name, const std::function<bool(const std::string&, int)>& keep_eye) {
+  const std::string& data = short_simulation();
+  const std::string copy = test::temp_path(name);
+  fs::remove_all(copy);
+  fs::create_directories(copy);
+  for (const auto& e : fs::directory_iterator(data))
+    if (e.path().filename() != "canonical.ply" && e.path().filename() != "keypoints.csv")
+      fs::copy(e.path(), copy / e.path().filename(), fs::copy_options::recursive);
+  std::istringstream in(test::read_file(data + "/keypoints.csv"));
+  std::ofstream out(copy + "/keypoints.csv");
+  for (std::string line; std::getline(in, line);) {
+    // session,frame,individual,keypoint,x,y,z
+    std::vector<std::string> f;
+    std::stringstream ls(line);
+    for (std::string x; std::getline(ls, x, ',');) f.push_back(x);
+    const bool eye = f.size() > 3 && f[3].rfind("eye_", 0) == 0;
+    if (!eye || keep_eye(f[0], std::stoi(f[1]))) out << line << "\n";
+  }
+  return copy;
+}
+
+const char* kTinyTrain = " --epochs 1 --d 16 --heads 2 --layers 1 --hidden 32 --arap-iterations 2 --ct-every 0 --backend ref";
+
+TEST(ModelTemplateCanonical, a_dannce_style_rat_dataset_without_eye_rows_trains_as_it_is) {
+  const std::string dir = dannce_style_copy("dannce_style_no_eyes", [](const std::string&, int) { return false; });
+  const std::string model = test::temp_path("dannce_style_no_eyes.safetensors");
+  const auto r = test::run_cli("train --data " + dir + " --split D1-a --out " + model + kTinyTrain);
+  ASSERT_EQ(r.code, 0) << r.out;
+  EXPECT_NE(r.out.find("no frame observes (eye_left, eye_right): the model leaves them out and uses the other 8"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("S̃ is the rat template"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("8 keypoints,"), std::string::npos) << r.out;  // "canonical surface ... 8 keypoints, N surface points"
+  EXPECT_TRUE(fs::exists(model));
+}
+
+TEST(ModelTemplateCanonical, eyes_only_in_some_frames_and_in_no_reference_frame_still_train) {
+  // The eyes in every 4th frame, never in a reference frame: the template is fitted to the reference frame's 8
+  // keypoints, and build_canonical places the eyes from the nearest frame that has them.
+  const data::Dataset sim = data::read_dataset(short_simulation());
+  const std::string dir = dannce_style_copy("dannce_style_some_eyes", [&](const std::string& session, int frame) {
+    for (const auto& ind : sim.individuals)
+      if (ind.reference_session == session && ind.reference_frame == frame) return false;
+    return frame % 4 == 0;
+  });
+  const std::string model = test::temp_path("dannce_style_some_eyes.safetensors");
+  const auto r = test::run_cli("train --data " + dir + " --split D1-a --out " + model + kTinyTrain);
+  ASSERT_EQ(r.code, 0) << r.out;
+  EXPECT_EQ(r.out.find("no frame observes"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("S̃ is the rat template"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("8 keypoints, "), std::string::npos) << r.out;  // the fit: "(... frame N: 8 keypoints, M beads"
+  EXPECT_NE(r.out.find("10 keypoints,"), std::string::npos) << r.out;  // the model keeps the eyes
+  std::smatch fit;
+  if (std::regex_search(r.out, fit, std::regex("S̃ is the rat template[^\n]*"))) std::printf("%s\n", fit.str().c_str());
+  EXPECT_TRUE(fs::exists(model));
 }
 
 }  // namespace

@@ -6,6 +6,7 @@
 #include <cstdio>
 #include <limits>
 #include <map>
+#include <optional>
 #include <set>
 #include <stdexcept>
 
@@ -13,6 +14,7 @@
 #include "ratbody/geom/align_to_canonical.hpp"
 #include "ratbody/geom/closest_point.hpp"
 #include "ratbody/geom/laplace_beltrami.hpp"
+#include "ratbody/geom/umeyama.hpp"
 
 namespace ratbody::model {
 namespace {
@@ -37,6 +39,63 @@ const Frame* find_frame(const std::vector<Frame>& frames, const std::string& ses
     if (!best || std::abs(f.frame - frame) < std::abs(best->frame - frame)) best = &f;
   }
   return best;
+}
+
+// The labelled frame near `frame` whose markers place the rat on S̃: the nearest with every keypoint (as the
+// reference frame needs), else, where no such frame is within `window` frames (a skeleton that shows some
+// keypoint only now and then), the nearest with at least 3 keypoints.
+const Frame* find_marker_frame(const std::vector<Frame>& frames, const std::string& session, const std::string& individual,
+                               int frame, int window) {
+  const Frame* f = find_frame(frames, session, individual, frame, true);
+  if (f && std::abs(f->frame - frame) <= window) return f;
+  const Frame* best = nullptr;
+  for (const auto& g : frames) {
+    if (g.session != session || g.individual != individual || g.markers.empty() || g.observed_count() < 3) continue;
+    if (!best || std::abs(g.frame - frame) < std::abs(best->frame - frame)) best = &g;
+  }
+  return best && std::abs(best->frame - frame) <= window ? best : f;
+}
+
+// align_to_canonical with the keypoints the frame observes (all of them in a complete frame).
+geom::Alignment align_observed(const geom::CanonicalSurface& cs, const Frame& g, const Eigen::MatrixXd& markers,
+                               const geom::AlignmentOptions& ao) {
+  if (g.observed_count() == static_cast<int>(g.observed.size())) return geom::align_to_canonical(cs, g.keypoints, markers, ao);
+  geom::CanonicalSurface sub{cs.mesh, {}};
+  Eigen::MatrixXd P(g.observed_count(), 3);
+  for (size_t i = 0, r = 0; i < g.observed.size(); ++i)
+    if (g.observed[i]) sub.keypoints.push_back(cs.keypoints[i]), P.row(static_cast<Eigen::Index>(r++)) = g.keypoints.row(static_cast<Eigen::Index>(i));
+  return geom::align_to_canonical(sub, P, markers, ao);
+}
+
+// p̃ of a keypoint that the reference frame `ref` lacks: from the nearest frame of the same rat (its session
+// first) that observes it and shares 3 keypoints with `ref`, brought onto S̃ by the similarity of the shared
+// keypoints (their places `placed`, mm), then the closest point of S̃. nullopt when no frame has it.
+std::optional<geom::SurfacePoint> place_from_other_frame(const std::vector<Frame>& frames, const Frame& ref, int k,
+                                                          const Eigen::MatrixXd& placed, const geom::ClosestPointTree& tree) {
+  const Frame* best = nullptr;
+  auto shared = [&](const Frame& g) {
+    int n = 0;
+    for (size_t i = 0; i < g.observed.size(); ++i) n += g.observed[i] && ref.observed[i];
+    return n;
+  };
+  auto closer = [&](const Frame& a, const Frame& b) {
+    const bool sa = a.session == ref.session, sb = b.session == ref.session;
+    if (sa != sb) return sa;
+    return std::abs(a.frame - ref.frame) < std::abs(b.frame - ref.frame);
+  };
+  for (const auto& g : frames)
+    if (g.individual == ref.individual && g.observed[k] && shared(g) >= 3 && (!best || closer(g, *best))) best = &g;
+  if (!best) return std::nullopt;
+  const int n = shared(*best);
+  Eigen::MatrixXd src(n, 3), dst(n, 3);
+  for (size_t i = 0, r = 0; i < ref.observed.size(); ++i)
+    if (best->observed[i] && ref.observed[i]) {
+      src.row(static_cast<Eigen::Index>(r)) = best->keypoints.row(static_cast<Eigen::Index>(i));
+      dst.row(static_cast<Eigen::Index>(r++)) = placed.row(static_cast<Eigen::Index>(i));
+    }
+  const geom::Similarity sim = geom::umeyama_similarity(src, dst);
+  const Eigen::MatrixXd at = sim.apply(best->keypoints.row(k));
+  return tree.query(Eigen::Vector3d(at.row(0).transpose())).where;
 }
 
 }  // namespace
@@ -141,24 +200,48 @@ CanonicalModel build_canonical(const data::Dataset& d, const std::vector<Frame>&
   const int K = m.K();
   const geom::ClosestPointTree tree(mesh_mm);
 
-  // p̃: the closest points of S̃ to the reference keypoints of the rat whose reference frame S̃ is.
+  // p̃: the closest points of S̃ to the reference keypoints of the rat whose reference frame S̃ is. A reference
+  // frame with every keypoint is taken first; where none has them all (a keypoint the skeleton shows only now
+  // and then), one with at least 3, and each keypoint it lacks is placed from another frame of that rat.
   double best = std::numeric_limits<double>::infinity();
-  for (const auto& ind : d.individuals) {
-    const Frame* f = find_frame(frames, ind.reference_session, ind.individual, ind.reference_frame, false);
-    if (!f || f->frame != ind.reference_frame) continue;
-    const auto cps = tree.query(f->keypoints);
-    double mean = 0;
-    for (const auto& c : cps) mean += c.distance / K;
-    if (mean < best) {
-      best = mean;
-      m.keypoint_places.clear();
-      for (const auto& c : cps) m.keypoint_places.push_back(c.where);
+  const Frame* best_frame = nullptr;
+  for (const bool complete : {true, false}) {
+    for (const auto& ind : d.individuals) {
+      const Frame* f = complete ? find_frame(frames, ind.reference_session, ind.individual, ind.reference_frame, false) : nullptr;
+      if (!complete)
+        for (const auto& g : frames)
+          if (g.session == ind.reference_session && g.individual == ind.individual && g.frame == ind.reference_frame &&
+              g.observed_count() >= 3)
+            f = &g;
+      if (!f || f->frame != ind.reference_frame) continue;
+      const auto cps = tree.query(f->keypoints);
+      double mean = 0;
+      for (int i = 0; i < K; ++i) mean += f->observed[i] ? cps[i].distance / f->observed_count() : 0;
+      if (mean < best) {
+        best = mean, best_frame = f;
+        m.keypoint_places.clear();
+        for (const auto& c : cps) m.keypoint_places.push_back(c.where);
+      }
     }
+    if (best_frame) break;
   }
   const double diag = geom::bounding_box_diagonal(mesh_mm.V);
   if (!(best < 0.05 * diag))
     throw InputError("canonical.ply: no individual's reference-frame keypoints lie on it (nearest mean distance " +
                      std::to_string(best) + " mm); it must be a rat's surface in its reference frame, in world mm");
+  if (best_frame->observed_count() < K) {
+    Eigen::MatrixXd placed(K, 3);
+    for (int i = 0; i < K; ++i) placed.row(i) = geom::surface_point_position(mesh_mm.V, mesh_mm.F, m.keypoint_places[i]).transpose();
+    for (int i = 0; i < K; ++i) {
+      if (best_frame->observed[i]) continue;
+      const auto p = place_from_other_frame(frames, *best_frame, i, placed, tree);
+      if (!p)
+        throw InputError("keypoints.csv: " + d.keypoint_names[i] + " is missing from " + best_frame->individual +
+                         "'s reference frame (" + best_frame->session + " frame " + std::to_string(best_frame->frame) +
+                         ") and from every other frame of that rat that shares 3 keypoints with it");
+      m.keypoint_places[i] = *p;
+    }
+  }
 
   Eigen::MatrixXd p_mm(K, 3);
   for (int i = 0; i < K; ++i) p_mm.row(i) = geom::surface_point_position(mesh_mm.V, mesh_mm.F, m.keypoint_places[i]).transpose();
@@ -173,10 +256,10 @@ CanonicalModel build_canonical(const data::Dataset& d, const std::vector<Frame>&
     for (const auto& r : d.individuals)
       if (r.individual == name) ind = &r;
     if (!ind) throw InputError("model: individual " + name + " is not in individuals.csv");
-    const Frame* f = find_frame(frames, ind->reference_session, name, ind->reference_frame, true);
+    const Frame* f = find_marker_frame(frames, ind->reference_session, name, ind->reference_frame, 30);
     if (!f) continue;  // no labelled markers: the rat brings no points (its C comes from keypoint lengths)
     if (std::abs(f->frame - ind->reference_frame) > 30)
-      throw InputError("model: " + name + " has no labelled frame with all keypoints within 30 frames of its reference frame " +
+      throw InputError("model: " + name + " has no labelled frame with all keypoints (or at least 3) within 30 frames of its reference frame " +
                        std::to_string(ind->reference_frame));
     // The reference frame places the markers it sees and gives C; a marker not triangulated there is placed
     // from the nearest labelled frame that has it (aligned likewise), so every marker of the rat gets a place.
@@ -204,7 +287,7 @@ CanonicalModel build_canonical(const data::Dataset& d, const std::vector<Frame>&
       Eigen::MatrixXd B(static_cast<Eigen::Index>(g->markers.size()), 3);
       std::vector<std::string> ids;
       for (const auto& [id, x] : g->markers) B.row(static_cast<Eigen::Index>(ids.size())) = x.transpose(), ids.push_back(id);
-      const geom::Alignment a = geom::align_to_canonical(cs, g->keypoints, B, ao);
+      const geom::Alignment a = align_observed(cs, *g, B, ao);
       if (alignments++ == 0) scale = a.similarity.scale;
       for (size_t j = 0; j < ids.size(); ++j) placed.emplace(ids[j], a.markers[j]);
     }

@@ -58,21 +58,46 @@ const RatTemplate& rat_template() {
   return t;
 }
 
+namespace {
+
+std::string joined(const std::vector<std::string>& names) {
+  std::string s;
+  for (const auto& n : names) s += (s.empty() ? "" : ", ") + n;
+  return s.empty() ? "none" : s;
+}
+
+}  // namespace
+
 TemplateCanonical fit_template(const RatTemplate& t, const std::vector<std::string>& names, const Eigen::MatrixXd& keypoints,
                                const Eigen::MatrixXd& markers, const TemplateCanonicalOptions& o) {
-  // The dataset's keypoints that the template has, by name; the others get their p̃ from closest points later.
+  return fit_template(t, names, keypoints, std::vector<bool>(names.size(), true), markers, o);
+}
+
+TemplateCanonical fit_template(const RatTemplate& t, const std::vector<std::string>& names, const Eigen::MatrixXd& keypoints,
+                               const std::vector<bool>& observed, const Eigen::MatrixXd& markers, const TemplateCanonicalOptions& o) {
+  if (observed.size() != names.size() || keypoints.rows() != static_cast<Eigen::Index>(names.size()))
+    throw std::invalid_argument("fit_template: names, keypoints and observed flags differ in length");
+  // The frame's observed keypoints that the template has, by name; the others get their p̃ from closest points
+  // later (build_canonical). A keypoint the frame lacks (a skeleton without eyes) is simply not a constraint.
   geom::CanonicalSurface cs{t.surface, {}};
   std::vector<Eigen::Index> rows;
+  std::vector<std::string> known, unknown;
   for (size_t i = 0; i < names.size(); ++i) {
+    if (!observed[i]) continue;
     const auto it = std::find(t.keypoint_names.begin(), t.keypoint_names.end(), names[i]);
-    if (it == t.keypoint_names.end()) continue;
+    if (it == t.keypoint_names.end()) {
+      unknown.push_back(names[i]);
+      continue;
+    }
+    known.push_back(names[i]);
     cs.keypoints.push_back(t.keypoints[static_cast<size_t>(it - t.keypoint_names.begin())]);
     rows.push_back(static_cast<Eigen::Index>(i));
   }
   if (rows.size() < 3)
-    throw InputError("dataset.json: keypoints: the rat template knows only " + std::to_string(rows.size()) +
-                     " of these names (it needs 3 of nose, eye_left, eye_right, ear_left, ear_right, paw_front_left, "
-                     "paw_front_right, paw_back_left, paw_back_right, tail_base); give the dataset a canonical.ply");
+    throw InputError("dataset.json: keypoints: the rat template needs 3 of its keypoints (" + joined(t.keypoint_names) +
+                     ") in the frame it is fitted to, and finds " + std::to_string(rows.size()) + " (found: " + joined(known) +
+                     (unknown.empty() ? "" : "; observed but not the template's: " + joined(unknown)) +
+                     "); give the dataset a canonical.ply");
   Eigen::MatrixXd P(static_cast<Eigen::Index>(rows.size()), 3);
   for (size_t k = 0; k < rows.size(); ++k) P.row(static_cast<Eigen::Index>(k)) = keypoints.row(rows[k]);
 
@@ -112,34 +137,47 @@ TemplateCanonical template_canonical(const data::Dataset& d, const std::vector<F
       if (r.individual == name) order.push_back(&r);
   for (const auto& r : d.individuals)
     if (std::find(order.begin(), order.end(), &r) == order.end()) order.push_back(&r);
-  for (const data::IndividualRow* r : order) {
+  auto reference = [&](const data::IndividualRow* r) -> const Frame* {
     const auto f = std::find_if(frames.begin(), frames.end(), [&](const Frame& x) {
       return x.session == r->reference_session && x.individual == r->individual && x.frame == r->reference_frame;
     });
-    if (f == frames.end() || f->observed_count() != static_cast<int>(f->observed.size())) continue;
-    // Every bead triangulated in that frame, labelled or not: a closest-point target needs no identity.
-    std::vector<Eigen::RowVector3d> beads;
-    for (const auto& m : d.markers)
-      if (m.session == f->session && m.frame == f->frame && m.individual == f->individual) beads.emplace_back(m.x, m.y, m.z);
-    Eigen::MatrixXd B(static_cast<Eigen::Index>(beads.size()), 3);
-    for (size_t j = 0; j < beads.size(); ++j) B.row(static_cast<Eigen::Index>(j)) = beads[j];
-    TemplateCanonical out = fit_template(rat_template(), d.keypoint_names, f->keypoints, B, o);
-    out.individual = r->individual;
-    out.session = r->reference_session;
-    out.frame = r->reference_frame;
-    return out;
-  }
+    return f == frames.end() ? nullptr : &*f;
+  };
+  // The template's keypoints that a frame observes (the fit needs 3 of them).
+  auto template_keypoints = [&](const Frame& f) {
+    std::vector<std::string> found;
+    for (size_t i = 0; i < f.observed.size(); ++i)
+      if (f.observed[i] && std::count(rat_template().keypoint_names.begin(), rat_template().keypoint_names.end(), d.keypoint_names[i]))
+        found.push_back(d.keypoint_names[i]);
+    return found;
+  };
+  // A reference frame with every keypoint first (build_canonical places p̃ from it alone); else one with at
+  // least 3 of the template's keypoints: the fit uses those, and build_canonical places the others.
+  for (const bool complete : {true, false})
+    for (const data::IndividualRow* r : order) {
+      const Frame* f = reference(r);
+      if (!f || (complete ? f->observed_count() != static_cast<int>(f->observed.size()) : template_keypoints(*f).size() < 3)) continue;
+      // Every bead triangulated in that frame, labelled or not: a closest-point target needs no identity.
+      std::vector<Eigen::RowVector3d> beads;
+      for (const auto& m : d.markers)
+        if (m.session == f->session && m.frame == f->frame && m.individual == f->individual) beads.emplace_back(m.x, m.y, m.z);
+      Eigen::MatrixXd B(static_cast<Eigen::Index>(beads.size()), 3);
+      for (size_t j = 0; j < beads.size(); ++j) B.row(static_cast<Eigen::Index>(j)) = beads[j];
+      TemplateCanonical out = fit_template(rat_template(), d.keypoint_names, f->keypoints, f->observed, B, o);
+      out.individual = r->individual;
+      out.session = r->reference_session;
+      out.frame = r->reference_frame;
+      return out;
+    }
   std::string seen;
   for (size_t i = 0; i < order.size() && i < 4; ++i) {
-    const auto f = std::find_if(frames.begin(), frames.end(), [&](const Frame& x) {
-      return x.session == order[i]->reference_session && x.individual == order[i]->individual && x.frame == order[i]->reference_frame;
-    });
-    seen += (i ? ", " : "") + order[i]->individual + " " + order[i]->reference_session + " frame " +
-            std::to_string(order[i]->reference_frame) + ": " + std::to_string(f == frames.end() ? 0 : f->observed_count());
+    const Frame* f = reference(order[i]);
+    seen += (i ? "; " : "") + order[i]->individual + " " + order[i]->reference_session + " frame " +
+            std::to_string(order[i]->reference_frame) + ": " + (f ? joined(template_keypoints(*f)) : "not in keypoints.csv");
   }
-  throw InputError("individuals.csv: reference_frame: no individual's reference frame has all " + std::to_string(d.keypoint_names.size()) +
-                   " keypoints in keypoints.csv (" + seen + (order.size() > 4 ? ", ..." : "") +
-                   "); without canonical.ply the rat template needs one such frame to be placed on the data");
+  throw InputError("individuals.csv: reference_frame: no individual's reference frame has 3 of the rat template's keypoints (" +
+                   joined(rat_template().keypoint_names) + ") in keypoints.csv; found: " + seen + (order.size() > 4 ? "; ..." : "") +
+                   ". Without canonical.ply the template is placed on such a frame");
 }
 
 }  // namespace ratbody::model

@@ -43,14 +43,22 @@ struct TemplateCanonical {
   double similarity_residual_mm = 0;  // mean keypoint distance after the similarity alone
 };
 
-// Fits the template to `keypoints` (K×3, world mm, all observed; names in `names`) and `markers` (M×3, may be
-// empty). InputError when fewer than 3 names are the template's.
+// Fits the template to `keypoints` (K×3, world mm; names in `names`; `observed` K flags, rows not observed are
+// ignored) and `markers` (M×3, may be empty). InputError, listing the template's keypoints it found, when fewer
+// than 3 observed keypoints are the template's.
+TemplateCanonical fit_template(const RatTemplate& t, const std::vector<std::string>& names, const Eigen::MatrixXd& keypoints,
+                               const std::vector<bool>& observed, const Eigen::MatrixXd& markers,
+                               const TemplateCanonicalOptions& options = {});
+// The same with every keypoint observed.
 TemplateCanonical fit_template(const RatTemplate& t, const std::vector<std::string>& names, const Eigen::MatrixXd& keypoints,
                                const Eigen::MatrixXd& markers, const TemplateCanonicalOptions& options = {});
 
 // S̃ for a dataset without canonical.ply, fitted to the reference frame (individuals.csv) of the first of
-// `rats` — then of any individual — whose reference frame has every keypoint observed (build_canonical needs
-// the same). InputError naming individuals.csv / keypoints.csv when no individual has one.
+// `rats` — then of any individual — whose reference frame has every keypoint observed; where none has (a
+// keypoint the skeleton shows only in some frames), the first whose reference frame has at least 3 of the
+// template's keypoints, fitted to those (build_canonical then places the keypoints that frame lacks from other
+// frames). InputError naming individuals.csv and, per individual, the template keypoints its reference frame has,
+// when none has 3.
 TemplateCanonical template_canonical(const data::Dataset& d, const std::vector<Frame>& frames, const std::vector<std::string>& rats,
                                      const TemplateCanonicalOptions& options = {});
 
