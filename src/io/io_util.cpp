@@ -4,6 +4,7 @@
 #include <cstdio>
 #include <fstream>
 #include <iterator>
+#include <limits>
 
 namespace ratbody::io::detail {
 
@@ -75,13 +76,32 @@ std::vector<hsize_t> h5_dims(hid_t dataset) {
   return dims;
 }
 
+size_t h5_checked_count(const std::string& path, hid_t dataset, size_t value_bytes, const std::string& where) {
+  size_t n = 1;
+  for (hsize_t d : h5_dims(dataset)) {
+    if (d != 0 && n > std::numeric_limits<size_t>::max() / d)
+      fail(path, where, "its dimensions claim more values than can be counted (damaged file)");
+    n *= d;
+  }
+  if (n == 0) return 0;
+  hsize_t file_bytes = 0;
+  {
+    H5Id file(H5Iget_file_id(dataset), H5Fclose);
+    if (!file.ok() || H5Fget_filesize(file.get(), &file_bytes) < 0) fail(path, where, "cannot tell the file's size");
+  }
+  const double stored = double(std::min<hsize_t>(H5Dget_storage_size(dataset), file_bytes));
+  if (double(n) * double(value_bytes) > 1100.0 * stored + double(1 << 20))
+    fail(path, where, "its dimensions claim " + std::to_string(n) + " values, more than the file's " +
+                          std::to_string(file_bytes) + " bytes hold (truncated or damaged file)");
+  return n;
+}
+
 std::vector<double> h5_read_doubles(const std::string& path, hid_t dataset, const std::string& where) {
   H5Quiet quiet;
   H5Id type(H5Dget_type(dataset), H5Tclose);
   const H5T_class_t cls = H5Tget_class(type.get());
   if (cls != H5T_FLOAT && cls != H5T_INTEGER) fail(path, where, "expected a numeric dataset");
-  size_t n = 1;
-  for (hsize_t d : h5_dims(dataset)) n *= d;
+  const size_t n = h5_checked_count(path, dataset, sizeof(double), where);
   std::vector<double> v(n);
   if (n > 0 && H5Dread(dataset, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, v.data()) < 0)
     fail(path, where, "cannot read its values (truncated or damaged file)");

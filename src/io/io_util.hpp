@@ -115,6 +115,12 @@ H5Id h5_open_read(const std::string& path);
 bool h5_exists(hid_t loc, const std::string& name);
 // Dimensions of a dataset.
 std::vector<hsize_t> h5_dims(hid_t dataset);
+// How many values a dataset's dimensions claim, checked before anything is allocated for them: a damaged header
+// can claim more than size_t counts, or far more than the file holds (a 9 kB file claiming 24 GB of points).
+// Stored data holds at most about 1032 values' bytes per byte (deflate's limit; contiguous data holds one per
+// byte), so more than 1100 times the dataset's stored bytes (or the file's size, whichever is smaller) plus
+// 1 MiB, counted as `value_bytes` each in memory, is an InputError at `where` naming the file.
+size_t h5_checked_count(const std::string& path, hid_t dataset, size_t value_bytes, const std::string& where);
 // A numeric dataset read as doubles (row-major); InputError at `where` ("dataset tracks") when it is not.
 std::vector<double> h5_read_doubles(const std::string& path, hid_t dataset, const std::string& where);
 // A string attribute or "" when absent.

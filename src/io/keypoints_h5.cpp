@@ -88,7 +88,7 @@ KeypointTrack read_dlc_h5(const std::string& path, const KeypointMap* map, const
   }
   const auto d = h5_dims(ds.get());
   if (d.size() != 1) fail(path, "dataset df_with_missing/table", "expected a 1-D table");
-  const size_t F = d[0];
+  const size_t F = h5_checked_count(path, ds.get(), sizeof(int64_t) + ncol * sizeof(double), "dataset df_with_missing/table");
   if (ncol % 3 != 0)
     fail(path, "dataset df_with_missing/table", "values_block_0 has " + std::to_string(ncol) +
                                                      " columns, expected x, y, z per body part (a multiple of 3)");

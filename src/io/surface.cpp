@@ -230,7 +230,7 @@ SurfaceTrack read_surface_h5(const std::string& path) {
     H5Id t(H5Dget_type(points.get()), H5Tclose);
     if (H5Tget_class(t.get()) != H5T_FLOAT || H5Tget_size(t.get()) != 4)
       fail(path, "dataset points", "expected float32 values");
-    s.xyz.resize(F * N * 3);
+    s.xyz.resize(detail::h5_checked_count(path, points.get(), sizeof(float), "dataset points"));
     if (!s.xyz.empty() && H5Dread(points.get(), H5T_NATIVE_FLOAT, H5S_ALL, H5S_ALL, H5P_DEFAULT, s.xyz.data()) < 0)
       fail(path, "dataset points", "cannot read (truncated or damaged file)");
   }

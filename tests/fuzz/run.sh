@@ -16,6 +16,9 @@ targets=("$@")
 summary=$build/fuzz-summary.md
 # Leaks inside libhdf5 / libmatio on malformed files are theirs (lsan.supp says which and why).
 export LSAN_OPTIONS="suppressions=$here/lsan.supp:print_suppressions=0"
+# A request too large to allocate returns NULL, as malloc does outside ASan (libhdf5 then reports an error, which
+# the reader turns into an InputError); allocations that succeed are still bounded by -rss_limit_mb below.
+export ASAN_OPTIONS="allocator_may_return_null=1"
 printf '| target | seconds | executions | exec/s | edges (cov) | features (ft) | corpus | crashes |\n|---|---|---|---|---|---|---|---|\n' >"$summary"
 failed=0
 for t in "${targets[@]}"; do
@@ -27,8 +30,9 @@ for t in "${targets[@]}"; do
   esac
   mkdir -p "$build/corpus/$t" "$here/crashes/$t"
   log=$build/fuzz-$t.log
-  # -rss_limit_mb: a reader that allocates what a header claims shows up as an out-of-memory finding.
-  "$build/fuzz_$t" -max_total_time="$seconds" -print_final_stats=1 -rss_limit_mb=2048 -timeout=10 \
+  # -rss_limit_mb: a reader that allocates what a header claims shows up as an out-of-memory finding; -timeout: an
+  # input that takes 30 s (ASan makes libmatio's frees slow: 15 s seen for what takes 40 ms without it).
+  "$build/fuzz_$t" -max_total_time="$seconds" -print_final_stats=1 -rss_limit_mb=2048 -timeout=30 \
       -artifact_prefix="$here/crashes/$t/" "$build/corpus/$t" "${seeds[@]}" >"$log" 2>&1
   rc=$?
   done_line=$(grep -E '^#[0-9]+.*(DONE|pulse|NEW|REDUCE|INITED)' "$log" | tail -n 1)
