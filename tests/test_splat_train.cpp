@@ -158,6 +158,47 @@ TEST(SplatTrain, ResumeGivesTheBytesOfAnUninterruptedRun) {
   fs::remove_all(dir);
 }
 
+TEST(SplatTrain, OpacityResetLowersEveryOpacityAndResumesExactly) {
+  auto be = make_backend("ref");
+  const Scene s = scene(*be);
+  SplatTrainOptions o;
+  o.iterations = 24;
+  o.densify.from = 8, o.densify.until = 20, o.densify.every = 8;
+  o.densify.opacity_reset_every = 12;  // one reset, at 12 (24 is past `until`)
+  const double ceiling = std::log(0.01 / 0.99);
+  const fs::path dir = scratch();
+  const int nv = static_cast<int>(s.frames[0].vertices.rows());
+  {
+    SplatTrainer t(*be, s.F, nv, s.start, o);
+    int resets = 0;
+    for (int i = 0; i < o.iterations; ++i) {
+      const SplatStep st = t.step(s.frames, s.views);
+      resets += st.opacity_reset;
+      if (st.iteration == 11) EXPECT_GT(t.model().gaussians.opacity.maxCoeff(), ceiling + 0.5);  // learnt: above 0.01
+      if (st.iteration == 12) {
+        EXPECT_TRUE(st.opacity_reset);
+        EXPECT_LE(t.model().gaussians.opacity.maxCoeff(), ceiling + 1e-6);
+      }
+    }
+    EXPECT_EQ(resets, 1);
+    t.save((dir / "straight.safetensors").string());
+  }
+  {
+    SplatTrainer t(*be, s.F, nv, s.start, o);
+    for (int i = 0; i < 11; ++i) t.step(s.frames, s.views);
+    t.save((dir / "half.safetensors").string());
+    SplatTrainer r = SplatTrainer::resume(*be, (dir / "half.safetensors").string(), s.F, o);
+    while (r.iteration() < o.iterations) r.step(s.frames, s.views);
+    r.save((dir / "resumed.safetensors").string());
+  }
+  EXPECT_TRUE(bytes_of((dir / "straight.safetensors").string()) == bytes_of((dir / "resumed.safetensors").string()))
+      << "resumed across the reset differs from the uninterrupted run";
+  SplatTrainOptions bad = o;
+  bad.densify.opacity_reset_value = 1.5;
+  EXPECT_THROW(SplatTrainer(*be, s.F, nv, s.start, bad), InputError);
+  fs::remove_all(dir);
+}
+
 TEST(SplatTrain, MetricsOnABox) {
   std::vector<float> a(4 * 3 * 3, 0.5f), b = a;
   b[0] = 0.6f;  // pixel (0, 0), red

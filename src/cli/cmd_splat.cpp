@@ -172,6 +172,7 @@ void add_training_options(Args& a) {
       .option("crop-margin", "24", "train on each view's rat box (mask box grown by this many pixels); -1: whole frames")
       .option("checkpoint-every", "500", "write --out every this many iterations (0: only at the end)")
       .option("densify-every", "100", "densification interval (0: none)")
+      .option("opacity-reset-every", "0", "3DGS's opacity reset: every this many iterations while densifying, opacities down to 0.01 (0: never)")
       .option("lr-colour", "0.01", "learning rate of the colours")
       .option("lr-offset", "0.05", "GaussianRat: learning rate of the normal offsets (mm)")
       .option("lr-means", "0.05", "baseline: learning rate of the means (mm)");
@@ -187,6 +188,9 @@ SplatTrainOptions training_options(const Args& a) {
   o.densify.enabled = every > 0;
   o.densify.every = every > 0 ? static_cast<int>(every) : 100;
   o.densify.from = std::min(200, o.iterations / 10);
+  const long reset = a.integer("opacity-reset-every");
+  if (reset < 0) throw BadInput("--opacity-reset-every must be non-negative");
+  o.densify.opacity_reset_every = static_cast<int>(reset);
   o.lr.colour = a.number("lr-colour");
   o.lr.offset = a.number("lr-offset");
   o.lr.means = a.number("lr-means");

@@ -162,6 +162,15 @@ struct SplatTrainer::State {
     return base * std::pow(lr.final_fraction, t);
   }
   void densify(const std::vector<SplatFrame>& frames);
+  // Opacities down to at most opacity_reset_value (as logits), the field's Adam moments to zero (3DGS).
+  void reset_opacity() {
+    const double v = opt.densify.opacity_reset_value;
+    const float ceiling = float(std::log(v / (1 - v)));
+    Field& op = field("opacity");
+    for (float& x : op.value) x = std::min(x, ceiling);
+    std::fill(op.m.begin(), op.m.end(), 0.0f);
+    std::fill(op.v.begin(), op.v.end(), 0.0f);
+  }
 };
 
 SplatTrainer::SplatTrainer(std::unique_ptr<State> s) : s_(std::move(s)) {}
@@ -172,6 +181,9 @@ namespace {
 void check_options(const SplatTrainOptions& o) {
   if (o.iterations < 0) throw InputError("splat training: iterations must be non-negative");
   if (o.densify.every <= 0) throw InputError("splat training: densify.every must be positive");
+  if (o.densify.opacity_reset_every < 0) throw InputError("splat training: opacity_reset_every must be non-negative");
+  if (!(o.densify.opacity_reset_value > 0 && o.densify.opacity_reset_value < 1))
+    throw InputError("splat training: opacity_reset_value must be in (0, 1)");
   if (!(o.densify.grow_fraction >= 0 && o.densify.grow_fraction <= 1))
     throw InputError("splat training: densify.grow_fraction must be in [0, 1]");
   if (!(o.lr.final_fraction > 0)) throw InputError("splat training: lr.final_fraction must be positive");
@@ -318,6 +330,10 @@ SplatStep SplatTrainer::step(const std::vector<SplatFrame>& frames, const std::v
   if (d.enabled && s.iteration >= d.from && s.iteration < until && s.iteration % d.every == 0) {
     s.densify(frames);
     st.densified = true;
+  }
+  if (d.enabled && d.opacity_reset_every > 0 && s.iteration < until && s.iteration % d.opacity_reset_every == 0) {
+    s.reset_opacity();
+    st.opacity_reset = true;
   }
   st.iteration = s.iteration;
   st.gaussians = s.n;

@@ -10,6 +10,7 @@
 // [from, until): the Gaussians whose mean world-space position gradient is in the top `grow_fraction` are
 // cloned (small ones) or split in two at 1/1.6 of the size (large ones); Gaussians below `prune_opacity` are
 // removed, except that each face keeps its most opaque Gaussian. New Gaussians start with zero Adam moments.
+// Optionally (SplatDensify::opacity_reset_every) the opacities are reset to a low value now and then, as 3DGS.
 //
 // Parameters and Adam moments are float32 (the checkpoint's dtype), so a checkpoint holds the whole state:
 // training k iterations, saving, loading and training m more gives the bytes of k + m iterations straight.
@@ -62,6 +63,11 @@ struct SplatDensify {
   double prune_opacity = 0.005;
   int max_gaussians = 200000;
   bool enabled = true;
+  // 3DGS's opacity reset: every `opacity_reset_every` iterations (0: never) before `until`, each opacity is
+  // lowered to at most `opacity_reset_value` and the opacity field's Adam moments are zeroed, so Gaussians that
+  // the views do not need fade out and are pruned by the following rounds.
+  int opacity_reset_every = 0;
+  double opacity_reset_value = 0.01;
 };
 
 struct SplatTrainOptions {
@@ -78,6 +84,7 @@ struct SplatStep {
   double loss = 0, l1 = 0, ssim = 0, psnr = 0;
   int gaussians = 0;
   bool densified = false;
+  bool opacity_reset = false;
 };
 
 // What a Gaussians file holds without the optimiser (eval, render, export).
