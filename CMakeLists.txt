@@ -60,6 +60,15 @@ add_executable(ratbody_cli ${RATBODY_CLI_SOURCES})
 set_target_properties(ratbody_cli PROPERTIES OUTPUT_NAME ratbody)
 target_include_directories(ratbody_cli PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_link_libraries(ratbody_cli PRIVATE ratbody)
+# `ratbody --version` and predict's outputs name the version and, in a git checkout, the commit: a header
+# rewritten at every build only when that changes (cmake/Version.cmake); a tarball build has the version alone.
+add_custom_target(ratbody_version
+  COMMAND ${CMAKE_COMMAND} -DSOURCE_DIR=${CMAKE_CURRENT_SOURCE_DIR} -DVERSION=${PROJECT_VERSION}
+          -DOUT=${CMAKE_CURRENT_BINARY_DIR}/generated/ratbody_version.hpp -P ${CMAKE_CURRENT_SOURCE_DIR}/cmake/Version.cmake
+  BYPRODUCTS ${CMAKE_CURRENT_BINARY_DIR}/generated/ratbody_version.hpp
+  COMMENT "" VERBATIM)
+add_dependencies(ratbody_cli ratbody_version)
+target_include_directories(ratbody_cli PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/generated)
 
 # ---- install: headers, library, CMake package (find_package(ratbody)) ------------------------------
 include(CMakePackageConfigHelpers)

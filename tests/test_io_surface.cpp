@@ -3,11 +3,13 @@
 // existing file untouched when a write fails), and bad files of our own formats give clear errors.
 #include <gtest/gtest.h>
 
+#include <chrono>
 #include <cmath>
 #include <cstring>
 #include <filesystem>
 #include <limits>
 #include <random>
+#include <thread>
 
 #include "ratbody/error.hpp"
 #include "ratbody/geom/mesh_io.hpp"
@@ -99,6 +101,27 @@ TEST(IoSurface, H5RoundTripsBitExactly) {
     expect_bit_equal(s, read_surface_h5(p));
     EXPECT_FALSE(has_temporary(dir));
   }
+}
+
+// What the surface is travels as the root group's string attributes, and the same track makes the same bytes
+// (no modification times in the file), so a resumed `ratbody predict` can be compared with an uninterrupted one.
+TEST(IoSurface, H5AttributesRoundTripAndTheSameTrackMakesTheSameBytes) {
+  const std::string dir = fresh_dir("h5_attributes");
+  SurfaceTrack s = sample(4, 5, true);
+  s.attributes = {{"model_file", "/models/a.safetensors"}, {"ratbody_commit", ""}, {"up_axis_change", "-y rotated onto +z"}};
+  write_surface_h5(dir + "/a.h5", s);
+  EXPECT_EQ(read_surface_h5(dir + "/a.h5").attributes, s.attributes);
+  SurfaceTrack none = s;
+  none.attributes.clear();
+  write_surface_h5(dir + "/none.h5", none);
+  EXPECT_TRUE(read_surface_h5(dir + "/none.h5").attributes.empty());
+  std::this_thread::sleep_for(std::chrono::milliseconds(1100));  // HDF5's times have whole seconds
+  write_surface_h5(dir + "/b.h5", s);
+  const std::string a = test::read_file(dir + "/a.h5");
+  EXPECT_GT(a.size(), 1000u);
+  EXPECT_TRUE(a == test::read_file(dir + "/b.h5"));
+  s.attributes[""] = "x";
+  EXPECT_NE(error_of([&] { write_surface_h5(dir + "/c.h5", s); }).find("an attribute has an empty name"), std::string::npos);
 }
 
 TEST(IoSurface, PlyPointsAndMeshes) {

@@ -1,136 +1,157 @@
-// ratbody predict: body surface points (and optionally whole surfaces) from a lab's 3D keypoint file.
-#include <cmath>
+// ratbody predict: body surface points (and optionally whole surfaces) from a lab's 3D keypoint files, one
+// session or many (--sessions, --shard), each written whole or not at all (cli/predict_outputs.hpp).
 #include <cstdio>
 #include <filesystem>
+#include <fstream>
 
 #include "cli/args.hpp"
 #include "cli/backend_choice.hpp"
 #include "cli/command.hpp"
+#include "cli/predict_inputs.hpp"
+#include "cli/predict_outputs.hpp"
+#include "cli/predict_session.hpp"
 #include "cli/smoothing_choice.hpp"
-#include "ratbody/io/keypoints.hpp"
-#include "ratbody/io/surface.hpp"
 #include "ratbody/model/checkpoint.hpp"
-#include "ratbody/model/dense_surface.hpp"
-#include "ratbody/model/new_rat.hpp"
 
 namespace ratbody::cli {
 namespace {
 namespace fs = std::filesystem;
+using nlohmann::json;
+
+std::string absolute(const std::string& p) { return fs::absolute(p).lexically_normal().string(); }
+
+// A folder that a run with other options made: the first request field that differs, "" when none does.
+std::string differs(const fs::path& dir, const json& request) {
+  json j;
+  try {
+    std::ifstream in(dir / "surface.json");
+    j = json::parse(in).at("request");
+  } catch (const std::exception&) {
+    return "its surface.json cannot be read";
+  }
+  for (const auto& [key, value] : request.items())
+    if (!j.contains(key) || j[key] != value)
+      return key + " was " + (j.contains(key) ? j[key].dump() : std::string("not recorded")) + ", now " + value.dump();
+  return "";
+}
 
 int run(const std::vector<std::string>& argv) {
-  Args a("predict", "Predict body surface points from 3D keypoints (docs/input-formats.md) with a trained model.");
-  a.option("model", "", "model file from `ratbody train`")
-      .option("keypoints", "", "keypoint file: Anipose CSV, DANNCE .mat, sleap-anipose .h5, DLC .csv/.h5, or a ratbody dataset")
+  Args a("predict",
+         "Predict body surface points from 3D keypoints (docs/input-formats.md) with a trained model: one keypoint file, or many "
+         "sessions (--keypoints A,B,... or --sessions LIST), optionally one shard of them per job (--shard I/N).");
+  a.option("model", "", "(required) model file from `ratbody train`")
+      .option("keypoints", "", "keypoint file(s), comma-separated: Anipose CSV, DANNCE .mat, sleap-anipose .h5, DLC .csv/.h5, or a ratbody dataset")
+      .option("sessions", "", "a text file listing keypoint files, one per line (# comments; relative to the list's folder); each is a session")
+      .option("shard", "", "I/N: of the sessions (in list order), do those with index % N == I (for N jobs of a Slurm array, I = 0..N-1)")
       .option("format", "auto", "auto | ratbody | anipose | dannce | sleap | dlc")
       .option("map", "", "keypoint map (JSON, assets/maps/) naming which of the file's points is which keypoint")
       .option("units", "auto", "auto (check the file is in mm) | mm | cm | m (convert)")
       .option("up", "auto", "auto (check +z is up) | +z | -z | +y | -y | +x | -x (the file's up axis)")
+      .option("frames", "", "A:B: only the frames numbered A to B-1 (as the file numbers them; ':B' and 'A:' too)")
       .option("min-score", "0", "points scored below this are missing")
       .option("track", "0", "sleap-anipose: which track")
       .option("session", "", "ratbody dataset: which session")
       .option("individual", "", "the rat: a ratbody dataset's individual, or a name for this rat (default: rat)")
-      .option("out", "", "output directory: surface.csv, surface.h5, points/*.ply (and meshes/*.ply)")
+      .option("out", "", "(required) output folder: surface.csv, surface.h5, surface.json, points/*.ply (and meshes/*.ply); "
+                         "with several sessions, one folder per session inside it")
+      .flag("overwrite", "replace the outputs a folder already holds (without it such a folder is refused, and complete sessions are skipped)")
       .flag("meshes", "also write a whole surface per frame (S̃'s faces, ARAP-fitted to the predicted points)")
       .option("new-rat-guises", "1", "1: a rat the model has not met has each point predicted with the C, T of the met rat that carries its bead, at its size; 0: every point with the met rats' mean");
   add_smoothing_option(a);
   add_backend_options(a);
   if (!a.parse(argv)) return kExitOk;
-  const SmoothingRequest smoothing = smoothing_request(a, "predict");
-  const std::string model_path = a.required("model"), kp_path = a.required("keypoints"), out = a.required("out");
+
+  // Everything that can be checked before any work is.
+  PredictSettings st;
+  st.smoothing = smoothing_request(a, "predict");
+  st.model_path = absolute(a.required("model"));
+  const std::string out = a.required("out");
   const long guises_flag = a.integer("new-rat-guises");
   if (guises_flag != 0 && guises_flag != 1) throw BadInput("predict: --new-rat-guises must be 0 or 1");
-  io::KeypointReadOptions ko;
-  ko.units = io::parse_units(a.str("units"));
-  ko.up = io::parse_up_axis(a.str("up"));
-  ko.min_score = a.number("min-score");
-  ko.track = static_cast<int>(a.integer("track"));
-  ko.session = a.str("session");
-  ko.individual = a.str("individual");
-  std::optional<io::KeypointMap> map;
-  if (a.given("map")) map = io::read_keypoint_map(a.str("map"));
-  const io::KeypointTrack kp = io::read_keypoints(kp_path, io::parse_keypoint_format(a.str("format")), map, ko);
-  std::printf("predict: %s (%s, %s, up %s): %zu frames\n", kp_path.c_str(), kp.source_format.c_str(), kp.source_units.c_str(),
-              kp.source_up.c_str(), kp.num_frames());
+  st.guises = guises_flag == 1;
+  st.meshes = a.on("meshes");
+  const bool overwrite = a.on("overwrite");
+  if (a.given("frames")) st.frames = parse_frame_range(a.str("frames"));
+  const Shard shard = a.given("shard") ? parse_shard(a.str("shard")) : Shard{};
+  st.format = io::parse_keypoint_format(a.str("format"));
+  st.read.units = io::parse_units(a.str("units"));
+  st.read.up = io::parse_up_axis(a.str("up"));
+  st.read.min_score = a.number("min-score");
+  st.read.track = static_cast<int>(a.integer("track"));
+  st.read.session = a.str("session");
+  st.read.individual = a.str("individual");
+  st.rat = st.read.individual.empty() ? "rat" : st.read.individual;
+  if (a.given("map")) {
+    st.map_path = absolute(a.str("map"));
+    st.map = io::read_keypoint_map(a.str("map"));
+  }
+  if (!fs::is_regular_file(a.str("model"))) throw BadInput("--model " + a.str("model") + ": no such file");
+  const std::vector<SessionInput> inputs = session_inputs(a.str("keypoints"), a.str("sessions"));
+  const bool per_session = a.given("sessions") || inputs.size() > 1 || a.given("shard");
+  st.request = {{"model", st.model_path},
+                {"map", st.map_path},
+                {"format", a.str("format")},
+                {"units", a.str("units")},
+                {"up", a.str("up")},
+                {"frames", a.str("frames")},
+                {"min_score", a.str("min-score")},
+                {"track", a.str("track")},
+                {"session", st.read.session},
+                {"individual", st.rat},
+                {"meshes", st.meshes},
+                {"new_rat_guises", guises_flag},
+                {"smooth_keypoints", a.str("smooth-keypoints")},
+                {"backend", a.str("backend")}};
+
+  const OutputRoot root(out);
+  struct Todo {
+    const SessionInput* in;
+    fs::path dir;
+  };
+  std::vector<Todo> todo;
+  size_t mine = 0, complete = 0;
+  for (size_t i = 0; i < inputs.size(); ++i) {
+    if (!shard.takes(i)) continue;
+    ++mine;
+    const fs::path dir = per_session ? root.path() / inputs[i].name : root.path();
+    std::error_code ec;
+    if (per_session && fs::exists(dir) && predict_outputs_in(dir).empty() && !fs::is_empty(dir, ec))
+      throw BadInput(dir.string() + ": exists and is not a session's outputs: move it away");
+    if (!overwrite) {
+      if (per_session && predict_complete(dir)) {
+        const std::string why = differs(dir, st.request);
+        if (!why.empty())
+          throw BadInput(dir.string() + " was predicted with other options (" + why +
+                         "): pass --overwrite to predict it again, or choose another --out");
+        ++complete;
+        continue;
+      }
+      const std::string found = predict_outputs_in(dir);
+      if (!found.empty())
+        throw BadInput("--out " + dir.string() + ": already holds predict outputs (" + found + (predict_complete(dir) ? "" : "; incomplete") +
+                       "): pass --overwrite to replace them, or choose another --out");
+    }
+    todo.push_back({&inputs[i], dir});
+  }
+  if (per_session)
+    std::printf("predict: %zu session%s%s: %zu to predict, %zu already complete (skipped)\n", mine, mine == 1 ? "" : "s",
+                a.given("shard") ? (" of " + std::to_string(inputs.size()) + " in shard " + a.str("shard")).c_str() : "", todo.size(),
+                complete);
+  if (todo.empty()) return kExitOk;
 
   auto be = backend_from(a, "predict");
-  auto m = model::load_checkpoint(model_path, *be);
-  auto& cm = m->canonical();
-  if (kp.keypoint_names != cm.keypoint_names) throw BadInput(kp_path + ": keypoints differ from the model's");
-  const std::string rat = ko.individual.empty() ? "rat" : ko.individual;
-  std::vector<model::Frame> frames;
-  for (size_t f = 0; f < kp.num_frames(); ++f) {
-    model::Frame fr;
-    fr.session = "predict", fr.individual = rat, fr.frame = kp.frames[f];
-    fr.keypoints = Eigen::MatrixXd::Zero(cm.K(), 3);
-    fr.observed.assign(cm.K(), false);
-    for (int k = 0; k < cm.K(); ++k)
-      if (kp.is_observed(f, k)) {
-        fr.observed[k] = true;
-        for (int c = 0; c < 3; ++c) fr.keypoints(k, c) = kp.point(f, k)[c];
-      }
-    frames.push_back(std::move(fr));
-  }
-  smooth_as_asked(smoothing, "predict", cm.keypoint_names, frames);
-  std::vector<model::Guise> guises;  // a new rat's points, each in the guise of the met rat whose bead it is
-  if (cm.rat_index(rat) < 0) {
-    const std::vector<model::RatParams> met = cm.rats;
-    cm.rats.push_back(cm.new_rat_params(rat, frames, met));
-    if (guises_flag == 1) guises = model::new_rat_guises(cm, rat, cm.rats.back().size, met);
-    std::printf("predict: %s is new to the model: size %.3f from keypoint lengths, C and T from the %zu rat%s it met", rat.c_str(),
-                cm.rats.back().size, met.size(), met.size() == 1 ? "" : "s");
-    if (!guises.empty())
-      std::printf(", %zu of its %d points each in the guise of the rat that carries its bead (%zu guise%s)",
-                  cm.N() - model::points_in_no_guise(cm.N(), guises).size(), cm.N(), guises.size(), guises.size() == 1 ? "" : "s");
-    std::printf(" (no masks: no test-time optimisation)\n");
-  }
-  int skipped = 0;
-  const auto prepared = m->prepare(frames, &skipped);
-  auto points = m->predict_world(prepared);
-  model::predict_in_guises(*m, cm.rat_index(rat), guises, frames, prepared, points);
-
-  // Every frame of the file is in the outputs; a frame that could not be predicted has no valid points.
-  io::SurfaceTrack s;
-  s.point_names = cm.point_names;
-  s.frames = kp.frames;
-  const size_t N = cm.N();
-  s.xyz.assign(kp.num_frames() * N * 3, std::nanf(""));
-  s.valid.assign(kp.num_frames() * N, 0);
-  std::map<int, size_t> row_of;
-  for (size_t f = 0; f < kp.num_frames(); ++f) row_of[kp.frames[f]] = f;
-  for (size_t k = 0; k < prepared.size(); ++k) {
-    const size_t f = row_of.at(prepared[k].frame);
-    for (size_t j = 0; j < N; ++j) {
-      s.valid[f * N + j] = 1;
-      for (int c = 0; c < 3; ++c) s.xyz[(f * N + j) * 3 + c] = float(points[k](j, c));
-    }
-  }
-  if (skipped == 0) s.valid.clear();
-  fs::create_directories(out);
-  io::write_surface_csv((fs::path(out) / "surface.csv").string(), s);
-  io::write_surface_h5((fs::path(out) / "surface.h5").string(), s);
-  const auto plys = io::write_surface_ply_points((fs::path(out) / "points").string(), "points", s);
-  std::printf("predict: %zu frames predicted, %d without enough keypoints; wrote %s/surface.csv, surface.h5, %zu point clouds\n",
-              prepared.size(), skipped, out.c_str(), plys.size());
-  if (a.on("meshes")) {
-    const auto V = model::dense_surfaces(cm, prepared, points);
-    io::SurfaceTrack ms;
-    for (int v = 0; v < cm.surface.num_vertices(); ++v) ms.point_names.push_back("v" + std::to_string(v));
-    std::vector<int> faces;
-    for (int f = 0; f < cm.surface.num_faces(); ++f)
-      for (int c = 0; c < 3; ++c) faces.push_back(cm.surface.F(f, c));
-    for (size_t k = 0; k < prepared.size(); ++k) {
-      ms.frames.push_back(prepared[k].frame);
-      for (Eigen::Index v = 0; v < V[k].rows(); ++v)
-        for (int c = 0; c < 3; ++c) ms.xyz.push_back(float(V[k](v, c)));
-    }
-    const auto meshes = io::write_surface_ply_meshes((fs::path(out) / "meshes").string(), "mesh", ms, faces);
-    std::printf("predict: wrote %zu meshes (%d vertices, %d faces each) in %s/meshes\n", meshes.size(),
-                cm.surface.num_vertices(), cm.surface.num_faces(), out.c_str());
+  auto m = model::load_checkpoint(a.str("model"), *be);
+  check_map_gives_model_keypoints(m->canonical(), st);
+  for (const Todo& t : todo) {
+    SessionStage stage(t.dir, !per_session);
+    predict_session(*m, st, *t.in, stage.dir());
+    stage.commit(overwrite);
+    std::printf("predict: wrote %s\n", t.dir.string().c_str());
   }
   return kExitOk;
 }
 
-const CommandRegistration registration("predict", {"predict body surface points from a lab's 3D keypoint file", run});
+const CommandRegistration registration("predict", {"predict body surface points from a lab's 3D keypoint file(s)", run});
 
 }  // namespace
 }  // namespace ratbody::cli

@@ -6,6 +6,7 @@
 
 #include "cli/args.hpp"
 #include "cli/command.hpp"
+#include "cli/version.hpp"
 #include "ratbody/error.hpp"
 
 namespace ratbody::cli {
@@ -16,7 +17,7 @@ std::map<std::string, Command>& commands() {
 }  // namespace ratbody::cli
 
 static void usage() {
-  std::printf("usage: ratbody COMMAND [options]   (ratbody COMMAND --help for its options)\n\ncommands:\n");
+  std::printf("usage: ratbody COMMAND [options]   (ratbody COMMAND --help for its options; ratbody --version)\n\ncommands:\n");
   for (const auto& [name, cmd] : ratbody::cli::commands()) std::printf("  %-12s %s\n", name.c_str(), cmd.summary.c_str());
 }
 
@@ -25,6 +26,10 @@ int main(int argc, char** argv) {
   if (argc < 2 || std::string(argv[1]) == "--help" || std::string(argv[1]) == "-h") {
     usage();
     return argc < 2 ? kExitBadInput : kExitOk;
+  }
+  if (std::string(argv[1]) == "--version") {
+    std::printf("%s\n", version_line().c_str());
+    return kExitOk;
   }
   auto it = commands().find(argv[1]);
   if (it == commands().end()) {

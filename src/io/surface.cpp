@@ -37,6 +37,8 @@ void check_surface(const SurfaceTrack& s, const std::string& what) {
       fail(what, "", "point name '" + n + "' is empty or holds a comma, quote or line break");
     if (!names.insert(n).second) fail(what, "", "point name '" + n + "' appears twice");
   }
+  for (const auto& [name, value] : s.attributes)
+    if (name.empty()) fail(what, "", "an attribute has an empty name");
   std::set<int> frames;
   for (int f : s.frames) {
     if (f < 0) fail(what, "", "frame " + std::to_string(f) + " is negative");
@@ -169,7 +171,11 @@ template <class T>
 void h5_write_dataset(hid_t file, const std::string& path, const char* name, hid_t file_type, hid_t mem_type,
                       const std::vector<hsize_t>& dims, const T* data) {
   H5Id space(H5Screate_simple(static_cast<int>(dims.size()), dims.data(), nullptr), H5Sclose);
-  H5Id ds(H5Dcreate2(file, name, file_type, space.get(), H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), H5Dclose);
+  // No modification times in the object headers: the same surface makes the same bytes (a resumed run of
+  // ratbody predict is compared byte for byte with one never interrupted).
+  H5Id dcpl(H5Pcreate(H5P_DATASET_CREATE), H5Pclose);
+  H5Pset_obj_track_times(dcpl.get(), false);
+  H5Id ds(H5Dcreate2(file, name, file_type, space.get(), H5P_DEFAULT, dcpl.get(), H5P_DEFAULT), H5Dclose);
   if (!ds.ok()) fail(path, "", std::string("HDF5 cannot create dataset ") + name);
   h5_check(H5Dwrite(ds.get(), mem_type, H5S_ALL, H5S_ALL, H5P_DEFAULT, data), path, name);
   if (std::string(name) == "points") {
@@ -182,7 +188,9 @@ void h5_write_dataset(hid_t file, const std::string& path, const char* name, hid
 }
 
 void write_h5_body(const std::string& tmp, const std::string& path, const SurfaceTrack& s) {
-  H5Id file(H5Fcreate(tmp.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT), H5Fclose);
+  H5Id fcpl(H5Pcreate(H5P_FILE_CREATE), H5Pclose);
+  H5Pset_obj_track_times(fcpl.get(), false);  // the root group's times too
+  H5Id file(H5Fcreate(tmp.c_str(), H5F_ACC_TRUNC, fcpl.get(), H5P_DEFAULT), H5Fclose);
   if (!file.ok()) fail(path, "", "cannot create " + tmp);
   const hsize_t F = s.num_frames(), N = s.num_points();
   h5_write_dataset(file.get(), path, "points", H5T_IEEE_F32LE, H5T_NATIVE_FLOAT, {F, N, 3}, s.xyz.data());
@@ -193,6 +201,12 @@ void write_h5_body(const std::string& tmp, const std::string& path, const Surfac
   h5_write_dataset(file.get(), path, "frames", H5T_STD_I32LE, H5T_NATIVE_INT, {F}, s.frames.data());
   if (!s.valid.empty())
     h5_write_dataset(file.get(), path, "valid", H5T_STD_U8LE, H5T_NATIVE_UINT8, {F, N}, s.valid.data());
+  for (const auto& [name, value] : s.attributes) {
+    H5Id as(H5Screate(H5S_SCALAR), H5Sclose);
+    H5Id a(H5Acreate2(file.get(), name.c_str(), st.get(), as.get(), H5P_DEFAULT, H5P_DEFAULT), H5Aclose);
+    const char* v = value.c_str();
+    h5_check(a.ok() ? H5Awrite(a.get(), st.get(), &v) : -1, path, "the attribute " + name);
+  }
   h5_check(H5Fflush(file.get(), H5F_SCOPE_GLOBAL), path, "the file");
   file.reset();
 }
@@ -271,6 +285,16 @@ SurfaceTrack read_surface_h5(const std::string& path) {
   }
   if (detail::h5_string_attribute(points.get(), "units") != "mm")
     fail(path, "dataset points", "attribute units is not \"mm\"");
+  // The root group's string attributes (what the surface is).
+  std::vector<std::string> attribute_names;
+  H5Aiterate2(
+      file.get(), H5_INDEX_NAME, H5_ITER_INC, nullptr,
+      [](hid_t, const char* name, const H5A_info_t*, void* out) -> herr_t {
+        static_cast<std::vector<std::string>*>(out)->emplace_back(name);
+        return 0;
+      },
+      &attribute_names);
+  for (const auto& n : attribute_names) s.attributes[n] = detail::h5_string_attribute(file.get(), n);
   check_surface(s, path);
   return s;
 }

@@ -4,7 +4,8 @@
 //
 //   CSV   frame,point,x,y,z      one row per valid point, shortest decimal that reads back to the same float
 //   HDF5  points  float32 [F, N, 3] (attribute units = "mm"), point_names string [N], frames int32 [F],
-//         valid uint8 [F, N] (only when some point is invalid)
+//         valid uint8 [F, N] (only when some point is invalid); the track's `attributes` as string attributes
+//         of the file's root group (what the surface is: model, map, source file, ... — see ratbody predict)
 //   PLY   one file per frame, DIR/PREFIX_FRAME.ply (FRAME zero-padded to 6 digits): a point cloud of the valid
 //         points, or a mesh of all N points on the given faces (faces with an invalid corner are left out)
 //
@@ -15,6 +16,7 @@
 #pragma once
 #include <cstddef>
 #include <cstdint>
+#include <map>
 #include <string>
 #include <vector>
 
@@ -25,6 +27,9 @@ struct SurfaceTrack {
   std::vector<int> frames;               // F frame numbers, distinct, >= 0
   std::vector<float> xyz;                // F × N × 3, mm; valid points finite
   std::vector<uint8_t> valid;            // F × N (1 = valid), or empty: all valid
+  // What the surface is (HDF5 root attributes; the CSV and PLY files have none): distinct non-empty names,
+  // written and read back in name order.
+  std::map<std::string, std::string> attributes;
 
   size_t num_frames() const { return frames.size(); }
   size_t num_points() const { return point_names.size(); }
@@ -41,6 +46,7 @@ void write_surface_csv(const std::string& path, const SurfaceTrack& s);
 SurfaceTrack read_surface_csv(const std::string& path, const std::vector<std::string>& point_names = {});
 
 void write_surface_h5(const std::string& path, const SurfaceTrack& s);
+// Reads the root group's string attributes into `attributes` (a file without any has none).
 SurfaceTrack read_surface_h5(const std::string& path);
 
 // One PLY per frame in `dir` (created if missing); returns the paths written, in frame order. If a frame

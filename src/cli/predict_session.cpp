@@ -1,0 +1,272 @@
+// One session of `ratbody predict` (src/cli/predict_session.hpp).
+#include "cli/predict_session.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <map>
+
+#include "cli/progress.hpp"
+#include "cli/version.hpp"
+#include "ratbody/atomic_file.hpp"
+#include "ratbody/io/surface.hpp"
+#include "ratbody/model/dense_surface.hpp"
+#include "ratbody/model/new_rat.hpp"
+
+namespace ratbody::cli {
+namespace fs = std::filesystem;
+using nlohmann::json;
+namespace {
+
+// Frames predicted at once: the progress line moves per chunk, and meshes are written per chunk instead of
+// being held for the whole session. A fixed size, so a session gives the same bytes however it is run.
+constexpr size_t kChunkFrames = 1024;
+
+std::string joined(const std::vector<std::string>& names) {
+  std::string s;
+  for (const auto& n : names) s += (s.empty() ? "" : ", ") + n;
+  return s;
+}
+
+std::string units_conversion(const std::string& units) {
+  if (units == "cm") return "cm to mm (x 10)";
+  if (units == "m") return "m to mm (x 1000)";
+  return "none";
+}
+
+// The model's keypoints that the map gives (all of them without a map: the file has the model's names).
+std::vector<bool> given_by_map(const model::CanonicalModel& cm, const PredictSettings& s) {
+  std::vector<bool> given(cm.K(), true);
+  if (!s.map) return given;
+  for (int k = 0; k < cm.K(); ++k) {
+    const auto it = std::find(io::kModelKeypoints.begin(), io::kModelKeypoints.end(), cm.keypoint_names[k]);
+    given[k] = it != io::kModelKeypoints.end() && !s.map->sources[static_cast<size_t>(it - io::kModelKeypoints.begin())].empty();
+  }
+  return given;
+}
+
+// The model's rats as they were, whatever a session added (a new rat's parameters are the session's own).
+struct KeepRats {
+  std::vector<model::RatParams>& slot;
+  std::vector<model::RatParams> saved;
+  ~KeepRats() { slot = saved; }
+};
+
+}  // namespace
+
+void check_map_gives_model_keypoints(const model::CanonicalModel& cm, const PredictSettings& s) {
+  const std::string model = "--model " + s.model_path;
+  for (const auto& n : cm.keypoint_names)
+    if (std::find(io::kModelKeypoints.begin(), io::kModelKeypoints.end(), n) == io::kModelKeypoints.end())
+      throw BadInput(model + ": its keypoint '" + n + "' is none of the keypoints a keypoint file is read into (" +
+                     joined(io::model_keypoint_names()) + ")");
+  if (!s.map) return;
+  const auto given = given_by_map(cm, s);
+  std::vector<std::string> yes, no;
+  for (int k = 0; k < cm.K(); ++k) (given[k] ? yes : no).push_back(cm.keypoint_names[k]);
+  const std::string map = "--map " + s.map_path;
+  if (yes.size() < 3)
+    throw BadInput(map + ": gives " + std::to_string(yes.size()) + " of the model's keypoints (" + (yes.empty() ? "none" : joined(yes)) +
+                   "); the model needs at least 3: map the file's points to some of " + joined(no));
+  bool head = false, rear = false, lateral = false;
+  for (int i : cm.roles.head) head |= given[i];
+  for (int i : cm.roles.rear) rear |= given[i];
+  for (const auto& [l, r] : cm.roles.lateral) lateral |= given[l] && given[r];
+  if (!(head && rear) && !lateral)
+    throw BadInput(map + ": gives " + joined(yes) + " of the model's keypoints, which cannot say where the rat faces: " +
+                   "the model needs a head keypoint and the tail base, or a left/right pair (ears, hind paws)");
+  if (!no.empty())
+    std::printf("predict: %s gives no %s of the model's keypoints: they are missing in every frame\n", s.map_path.c_str(),
+                joined(no).c_str());
+}
+
+SessionResult predict_session(model::RatBodyFormer& m, const PredictSettings& st, const SessionInput& in, const fs::path& dir) {
+  const auto t0 = std::chrono::steady_clock::now();
+  auto& cm = m.canonical();
+  io::KeypointTrack kp = io::read_keypoints(in.path, st.format, st.map, st.read);
+  const size_t in_file = kp.num_frames();
+  if (st.frames) {  // the frames of the range, in file order
+    io::KeypointTrack part = kp;
+    part.frames.clear(), part.xyz.clear(), part.observed.clear();
+    const size_t K = kp.num_keypoints();
+    for (size_t f = 0; f < kp.num_frames(); ++f)
+      if (st.frames->contains(kp.frames[f])) {
+        part.frames.push_back(kp.frames[f]);
+        part.xyz.insert(part.xyz.end(), kp.xyz.begin() + 3 * f * K, kp.xyz.begin() + 3 * (f + 1) * K);
+        part.observed.insert(part.observed.end(), kp.observed.begin() + f * K, kp.observed.begin() + (f + 1) * K);
+      }
+    if (part.frames.empty()) {
+      const auto [lo, hi] = std::minmax_element(kp.frames.begin(), kp.frames.end());
+      throw BadInput(in.path + ": --frames " + st.frames->text() + " holds none of its frames (they are numbered " + std::to_string(*lo) +
+                     " to " + std::to_string(*hi) + ")");
+    }
+    kp = std::move(part);
+  }
+  std::printf("predict: %s (%s, %s, up %s): %zu frames%s\n", in.path.c_str(), kp.source_format.c_str(), kp.source_units.c_str(),
+              kp.source_up.c_str(), kp.num_frames(),
+              st.frames ? (" of " + std::to_string(in_file) + " (--frames " + st.frames->text() + ")").c_str() : "");
+
+  // The model's keypoints, by name, from the file's.
+  std::vector<int> column(cm.K());
+  for (int k = 0; k < cm.K(); ++k) {
+    const auto it = std::find(kp.keypoint_names.begin(), kp.keypoint_names.end(), cm.keypoint_names[k]);
+    if (it == kp.keypoint_names.end()) throw BadInput(in.path + ": has no keypoint " + cm.keypoint_names[k] + ", which the model uses");
+    column[k] = static_cast<int>(it - kp.keypoint_names.begin());
+  }
+  std::vector<model::Frame> frames;
+  for (size_t f = 0; f < kp.num_frames(); ++f) {
+    model::Frame fr;
+    fr.session = in.name, fr.individual = st.rat, fr.frame = kp.frames[f];
+    fr.keypoints = Eigen::MatrixXd::Zero(cm.K(), 3);
+    fr.observed.assign(cm.K(), false);
+    for (int k = 0; k < cm.K(); ++k)
+      if (kp.is_observed(f, column[k])) {
+        fr.observed[k] = true;
+        for (int c = 0; c < 3; ++c) fr.keypoints(k, c) = kp.point(f, column[k])[c];
+      }
+    frames.push_back(std::move(fr));
+  }
+  smooth_as_asked(st.smoothing, "predict", cm.keypoint_names, frames);
+
+  KeepRats keep{cm.rats, cm.rats};
+  std::vector<model::Guise> guises;  // a new rat's points, each in the guise of the met rat whose bead it is
+  const bool new_rat = cm.rat_index(st.rat) < 0;
+  if (new_rat) {
+    const std::vector<model::RatParams> met = cm.rats;
+    cm.rats.push_back(cm.new_rat_params(st.rat, frames, met));
+    if (st.guises) guises = model::new_rat_guises(cm, st.rat, cm.rats.back().size, met);
+    std::printf("predict: %s is new to the model: size %.3f from keypoint lengths, C and T from the %zu rat%s it met", st.rat.c_str(),
+                cm.rats.back().size, met.size(), met.size() == 1 ? "" : "s");
+    if (!guises.empty())
+      std::printf(", %zu of its %d points each in the guise of the rat that carries its bead (%zu guise%s)",
+                  cm.N() - model::points_in_no_guise(cm.N(), guises).size(), cm.N(), guises.size(), guises.size() == 1 ? "" : "s");
+    std::printf(" (no masks: no test-time optimisation)\n");
+  }
+  const int rat = cm.rat_index(st.rat);
+  const double size = cm.rats[rat].size;
+
+  // Every frame of the file (or the range) is in the outputs; a frame that could not be predicted has no valid points.
+  io::SurfaceTrack s;
+  s.point_names = cm.point_names;
+  s.frames = kp.frames;
+  const size_t N = cm.N();
+  s.xyz.assign(kp.num_frames() * N * 3, std::nanf(""));
+  s.valid.assign(kp.num_frames() * N, 0);
+  std::map<int, size_t> row_of;
+  for (size_t f = 0; f < kp.num_frames(); ++f) row_of[kp.frames[f]] = f;
+  std::vector<int> faces;
+  for (int f = 0; f < cm.surface.num_faces(); ++f)
+    for (int c = 0; c < 3; ++c) faces.push_back(cm.surface.F(f, c));
+  SessionResult r;
+  r.frames = frames.size();
+  size_t meshes = 0;
+  Progress progress("predict " + in.name, frames.size());
+  for (size_t c0 = 0; c0 < frames.size(); c0 += kChunkFrames) {
+    const std::vector<model::Frame> chunk(frames.begin() + c0, frames.begin() + std::min(frames.size(), c0 + kChunkFrames));
+    int skipped = 0;
+    const auto prepared = m.prepare(chunk, &skipped);
+    r.skipped += skipped;
+    auto points = m.predict_world(prepared);
+    model::predict_in_guises(m, rat, guises, chunk, prepared, points);
+    for (size_t k = 0; k < prepared.size(); ++k) {
+      const size_t f = row_of.at(prepared[k].frame);
+      for (size_t j = 0; j < N; ++j) {
+        s.valid[f * N + j] = 1;
+        for (int c = 0; c < 3; ++c) s.xyz[(f * N + j) * 3 + c] = float(points[k](j, c));
+      }
+    }
+    r.predicted += prepared.size();
+    if (st.meshes && !prepared.empty()) {
+      const auto V = model::dense_surfaces(cm, prepared, points);
+      io::SurfaceTrack ms;
+      for (int v = 0; v < cm.surface.num_vertices(); ++v) ms.point_names.push_back("v" + std::to_string(v));
+      for (size_t k = 0; k < prepared.size(); ++k) {
+        ms.frames.push_back(prepared[k].frame);
+        for (Eigen::Index v = 0; v < V[k].rows(); ++v)
+          for (int c = 0; c < 3; ++c) ms.xyz.push_back(float(V[k](v, c)));
+      }
+      meshes += io::write_surface_ply_meshes((dir / "meshes").string(), "mesh", ms, faces).size();
+    }
+    progress.advance(chunk.size());
+  }
+  progress.finish();
+  if (r.predicted == 0)
+    throw BadInput(in.path + ": no frame has enough keypoints to predict (3, and a head and the tail base or a left/right pair)");
+  if (r.skipped == 0) s.valid.clear();
+
+  // What the outputs are, in the HDF5 file's attributes and in surface.json.
+  const std::string units_how = st.read.units == io::Units::automatic ? "checked" : "stated";
+  const std::string up_how = st.read.up == io::UpAxis::automatic ? "checked" : "stated";
+  const std::string up_change = kp.source_up == "+z" ? "none" : kp.source_up + " rotated onto +z";
+  const auto [lo, hi] = std::minmax_element(kp.frames.begin(), kp.frames.end());
+  s.attributes = {{"ratbody_version", version()},
+                  {"ratbody_commit", commit()},
+                  {"model_file", st.model_path},
+                  {"map_file", st.map_path},
+                  {"map_skeleton", st.map ? st.map->skeleton : ""},
+                  {"source_file", fs::absolute(in.path).lexically_normal().string()},
+                  {"source_format", kp.source_format},
+                  {"source_units", kp.source_units + " (" + units_how + ")"},
+                  {"units_conversion", units_conversion(kp.source_units)},
+                  {"source_up_axis", kp.source_up + " (" + up_how + ")"},
+                  {"up_axis_change", up_change},
+                  {"session", in.name},
+                  {"individual", st.rat},
+                  {"rat_new_to_model", new_rat ? "yes" : "no"},
+                  {"rat_size", std::to_string(size)},
+                  {"frames_in_file", std::to_string(in_file)},
+                  {"frame_count", std::to_string(kp.num_frames())},
+                  {"frame_range", st.frames ? st.frames->text() : ""},
+                  {"frames_predicted", std::to_string(r.predicted)}};
+  io::write_surface_csv((dir / "surface.csv").string(), s);
+  io::write_surface_h5((dir / "surface.h5").string(), s);
+  const auto plys = io::write_surface_ply_points((dir / "points").string(), "points", s);
+
+  std::vector<std::string> missing;  // the model's keypoints the map does not give
+  const auto given = given_by_map(cm, st);
+  for (int k = 0; k < cm.K(); ++k)
+    if (!given[k]) missing.push_back(cm.keypoint_names[k]);
+  json j;
+  j["format"] = "ratbody-surface";
+  j["version"] = 1;
+  j["what"] = "body surface points predicted by ratbody predict from 3D keypoints; positions in mm, +z up";
+  j["ratbody"] = {{"version", version()}, {"commit", commit()}};
+  j["model"] = {{"file", st.model_path}, {"keypoints", cm.keypoint_names}, {"points", N}, {"surface_vertices", cm.surface.num_vertices()}};
+  j["keypoints"] = {{"file", s.attributes["source_file"]},
+                    {"format", kp.source_format},
+                    {"map", st.map ? json(st.map_path) : json(nullptr)},
+                    {"map_skeleton", st.map ? json(st.map->skeleton) : json(nullptr)},
+                    {"model_keypoints_not_in_map", missing},
+                    {"units", {{"read", kp.source_units}, {"how", units_how}, {"conversion", units_conversion(kp.source_units)}}},
+                    {"up_axis", {{"read", kp.source_up}, {"how", up_how}, {"change", up_change}}},
+                    {"smoothing", st.request.value("smooth_keypoints", "off")}};
+  j["frames"] = {{"in_file", in_file},
+                 {"range", st.frames ? json(st.frames->text()) : json(nullptr)},
+                 {"count", kp.num_frames()},
+                 {"first", *lo},
+                 {"last", *hi},
+                 {"predicted", r.predicted},
+                 {"without_enough_keypoints", r.skipped}};
+  j["rat"] = {{"individual", st.rat},
+              {"new_to_model", new_rat},
+              {"size", size},
+              {"size_from", new_rat ? "keypoint lengths, relative to the model's canonical rat" : "the model (a rat it was trained on)"}};
+  j["outputs"] = {{"units", "mm"},
+                  {"csv", "surface.csv"},
+                  {"hdf5", "surface.h5"},
+                  {"points", "points/points_FRAME.ply (" + std::to_string(plys.size()) + " files)"},
+                  {"meshes", st.meshes ? json("meshes/mesh_FRAME.ply (" + std::to_string(meshes) + " files)") : json(nullptr)}};
+  j["request"] = st.request;
+  write_file_atomically((dir / "surface.json").string(), [&](std::ostream& os) { os << j.dump(2) << "\n"; });
+
+  r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  std::printf("predict: %zu frames predicted (%.1f frames/s), %d without enough keypoints; %zu point clouds%s\n", r.predicted,
+              double(r.frames) / std::max(r.seconds, 1e-9), r.skipped, plys.size(),
+              st.meshes ? (", " + std::to_string(meshes) + " meshes (" + std::to_string(cm.surface.num_vertices()) + " vertices, " +
+                           std::to_string(cm.surface.num_faces()) + " faces each)").c_str()
+                        : "");
+  return r;
+}
+
+}  // namespace ratbody::cli
