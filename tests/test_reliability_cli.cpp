@@ -4,6 +4,7 @@
 // write() fails with EFBIG as on a full disk) set in the child before it runs the tool; the folder that cannot be
 // made lies under a regular file. Both work for root (CI) as for a user, where a read-only folder would not.
 #include <gtest/gtest.h>
+#include <Eigen/Core>
 #include <sys/resource.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -12,12 +13,15 @@
 #include <csignal>
 #include <cstdio>
 #include <filesystem>
+#include <functional>
+#include <map>
 #include <sstream>
 #include <string>
 
 #include "ratbody/data/dataset.hpp"
 #include "ratbody/io/keypoints.hpp"
 #include "ratbody/io/safetensors.hpp"
+#include "ratbody/io/surface.hpp"
 #include "support/files.hpp"
 #include "support/run_cli.hpp"
 
@@ -124,6 +128,127 @@ TEST(ReliabilityCli, an_output_folder_that_cannot_be_made_ends_import_with_exit_
   EXPECT_EQ(r.out.find("internal error"), std::string::npos) << r.out;
   expect_nothing_written(out);
   EXPECT_EQ(test::read_file(file), "not a folder\n");
+}
+
+// ---- predict on numbers that go bad ----------------------------------------------------------------------
+// A tiny model (1 epoch on a short simulated dataset; what it predicts does not matter here, only which frames) and 24 frames of one of its
+// rats' keypoints as an Anipose CSV, each cell through `cell` ("" keeps the value, "<empty>" leaves it empty).
+struct PredictFixture {
+  std::string model;
+  io::KeypointTrack rat;  // rat_7w's keypoints, model order, mm
+};
+
+const PredictFixture& predict_fixture() {
+  static const PredictFixture fx = [] {
+    PredictFixture x;
+    const std::string data = test::temp_path("rel_predict_data");
+    x.model = test::temp_path("rel_predict.safetensors");
+    EXPECT_EQ(run_with_file_limit("simulate --out " + data + " --frames 48", 0).code, 0);
+    const CliResult t = run_with_file_limit("train --data " + data + " --split D1-a --out " + x.model +
+                                                " --epochs 1 --d 16 --heads 2 --layers 1 --hidden 32 --arap-iterations 2"
+                                                " --ct-every 0 --initial-guess arap",
+                                            0);
+    EXPECT_EQ(t.code, 0) << t.out;
+    io::KeypointReadOptions o;
+    o.session = "s07w", o.individual = "rat_7w";
+    x.rat = io::read_keypoints(data, io::KeypointFormat::ratbody, std::nullopt, o);
+    return x;
+  }();
+  return fx;
+}
+
+std::string rat_csv(const std::string& name, double scale,
+                    const std::function<std::string(size_t f, size_t k, int c, const io::KeypointTrack&)>& cell = {}) {
+  const io::KeypointTrack& t = predict_fixture().rat;
+  std::ostringstream os;
+  os.precision(9);
+  for (const char* k : io::kModelKeypoints) os << k << "_x," << k << "_y," << k << "_z,";
+  os << "fnum\n";
+  for (size_t f = 0; f < 24; ++f) {
+    for (size_t k = 0; k < 10; ++k)
+      for (int c = 0; c < 3; ++c) {
+        std::string v = cell ? cell(f, k, c, t) : "";
+        if (v.empty() && t.is_observed(f, k)) {
+          std::ostringstream n;
+          n.precision(9);
+          n << scale * t.point(f, k)[c];
+          v = n.str();
+        }
+        os << (v == "<empty>" ? "" : v) << ",";
+      }
+    os << t.frames[f] << "\n";
+  }
+  return test::write_text(name, os.str());
+}
+
+// Predicted points per frame number (surface.csv: one row per valid point).
+std::map<int, std::vector<Eigen::Vector3d>> predicted(const std::string& out) {
+  const io::SurfaceTrack s = io::read_surface_csv(out + "/surface.csv");
+  std::map<int, std::vector<Eigen::Vector3d>> by_frame;
+  for (size_t f = 0; f < s.num_frames(); ++f)
+    for (size_t j = 0; j < s.num_points(); ++j)
+      if (s.is_valid(f, j)) {
+        const float* p = s.xyz.data() + 3 * (f * s.num_points() + j);
+        by_frame[s.frames[f]].emplace_back(p[0], p[1], p[2]);
+      }
+  return by_frame;
+}
+
+CliResult predict(const std::string& csv, const std::string& out) {
+  return run_with_file_limit("predict --model " + predict_fixture().model + " --keypoints " + csv + " --out " + out, 0);
+}
+
+// NaN, inf and 1e39 are single missing points: those frames are predicted from the other nine. A frame with every
+// keypoint empty, and one with every keypoint at one place (no heading), are skipped and counted; their frames
+// have no points in surface.csv. Every predicted coordinate is finite.
+TEST(ReliabilityCli, predict_skips_frames_it_cannot_place_and_keeps_the_others) {
+  const std::string csv = rat_csv("rel_bad_numbers.csv", 1, [](size_t f, size_t k, int c, const io::KeypointTrack& t) {
+    if (f == 3 && k == 0) return std::string("nan");
+    if (f == 5 && k == 3 && c == 0) return std::string("inf");
+    if (f == 7) return std::string("<empty>");
+    if (f == 9) return std::to_string(t.point(9, 0)[c]);  // every keypoint at the nose
+    if (f == 11 && k == 9 && c == 0) return std::string("1e39");
+    return std::string();
+  });
+  const std::string out = test::temp_path("rel_pred_bad");
+  const CliResult r = predict(csv, out);
+  ASSERT_EQ(r.code, 0) << r.out;
+  EXPECT_NE(r.out.find("22 frames predicted"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("2 without enough keypoints"), std::string::npos) << r.out;
+  const auto P = predicted(out);
+  const int f7 = predict_fixture().rat.frames[7], f9 = predict_fixture().rat.frames[9];
+  EXPECT_EQ(P.size(), 22u);
+  EXPECT_EQ(P.count(f7), 0u);
+  EXPECT_EQ(P.count(f9), 0u);
+  for (size_t f : {3, 5, 11}) EXPECT_EQ(P.count(predict_fixture().rat.frames[f]), 1u) << "frame index " << f;
+  for (const auto& [frame, pts] : P)
+    for (const auto& p : pts) ASSERT_TRUE(p.allFinite()) << "frame " << frame;
+}
+
+// A rat 10x larger or smaller than the one the model met: read as mm (within the units check's window), sized from
+// its keypoint lengths as a new rat, and predicted at its size: every frame's points are the 1x rat's points scaled
+// by 10 (0.1) about their centroid, to 1e-3 of the rat's size.
+TEST(ReliabilityCli, predict_of_a_rat_ten_times_larger_or_smaller_is_the_same_surface_at_its_size) {
+  const std::string out1 = test::temp_path("rel_pred_x1");
+  ASSERT_EQ(predict(rat_csv("rel_x1.csv", 1), out1).code, 0);
+  const auto P1 = predicted(out1);
+  ASSERT_EQ(P1.size(), 24u);
+  for (const double scale : {10.0, 0.1}) {
+    const std::string out = test::temp_path("rel_pred_x" + std::to_string(scale));
+    const CliResult r = predict(rat_csv("rel_x" + std::to_string(scale) + ".csv", scale), out);
+    ASSERT_EQ(r.code, 0) << r.out;
+    const auto P = predicted(out);
+    ASSERT_EQ(P.size(), 24u) << scale;
+    double worst = 0;
+    for (const auto& [frame, a] : P1) {
+      const auto& b = P.at(frame);
+      ASSERT_EQ(a.size(), b.size());
+      Eigen::Vector3d ca = Eigen::Vector3d::Zero(), cb = Eigen::Vector3d::Zero();
+      for (size_t j = 0; j < a.size(); ++j) ca += a[j] / double(a.size()), cb += b[j] / double(b.size());
+      for (size_t j = 0; j < a.size(); ++j) worst = std::max(worst, ((b[j] - cb) / scale - (a[j] - ca)).norm());
+    }
+    EXPECT_LT(worst, 1e-3 * 170) << "x" << scale << ": a point off its scaled place by " << worst << " mm (at 1x)";
+  }
 }
 
 // Training that meets a NaN loss (here: a learning rate of 1e30, whose first step sends the weights past float's

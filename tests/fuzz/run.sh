@@ -4,7 +4,8 @@
 # Seeds: tests/fuzz/corpus/TARGET/ (committed) and the real fixtures in ../shared/fixtures where the format has one.
 # New inputs go to BUILD/corpus/TARGET/ (not the source tree; `-merge=1` them into corpus/ to keep them); a crash's
 # input is written to tests/fuzz/crashes/TARGET/ for test_reliability_fuzz_regressions. Prints a table of
-# executions, coverage (edges, libFuzzer's "cov") and features per target, also left in BUILD/fuzz-summary.md.
+# seconds run (less than SECONDS where a finding stopped it), executions, coverage (edges, libFuzzer's "cov") and
+# features per target, also left in BUILD/fuzz-summary.md.
 set -uo pipefail
 build=$1 seconds=$2
 shift 2
@@ -30,11 +31,13 @@ for t in "${targets[@]}"; do
   esac
   mkdir -p "$build/corpus/$t" "$here/crashes/$t"
   log=$build/fuzz-$t.log
+  start=$SECONDS
   # -rss_limit_mb: a reader that allocates what a header claims shows up as an out-of-memory finding; -timeout: an
   # input that takes 30 s (ASan makes libmatio's frees slow: 15 s seen for what takes 40 ms without it).
   "$build/fuzz_$t" -max_total_time="$seconds" -print_final_stats=1 -rss_limit_mb=2048 -timeout=30 \
       -artifact_prefix="$here/crashes/$t/" "$build/corpus/$t" "${seeds[@]}" >"$log" 2>&1
   rc=$?
+  took=$((SECONDS - start))
   done_line=$(grep -E '^#[0-9]+.*(DONE|pulse|NEW|REDUCE|INITED)' "$log" | tail -n 1)
   execs=$(grep -Eo 'stat::number_of_executed_units: *[0-9]+' "$log" | grep -Eo '[0-9]+$' || echo '?')
   rate=$(grep -Eo 'stat::average_exec_per_sec: *[0-9]+' "$log" | grep -Eo '[0-9]+$' || echo '?')
@@ -42,7 +45,7 @@ for t in "${targets[@]}"; do
   ft=$(grep -Eo 'ft: [0-9]+' <<<"$done_line" | grep -Eo '[0-9]+' || echo '?')
   corp=$(grep -Eo 'corp: [0-9]+' <<<"$done_line" | grep -Eo '[0-9]+' || echo '?')
   crashes=$(ls "$here/crashes/$t" | grep -v README | wc -l)
-  printf '| %s | %s | %s | %s | %s | %s | %s | %s |\n' "$t" "$seconds" "$execs" "$rate" "$cov" "$ft" "$corp" "$crashes" >>"$summary"
+  printf '| %s | %s | %s | %s | %s | %s | %s | %s |\n' "$t" "$took" "$execs" "$rate" "$cov" "$ft" "$corp" "$crashes" >>"$summary"
   if [ $rc -ne 0 ]; then
     failed=1
     echo "== fuzz_$t: a finding (exit $rc); its input is in tests/fuzz/crashes/$t/"
