@@ -7,6 +7,7 @@
 
 #include <filesystem>
 #include <fstream>
+#include <sstream>
 #include <nlohmann/json.hpp>
 #include <map>
 #include <set>
@@ -131,6 +132,33 @@ TEST(CliImport, a_dataset_without_eyes_trains_and_eval_reports_the_ridge) {
   size_t rows = 0;
   while (std::getline(p, line)) ++rows;
   EXPECT_EQ(rows, 83u * 8u);  // every test frame's 8 points
+  // Test-time augmentation: one model on noisy copies of the keypoints; its spread is ranked like an ensemble's, its
+  // first member is the model on the clean keypoints, and copies that differ move the points (a spread above zero).
+  const std::string report3 = test::temp_path("import_dannce_tta");
+  e = run_cli("eval --model " + model + " --data " + imported() + " --split D1-a --report " + report3 +
+              " --backend ref --no-template-fit --train-frames 0 --tta 3 --tta-sigma 5");
+  ASSERT_EQ(e.code, 0) << e.out;
+  EXPECT_NE(e.out.find("ensemble of 1 and 3 noisy copies of the keypoints (sigma 5.0 mm): spread against error, Spearman"),
+            std::string::npos) << e.out;
+  std::ifstream h(report3 + "/report.json");
+  const auto q = nlohmann::json::parse(h);
+  std::map<std::string, double> mean3;
+  for (const auto& m : q["methods"]) mean3[m["name"].get<std::string>()] = m["overall"]["mean_mm"].get<double>();
+  EXPECT_NEAR(mean3["RatBodyFormer, the first model alone"], mean["RatBodyFormer"], 1e-9);
+  std::ifstream pt(report3 + "/predictions.csv");
+  std::getline(pt, header);
+  double spread_sum = 0;
+  while (std::getline(pt, line)) {
+    std::vector<std::string> cells;
+    std::stringstream ss(line);
+    for (std::string c; std::getline(ss, c, ',');) cells.push_back(c);
+    ASSERT_GE(cells.size(), 8u) << line;
+    spread_sum += std::stod(cells[7]);
+  }
+  EXPECT_GT(spread_sum, 0.0);
+  e = run_cli("eval --model " + model + " --data " + imported() + " --split D1-a --report " + report3 + "_bad --backend ref --tta -1");
+  EXPECT_EQ(e.code, 2) << e.out;
+  EXPECT_NE(e.out.find("--tta"), std::string::npos) << e.out;
   // A new rat cannot be ensembled; a model of other points cannot join.
   e = run_cli("eval --model " + model + "," + test::temp_path("no_such.safetensors") + " --data " + imported() + " --split D1-a --report " +
               report2 + "_bad --backend ref");

@@ -87,6 +87,8 @@ int run(const std::vector<std::string>& argv) {
       .option("tto-keypoint-params", "1", "1: test-time optimisation also fits C_P, T_P through the network's inputs; 0: C_B, T_B only")
       .option("keypoint-noise", "0", "add Gaussian noise of this per-axis sigma (mm) to the test keypoints")
       .option("noise-seed", "1", "seed of --keypoint-noise")
+      .option("tta", "0", "test-time augmentation: also predict each test frame from this many copies of its keypoints with Gaussian noise of --tta-sigma; the mean of all is evaluated and each point's spread over them written and ranked against the error, as an ensemble's (0: none)")
+      .option("tta-sigma", "4", "per-axis sigma (mm) of --tta's keypoint noise")
       .option("train-frames", "400", "at most this many of the split's training frames (evenly spaced) are scored for the train / validation gap (0: none)")
       .flag("no-template-fit", "leave out the template-fit (MAMMAL-style) baseline");
   add_smoothing_option(a);
@@ -270,9 +272,32 @@ int run(const std::vector<std::string>& argv) {
   // An ensemble (several --model): every model predicts the same frames with its own C, T (and ridge); the mean is
   // the prediction, the RMS distance of the members from it each point's spread.
   std::vector<Eigen::MatrixXd> pred_first, spread;
-  if (model_paths.size() > 1) {
-    if (!new_rats.empty()) throw BadInput("eval: an ensemble (several --model) is for rats the models have met; " + *new_rats.begin() + " is new");
+  const long tta = a.integer("tta");
+  const double tta_sigma = a.number("tta-sigma");
+  std::string tta_text;
+  if (tta > 0) {
+    char t[96];
+    std::snprintf(t, sizeof t, " and %ld noisy copies of the keypoints (sigma %.1f mm)", tta, tta_sigma);
+    tta_text = t;
+  }
+  if (tta < 0 || tta > 1000 || !(tta_sigma > 0)) throw BadInput("eval: --tta must be in [0, 1000] and --tta-sigma > 0");
+  if (model_paths.size() > 1 || tta > 0) {
+    if (!new_rats.empty())
+      throw BadInput("eval: an ensemble (several --model, or --tta) is for rats the models have met; " + *new_rats.begin() + " is new");
     std::vector<std::vector<Eigen::MatrixXd>> members{pred};
+    // Test-time augmentation: the first model on noisy copies of the test keypoints (seeded by --noise-seed).
+    std::mt19937_64 tta_rng(static_cast<uint64_t>(a.integer("noise-seed")) * 6364136223846793005ull + 1442695040888963407ull);
+    std::normal_distribution<double> tta_noise(0, tta_sigma);
+    for (long c = 0; c < tta; ++c) {
+      std::vector<model::Frame> noisy = test_raw;
+      for (auto& f : noisy)
+        for (Eigen::Index i = 0; i < f.keypoints.rows(); ++i)
+          if (f.observed[static_cast<size_t>(i)])
+            for (int x = 0; x < 3; ++x) f.keypoints(i, x) += tta_noise(tta_rng);
+      const auto prepared = m->prepare(noisy);
+      if (prepared.size() != test.size()) throw std::logic_error("eval: --tta's noisy copies lost frames");
+      members.push_back(m->predict_world(prepared));
+    }
     for (size_t i = 1; i < model_paths.size(); ++i) {
       auto other = model::load_checkpoint(model_paths[i], *be);
       if (other->canonical().point_names != m->canonical().point_names || other->canonical().keypoint_names != m->canonical().keypoint_names)
@@ -459,9 +484,9 @@ int run(const std::vector<std::string>& argv) {
     for (const auto& [sp, er] : spread_samples) ps.push_back(sp), pe.push_back(er);
     rho_points = eval::spearman(ps, pe), rho_frames = eval::spearman(fs, fe);
     char b[320];
-    std::snprintf(b, sizeof b, "%zu models (%s), their mean evaluated; each point's spread (RMS distance of the members from the mean) "
+    std::snprintf(b, sizeof b, "%zu models (%s)%s, their mean evaluated; each point's spread (RMS distance of the members from the mean) "
                   "against its error: Spearman %.3f over %zu samples, %.3f over %zu frames (the frame's mean spread against its mean error)",
-                  model_paths.size(), model_arg.c_str(), rho_points, ps.size(), rho_frames, fs.size());
+                  model_paths.size(), model_arg.c_str(), tta_text.c_str(), rho_points, ps.size(), rho_frames, fs.size());
     ev.details.push_back({"ensemble", b});
     ev.model = model_arg;
   }
@@ -489,8 +514,8 @@ int run(const std::vector<std::string>& argv) {
       if (!f) throw BadInput(path + ".tmp: cannot write");
     }
     std::filesystem::rename(path + ".tmp", path);
-    std::printf("eval: ensemble of %zu: spread against error, Spearman %.3f (samples), %.3f (frames); wrote %s\n", model_paths.size(),
-                rho_points, rho_frames, path.c_str());
+    std::printf("eval: ensemble of %zu%s: spread against error, Spearman %.3f (samples), %.3f (frames); wrote %s\n", model_paths.size(),
+                tta_text.c_str(), rho_points, rho_frames, path.c_str());
   }
   for (const auto& ms : s.methods)
     std::printf("eval: %-20s mean %.2f mm, median %.2f mm, p90 %.2f mm over %zu points; worst %zu-frame window %.2f mm (%s %lld-%lld), on the model's worst %.2f mm\n",
