@@ -19,9 +19,10 @@ namespace fs = std::filesystem;
 using nlohmann::json;
 namespace {
 
-// Frames predicted at once: the progress line moves per chunk, and meshes are written per chunk instead of
-// being held for the whole session. A fixed size, so a session gives the same bytes however it is run.
-constexpr size_t kChunkFrames = 1024;
+// Frames predicted at once: the progress line moves per chunk (every few seconds), and meshes are written per
+// chunk instead of being held for the whole session. A fixed size, so a session gives the same bytes however it
+// is run (the initial guess of an observed set of 16 frames or more in a chunk is solved batched, in float).
+constexpr size_t kChunkFrames = 256;
 
 std::string joined(const std::vector<std::string>& names) {
   std::string s;

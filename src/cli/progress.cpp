@@ -63,6 +63,7 @@ void Progress::show(bool force) {
   const double now = clock_();
   if (!force && now - last_shown_ < interval_s_) return;
   last_shown_ = now;
+  shown_done_ = done_;
   const std::string l = line(what_, done_, total_, now - start_);
   if (terminal_) sink_("\r" + l + "\033[K");
   else sink_(l + "\n");
@@ -77,7 +78,7 @@ void Progress::advance(size_t n) {
 void Progress::finish() {
   if (finished_) return;
   // On a terminal the last state stays on screen; in a log, a final line only where progress lines were written.
-  if (terminal_ || shown_) show(true);
+  if ((terminal_ || shown_) && !(shown_ && shown_done_ == done_)) show(true);  // the last state, once
   if (terminal_) sink_("\n");
   finished_ = true;
 }

@@ -36,7 +36,7 @@ class Progress {
   void show(bool force);
 
   std::string what_;
-  size_t total_, done_ = 0;
+  size_t total_, done_ = 0, shown_done_ = 0;
   bool terminal_, finished_ = false, shown_ = false;
   Sink sink_;
   Clock clock_;
