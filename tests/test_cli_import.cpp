@@ -159,6 +159,21 @@ TEST(CliImport, a_dataset_without_eyes_trains_and_eval_reports_the_ridge) {
   e = run_cli("eval --model " + model + " --data " + imported() + " --split D1-a --report " + report3 + "_bad --backend ref --tta -1");
   EXPECT_EQ(e.code, 2) << e.out;
   EXPECT_NE(e.out.find("--tta"), std::string::npos) << e.out;
+  // Keypoint dropout at test time: every method sees the same missing keypoints, and the report says how many.
+  const std::string report4 = test::temp_path("import_dannce_dropout");
+  e = run_cli("eval --model " + model + " --data " + imported() + " --split D1-a --report " + report4 +
+              " --backend ref --no-template-fit --train-frames 0 --keypoint-dropout 0.3");
+  ASSERT_EQ(e.code, 0) << e.out;
+  std::ifstream dr(report4 + "/report.json");
+  const auto dj = nlohmann::json::parse(dr);
+  const std::string dropped = dj["details"]["keypoint dropout"].get<std::string>();
+  EXPECT_NE(dropped.find("dropped over the test ranges' frames"), std::string::npos) << dropped;
+  EXPECT_EQ(dropped.find("(0 dropped"), std::string::npos) << dropped;
+  std::map<std::string, double> mean4;
+  for (const auto& m : dj["methods"]) mean4[m["name"].get<std::string>()] = m["overall"]["mean_mm"].get<double>();
+  EXPECT_NE(mean4["ridge (body frame)"], mean["ridge (body frame)"]) << "the ridge saw the missing keypoints too";
+  e = run_cli("eval --model " + model + " --data " + imported() + " --split D1-a --report " + report4 + "_bad --backend ref --keypoint-dropout 1");
+  EXPECT_EQ(e.code, 2) << e.out;
   // A new rat cannot be ensembled; a model of other points cannot join.
   e = run_cli("eval --model " + model + "," + test::temp_path("no_such.safetensors") + " --data " + imported() + " --split D1-a --report " +
               report2 + "_bad --backend ref");

@@ -23,6 +23,7 @@
 #include "ratbody/model/fit_rat.hpp"
 #include "ratbody/model/new_rat.hpp"
 #include "ratbody/model/observed_keypoints.hpp"
+#include "ratbody/model/keypoint_dropout.hpp"
 #include "ratbody/model/ridge_baseline.hpp"
 #include "ratbody/model/template_fit.hpp"
 #include "ratbody/model/train.hpp"
@@ -86,7 +87,8 @@ int run(const std::vector<std::string>& argv) {
       .option("tto-contour", "0.1", "test-time optimisation: weight (px per px²) of L_c, which pulls the points seen edge-on onto the masks' boundaries (0: none; with --tto-keypoint-params 1 only)")
       .option("tto-keypoint-params", "1", "1: test-time optimisation also fits C_P, T_P through the network's inputs; 0: C_B, T_B only")
       .option("keypoint-noise", "0", "add Gaussian noise of this per-axis sigma (mm) to the test keypoints")
-      .option("noise-seed", "1", "seed of --keypoint-noise")
+      .option("noise-seed", "1", "seed of --keypoint-noise and --keypoint-dropout")
+      .option("keypoint-dropout", "0", "make each observed test keypoint missing with this probability (a detector's misses; at least 3 stay per frame), in [0, 0.9]")
       .option("tta", "0", "test-time augmentation: also predict each test frame from this many copies of its keypoints with Gaussian noise of --tta-sigma; the mean of all is evaluated and each point's spread over them written and ranked against the error, as an ensemble's (0: none)")
       .option("tta-sigma", "4", "per-axis sigma (mm) of --tta's keypoint noise")
       .option("train-frames", "400", "at most this many of the split's training frames (evenly spaced) are scored for the train / validation gap (0: none)")
@@ -144,6 +146,13 @@ int run(const std::vector<std::string>& argv) {
       for (Eigen::Index k = 0; k < f.keypoints.rows(); ++k)
         if (f.observed[k])
           for (int c = 0; c < 3; ++c) f.keypoints(k, c) += g(rng);
+  }
+  const double dropout = a.number("keypoint-dropout");
+  if (!(dropout >= 0 && dropout <= 0.9)) throw BadInput("eval: --keypoint-dropout must be in [0, 0.9]");
+  long dropped = 0;
+  if (dropout > 0) {  // every method sees the same missing keypoints
+    std::mt19937_64 rng(static_cast<uint64_t>(a.integer("noise-seed")) * 2654435761ull + 7);
+    for (auto& f : test_all) dropped += model::drop_keypoints(f, dropout, 3, rng);
   }
   smooth_as_asked(smoothing, "eval", d.keypoint_names, test_all);
   // The scored frames: those with labelled markers, then rats without beads on the simulator's evaluation-only
@@ -389,6 +398,9 @@ int run(const std::vector<std::string>& argv) {
   if (with_template && !d.calibration)
     ev.details.push_back({"template fit", "keypoints only (the dataset has no calibration.toml, so no silhouettes)"});
   if (noise > 0) ev.details.push_back({"keypoint noise", std::to_string(noise) + " mm per axis (Gaussian)"});
+  if (dropout > 0)
+    ev.details.push_back({"keypoint dropout", "each observed test keypoint missing with probability " + std::to_string(dropout) + " (" +
+                                                   std::to_string(dropped) + " dropped over the test ranges' frames)"});
   if (a.str("smooth-keypoints") != "off") ev.details.push_back({"keypoints smoothed in time", a.str("smooth-keypoints")});
   const model::TemplateFit templ(cm);
   std::vector<std::pair<double, double>> spread_samples;                          // (spread, error) per sample
