@@ -124,6 +124,8 @@ json parse_json(const fs::path& p) {
     size_t upto = std::min<size_t>(e.byte ? e.byte - 1 : 0, text.size());
     int line = 1 + int(std::count(text.begin(), text.begin() + upto, '\n'));
     throw InputError(p.string() + ":" + std::to_string(line) + ": " + e.what());
+  } catch (const json::exception& e) {  // out_of_range: a number past double's range (found by fuzz_keypoint_map)
+    throw InputError(p.string() + ": " + e.what());
   }
 }
 

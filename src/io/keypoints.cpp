@@ -117,7 +117,7 @@ KeypointMap parse_keypoint_map(const std::string& text, const std::string& origi
   nlohmann::json j;
   try {
     j = nlohmann::json::parse(text);
-  } catch (const nlohmann::json::parse_error& e) {
+  } catch (const nlohmann::json::exception& e) {  // parse_error, and out_of_range for a number past double's range
     fail(origin, "", std::string("not valid JSON: ") + e.what());
   }
   if (!j.is_object()) fail(origin, "", "expected a JSON object");
