@@ -20,7 +20,7 @@ export LSAN_OPTIONS="suppressions=$here/lsan.supp:print_suppressions=0"
 # A request too large to allocate returns NULL, as malloc does outside ASan (libhdf5 then reports an error, which
 # the reader turns into an InputError); allocations that succeed are still bounded by -rss_limit_mb below.
 export ASAN_OPTIONS="allocator_may_return_null=1"
-printf '| target | seconds | executions | exec/s | edges (cov) | features (ft) | corpus | crashes |\n|---|---|---|---|---|---|---|---|\n' >"$summary"
+printf '| target | seconds | executions | exec/s | edges (cov) | features (ft) | corpus | new findings |\n|---|---|---|---|---|---|---|---|\n' >"$summary"
 failed=0
 for t in "${targets[@]}"; do
   seeds=("$here/corpus/$t")
@@ -31,6 +31,7 @@ for t in "${targets[@]}"; do
   esac
   mkdir -p "$build/corpus/$t" "$here/crashes/$t"
   log=$build/fuzz-$t.log
+  kept=$(ls "$here/crashes/$t" | wc -l)
   start=$SECONDS
   # -rss_limit_mb: a reader that allocates what a header claims shows up as an out-of-memory finding; -timeout: an
   # input that takes 30 s (ASan makes libmatio's frees slow: 15 s seen for what takes 40 ms without it).
@@ -44,7 +45,7 @@ for t in "${targets[@]}"; do
   cov=$(grep -Eo 'cov: [0-9]+' <<<"$done_line" | grep -Eo '[0-9]+' || echo '?')
   ft=$(grep -Eo 'ft: [0-9]+' <<<"$done_line" | grep -Eo '[0-9]+' || echo '?')
   corp=$(grep -Eo 'corp: [0-9]+' <<<"$done_line" | grep -Eo '[0-9]+' || echo '?')
-  crashes=$(ls "$here/crashes/$t" | grep -v README | wc -l)
+  crashes=$(( $(ls "$here/crashes/$t" | wc -l) - kept ))
   printf '| %s | %s | %s | %s | %s | %s | %s | %s |\n' "$t" "$took" "$execs" "$rate" "$cov" "$ft" "$corp" "$crashes" >>"$summary"
   if [ $rc -ne 0 ]; then
     failed=1
