@@ -24,7 +24,7 @@
 // predicted in two guises) of 120 simulated frames, cached in predict_model/ beside the binary. Its weights do not
 // change the cost; its size (points, vertices, met rats) does.
 //
-// Frames: $RATBODY_BENCH_PREDICT_FRAMES (54000 is the 15-minute 60 Hz session), else 2048 (two chunks). The
+// Frames: $RATBODY_BENCH_PREDICT_FRAMES (54000 is the 15-minute 60 Hz session), else 1024 (one chunk). The
 // cost per chunk is the same from chunk to chunk, so a shorter run extrapolates linearly.
 #include <benchmark/benchmark.h>
 #include <sys/resource.h>
@@ -251,7 +251,7 @@ void predict_session(benchmark::State& state, const char* backend, bool meshes) 
 
 int64_t session_frames() {
   const char* env = std::getenv("RATBODY_BENCH_PREDICT_FRAMES");
-  return env ? std::atoll(env) : 2048;
+  return env ? std::atoll(env) : 1024;
 }
 
 #define PREDICT_ROW(NAME, BACKEND, MESHES)                                                                     \
