@@ -233,6 +233,28 @@ TEST(CliPredict, outputs_say_what_they_are_and_frames_picks_part_of_a_file) {
   }
 }
 
+// A lab's DANNCE dataset has no eyes, so the model trained on it has 8 keypoints; predict reads the file's 10 and
+// gives the model its 8 by name (it refused the model before: "keypoints differ from the model's").
+TEST(CliPredict, a_model_trained_without_eyes_predicts_a_file_without_eyes) {
+  const std::string data = test::temp_path("pred_import"), model = test::temp_path("pred_no_eyes.safetensors");
+  auto r = run_cli("import --keypoints " + kDannce + " --map " + std::string(RATBODY_SOURCE_DIR) +
+                   "/assets/maps/dannce_mouse22_markers.json --out " + data + " --fps 50 --age-weeks 12");
+  ASSERT_EQ(r.code, 0) << r.out;
+  r = run_cli("train --data " + data + " --split D1-a --out " + model +
+              " --epochs 1 --d 16 --heads 2 --layers 1 --hidden 32 --arap-iterations 2 --ct-every 0");
+  ASSERT_EQ(r.code, 0) << r.out;
+  const std::string out = test::temp_path("pred_no_eyes");
+  r = run_cli("predict --model " + model + " --map " + kMap + " --keypoints " + kDannce + " --frames :" +
+              std::to_string(fixture_frames()[20]) + " --out " + out);
+  ASSERT_EQ(r.code, 0) << r.out;
+  EXPECT_EQ(r.out.find("gives no"), std::string::npos) << "the map gives every keypoint this model has: " << r.out;
+  std::ifstream in(out + "/surface.json");
+  const json j = json::parse(in);
+  EXPECT_EQ(j["model"]["keypoints"].size(), 8u);
+  EXPECT_EQ(j["frames"]["predicted"], 20);
+  EXPECT_EQ(io::read_surface_h5(out + "/surface.h5").num_points(), 8u);  // SpineF, SpineM, ... as the dataset's markers
+}
+
 TEST(CliPredict, a_folder_with_outputs_is_refused_and_replaced_whole_with_overwrite) {
   const auto all = fixture_frames();
   const std::string out = test::temp_path("pred_overwrite");
