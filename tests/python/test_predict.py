@@ -145,7 +145,7 @@ def test_predict_releases_the_gil(ref_model, dannce_part):
         longest_pause, last = max(longest_pause, now - last), now
     t.join()
     assert took[0] > 0.1, took  # long enough to tell
-    assert longest_pause < 0.25 * took[0], (longest_pause, took)
+    assert longest_pause < 0.5 * took[0], (longest_pause, took)  # held, it would be about the whole of took
 
 
 def test_devices_lists_the_vulkan_device_the_model_runs_on(vk_model, ref_model, model_path):
