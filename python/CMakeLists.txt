@@ -33,11 +33,13 @@ if(RATBODY_BUILD_TESTS)
   set(_fixture ${CMAKE_BINARY_DIR}/tests/python_fixture)
   add_test(NAME python.fixture_model
     COMMAND ${CMAKE_COMMAND} -DCLI=$<TARGET_FILE:ratbody_cli> -DOUT=${_fixture}
+            -DDANNCE=${CMAKE_SOURCE_DIR}/../shared/fixtures/dannce/save_data_AVG.mat -DMAPS=${CMAKE_SOURCE_DIR}/assets/maps
             -P ${CMAKE_SOURCE_DIR}/tests/python/make_fixture_model.cmake)
   set_tests_properties(python.fixture_model PROPERTIES FIXTURES_SETUP python_model TIMEOUT 600 ENVIRONMENT "LP_NUM_THREADS=2")
 
   set(_env "PYTHONPATH=${RATBODY_PYTHON_DIR}" "LP_NUM_THREADS=2" "RATBODY_VALIDATION=1"
       "RATBODY_TEST_MODEL=${_fixture}/model.safetensors" "RATBODY_TEST_DATA=${_fixture}/data"
+      "RATBODY_TEST_MODEL_NO_EYES=${_fixture}/no_eyes.safetensors"
       "RATBODY_CLI=$<TARGET_FILE:ratbody_cli>" "RATBODY_SOURCE_DIR=${CMAKE_SOURCE_DIR}"
       "RATBODY_SHARED_DIR=${CMAKE_SOURCE_DIR}/../shared")
   # -p no:cacheprovider: nothing written into the checkout.

@@ -2,6 +2,7 @@
 #include <pybind11/stl.h>
 #include <pybind11/stl/filesystem.h>
 
+#include <algorithm>
 #include <filesystem>
 #include <memory>
 #include <mutex>
@@ -63,17 +64,27 @@ struct Prediction {
   size_t num_vertices = 0;
 };
 
-// The keypoints argument of predict: a Keypoints from read_keypoints (checked against the model's keypoint names,
-// its frame numbers used) or an array frames x K x 3 in the model's keypoint order.
+// The keypoints argument of predict: a Keypoints from read_keypoints (the model's keypoints taken from it by name, as
+// `ratbody predict` does: a model trained without eyes uses 8 of the 10; its frame numbers used) or an array
+// frames x K x 3 in the model's keypoint order.
 void take_keypoints(const py::object& keypoints, const std::optional<std::vector<int>>& frames, const Model& model,
                     PredictionRequest& r) {
   const auto& names = model.canonical().keypoint_names;
   const py::ssize_t K = static_cast<py::ssize_t>(names.size());
   if (py::isinstance<io::KeypointTrack>(keypoints)) {
     const auto& t = keypoints.cast<const io::KeypointTrack&>();
-    if (t.keypoint_names != names) throw InputError(t.source_path + ": keypoints differ from the model's");
     if (frames) throw InputError("predict: frames= is for an array; Keypoints carry their own frame numbers");
-    r.xyz.assign(t.xyz.begin(), t.xyz.end());
+    std::vector<size_t> column;
+    for (const auto& name : names) {
+      const auto it = std::find(t.keypoint_names.begin(), t.keypoint_names.end(), name);
+      if (it == t.keypoint_names.end()) throw InputError(t.source_path + ": has no keypoint " + name + ", which the model uses");
+      column.push_back(static_cast<size_t>(it - t.keypoint_names.begin()));
+    }
+    const size_t T = t.num_keypoints();
+    r.xyz.resize(t.num_frames() * names.size() * 3);
+    for (size_t f = 0; f < t.num_frames(); ++f)
+      for (size_t k = 0; k < names.size(); ++k)
+        for (int c = 0; c < 3; ++c) r.xyz[(f * names.size() + k) * 3 + c] = t.xyz[(f * T + column[k]) * 3 + c];
     r.frames = t.frames;
     return;
   }
@@ -193,8 +204,8 @@ void bind_model(py::module_& m) {
           py::arg("new_rat_guises") = true, py::arg("meshes") = false, py::arg("smooth") = py::none(),
           R"(Surface points (and with meshes=True whole surfaces) from one rat's keypoints, as `ratbody predict` gives them.
 
-keypoints: a Keypoints (read_keypoints) or an array frames x K x 3 (mm, +z up, Model.keypoint_names order, NaN
-           where missing).
+keypoints: a Keypoints (read_keypoints; the model's keypoints taken by name) or an array frames x K x 3 (mm, +z
+           up, in Model.keypoint_names' order, NaN where missing).
 frames: frame numbers for an array (default 0, 1, ...); they order the frames in time for smoothing.
 individual: the rat; one the model has not met (Model.rats) is predicted from the met rats' parameters at its own
             size, and with new_rat_guises each of its points in the guise of the met rat that carries its bead.

@@ -2,6 +2,7 @@
 
 RATBODY_TEST_MODEL  the small model the fixture test python.fixture_model trains (simulate 120 frames, 3 epochs)
 RATBODY_TEST_DATA   the simulated dataset it was trained on
+RATBODY_TEST_MODEL_NO_EYES  a model trained on the imported DANNCE fixture: 8 keypoints (DANNCE has no eyes)
 RATBODY_CLI         the built `ratbody` tool
 RATBODY_SOURCE_DIR  the checkout (assets/maps)
 RATBODY_SHARED_DIR  ../shared beside it (fixtures/)
@@ -26,6 +27,11 @@ def _env_path(name):
 @pytest.fixture(scope="session")
 def model_path():
     return _env_path("RATBODY_TEST_MODEL")
+
+
+@pytest.fixture(scope="session")
+def no_eyes_model_path():
+    return _env_path("RATBODY_TEST_MODEL_NO_EYES")
 
 
 @pytest.fixture(scope="session")

@@ -88,6 +88,22 @@ def test_ref_backend_a_met_rat_and_smoothing_equal_the_cli_on_sleap_frames(ref_m
     expect_equals_cli_output(pred, tmp_path / "cli", meshes=False)
 
 
+def test_a_model_without_eyes_takes_its_keypoints_by_name_as_the_cli(no_eyes_model_path, dannce_part, cli, tmp_path):
+    model = ratbody.Model(no_eyes_model_path, backend="ref")
+    assert len(model.keypoint_names) == 8 and "eye_left" not in model.keypoint_names
+    code, out = cli("predict", "--model", no_eyes_model_path, "--keypoints", dannce_part, "--up", "+z", "--backend", "ref",
+                    "--out", tmp_path / "cli")
+    assert code == 0, out
+    kp = ratbody.read_keypoints(dannce_part, up="+z")  # the 10 model names, the eyes missing
+    pred = model.predict(kp)
+    expect_equals_cli_output(pred, tmp_path / "cli", meshes=False)
+    # An array is in the model's own order: 8 keypoints, not 10.
+    eight = np.array(kp.xyz)[:, [kp.names.index(n) for n in model.keypoint_names]]
+    np.testing.assert_array_equal(model.predict(eight, frames=list(kp.frames)).points, pred.points)
+    with pytest.raises(ratbody.InputError, match=r"shape \(60, 10, 3\); the model takes frames x 8 x 3"):
+        model.predict(np.array(kp.xyz))
+
+
 def test_an_array_with_frame_numbers_predicts_as_its_keypoints(ref_model, dannce_part):
     dannce = ratbody.read_keypoints(dannce_part, up="+z")
     a = ref_model.predict(dannce)
