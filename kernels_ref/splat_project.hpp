@@ -4,8 +4,10 @@
 //
 // Per Gaussian i (mean X, covariance Σ, opacity o, colour c):
 //   x = R X + t;  culled when z < near.
-//   J = [fx/z, 0, −fx x'/z²; 0, fy/z, −fy y'/z²],  x' = z·clamp(x/z, ±1.3 tan_x), tan_x = width / (2 fx)
-//       (y' likewise): the EWA Jacobian, clamped as 3DGS does for Gaussians far outside the view.
+//   J = [fx/z, 0, −fx x'/z²; 0, fy/z, −fy y'/z²],  x' = z·clamp(x/z, lo_x, hi_x) (y' likewise): the EWA Jacobian,
+//       clamped as 3DGS / gsplat do for Gaussians far outside the view. [lo_x, hi_x] = SplatCamera::clamp_range_x():
+//       the full image's extent widened by 15 % of its width each side (ratbody::splat_image_clamp; ±1.3 tan(half
+//       fov) for a centred principal point), carried unchanged by a crop.
 //   Σ' = J R Σ Rᵀ Jᵀ + 0.3 I (the low-pass);  culled when det Σ' ≤ 0.  conic = Σ'⁻¹ = (a, b, c).
 //   mean2d = (fx x/z + cx, fy y/z + cy) (unclamped).
 //   Opacity-aware box: o·exp(−½ d) ≥ 1/255 ⇔ d ≤ k = 2 ln(255 o) (culled when 255 o ≤ 1); the ellipse dᵀΣ'⁻¹d ≤ k
@@ -38,12 +40,12 @@ inline SplatView splat_view(const SplatCamera& cam, const double* X, const doubl
   const double* R = cam.R;
   for (int r = 0; r < 3; ++r) v.x[r] = R[3 * r] * X[0] + R[3 * r + 1] * X[1] + R[3 * r + 2] * X[2] + cam.t[r];
   const double z = v.x[2];
-  const double lim_x = 1.3 * 0.5 * cam.width / cam.fx, lim_y = 1.3 * 0.5 * cam.height / cam.fy;
+  const SplatClampRange lx = cam.clamp_range_x(), ly = cam.clamp_range_y();
   const double rx = v.x[0] / z, ry = v.x[1] / z;
-  v.clamp_x = rx < -lim_x || rx > lim_x;
-  v.clamp_y = ry < -lim_y || ry > lim_y;
-  v.tx = z * std::clamp(rx, -lim_x, lim_x);
-  v.ty = z * std::clamp(ry, -lim_y, lim_y);
+  v.clamp_x = rx < lx.lo || rx > lx.hi;
+  v.clamp_y = ry < ly.lo || ry > ly.hi;
+  v.tx = z * std::clamp(rx, lx.lo, lx.hi);
+  v.ty = z * std::clamp(ry, ly.lo, ly.hi);
   v.J[0] = cam.fx / z, v.J[1] = 0, v.J[2] = -cam.fx * v.tx / (z * z);
   v.J[3] = 0, v.J[4] = cam.fy / z, v.J[5] = -cam.fy * v.ty / (z * z);
   const double S[9] = {s6[0], s6[1], s6[2], s6[1], s6[3], s6[4], s6[2], s6[4], s6[5]};

@@ -13,9 +13,10 @@ layout(std430, binding = 6) writeonly buffer BufY { uint key[]; };
 layout(std430, binding = 7) writeonly buffer BufN { uint count[]; };
 
 #include "splat_camera.glsl"
+// 128 bytes (Vulkan's guaranteed minimum): tiles_xy = tiles_x | tiles_y << 16 (at most 1024 tiles a side).
 layout(push_constant) uniform Params {
   SPLAT_CAMERA_FIELDS
-  uint n, tiles_x, tiles_y, off_means, off_covs, off_op, off_col, off_proj4, off_rect4, off_key, off_count, base;
+  uint n, tiles_xy, off_means, off_covs, off_op, off_col, off_proj4, off_rect4, off_key, off_count, base;
 } p;
 
 int tile_of(float c, int lim) { return int(floor(clamp(c / 16.0, -1.0, float(lim) + 1.0))); }
@@ -40,7 +41,7 @@ void main() {
   const vec3 x = R * X + vec3(p.t0, p.t1, p.t2);
   const float z = x.z;
   if (!(z >= p.near_z)) return;
-  const float tx = z * clamp(x.x / z, -p.lim_x, p.lim_x), ty = z * clamp(x.y / z, -p.lim_y, p.lim_y);
+  const float tx = z * clamp(x.x / z, p.lo_x, p.hi_x), ty = z * clamp(x.y / z, p.lo_y, p.hi_y);
   // J as a 3 × 2 GLSL matrix (columns = rows of the math's 2 × 3 J).
   const vec3 J0 = vec3(p.fx / z, 0.0, -p.fx * tx / (z * z)), J1 = vec3(0.0, p.fy / z, -p.fy * ty / (z * z));
   const mat3 V = R * S * transpose(R);
@@ -52,7 +53,7 @@ void main() {
   const float k2 = 2.0 * log(255.0 * o);
   const float u = p.fx * x.x / z + p.cx, v = p.fy * x.y / z + p.cy;
   const float ru = sqrt(k2 * a), rv = sqrt(k2 * cc);
-  const int TX = int(p.tiles_x), TY = int(p.tiles_y);
+  const int TX = int(p.tiles_xy & 0xffffu), TY = int(p.tiles_xy >> 16);
   const int x0 = clamp(tile_of(u - ru, TX), 0, TX), x1 = clamp(tile_of(u + ru, TX) + 1, 0, TX);
   const int y0 = clamp(tile_of(v - rv, TY), 0, TY), y1 = clamp(tile_of(v + rv, TY) + 1, 0, TY);
   if (x1 <= x0 || y1 <= y0) return;

@@ -40,8 +40,8 @@ void main() {
     const vec3 x = R * X + vec3(p.t0, p.t1, p.t2);
     const float z = x.z;
     const float rx = x.x / z, ry = x.y / z;
-    const bool clamp_x = rx < -p.lim_x || rx > p.lim_x, clamp_y = ry < -p.lim_y || ry > p.lim_y;
-    const float tx = z * clamp(rx, -p.lim_x, p.lim_x), ty = z * clamp(ry, -p.lim_y, p.lim_y);
+    const bool clamp_x = rx < p.lo_x || rx > p.hi_x, clamp_y = ry < p.lo_y || ry > p.hi_y;
+    const float tx = z * clamp(rx, p.lo_x, p.hi_x), ty = z * clamp(ry, p.lo_y, p.hi_y);
     // J as a 3 × 2 GLSL matrix: column r = row r of the 2 × 3 Jacobian.
     const mat2x3 J = mat2x3(vec3(p.fx / z, 0.0, -p.fx * tx / (z * z)), vec3(0.0, p.fy / z, -p.fy * ty / (z * z)));
     const mat3 V = R * S * transpose(R);

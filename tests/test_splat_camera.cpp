@@ -92,6 +92,13 @@ TEST(SplatCamera, PinholeOfAnUndistortedCameraIsTheCalibration) {
   EXPECT_EQ(p.fy, 310);
   EXPECT_EQ(p.cx, 161.5);
   EXPECT_EQ(p.cy, 118.25);
+  // The Jacobian clamp of the full image, which crops of this pinhole (train's, render's) keep; pinhole_of's too.
+  EXPECT_DOUBLE_EQ(p.clamp_x.lo, -(161.5 + 0.5 + 48) / 300);
+  EXPECT_DOUBLE_EQ(p.clamp_x.hi, (319.5 - 161.5 + 48) / 300);
+  EXPECT_DOUBLE_EQ(p.clamp_y.lo, -(118.25 + 0.5 + 36) / 310);
+  EXPECT_DOUBLE_EQ(p.clamp_y.hi, (239.5 - 118.25 + 36) / 310);
+  EXPECT_EQ(pinhole_of(c).clamp_x.lo, p.clamp_x.lo);
+  EXPECT_EQ(pinhole_of(c).clamp_y.hi, p.clamp_y.hi);
   const Eigen::Matrix3d R = rotation(c);
   for (int i = 0; i < 3; ++i)
     for (int j = 0; j < 3; ++j) EXPECT_NEAR(p.R[3 * i + j], R(i, j), 1e-12);

@@ -99,9 +99,9 @@ TEST(SplatCli, TrainEvalExportRender) {
   EXPECT_NE(rv.out.find("3 frames at 10 fps"), std::string::npos) << rv.out;
   EXPECT_TRUE(fs::exists(out + "_video/cam01/000002.png")) << rv.out;
   // --crop-margin: every frame of the camera cut to one box around the rat (even sides, inside the 160×120 view),
-  // the strip the three frames of --every 2 side by side, each the full frame's pixels in the box it names. Not exactly: the
-  // Jacobian's clamp at 1.3·tan(half fov) about the optical axis follows the image's width, so in a box off the
-  // axis the Gaussians near its sides are clamped where the full frame's are not (measured here: 3/255 at most).
+  // the strip the three frames of --every 2 side by side, each the full frame's pixels in the box it names: the crop
+  // keeps the full image's Jacobian clamp (PinholeCamera::clamp_x / _y), so it projects every Gaussian as the full
+  // frame does and only the PNGs' 8-bit rounding of float values that differ in their last bits can part them.
   auto rc = run_cli("render --backend ref --gaussians " + g + " --model " + e.model + " --keypoints " + e.data +
                     " --session s07w --individual rat_7w --calibration " + e.data + "/calibration.toml --camera cam01 --frames 0:4 --every 2 --strip --crop-margin 3 --out " +
                     out + "_crop");
@@ -130,7 +130,8 @@ TEST(SplatCli, TrainEvalExportRender) {
       worst = std::max(worst, double(std::abs(a - b)));
       rat = std::max(rat, double(std::abs(b - full.rgb[x % 3])));  // something in the box differs from the corner
     }
-  EXPECT_LE(worst, 4.5 / 255) << "the crop is not the full frame's box";
+  // Measured: 0 (the PNGs' bytes in the box are the same); one 8-bit step allowed for a rounding flip.
+  EXPECT_LE(worst, 1.0 / 255 + 1e-6) << "the crop is not the full frame's box: " << worst * 255 << "/255";
   EXPECT_GT(rat, 0.1) << "the box holds no rat";
   auto bad = run_cli("render --backend ref --gaussians " + g + " --model " + e.model + " --keypoints " + e.data +
                      " --session s07w --individual rat_7w --calibration " + e.data + "/calibration.toml --camera cam01 --orbit 2 --crop-margin 3 --out " +

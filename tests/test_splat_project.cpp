@@ -158,6 +158,46 @@ TEST(SplatProjectBackward, ReferenceMatchesCentralDifferences) {
   check(s.colour, dcol, "colour");
 }
 
+// The Jacobian clamp is about the full image's extent: for a centred principal point it is 3DGS's ±1.3·tan(half fov),
+// and a crop that carries its full image's clamp (PinholeCamera::clamp_x / _y) renders exactly the full frame's pixels
+// in its box on both backends, where one clamped about its own width (the bug this replaced) does not.
+TEST(SplatProject, ClampIsTheFullImagesExtent) {
+  const SplatClampRange centred = splat_image_clamp(200, 180.0, 99.5);
+  EXPECT_NEAR(centred.lo, -1.3 * 200 / (2 * 180.0), 1e-15);
+  EXPECT_NEAR(centred.hi, 1.3 * 200 / (2 * 180.0), 1e-15);
+  const SplatClampRange off = splat_image_clamp(200, 180.0, 39.5);  // edges −0.5 and 199.5 widened by 30 px
+  EXPECT_NEAR(off.lo, -(39.5 + 0.5 + 30) / 180.0, 1e-15);
+  EXPECT_NEAR(off.hi, (199.5 - 39.5 + 30) / 180.0, 1e-15);
+  const splat::PinholeCamera full = splat::with_image_clamp(splat_camera(200, 150, 180.0));
+  EXPECT_EQ(camera_op(full).clamp_range_x().lo, splat_image_clamp(200, full.fx, full.cx).lo);
+  // A box near the right edge, off the optical axis: about its own width the clamp would act on all of it.
+  const int x0 = 136, y0 = 44, bw = 64, bh = 60;
+  splat::PinholeCamera crop = full;
+  crop.width = bw, crop.height = bh, crop.cx -= x0, crop.cy -= y0;
+  splat::PinholeCamera own = crop;
+  own.clamp_x = own.clamp_y = {};
+  // Long along the depth (σ_z 30 mm), where the clamped J's last column shapes the footprint most.
+  auto s = splat_scene(600, 21, full, 2.0, 2.0, 12.0, 0.3, 0.95);
+  for (uint32_t i = 0; i < s.n; ++i) s.covs[6 * i + 5] += 30.0 * 30.0;
+  for (auto& be : both_backends()) {
+    const auto g = upload(*be, s);
+    const std::vector<float> a = be->read(splat::render(*be, full, g).image);
+    const std::vector<float> b = be->read(splat::render(*be, crop, g).image);
+    const std::vector<float> c = be->read(splat::render(*be, own, g).image);
+    double worst = 0, worst_own = 0, rat = 0;
+    for (int y = 0; y < bh; ++y)
+      for (int x = 0; x < 3 * bw; ++x) {
+        const float f = a[(size_t(y0 + y) * full.width + x0) * 3 + x];
+        worst = std::max(worst, double(std::abs(b[size_t(y) * bw * 3 + x] - f)));
+        worst_own = std::max(worst_own, double(std::abs(c[size_t(y) * bw * 3 + x] - f)));
+        rat = std::max(rat, double(f));
+      }
+    EXPECT_GT(rat, 0.2) << be->name() << ": nothing in the box";
+    EXPECT_LE(worst, 1e-5) << be->name() << ": the crop is not the full frame's box";  // 6.9e-7 vk, 3.6e-7 ref
+    EXPECT_GT(worst_own, 0.01) << be->name() << ": the crop's own clamp should differ (the scene does not test it)";
+  }
+}
+
 TEST(SplatProject, BadInputNamesTheOperand) {
   auto be = ref_backend();
   const auto s = splat_scene(10, 1, splat_camera(64, 48, 60.0));

@@ -104,6 +104,7 @@ inline SplatCamera camera_op(const splat::PinholeCamera& c) {
   s.width = c.width, s.height = c.height, s.fx = c.fx, s.fy = c.fy, s.cx = c.cx, s.cy = c.cy, s.near = c.near;
   for (int i = 0; i < 9; ++i) s.R[i] = c.R[i];
   for (int i = 0; i < 3; ++i) s.t[i] = c.t[i];
+  s.clamp_x = c.clamp_x, s.clamp_y = c.clamp_y;
   return s;
 }
 

@@ -139,12 +139,32 @@ struct ArapSubstOp {
 // centred at (px, py); 16×16-pixel tiles, row-major.
 inline constexpr uint32_t kSplatTile = 16;
 inline constexpr uint32_t kSplatRecordFloats = 12;  // a projected Gaussian and a 2D gradient record (3 vec4s)
+// The Jacobian clamp's interval of x/z for an image of `size` pixels along the axis with focal length f and principal
+// point c: the image's extent (pixel centres 0 … size − 1, so edges −½ and size − ½) widened by 0.15·size each side,
+// seen from the optical axis: lo = −(c + ½ + 0.15·size)/f, hi = (size − ½ − c + 0.15·size)/f. For a centred principal
+// point (c = (size − 1)/2) it is 3DGS's ±1.3·size/(2f) = ±1.3·tan(half fov); off centre it is gsplat's lim_x_neg /
+// lim_x_pos (in OpenCV's pixel-centre convention). The interval is unchanged by scaling the image (pixel centres kept)
+// and by moving the camera, but not by cropping it: a crop keeps its full image's.
+struct SplatClampRange {
+  double lo = 0, hi = 0;
+  bool empty() const { return !(lo < hi); }
+};
+inline SplatClampRange splat_image_clamp(uint32_t size, double f, double c) {
+  const double widen = 0.15 * double(size);
+  return {-(c + 0.5 + widen) / f, (double(size) - 0.5 - c + widen) / f};
+}
 struct SplatCamera {
   uint32_t width = 0, height = 0;
   double fx = 0, fy = 0, cx = 0, cy = 0;
   double R[9] = {1, 0, 0, 0, 1, 0, 0, 0, 1};
   double t[3] = {0, 0, 0};
   double near = 10.0;
+  // The Jacobian is taken at x/z clamped to clamp_x (y/z to clamp_y): the limits of the FULL image this camera renders
+  // a part of (splat_image_clamp of the uncropped camera), so that a crop (smaller width/height, principal point
+  // moved) projects every Gaussian exactly as the full frame does. Empty (the default): this image's own limits.
+  SplatClampRange clamp_x, clamp_y;
+  SplatClampRange clamp_range_x() const { return clamp_x.empty() ? splat_image_clamp(width, fx, cx) : clamp_x; }
+  SplatClampRange clamp_range_y() const { return clamp_y.empty() ? splat_image_clamp(height, fy, cy) : clamp_y; }
   uint32_t tiles_x() const { return (width + kSplatTile - 1) / kSplatTile; }
   uint32_t tiles_y() const { return (height + kSplatTile - 1) / kSplatTile; }
   uint32_t tiles() const { return tiles_x() * tiles_y(); }

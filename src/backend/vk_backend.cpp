@@ -360,16 +360,18 @@ class VkBackend final : public Backend {
 
   // ---- GaussianRat's rasteriser (shaders/splat_*.comp; docs/kernels.md, "Splat kernels") ----
 
-  // Camera push constants of splat_project and splat_project_backward (floats), then the offsets.
+  // Camera push constants of splat_project and splat_project_backward (floats), then the offsets; the clamp's
+  // intervals are the camera's (the full image's for a crop: SplatCamera::clamp_range_x / _y).
   struct SplatCameraPush {
-    float R[9], t[3], fx, fy, cx, cy, near, lim_x, lim_y;
+    float R[9], t[3], fx, fy, cx, cy, near, lo_x, hi_x, lo_y, hi_y;
   };
   static SplatCameraPush splat_camera_push(const SplatCamera& c) {
     SplatCameraPush p{};
     for (int i = 0; i < 9; ++i) p.R[i] = float(c.R[i]);
     for (int i = 0; i < 3; ++i) p.t[i] = float(c.t[i]);
     p.fx = float(c.fx), p.fy = float(c.fy), p.cx = float(c.cx), p.cy = float(c.cy), p.near = float(c.near);
-    p.lim_x = float(1.3 * 0.5 * c.width / c.fx), p.lim_y = float(1.3 * 0.5 * c.height / c.fy);
+    const SplatClampRange lx = c.clamp_range_x(), ly = c.clamp_range_y();
+    p.lo_x = float(lx.lo), p.hi_x = float(lx.hi), p.lo_y = float(ly.lo), p.hi_y = float(ly.hi);
     return p;
   }
   static uint32_t off4(const Tensor& t, const char* what) {
@@ -390,8 +392,9 @@ class VkBackend final : public Backend {
                          const Tensor& colour, Tensor& proj, Tensor& rect, Tensor& key, Tensor& count) override {
     struct {
       SplatCameraPush cam;
-      uint32_t n, tiles_x, tiles_y, off_means, off_covs, off_op, off_col, off_proj4, off_rect4, off_key, off_count, base;
-    } push{splat_camera_push(op.camera), op.n, op.camera.tiles_x(), op.camera.tiles_y(), off(means), off(covs),
+      uint32_t n, tiles_xy, off_means, off_covs, off_op, off_col, off_proj4, off_rect4, off_key, off_count, base;
+    } push{splat_camera_push(op.camera), op.n, op.camera.tiles_x() | op.camera.tiles_y() << 16,  // <= 1024 each (check_camera)
+           off(means), off(covs),
            off(opacity), off(colour), off4(proj, "splat_project: proj"), off4(rect, "splat_project: rect"), off(key),
            off(count), 0};
     static_assert(sizeof push <= 128);

@@ -93,6 +93,7 @@ CameraView::CameraView(const data::CameraCalibration& c, const Options& o, const
   pinhole_.cy = (Knew(1, 2) + 0.5) * sy - 0.5;
   pinhole_.near = o.near;
   set_extrinsics(pinhole_, c);
+  pinhole_ = with_image_clamp(pinhole_);  // the full undistorted image's: training crops of it keep them
 }
 
 CameraView::~CameraView() = default;
@@ -150,7 +151,7 @@ PinholeCamera pinhole_of(const data::CameraCalibration& c, double near) {
   p.cy = c.matrix[1][2];
   p.near = near;
   set_extrinsics(p, c);
-  return p;
+  return with_image_clamp(p);  // the full image's: render's crops and resized copies keep them
 }
 
 std::array<double, 2> project(const PinholeCamera& c, const std::array<double, 3>& X) {

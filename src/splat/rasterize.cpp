@@ -16,6 +16,7 @@ SplatCamera to_op(const PinholeCamera& c) {
   for (int i = 0; i < 9; ++i) s.R[i] = c.R[i];
   for (int i = 0; i < 3; ++i) s.t[i] = c.t[i];
   s.near = c.near;
+  s.clamp_x = c.clamp_x, s.clamp_y = c.clamp_y;
   return s;
 }
 
@@ -58,6 +59,12 @@ SplatRasterizeOp raster_op(const PinholeCamera& cam, const RenderOptions& opt, u
 }
 
 }  // namespace
+
+PinholeCamera with_image_clamp(PinholeCamera c) {
+  c.clamp_x = splat_image_clamp(c.width, c.fx, c.cx);
+  c.clamp_y = splat_image_clamp(c.height, c.fy, c.cy);
+  return c;
+}
 
 RenderOutput render(Backend& be, const PinholeCamera& camera, const GaussiansWorld& g, const RenderOptions& options) {
   check("render", be, camera, g);

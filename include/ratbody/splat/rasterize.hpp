@@ -11,8 +11,9 @@
 //   splat::GaussianGrads grads = splat::render_backward(*be, camera, g, {}, out, loss.d_image);
 //
 // Stages (one name each across shader, reference, test and benchmark):
-//   splat_project    EWA projection: x_c = R X + t, Σ' = J R Σ Rᵀ Jᵀ + 0.3 I (J with x/z, y/z clamped to
-//                    ±1.3·tan(half fov)), conic Σ'⁻¹, opacity-aware box (o·exp(−½ d²) ≥ 1/255), tiles it
+//   splat_project    EWA projection: x_c = R X + t, Σ' = J R Σ Rᵀ Jᵀ + 0.3 I (J with x/z, y/z clamped to the full
+//                    image's extent widened by 15 % each side, ±1.3·tan(half fov) when centred: PinholeCamera::
+//                    clamp_x), conic Σ'⁻¹, opacity-aware box (o·exp(−½ d²) ≥ 1/255), tiles it
 //                    touches; culled (count 0) when z < near, det Σ' ≤ 0, o ≤ 1/255 or off screen.
 //   splat_scan       exclusive scan of the tile counts in depth order (offsets of each Gaussian's intersections).
 //   splat_sort       stable LSD radix sort (4-bit digits, ranks by scans): Gaussians by depth bits, then the
@@ -43,7 +44,15 @@ struct PinholeCamera {
   std::array<double, 9> R{};  // row-major
   std::array<double, 3> t{};
   double near = 10.0;  // mm; Gaussians with depth z_c < near are culled
+  // The Jacobian clamp's intervals of x/z and y/z (ratbody::splat_image_clamp): those of the full image, so that a
+  // crop of it (width/height smaller, cx/cy moved, these kept) renders exactly the full frame's pixels. Empty (the
+  // default): this camera's own image's. pinhole_of and CameraView set them (with_image_clamp); they stay right when
+  // the camera is moved or its image scaled with pixel centres kept, so crops made by copying the camera keep them.
+  SplatClampRange clamp_x, clamp_y;
 };
+
+// The camera with its clamp intervals set from its own image (the full image, before any crop).
+PinholeCamera with_image_clamp(PinholeCamera camera);
 
 // n Gaussians in world space, packed float32 tensors of one backend.
 struct GaussiansWorld {
