@@ -16,6 +16,13 @@ case $kind in
     export ASAN_OPTIONS="halt_on_error=1:detect_leaks=1:log_path=$logs/report:log_exe_name=1"
     export UBSAN_OPTIONS="halt_on_error=1:print_stacktrace=1:log_path=$logs/report:log_exe_name=1"
     export LSAN_OPTIONS="suppressions=$here/lsan.supp:print_suppressions=0"
+    # The Vulkan loader unloads lavapipe when a test destroys its instance; LeakSanitizer, which runs at exit, then
+    # sees the driver's (and LLVM's) allocations as "<unknown module>" and no suppression can name them. Preloaded,
+    # the driver stays mapped, its frames keep their library's name, and lsan.supp applies to them alone.
+    lvp=$(grep -ho '"library_path": *"[^"]*lvp[^"]*"' /usr/share/vulkan/icd.d/*.json 2>/dev/null | head -n 1 | sed 's/.*: *"//; s/"$//')
+    if [ -n "$lvp" ] && [ -f "$lvp" ]; then
+      export LD_PRELOAD="$lvp" ASAN_OPTIONS="$ASAN_OPTIONS:verify_asan_link_order=0"
+    fi
     ;;
   thread)
     export TSAN_OPTIONS="halt_on_error=1:second_deadlock_stack=1:log_path=$logs/report:log_exe_name=1:suppressions=$here/tsan.supp"
