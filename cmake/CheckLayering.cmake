@@ -12,7 +12,9 @@ set(parts gpu backend nn geom data io model splat capture eval sim cli)
 #  - the Vulkan backend records through gpu's internal buffer, pipeline and recorder classes;
 #  - geom's double-precision ARAP runs its local and right-hand-side steps with the kernels' references
 #    (kernels_ref/arap_local, arap_rhs, arap_topology; issue 21 item 2);
-#  - tests and the ARAP benchmark reach into the simulator's and gpu's internals (issue 21 item 3: testing headers).
+#  - tests and the ARAP benchmark reach into the simulator's and gpu's internals (issue 21 item 3: testing headers);
+#  - test_cli_predict tests the CLI's option parsers and progress line through cli's own headers (a program's parts
+#    have no public headers: a testing header of cli, or the parsers in the library, would pay this off).
 set(known
   "src/backend/vk_backend.cpp -> gpu/buffer.hpp"
   "src/backend/vk_backend.cpp -> gpu/pipeline.hpp"
@@ -22,6 +24,9 @@ set(known
   "src/geom/arap.cpp -> kernels_ref/arap_topology.hpp"
   "bench/bench_arap.cpp -> sim/assets.hpp"
   "bench/bench_arap.cpp -> sim/skin.hpp"
+  "tests/test_cli_predict.cpp -> cli/args.hpp"
+  "tests/test_cli_predict.cpp -> cli/predict_inputs.hpp"
+  "tests/test_cli_predict.cpp -> cli/progress.hpp"
   "tests/support/welded_rat.hpp -> sim/assets.hpp"
   "tests/support/welded_rat.hpp -> sim/skin.hpp"
   "tests/test_capture_semi_auto.cpp -> sim/behaviour.hpp"
