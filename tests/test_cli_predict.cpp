@@ -10,6 +10,7 @@
 #include <unistd.h>
 
 #include <chrono>
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <map>
@@ -253,6 +254,33 @@ TEST(CliPredict, a_model_trained_without_eyes_predicts_a_file_without_eyes) {
   EXPECT_EQ(j["model"]["keypoints"].size(), 8u);
   EXPECT_EQ(j["frames"]["predicted"], 20);
   EXPECT_EQ(io::read_surface_h5(out + "/surface.h5").num_points(), 8u);  // SpineF, SpineM, ... as the dataset's markers
+}
+
+// No --model: the model shipped in the library (assets/models/MODEL_CARD.md) predicts a lab's files with no training,
+// says so in one line, and names itself in surface.json; the DANNCE fixture (no eyes) and the sleap-anipose one.
+TEST(CliPredict, without_model_the_shipped_model_predicts_the_fixtures) {
+  struct Case {
+    std::string keypoints, map, options;
+  };
+  const std::string maps = std::string(RATBODY_SOURCE_DIR) + "/assets/maps/";
+  for (const Case& c : {Case{kDannce, maps + "dannce_mouse22.json", "--up +z --frames :" + std::to_string(fixture_frames()[12])},
+                        Case{kSleap, maps + "sleap_mouse34.json", "--up -y --frames :12"}}) {
+    const std::string out = test::temp_path("pred_shipped_" + fs::path(c.keypoints).stem().string());
+    const auto r = run_cli("predict --map " + c.map + " --keypoints " + c.keypoints + " " + c.options + " --meshes --out " + out);
+    ASSERT_EQ(r.code, 0) << r.out;
+    EXPECT_NE(r.out.find("predict: no --model: the shipped model ratbody-sim-rat10"), std::string::npos) << r.out;
+    std::ifstream in(out + "/surface.json");
+    const json j = json::parse(in);
+    EXPECT_EQ(j["model"]["file"], "shipped:ratbody-sim-rat10");
+    EXPECT_EQ(j["model"]["points"], 157);
+    EXPECT_EQ(j["frames"]["predicted"], 12) << r.out;
+    const io::SurfaceTrack s = io::read_surface_h5(out + "/surface.h5");
+    ASSERT_EQ(s.num_points(), 157u);
+    size_t finite = 0;
+    for (float v : s.xyz) finite += std::isfinite(v);
+    EXPECT_EQ(finite, s.xyz.size());
+    EXPECT_EQ(std::distance(fs::directory_iterator(out + "/meshes"), fs::directory_iterator{}), 12);
+  }
 }
 
 TEST(CliPredict, a_folder_with_outputs_is_refused_and_replaced_whole_with_overwrite) {

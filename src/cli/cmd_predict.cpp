@@ -12,6 +12,7 @@
 #include "cli/predict_session.hpp"
 #include "cli/smoothing_choice.hpp"
 #include "ratbody/model/checkpoint.hpp"
+#include "ratbody/model/shipped_model.hpp"
 
 namespace ratbody::cli {
 namespace {
@@ -39,7 +40,7 @@ int run(const std::vector<std::string>& argv) {
   Args a("predict",
          "Predict body surface points from 3D keypoints (docs/input-formats.md) with a trained model: one keypoint file, or many "
          "sessions (--keypoints A,B,... or --sessions LIST), optionally one shard of them per job (--shard I/N).");
-  a.option("model", "", "(required) model file from `ratbody train`")
+  a.option("model", "", "model file from `ratbody train` (default: the shipped pretrained model, assets/models/MODEL_CARD.md)")
       .option("keypoints", "", "keypoint file(s), comma-separated: Anipose CSV, DANNCE .mat, sleap-anipose .h5, DLC .csv/.h5, or a ratbody dataset")
       .option("sessions", "", "a text file listing keypoint files, one per line (# comments; relative to the list's folder); each is a session")
       .option("shard", "", "I/N: of the sessions (in list order), do those with index % N == I (for N jobs of a Slurm array, I = 0..N-1)")
@@ -64,7 +65,9 @@ int run(const std::vector<std::string>& argv) {
   // Everything that can be checked before any work is.
   PredictSettings st;
   st.smoothing = smoothing_request(a, "predict");
-  st.model_path = absolute(a.required("model"));
+  // Without --model, the model shipped in the library (its card says what it was trained on and how well it does).
+  const bool shipped = !a.given("model");
+  st.model_path = shipped ? "shipped:" + model::shipped_model_name() : absolute(a.str("model"));
   const std::string out = a.required("out");
   const long guises_flag = a.integer("new-rat-guises");
   if (guises_flag != 0 && guises_flag != 1) throw BadInput("predict: --new-rat-guises must be 0 or 1");
@@ -85,7 +88,7 @@ int run(const std::vector<std::string>& argv) {
     st.map_path = absolute(a.str("map"));
     st.map = io::read_keypoint_map(a.str("map"));
   }
-  if (!fs::is_regular_file(a.str("model"))) throw BadInput("--model " + a.str("model") + ": no such file");
+  if (!shipped && !fs::is_regular_file(a.str("model"))) throw BadInput("--model " + a.str("model") + ": no such file");
   const std::vector<SessionInput> inputs = session_inputs(a.str("keypoints"), a.str("sessions"));
   const bool per_session = a.given("sessions") || inputs.size() > 1 || a.given("shard");
   st.request = {{"model", st.model_path},
@@ -140,7 +143,10 @@ int run(const std::vector<std::string>& argv) {
   if (todo.empty()) return kExitOk;
 
   auto be = backend_from(a, "predict");
-  auto m = model::load_checkpoint(a.str("model"), *be);
+  if (shipped)
+    std::printf("predict: no --model: the shipped model %s (simulated rats; assets/models/MODEL_CARD.md says how well it does)\n",
+                model::shipped_model_name().c_str());
+  auto m = shipped ? model::load_shipped_model(*be) : model::load_checkpoint(a.str("model"), *be);
   check_map_gives_model_keypoints(m->canonical(), st);
   for (const Todo& t : todo) {
     SessionStage stage(t.dir, !per_session);
