@@ -275,6 +275,44 @@ TEST(IoKeypointMap, BadMapsNameTheField) {
   EXPECT_NE(error_of([&] { parse_keypoint_map(R"({"format": "x", "version": 1})", "m.json"); }).find("field format"), std::string::npos);
 }
 
+// A map's surface landmarks: the user's points that mark places of the surface beyond the ten keypoints.
+TEST(IoKeypointMap, SurfaceLandmarksReadAndSelectTheirPoints) {
+  const KeypointMap map = read_keypoint_map(kMaps + "dannce_mouse22.json");
+  ASSERT_EQ(map.landmarks.size(), 2u);
+  EXPECT_EQ(map.landmarks[0], (std::pair<std::string, std::string>{"tail:0.3", "Tail(mid)"}));
+  EXPECT_EQ(map.landmarks[1], (std::pair<std::string, std::string>{"tail:0.6", "Tail(end)"}));
+  const KeypointTrack src = read_source_points(kDannce, KeypointFormat::dannce, &map);
+  const KeypointTrack lm = landmark_track(src, map);
+  ASSERT_EQ(lm.keypoint_names, (std::vector<std::string>{"tail:0.3", "tail:0.6"}));
+  ASSERT_EQ(lm.num_frames(), 1000u);
+  std::vector<size_t> d;
+  const std::vector<double> pred = mat_variable(kDannce, "pred", &d);
+  for (size_t f : {size_t{0}, size_t{500}})
+    for (auto [l, joint] : {std::pair{size_t{0}, 6}, std::pair{size_t{1}, 7}}) {  // Tail(mid), Tail(end): joints 7, 8
+      ASSERT_TRUE(lm.is_observed(f, l));
+      for (size_t c = 0; c < 3; ++c) EXPECT_EQ(lm.point(f, l)[c], static_cast<float>(pred[f + 1000 * (c + 3 * joint)]));
+    }
+  // No landmarks: an empty track.
+  EXPECT_TRUE(landmark_track(src, read_keypoint_map(kMaps + "sleap_mouse34.json")).keypoint_names.empty());
+
+  const std::string ok = test::read_file(kMaps + "anipose_dlc_rat_example.json");
+  auto with = [&](const std::string& landmarks) {
+    std::string m = ok;
+    m.insert(m.rfind('}'), ", \"surface_landmarks\": " + landmarks);
+    return m;
+  };
+  EXPECT_NE(error_of([&] { parse_keypoint_map(with("[\"tail\"]"), "m.json"); }).find("field surface_landmarks: expected an object"),
+            std::string::npos);
+  EXPECT_NE(error_of([&] { parse_keypoint_map(with("{\"tail_end\": 3}"), "m.json"); }).find("field surface_landmarks.tail_end"),
+            std::string::npos);
+  EXPECT_NE(error_of([&] { parse_keypoint_map(with("{\"tail_end\": \"tailbase\"}"), "m.json"); }).find("already used"),
+            std::string::npos);
+  KeypointMap other = map;
+  other.landmarks = {{"tail_end", "TailTip"}};
+  EXPECT_NE(error_of([&] { landmark_track(src, other); }).find("the map names 'TailTip' for the surface landmark tail_end"),
+            std::string::npos);
+}
+
 // ---- DANNCE --------------------------------------------------------------------------------------------
 TEST(IoKeypoints, DannceFixtureReadsWithItsMap) {
   const KeypointMap map = read_keypoint_map(kMaps + "dannce_mouse22.json");

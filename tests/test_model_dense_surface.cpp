@@ -183,6 +183,10 @@ TEST(ModelDenseSurface, tail_landmarks_lie_on_the_tail_and_pull_it) {
   EXPECT_GT((mid - b).norm(), 0.2 * (end - b).norm());
   EXPECT_LT((mid - b).norm(), 0.8 * (end - b).norm());
   EXPECT_THROW(model::surface_landmark_places(fx.cm, {"tail_tip"}), InputError);
+  EXPECT_THROW(model::surface_landmark_places(fx.cm, {"tail:1.5"}), InputError);
+  const auto quarter = model::surface_landmark_places(fx.cm, {"tail:0.25", "tail:1"});
+  EXPECT_LT((at(fx.cm.surface.V, quarter[0]) - b).norm(), (mid - b).norm());
+  EXPECT_EQ(quarter[1].face, places[1].face);
 
   // Targets 30 mm to the side of where the plain surface puts the two places: the bounded surface follows.
   const auto plain = model::dense_surfaces(fx.cm, fx.prepared, fx.points);

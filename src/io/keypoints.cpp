@@ -123,8 +123,9 @@ KeypointMap parse_keypoint_map(const std::string& text, const std::string& origi
   if (!j.is_object()) fail(origin, "", "expected a JSON object");
   for (const auto& [k, v] : j.items())
     if (k != "format" && k != "version" && k != "skeleton" && k != "source_keypoints" && k != "keypoints" &&
-        k != "comment")
-      fail(origin, "field " + k, "unknown field (expected format, version, skeleton, source_keypoints, keypoints, comment)");
+        k != "comment" && k != "surface_landmarks")
+      fail(origin, "field " + k,
+           "unknown field (expected format, version, skeleton, source_keypoints, keypoints, surface_landmarks, comment)");
   if (!j.contains("format") || j["format"] != "ratbody-keypoint-map")
     fail(origin, "field format", "expected \"ratbody-keypoint-map\"");
   if (!j.contains("version") || !j["version"].is_number_integer() || j["version"] != 1)
@@ -167,6 +168,22 @@ KeypointMap parse_keypoint_map(const std::string& text, const std::string& origi
         std::find(m.source_keypoints.begin(), m.source_keypoints.end(), name) == m.source_keypoints.end())
       fail(origin, "field keypoints." + key, "'" + name + "' is not in source_keypoints");
     m.sources[k] = name;
+  }
+  if (j.contains("surface_landmarks")) {
+    const auto& lm = j["surface_landmarks"];
+    if (!lm.is_object())
+      fail(origin, "field surface_landmarks", "expected an object naming, for each surface landmark (tail_middle, tail_end), the user's point");
+    for (const auto& [k, v] : lm.items()) {
+      if (!v.is_string() || v.get<std::string>().empty())
+        fail(origin, "field surface_landmarks." + k, "expected the name of one of the user's points");
+      const std::string name = v;
+      if (!used.insert(name).second)
+        fail(origin, "field surface_landmarks." + k, "'" + name + "' is already used for a keypoint or another landmark");
+      if (!m.source_keypoints.empty() &&
+          std::find(m.source_keypoints.begin(), m.source_keypoints.end(), name) == m.source_keypoints.end())
+        fail(origin, "field surface_landmarks." + k, "'" + name + "' is not in source_keypoints");
+      m.landmarks.push_back({k, name});
+    }
   }
   return m;
 }
@@ -470,6 +487,34 @@ KeypointTrack apply_map(const KeypointTrack& src, const std::optional<KeypointMa
       if (from[k] < 0 || !src.observed[f * K + from[k]]) continue;
       t.observed[f * 10 + k] = 1;
       for (int c = 0; c < 3; ++c) t.xyz[(f * 10 + k) * 3 + c] = src.xyz[(f * K + from[k]) * 3 + c];
+    }
+  return t;
+}
+
+KeypointTrack landmark_track(const KeypointTrack& src, const KeypointMap& map) {
+  const size_t F = src.num_frames(), K = src.num_keypoints(), L = map.landmarks.size();
+  KeypointTrack t;
+  t.frames = src.frames;
+  t.source_format = src.source_format;
+  t.source_path = src.source_path;
+  t.source_units = src.source_units;
+  t.source_up = src.source_up;
+  std::vector<size_t> from;
+  for (const auto& [landmark, point] : map.landmarks) {
+    const auto it = std::find(src.keypoint_names.begin(), src.keypoint_names.end(), point);
+    if (it == src.keypoint_names.end())
+      fail(src.source_path, "", "the map names '" + point + "' for the surface landmark " + landmark +
+                                    ", but the file has no such point (it has: " + join(src.keypoint_names) + ")");
+    t.keypoint_names.push_back(landmark);
+    from.push_back(static_cast<size_t>(it - src.keypoint_names.begin()));
+  }
+  t.xyz.assign(F * L * 3, std::numeric_limits<float>::quiet_NaN());
+  t.observed.assign(F * L, 0);
+  for (size_t f = 0; f < F; ++f)
+    for (size_t l = 0; l < L; ++l) {
+      if (!src.observed[f * K + from[l]]) continue;
+      t.observed[f * L + l] = 1;
+      for (int c = 0; c < 3; ++c) t.xyz[(f * L + l) * 3 + c] = src.xyz[(f * K + from[l]) * 3 + c];
     }
   return t;
 }

@@ -1,6 +1,7 @@
 #include "ratbody/model/surface_landmarks.hpp"
 
 #include <algorithm>
+#include <cstdlib>
 #include <cmath>
 #include <functional>
 #include <limits>
@@ -62,15 +63,21 @@ geom::SurfacePoint at_vertex(const geom::Mesh& m, int v) {
 
 }  // namespace
 
-const std::vector<std::string>& surface_landmark_names() {
-  static const std::vector<std::string> names = {"tail_middle", "tail_end"};
-  return names;
+double tail_fraction(const std::string& name) {
+  if (name == "tail_middle") return 0.5;
+  if (name == "tail_end") return 1.0;
+  if (name.rfind("tail:", 0) == 0) {
+    char* end = nullptr;
+    const double f = std::strtod(name.c_str() + 5, &end);
+    if (end && *end == 0 && end != name.c_str() + 5 && f > 0.0 && f <= 1.0) return f;
+  }
+  throw InputError("surface landmarks: unknown landmark '" + name +
+                   "' (known: tail_middle, tail_end, tail:F with 0 < F <= 1 the share of the tail's length from its base)");
 }
 
 std::vector<geom::SurfacePoint> surface_landmark_places(const CanonicalModel& cm, const std::vector<std::string>& names) {
-  for (const auto& n : names)
-    if (std::find(surface_landmark_names().begin(), surface_landmark_names().end(), n) == surface_landmark_names().end())
-      throw InputError("surface landmarks: unknown landmark '" + n + "' (known: tail_middle, tail_end)");
+  std::vector<double> fractions;
+  for (const auto& n : names) fractions.push_back(tail_fraction(n));
   const geom::Mesh& m = cm.surface;
   std::vector<double> from_base, from_nose;
   std::vector<int> prev, unused;
@@ -80,10 +87,12 @@ std::vector<geom::SurfacePoint> surface_landmark_places(const CanonicalModel& cm
   for (int v = 0; v < m.num_vertices(); ++v)
     if (std::isfinite(from_base[v]) && from_base[v] < from_nose[v] && (end < 0 || from_base[v] > from_base[end])) end = v;
   if (end < 0 || prev[end] < 0) throw InputError("surface landmarks: the canonical surface has no tail behind its tail base");
-  int middle = end;
-  while (prev[middle] >= 0 && from_base[prev[middle]] >= 0.5 * from_base[end]) middle = prev[middle];
   std::vector<geom::SurfacePoint> out;
-  for (const auto& n : names) out.push_back(at_vertex(m, n == "tail_end" ? end : middle));
+  for (double f : fractions) {
+    int v = end;  // walk back from the end to the last vertex at least f of the way along the path
+    while (prev[v] >= 0 && from_base[prev[v]] >= f * from_base[end]) v = prev[v];
+    out.push_back(at_vertex(m, v));
+  }
   return out;
 }
 

@@ -27,6 +27,7 @@
 #include <cstdint>
 #include <optional>
 #include <string>
+#include <utility>
 #include <vector>
 
 namespace ratbody::io {
@@ -73,6 +74,10 @@ struct KeypointMap {
   std::string skeleton;
   std::vector<std::string> source_keypoints;
   std::array<std::string, 10> sources;  // per model keypoint, the user's point name; "" = the user has none
+  // Optional "surface_landmarks": {"tail_middle": "Tail(mid)", ...}: places of the model's surface beyond its ten
+  // keypoints (model/surface_landmarks.hpp names them) and the user's points that mark them; they bound the dense
+  // surface. (landmark, user's point) pairs in the file's order.
+  std::vector<std::pair<std::string, std::string>> landmarks;
 };
 KeypointMap read_keypoint_map(const std::string& path);
 // `origin` names the text in error messages (a path).
@@ -109,6 +114,11 @@ KeypointTrack read_source_points(const std::string& path, KeypointFormat format,
 
 // The model's 10 keypoints from a source track. With no map, the source must have the model's names.
 KeypointTrack apply_map(const KeypointTrack& source, const std::optional<KeypointMap>& map);
+
+// The map's surface landmarks as a track: keypoint_names are the landmark names, the points the user's points the
+// map names (NaN and not observed where the file has them missing). InputError naming the point when the file has
+// none of that name. An empty track (no names) when the map has no landmarks.
+KeypointTrack landmark_track(const KeypointTrack& source, const KeypointMap& map);
 
 // read_source_points, apply_map, and with options.up automatic check_up_axis: the model's 10 keypoints,
 // frames × 10 × 3 mm, +z up.
