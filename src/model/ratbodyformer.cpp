@@ -97,7 +97,9 @@ void RatBodyFormer::refresh(std::vector<PreparedFrame>& frames) {
     // the surface's size from the double reference); a few through CHOLMOD, which is faster for them (the
     // batched walk's parallelism is the frames: bench/RESULTS.md, "ARAP").
     std::vector<Eigen::MatrixXd> solved;
-    if (ids.size() >= kBatchedArapFrames) {
+    const bool batched = initial_guess_solver_ == InitialGuessSolver::batched ||
+                         (initial_guess_solver_ == InitialGuessSolver::by_frame_count && ids.size() >= kBatchedArapFrames);
+    if (batched) {
       if (!solver.batch) solver.batch = std::make_unique<geom::ArapBatch>(be_, *solver.arap);
       solved = solver.batch->solve(targets, config_.arap_iterations);
     } else {

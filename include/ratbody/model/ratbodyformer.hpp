@@ -49,6 +49,12 @@ struct PreparedFrame {
   int targets() const;
 };
 
+// How prepare solves the initial guess of a set of frames sharing their observed keypoints: by the set's size
+// (16 frames or more batched on the model's backend in float, fewer by CHOLMOD in double: the fastest, but then a
+// frame's guess depends on which frames are prepared with it), or always one way, so that a frame's result does
+// not depend on the chunk it comes in (model::predict_sequence).
+enum class InitialGuessSolver { by_frame_count, batched, cholmod };
+
 class RatBodyFormer {
  public:
   RatBodyFormer(Backend& be, CanonicalModel canonical, const ModelConfig& config);
@@ -65,6 +71,9 @@ class RatBodyFormer {
   // (a frame without a body frame, a point without training frames). Kept in the checkpoint. Empty: ARAP only.
   void set_ridge(std::optional<RidgeBaseline> ridge) { ridge_ = std::move(ridge); }
   const std::optional<RidgeBaseline>& ridge() const { return ridge_; }
+
+  void set_initial_guess_solver(InitialGuessSolver s) { initial_guess_solver_ = s; }
+  InitialGuessSolver initial_guess_solver() const { return initial_guess_solver_; }
 
   // Model-frame inputs and ARAP initial guesses of frames whose rats the model has parameters for
   // (InputError otherwise). Frames without a heading (too few keypoints) are skipped and counted in *skipped.
@@ -113,6 +122,7 @@ class RatBodyFormer {
   std::unique_ptr<nn::Network> network_;
   std::map<std::vector<bool>, ArapSolver> arap_;  // one per observed set
   std::optional<RidgeBaseline> ridge_;
+  InitialGuessSolver initial_guess_solver_ = InitialGuessSolver::by_frame_count;
 };
 
 }  // namespace ratbody::model
