@@ -8,6 +8,8 @@
 //    for the geometric fields: with the references' cut-offs switched off (SplatCutoffs::none()) the double chain
 //    agrees with central differences; with them on, the same gap appears in double. The gap is the cut-offs'
 //    jumps (docs/gaussianrat.md, "Gradients and the cut-offs"), not an error in a backward.
+// 3. Case 1 with degree-1 SH colour (the view colour through kernels_ref/splat_sh.hpp, its backward into the SH
+//    coefficients, the base colour and, through the view direction, the means): every field again, and sh1.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -16,6 +18,7 @@
 #include <random>
 #include <string>
 
+#include "kernels_ref/splat_sh.hpp"
 #include "kernels_ref/splat_ssim.hpp"
 #include "ratbody/splat/binding.hpp"
 #include "test_splat_grid.hpp"
@@ -38,6 +41,14 @@ struct Chain {
   std::vector<double> target;  // height·width·3
 };
 
+SplatShColourOp sh_op(const splat::PinholeCamera& cam, uint32_t n) {
+  SplatShColourOp op;
+  op.n = n;
+  const std::array<double, 3> c = splat::camera_centre(cam);
+  for (int k = 0; k < 3; ++k) op.centre[k] = c[k];
+  return op;
+}
+
 SplatScene world_scene(const WorldGaussians& w, const splat::PinholeCamera& cam) {
   SplatScene s;
   s.camera = cam, s.n = uint32_t(w.size());
@@ -46,6 +57,13 @@ SplatScene world_scene(const WorldGaussians& w, const splat::PinholeCamera& cam)
     for (int k = 0; k < 3; ++k) s.means[3 * i + k] = w.means(i, k), s.colour[3 * i + k] = w.colour(i, k);
     for (int k = 0; k < 6; ++k) s.covs[6 * i + k] = w.covs(i, k);
     s.opacity[i] = w.opacity[i];
+  }
+  if (w.sh1.size() > 0) {  // the colour seen from this camera
+    std::vector<double> sh1(9 * s.n);
+    for (uint32_t i = 0; i < s.n; ++i)
+      for (int k = 0; k < 9; ++k) sh1[9 * i + k] = w.sh1(i, k);
+    const std::vector<double> base = s.colour;
+    ref::splat_sh_colour<double>(sh_op(cam, s.n), s.means.data(), base.data(), sh1.data(), s.colour.data());
   }
   return s;
 }
@@ -72,11 +90,27 @@ struct ChainGradient {
   BindingGradients bound;       // ∂L/∂ the parameters and vertices (then the binding's)
 };
 ChainGradient chain_gradient(const Chain& c, const ref::SplatCutoffs& cut) {
-  const SplatScene s = world_scene(splat::bind(c.V, c.F, c.g, c.pose), c.camera);
+  const WorldGaussians wg = splat::bind(c.V, c.F, c.g, c.pose);
+  const SplatScene s = world_scene(wg, c.camera);
   const DoubleRender r = render_double(s, c.bg, cut);
   std::vector<double> d_image;
   photometric(c, r.image, &d_image);
-  const DoubleGrads d = render_backward_double(s, r, d_image, c.bg, cut);
+  DoubleGrads d = render_backward_double(s, r, d_image, c.bg, cut);
+  Eigen::MatrixXd d_sh1;
+  if (wg.sh1.size() > 0) {  // d.colour is ∂L/∂(view colour): through the SH stage to base, sh1 and the means
+    const uint32_t n = s.n;
+    std::vector<double> base(3 * n), sh1(9 * n), d_base(3 * n), ds(9 * n);
+    for (uint32_t i = 0; i < n; ++i) {
+      for (int k = 0; k < 3; ++k) base[3 * i + k] = wg.colour(i, k);
+      for (int k = 0; k < 9; ++k) sh1[9 * i + k] = wg.sh1(i, k);
+    }
+    ref::splat_sh_colour_backward<double>(sh_op(c.camera, n), s.means.data(), base.data(), sh1.data(), d.colour.data(),
+                                          d_base.data(), ds.data(), d.means.data());
+    d.colour = d_base;
+    d_sh1.resize(n, 9);
+    for (uint32_t i = 0; i < n; ++i)
+      for (int k = 0; k < 9; ++k) d_sh1(i, k) = ds[9 * i + k];
+  }
   ChainGradient out;
   const int n = int(s.n);
   splat::WorldGradients& w = out.world;
@@ -86,6 +120,7 @@ ChainGradient chain_gradient(const Chain& c, const ref::SplatCutoffs& cut) {
     for (int k = 0; k < 6; ++k) w.covs(i, k) = d.covs[6 * i + k];
     w.opacity[i] = d.opacity[i];
   }
+  w.sh1 = d_sh1;
   out.bound = splat::bind_backward(c.V, c.F, c.g, c.pose, w);
   return out;
 }
@@ -111,8 +146,9 @@ double worst_entry_error(M& x, const M& analytic, const std::function<double()>&
 }
 
 // Big soft Gaussians, one per face of a 3×3-vertex patch (8 faces), over a 24×16 image: every Gaussian reaches
-// every pixel with α well inside (1/255, 0.99), and eight layers leave T far above 1e-4.
-Chain soft_chain() {
+// every pixel with α well inside (1/255, 0.99), and eight layers leave T far above 1e-4. With `sh`, degree-1 SH
+// coefficients in ±0.2 on base colours in 0.5 ± 0.2, so no channel comes near the clamp at 0.
+Chain soft_chain(bool sh = false) {
   std::mt19937_64 rng(17);
   std::uniform_real_distribution<double> u(-1, 1);
   Chain c;
@@ -139,6 +175,13 @@ Chain soft_chain() {
     c.g.opacity[i] = -0.6 + 0.5 * u(rng);  // α 0.25-0.5
   }
   c.pose = Eigen::Vector3d(0.7, -0.4, 0.2);
+  if (sh) {
+    c.g.sh1.resize(c.g.size(), 9);
+    for (int i = 0; i < c.g.size(); ++i) {
+      for (int k = 0; k < 3; ++k) c.g.colour(i, k) = 0.5 + 0.2 * u(rng);
+      for (int k = 0; k < 9; ++k) c.g.sh1(i, k) = 0.2 * u(rng);
+    }
+  }
   c.camera = look_at_origin({20, -30, 160}, 24, 16, 60);
   c.bg = {0.2f, 0.5f, 0.3f};
   // The target differs from the render by at least 0.05 in every value, so no |image − target| changes sign
@@ -201,6 +244,67 @@ TEST(SplatChain, WholeChainMatchesCentralDifferencesWhereNoCutoffActs) {
     RecordProperty(f.name, buf);
     std::printf("  %-13s worst |central difference - analytic| / largest |analytic| = %s\n", f.name, buf);
     EXPECT_LT(f.error, 1e-6) << f.name;
+  }
+}
+
+// Degree-1 SH colour on the same scene: the view colour depends on the mean through the view direction, so the
+// place fields and the vertices get a second path; sh1 and the base colour are checked entry by entry too.
+TEST(SplatChain, ShChainMatchesCentralDifferencesWhereNoCutoffActs) {
+  Chain c = soft_chain(true);
+  const WorldGaussians w = splat::bind(c.V, c.F, c.g, c.pose);
+  ASSERT_EQ(w.sh1.rows(), c.g.size());
+  const SplatScene s = world_scene(w, c.camera);
+  const DoubleRender with = render_double(s, c.bg), without = render_double(s, c.bg, ref::SplatCutoffs::none());
+  ASSERT_EQ(with.image, without.image);
+  // The SH terms change the colours (view dependence is there) and clamp none of them.
+  double moved = 0, lowest = 1;
+  for (uint32_t i = 0; i < s.n; ++i)
+    for (int k = 0; k < 3; ++k) moved = std::max(moved, std::abs(s.colour[3 * i + k] - w.colour(i, k))),
+                                lowest = std::min(lowest, s.colour[3 * i + k]);
+  EXPECT_GT(moved, 0.05);
+  EXPECT_GT(lowest, 0.05);
+  const ref::SplatCutoffs cut;
+  const ChainGradient grad = chain_gradient(c, cut);
+  const BindingGradients& g = grad.bound;
+  ASSERT_EQ(g.params.sh1.rows(), c.g.size());
+  BoundGaussians p = c.g;
+  Eigen::MatrixXd V = c.V;
+  auto loss = [&] { return chain_loss(c, p, V, cut); };
+  const double h = 3e-3;
+  struct Field {
+    const char* name;
+    double error;
+  };
+  const Field fields[] = {
+      {"bary", worst_entry_error(p.bary, g.params.bary, loss, h)},
+      {"offset", worst_entry_error(p.offset, g.params.offset, loss, h)},
+      {"pose_weights", worst_entry_error(p.pose_weights, g.params.pose_weights, loss, h)},
+      {"log_scale", worst_entry_error(p.log_scale, g.params.log_scale, loss, h)},
+      {"rotation", worst_entry_error(p.rotation, g.params.rotation, loss, h)},
+      {"opacity", worst_entry_error(p.opacity, g.params.opacity, loss, h)},
+      {"colour", worst_entry_error(p.colour, g.params.colour, loss, h)},
+      {"sh1", worst_entry_error(p.sh1, g.params.sh1, loss, h)},
+      {"vertices", worst_entry_error(V, g.vertices, loss, h)},
+  };
+  for (const Field& f : fields) {
+    char buf[32];
+    std::snprintf(buf, sizeof buf, "%.2e", f.error);
+    RecordProperty(std::string("sh.") + f.name, buf);
+    std::printf("  SH: %-13s worst |central difference - analytic| / largest |analytic| = %s\n", f.name, buf);
+    EXPECT_LT(f.error, 1e-6) << f.name;
+  }
+  // The direction's part of the mean gradient is not negligible (else the test above would not see it missing).
+  {
+    const DoubleRender r = render_double(s, c.bg, cut);
+    std::vector<double> d_image;
+    photometric(c, r.image, &d_image);
+    const DoubleGrads d = render_backward_double(s, r, d_image, c.bg, cut);  // the projection's part alone
+    double full = 0, diff = 0;
+    for (uint32_t i = 0; i < s.n; ++i)
+      for (int k = 0; k < 3; ++k)
+        full += std::pow(grad.world.means(i, k), 2), diff += std::pow(grad.world.means(i, k) - d.means[3 * i + k], 2);
+    std::printf("  SH: the view direction's share of |dL/dmeans|: %.3f\n", std::sqrt(diff / full));
+    EXPECT_GT(std::sqrt(diff / full), 1e-3);
   }
 }
 

@@ -140,6 +140,35 @@ TEST(SplatCli, TrainEvalExportRender) {
   EXPECT_NE(bad.out.find("--crop-margin"), std::string::npos) << bad.out;
 }
 
+// --sh-degree 1: the Gaussians file carries sh1, the export writes f_rest, eval renders it; a degree other than 0
+// or 1, and --resume on a file of the other degree, exit 2 naming the option.
+TEST(SplatCli, ShDegreeOneTrainsEvaluatesAndExports) {
+  const Env& e = env();
+  const std::string g = e.dir + "/sh.safetensors";
+  auto t = run_cli("splat train" + common(e) + " --frames 0:1 --train-cameras 0,2 --iterations 10 --sh-degree 1 --out " + g);
+  ASSERT_EQ(t.code, 0) << t.out;
+  const auto f = ratbody::io::read_safetensors(g);
+  EXPECT_EQ(f.metadata.at("sh_degree"), "1");
+  ASSERT_TRUE(f.tensors.count("sh1"));
+  EXPECT_EQ(f.tensors.at("sh1").shape[1], 9u);
+  const std::string ply = e.dir + "/sh.ply";
+  auto ex = run_cli("splat export" + common(e) + " --frame 5 --gaussians " + g + " --out " + ply);
+  ASSERT_EQ(ex.code, 0) << ex.out;
+  const auto p = ratbody::splat::read_gaussians_ply(ply);
+  EXPECT_EQ(p.sh1.cols(), 9);
+  EXPECT_EQ(p.sh1.rows(), p.size());
+  auto ev = run_cli("splat eval" + common(e) + " --frames 10:10 --cameras 1 --gaussians " + g + " --report " + e.dir + "/sh_report");
+  ASSERT_EQ(ev.code, 0) << ev.out;
+  EXPECT_TRUE(fs::exists(e.dir + "/sh_report/report.json"));
+  auto two = run_cli("splat train" + common(e) + " --frames 0:1 --train-cameras 0 --iterations 2 --sh-degree 2 --out " + e.dir + "/sh2.safetensors");
+  EXPECT_EQ(two.code, 2) << two.out;
+  EXPECT_NE(two.out.find("--sh-degree"), std::string::npos) << two.out;
+  EXPECT_FALSE(fs::exists(e.dir + "/sh2.safetensors"));
+  auto mix = run_cli("splat train" + common(e) + " --frames 0:1 --train-cameras 0,2 --iterations 12 --resume --out " + g);
+  EXPECT_EQ(mix.code, 2) << mix.out;
+  EXPECT_NE(mix.out.find("--sh-degree"), std::string::npos) << mix.out;
+}
+
 TEST(SplatCli, BadInputExitsTwoNamingTheFileOrOption) {
   const Env& e = env();
   auto cam = run_cli("splat train" + common(e) + " --frames 0:3 --train-cameras cam99 --iterations 2 --out " + e.dir + "/x.safetensors");

@@ -7,6 +7,7 @@
 #include <fstream>
 #include <functional>
 #include <random>
+#include <sstream>
 #include <unistd.h>
 
 #include "ratbody/atomic_file.hpp"
@@ -92,6 +93,59 @@ TEST(SplatPly, WritesTheStandardLayoutAndReadsItBack) {
   fs::remove_all(dir);
 }
 
+// Degree-1 SH colour: f_rest_0 … f_rest_8 right after f_dc_2 (3DGS's order), channel-major, read back; a file of a
+// higher degree (15 f_rest per channel, as 3DGS's degree 3) gives its degree-1 part.
+TEST(SplatPly, DegreeOneShIsWrittenAsFRestAndReadBack) {
+  Scene s = scene();
+  std::mt19937_64 rng(9);
+  std::uniform_real_distribution<double> u(-1, 1);
+  s.g.sh1.resize(s.g.size(), 9);
+  for (int i = 0; i < s.g.size(); ++i)
+    for (int k = 0; k < 9; ++k) s.g.sh1(i, k) = 0.3 * u(rng);
+  const PlyGaussians p = ply_gaussians(s.V, s.F, s.g, s.pose);
+  ASSERT_EQ(p.sh1.rows(), 12);
+  const fs::path dir = scratch();
+  const std::string path = (dir / "sh.ply").string();
+  write_gaussians_ply(path, p);
+  std::ifstream in(path, std::ios::binary);
+  std::string line, header;
+  while (std::getline(in, line) && line != "end_header") header += line + "\n";
+  std::string rest;
+  for (int j = 0; j < 9; ++j) rest += "property float f_rest_" + std::to_string(j) + "\n";
+  EXPECT_NE(header.find("property float f_dc_2\n" + rest + "property float opacity\n"), std::string::npos) << header;
+  EXPECT_EQ(fs::file_size(path), header.size() + std::string("end_header\n").size() + 12 * 26 * 4);
+  const PlyGaussians r = read_gaussians_ply(path);
+  ASSERT_EQ(r.sh1.rows(), 12);
+  ASSERT_EQ(r.sh1.cols(), 9);
+  EXPECT_LT((r.sh1 - s.g.sh1).cwiseAbs().maxCoeff(), 1e-7);
+  EXPECT_LT((r.colour - p.colour).cwiseAbs().maxCoeff(), 1e-6);
+  // Degree 0 files have no sh1.
+  Scene s0 = scene();
+  write_gaussians_ply((dir / "rgb.ply").string(), ply_gaussians(s0.V, s0.F, s0.g, s0.pose));
+  EXPECT_EQ(read_gaussians_ply((dir / "rgb.ply").string()).sh1.size(), 0);
+  // A degree-3 layout (45 f_rest, channel c's coefficient j at f_rest_{15c + j}): one Gaussian, values = their index.
+  {
+    std::ostringstream h;
+    h << "ply\nformat binary_little_endian 1.0\nelement vertex 1\n";
+    std::vector<std::string> names = {"x", "y", "z", "nx", "ny", "nz", "f_dc_0", "f_dc_1", "f_dc_2"};
+    for (int j = 0; j < 45; ++j) names.push_back("f_rest_" + std::to_string(j));
+    for (const char* n : {"opacity", "scale_0", "scale_1", "scale_2", "rot_0", "rot_1", "rot_2", "rot_3"}) names.push_back(n);
+    for (const auto& n : names) h << "property float " << n << "\n";
+    h << "end_header\n";
+    std::vector<float> body(names.size(), 0.0f);
+    for (int j = 0; j < 45; ++j) body[9 + j] = float(j);
+    body[9 + 45 + 4] = 1.0f;  // rot_0
+    std::ofstream out((dir / "deg3.ply").string(), std::ios::binary);
+    out << h.str();
+    out.write(reinterpret_cast<const char*>(body.data()), std::streamsize(body.size() * 4));
+  }
+  const PlyGaussians d3 = read_gaussians_ply((dir / "deg3.ply").string());
+  ASSERT_EQ(d3.sh1.cols(), 9);
+  for (int c = 0; c < 3; ++c)
+    for (int j = 0; j < 3; ++j) EXPECT_EQ(d3.sh1(0, 3 * c + j), 15.0 * c + j) << c << " " << j;
+  fs::remove_all(dir);
+}
+
 TEST(SplatPly, BadFilesNameWhatIsWrong) {
   auto expect_error = [](const std::function<void()>& f, const std::string& needle) {
     try {
@@ -124,6 +178,10 @@ TEST(SplatPly, BadFilesNameWhatIsWrong) {
   const std::string p3 = write("ascii.ply", "ply\nformat ascii 1.0\nelement vertex 0\nend_header\n");
   expect_error([&] { read_gaussians_ply(p3); }, "ascii");
   expect_error([&] { read_gaussians_ply((dir / "absent.ply").string()); }, "absent.ply");
+  std::string few_rest = bytes;  // 2 f_rest: not 3 per channel
+  few_rest.replace(few_rest.find("nx"), 2, "f_rest_0"), few_rest.replace(few_rest.find("ny"), 2, "f_rest_1");
+  const std::string p4 = write("fewrest.ply", few_rest);
+  expect_error([&] { read_gaussians_ply(p4); }, "not 3 per channel");
   fs::remove_all(dir);
 }
 

@@ -158,6 +158,74 @@ TEST(SplatTrain, ResumeGivesTheBytesOfAnUninterruptedRun) {
   fs::remove_all(dir);
 }
 
+// Degree-1 SH colour (BindingInit::sh_degree 1): the coefficients start at 0 and move, the loss falls, the file
+// holds sh1 and says sh_degree 1, and 11 + 13 iterations with a save between give the bytes of 24 straight; the
+// free baseline trains with sh1 too.
+TEST(SplatTrain, ShDegreeOneTrainsAndResumesExactly) {
+  auto be = make_backend("ref");
+  const Scene s = scene(*be);
+  SplatTrainOptions o;
+  o.iterations = 24;
+  o.densify.from = 8, o.densify.until = 20, o.densify.every = 8;
+  BindingInit si;
+  si.per_face = 1, si.seed = 11, si.sh_degree = 1;
+  const BoundGaussians start = init_binding(static_cast<int>(s.F.rows()), 2, si);
+  ASSERT_EQ(start.sh1.cols(), 9);
+  EXPECT_EQ(start.sh1.cwiseAbs().maxCoeff(), 0.0);
+  const fs::path dir = scratch();
+  const int nv = static_cast<int>(s.frames[0].vertices.rows());
+  double before = 0, after = 0;
+  {
+    SplatTrainer t(*be, s.F, nv, start, o);
+    EXPECT_EQ(t.sh_degree(), 1);
+    before = mean_loss(*be, t, s);
+    for (int i = 0; i < o.iterations; ++i) t.step(s.frames, s.views);
+    after = mean_loss(*be, t, s);
+    t.save((dir / "straight.safetensors").string());
+  }
+  EXPECT_GT(after, before + 1.0) << "PSNR did not rise";
+  {
+    SplatTrainer t(*be, s.F, nv, start, o);
+    for (int i = 0; i < 11; ++i) t.step(s.frames, s.views);
+    t.save((dir / "half.safetensors").string());
+  }
+  {
+    SplatTrainer t = SplatTrainer::resume(*be, (dir / "half.safetensors").string(), s.F, o);
+    EXPECT_EQ(t.sh_degree(), 1);
+    while (t.iteration() < o.iterations) t.step(s.frames, s.views);
+    t.save((dir / "resumed.safetensors").string());
+  }
+  const std::string a = bytes_of((dir / "straight.safetensors").string()), b = bytes_of((dir / "resumed.safetensors").string());
+  EXPECT_TRUE(a == b) << "resumed run differs from the uninterrupted one";
+  EXPECT_NE(a.find("\"sh_degree\":\"1\""), std::string::npos);
+  const SplatModel m = load_splat_model((dir / "straight.safetensors").string());
+  ASSERT_EQ(m.gaussians.sh1.cols(), 9);
+  ASSERT_EQ(m.gaussians.sh1.rows(), m.gaussians.size());
+  EXPECT_GT(m.gaussians.sh1.cwiseAbs().maxCoeff(), 1e-4) << "the SH coefficients never moved";
+  EXPECT_EQ(m.world(s.F, s.frames[0]).sh1.rows(), m.gaussians.size());
+  // An RGB file has no sh1 and says degree 0.
+  {
+    SplatTrainer t(*be, s.F, nv, s.start, o);
+    EXPECT_EQ(t.sh_degree(), 0);
+    t.step(s.frames, s.views);
+    t.save((dir / "rgb.safetensors").string());
+    EXPECT_EQ(load_splat_model((dir / "rgb.safetensors").string()).gaussians.sh1.size(), 0);
+    EXPECT_NE(bytes_of((dir / "rgb.safetensors").string()).find("\"sh_degree\":\"0\""), std::string::npos);
+  }
+  // The free baseline with sh1.
+  {
+    FreeGaussians fg = free_from_binding(s.frames[0].vertices, s.F, start, s.frames[0].pose);
+    ASSERT_EQ(fg.sh1.cols(), 9);
+    SplatTrainOptions fo = o;
+    fo.iterations = 6;
+    SplatTrainer t(*be, fg, fo);
+    EXPECT_EQ(t.sh_degree(), 1);
+    for (int i = 0; i < fo.iterations; ++i) t.step(s.frames, s.views);
+    EXPECT_GT(t.model().free.sh1.cwiseAbs().maxCoeff(), 1e-5);
+  }
+  fs::remove_all(dir);
+}
+
 TEST(SplatTrain, OpacityResetLowersEveryOpacityAndResumesExactly) {
   auto be = make_backend("ref");
   const Scene s = scene(*be);

@@ -163,6 +163,12 @@ class Backend {
   void splat_project_backward(const SplatProjectOp& op, const Tensor& means, const Tensor& covs, const Tensor& count,
                               const Tensor& grad2d, Tensor& d_means, Tensor& d_covs, Tensor& d_opacity,
                               Tensor& d_colour);
+  // Degree-1 SH colour (SplatShColourOp): colour 3n from means 3n, base 3n, sh1 9n; the backward writes d_base and
+  // d_sh1 and adds to d_means (in and out).
+  void splat_sh_colour(const SplatShColourOp& op, const Tensor& means, const Tensor& base, const Tensor& sh1,
+                       Tensor& colour);
+  void splat_sh_colour_backward(const SplatShColourOp& op, const Tensor& means, const Tensor& base, const Tensor& sh1,
+                                const Tensor& d_colour, Tensor& d_base, Tensor& d_sh1, Tensor& d_means);
   // sums: 2 floats (Σ|x − y|, Σ SSIM); d_image may be null (the loss only).
   void splat_ssim(const SplatSsimOp& op, const Tensor& image, const Tensor& target, Tensor& sums, Tensor* d_image);
 
@@ -222,6 +228,11 @@ class Backend {
                                           Tensor& d_opacity, Tensor& d_colour) = 0;
   virtual void run_splat_ssim(const SplatSsimOp& op, const Tensor& image, const Tensor& target, Tensor& sums,
                               Tensor* d_image) = 0;
+  virtual void run_splat_sh_colour(const SplatShColourOp& op, const Tensor& means, const Tensor& base,
+                                   const Tensor& sh1, Tensor& colour) = 0;
+  virtual void run_splat_sh_colour_backward(const SplatShColourOp& op, const Tensor& means, const Tensor& base,
+                                            const Tensor& sh1, const Tensor& d_colour, Tensor& d_base, Tensor& d_sh1,
+                                            Tensor& d_means) = 0;
 
   virtual std::shared_ptr<detail::Storage> allocate(size_t n) = 0;
   void check_owned(const Tensor& t, const char* what) const;

@@ -177,6 +177,17 @@ struct SplatProjectOp {
   uint32_t n = 0;
   SplatCamera camera;
 };
+// View-dependent colour from degree-1 spherical harmonics (3DGS's convention; kernels_ref/splat_sh.hpp): per
+// Gaussian, u the unit direction from the camera centre to the mean (3n), base (3n) the colour's DC part in colour
+// units (0.5 + C0·f_dc), sh1 (9n) the degree-1 coefficients channel-major (3DGS's f_rest order):
+// colour_c = max(0, base_c − C1 u_y s[3c] + C1 u_z s[3c + 1] − C1 u_x s[3c + 2]). The backward writes ∂L/∂base and
+// ∂L/∂sh1 (0 for a clamped channel) and adds the direction's part of ∂L/∂means to d_means.
+inline constexpr double kSplatShC0 = 0.28209479177387814;
+inline constexpr double kSplatShC1 = 0.4886025119029199;
+struct SplatShColourOp {
+  uint32_t n = 0;
+  double centre[3] = {0, 0, 0};  // the camera centre in world coordinates (mm)
+};
 // Exclusive scan of n words: out[0] = 0, out[i + 1] = out[i] + in[index ? index[i] : i] (n + 1 outputs).
 struct SplatScanOp {
   uint32_t n = 0;

@@ -393,6 +393,45 @@ void Backend::splat_ssim(const SplatSsimOp& op, const Tensor& image, const Tenso
   run_splat_ssim(op, image, target, sums, d_image);
 }
 
+namespace {
+void check_centre(const SplatShColourOp& op, const char* k) {
+  for (double c : op.centre)
+    if (!std::isfinite(c)) throw std::invalid_argument(std::string(k) + ": the camera centre must be finite");
+}
+}  // namespace
+
+void Backend::splat_sh_colour(const SplatShColourOp& op, const Tensor& means, const Tensor& base, const Tensor& sh1,
+                              Tensor& colour) {
+  const char* k = "splat_sh_colour";
+  for (const Tensor* t : {&means, &base, &sh1, (const Tensor*)&colour}) check_owned(*t, k);
+  check_centre(op, k);
+  detail::need(means, 3ull * op.n, k, "means");
+  detail::need(base, 3ull * op.n, k, "base");
+  detail::need(sh1, 9ull * op.n, k, "sh1");
+  detail::need(colour, 3ull * op.n, k, "colour");
+  if (op.n == 0) return;
+  run_splat_sh_colour(op, means, base, sh1, colour);
+}
+
+void Backend::splat_sh_colour_backward(const SplatShColourOp& op, const Tensor& means, const Tensor& base,
+                                       const Tensor& sh1, const Tensor& d_colour, Tensor& d_base, Tensor& d_sh1,
+                                       Tensor& d_means) {
+  const char* k = "splat_sh_colour_backward";
+  for (const Tensor* t : {&means, &base, &sh1, &d_colour, (const Tensor*)&d_base, (const Tensor*)&d_sh1,
+                          (const Tensor*)&d_means})
+    check_owned(*t, k);
+  check_centre(op, k);
+  detail::need(means, 3ull * op.n, k, "means");
+  detail::need(base, 3ull * op.n, k, "base");
+  detail::need(sh1, 9ull * op.n, k, "sh1");
+  detail::need(d_colour, 3ull * op.n, k, "d_colour");
+  detail::need(d_base, 3ull * op.n, k, "d_base");
+  detail::need(d_sh1, 9ull * op.n, k, "d_sh1");
+  detail::need(d_means, 3ull * op.n, k, "d_means");
+  if (op.n == 0) return;
+  run_splat_sh_colour_backward(op, means, base, sh1, d_colour, d_base, d_sh1, d_means);
+}
+
 void Backend::check_owned(const Tensor& t, const char* what) const {
   if (!t) throw std::invalid_argument(std::string(what) + ": empty tensor handle");
   if (t.backend() != this)

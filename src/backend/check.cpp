@@ -357,6 +357,29 @@ std::vector<NamedCase> standard_cases(uint64_t seed) {
       be.splat_project_backward({n, cam}, t[0], t[1], t[2], t[3], dm, dc, dop, dcol);
     };
     cases.push_back({"splat_project_bwd", "1000 Gaussians, 160x120", 1e-9, std::move(bwd)});
+    // Degree-1 SH colour: the camera above; coefficients large enough that some channels clamp at 0.
+    SplatShColourOp sh{n, {0, 0, 0}};
+    const std::vector<float> base = random_vector(3 * n, seed + 104, 0.0f, 1.0f);
+    const std::vector<float> sh1 = random_vector(9 * n, seed + 105, -1.0f, 1.0f);
+    KernelCase shf;
+    shf.inputs = {means, base, sh1};
+    shf.output_size = 3 * size_t(n);
+    shf.run = [=](Backend& be, std::vector<Tensor>& t, Tensor& col) { be.splat_sh_colour(sh, t[0], t[1], t[2], col); };
+    cases.push_back({"splat_sh_colour", "1000 Gaussians", 1e-10, std::move(shf)});
+    KernelCase shb;
+    shb.inputs = {means, base, sh1, random_vector(3 * size_t(n), seed + 106)};
+    shb.output_size = size_t(15) * n;
+    shb.output_init.assign(shb.output_size, 0.0f);
+    {  // d_base and d_sh1 poisoned (written), d_means holds a projection gradient it adds to
+      const std::vector<float> dm0 = random_vector(3 * size_t(n), seed + 107);
+      for (size_t k = 0; k < 12 * size_t(n); ++k) shb.output_init[k] = std::numeric_limits<float>::quiet_NaN();
+      std::copy(dm0.begin(), dm0.end(), shb.output_init.begin() + 12 * size_t(n));
+    }
+    shb.run = [=](Backend& be, std::vector<Tensor>& t, Tensor& out) {
+      Tensor db = out.slice(0, 3 * n), ds = out.slice(3 * n, 9 * n), dm = out.slice(12 * n, 3 * n);
+      be.splat_sh_colour_backward(sh, t[0], t[1], t[2], t[3], db, ds, dm);
+    };
+    cases.push_back({"splat_sh_colour_bwd", "1000 Gaussians", 1e-9, std::move(shb)});
     const uint32_t w = 61, h = 47;
     KernelCase ssim;
     ssim.inputs = {random_vector(3 * w * h, seed + 102, 0.0f, 1.0f), random_vector(3 * w * h, seed + 103, 0.0f, 1.0f)};

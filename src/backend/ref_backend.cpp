@@ -24,6 +24,7 @@
 #include "kernels_ref/softmax.hpp"
 #include "kernels_ref/splat_project.hpp"
 #include "kernels_ref/splat_rasterize.hpp"
+#include "kernels_ref/splat_sh.hpp"
 #include "kernels_ref/splat_sort.hpp"
 #include "kernels_ref/splat_ssim.hpp"
 #include "kernels_ref/gemm.hpp"
@@ -354,6 +355,19 @@ class RefBackend final : public Backend {
     ref::splat_project_backward<float>(op, span(means).data(), span(covs).data(), c.data(), span(grad2d).data(),
                                        span(d_means).data(), span(d_covs).data(), span(d_opacity).data(),
                                        span(d_colour).data());
+  }
+  void run_splat_sh_colour(const SplatShColourOp& op, const Tensor& means, const Tensor& base, const Tensor& sh1,
+                           Tensor& colour) override {
+    const Timed timer = timed("splat_sh_colour");
+    ref::splat_sh_colour<float>(op, span(means).data(), span(base).data(), span(sh1).data(), span(colour).data());
+  }
+  void run_splat_sh_colour_backward(const SplatShColourOp& op, const Tensor& means, const Tensor& base,
+                                    const Tensor& sh1, const Tensor& d_colour, Tensor& d_base, Tensor& d_sh1,
+                                    Tensor& d_means) override {
+    const Timed timer = timed("splat_sh_colour_backward");
+    ref::splat_sh_colour_backward<float>(op, span(means).data(), span(base).data(), span(sh1).data(),
+                                         span(d_colour).data(), span(d_base).data(), span(d_sh1).data(),
+                                         span(d_means).data());
   }
   void run_splat_ssim(const SplatSsimOp& op, const Tensor& image, const Tensor& target, Tensor& sums,
                       Tensor* d_image) override {

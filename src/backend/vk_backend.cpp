@@ -577,6 +577,32 @@ class VkBackend final : public Backend {
     dispatch_items(gpu::pipeline(dev_, "splat_project_backward", spec), b, push, op.n);
   }
 
+  void run_splat_sh_colour(const SplatShColourOp& op, const Tensor& means, const Tensor& base, const Tensor& sh1,
+                           Tensor& colour) override {
+    struct {
+      float cx, cy, cz;
+      uint32_t n, off_means, off_base, off_sh, off_col, base;
+    } push{float(op.centre[0]), float(op.centre[1]), float(op.centre[2]), op.n, off(means), off(base), off(sh1),
+           off(colour), 0};
+    const std::shared_ptr<Buffer> b[] = {buffer(means), buffer(base), buffer(sh1), buffer(colour)};
+    const uint32_t spec[] = {group_};
+    dispatch_items(gpu::pipeline(dev_, "splat_sh_colour", spec), b, push, op.n);
+  }
+
+  void run_splat_sh_colour_backward(const SplatShColourOp& op, const Tensor& means, const Tensor& base,
+                                    const Tensor& sh1, const Tensor& d_colour, Tensor& d_base, Tensor& d_sh1,
+                                    Tensor& d_means) override {
+    struct {
+      float cx, cy, cz;
+      uint32_t n, off_means, off_base, off_sh, off_dcol, off_dbase, off_dsh, off_dm, base;
+    } push{float(op.centre[0]), float(op.centre[1]), float(op.centre[2]), op.n, off(means), off(base), off(sh1),
+           off(d_colour), off(d_base), off(d_sh1), off(d_means), 0};
+    const std::shared_ptr<Buffer> b[] = {buffer(means), buffer(base), buffer(sh1), buffer(d_colour),
+                                         buffer(d_base), buffer(d_sh1), buffer(d_means)};
+    const uint32_t spec[] = {group_};
+    dispatch_items(gpu::pipeline(dev_, "splat_sh_colour_backward", spec), b, push, op.n);
+  }
+
   // SSIM: the five maps of each channel blurred along rows then columns (splat_ssim_blur), the per-pixel SSIM, |x − y|
   // and the partials a, b, c (splat_ssim), their sums by reduce_cols (fixed order), the partials blurred again and
   // the gradient (splat_ssim_grad).

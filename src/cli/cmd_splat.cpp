@@ -173,7 +173,9 @@ void add_training_options(Args& a) {
       .option("checkpoint-every", "500", "write --out every this many iterations (0: only at the end)")
       .option("densify-every", "100", "densification interval (0: none)")
       .option("opacity-reset-every", "0", "3DGS's opacity reset: every this many iterations while densifying, opacities down to 0.01 (0: never)")
+      .option("sh-degree", "0", "colour: 0 view-independent RGB, 1 degree-1 spherical harmonics (view-dependent, 3DGS's)")
       .option("lr-colour", "0.01", "learning rate of the colours")
+      .option("lr-sh1", "0.0018", "learning rate of the degree-1 SH coefficients (--sh-degree 1)")
       .option("lr-offset", "0.05", "GaussianRat: learning rate of the normal offsets (mm)")
       .option("lr-means", "0.05", "baseline: learning rate of the means (mm)");
 }
@@ -192,6 +194,7 @@ SplatTrainOptions training_options(const Args& a) {
   if (reset < 0) throw BadInput("--opacity-reset-every must be non-negative");
   o.densify.opacity_reset_every = static_cast<int>(reset);
   o.lr.colour = a.number("lr-colour");
+  o.lr.sh1 = a.number("lr-sh1");
   o.lr.offset = a.number("lr-offset");
   o.lr.means = a.number("lr-means");
   return o;
@@ -215,6 +218,8 @@ int run_train(const std::vector<std::string>& argv) {
   const std::string model_path = a.required("model");
   const auto range = frame_range(a.required("frames"), "frames");
   const SplatTrainOptions o0 = training_options(a);
+  const long sh_degree = a.integer("sh-degree");
+  if (sh_degree != 0 && sh_degree != 1) throw BadInput("--sh-degree must be 0 or 1 (got " + std::to_string(sh_degree) + ")");
   const double scale = a.number("scale");
   const int margin = static_cast<int>(a.integer("crop-margin"));
   const long checkpoint_every = a.integer("checkpoint-every");
@@ -248,11 +253,15 @@ int run_train(const std::vector<std::string>& argv) {
   if (a.on("resume") && fs::exists(out)) {
     t = std::make_unique<SplatTrainer>(SplatTrainer::resume(*be, out, F, o));
     if (t->bound() == baseline) throw BadInput(out + ": --resume on a file of the other kind (--baseline or not)");
+    if (t->sh_degree() != sh_degree)
+      throw BadInput(out + ": --resume on a file of SH degree " + std::to_string(t->sh_degree()) + ", --sh-degree is " +
+                     std::to_string(sh_degree));
     std::printf("splat train: resumed %s at iteration %d\n", out.c_str(), t->iteration());
   } else {
     BindingInit init;
     init.per_face = static_cast<int>(a.integer("per-face"));
     init.seed = o.seed;
+    init.sh_degree = static_cast<int>(sh_degree);
     const BoundGaussians g = init_binding(cm.surface.num_faces(), static_cast<int>(fs_.surfaces[0].pose.size()), init);
     if (baseline)
       t = std::make_unique<SplatTrainer>(*be, free_from_binding(fs_.surfaces[0].vertices, F, g, fs_.surfaces[0].pose), o);

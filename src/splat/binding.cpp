@@ -73,6 +73,7 @@ BoundGaussians zeros_like(const BoundGaussians& g) {
   r.rotation = Eigen::MatrixXd::Zero(g.rotation.rows(), g.rotation.cols());
   r.opacity = Eigen::VectorXd::Zero(g.opacity.size());
   r.colour = Eigen::MatrixXd::Zero(g.colour.rows(), g.colour.cols());
+  r.sh1 = Eigen::MatrixXd::Zero(g.sh1.rows(), g.sh1.cols());
   return r;
 }
 
@@ -100,6 +101,8 @@ void validate_binding(const Eigen::MatrixXd& V, const Eigen::MatrixXi& F, const 
   check_rows("rotation", g.rotation.rows(), g.rotation.cols(), n, 4);
   check_rows("opacity", g.opacity.rows(), 1, n, 1);
   check_rows("colour", g.colour.rows(), g.colour.cols(), n, 3);
+  if (g.sh1.size() > 0 || g.sh1.cols() > 0) check_rows("sh1", g.sh1.rows(), g.sh1.cols(), n, 9);
+  check_finite("sh1", g.sh1);
   check_finite("bary", g.bary);
   check_finite("offset", g.offset);
   check_finite("pose_weights", g.pose_weights);
@@ -135,6 +138,7 @@ WorldGaussians bind(const Eigen::MatrixXd& V, const Eigen::MatrixXi& F, const Bo
   w.covs.resize(n, 6);
   w.opacity.resize(n);
   w.colour = g.colour;
+  w.sh1 = g.sh1;
   std::vector<Face> faces(F.rows());
   std::vector<char> have(F.rows(), 0);
   for (int i = 0; i < n; ++i) {
@@ -164,8 +168,10 @@ BindingGradients bind_backward(const Eigen::MatrixXd& V, const Eigen::MatrixXi& 
   check_rows("grad.covs", grad.covs.rows(), grad.covs.cols(), n, 6);
   check_rows("grad.opacity", grad.opacity.rows(), 1, n, 1);
   check_rows("grad.colour", grad.colour.rows(), grad.colour.cols(), n, 3);
+  if (g.sh_degree() == 1) check_rows("grad.sh1", grad.sh1.rows(), grad.sh1.cols(), n, 9);
   BindingGradients out;
   out.params = zeros_like(g);
+  if (g.sh_degree() == 1) out.params.sh1 = grad.sh1;
   out.vertices = Eigen::MatrixXd::Zero(V.rows(), 3);
   BoundGaussians& gp = out.params;
   // Gradients reach the face quantities per Gaussian; they are summed per face in Gaussian order, then taken
@@ -267,6 +273,8 @@ BoundGaussians init_binding(int faces, int pose_dim, const BindingInit& init) {
   g.rotation.col(0).setOnes();
   g.opacity = Eigen::VectorXd::Constant(n, std::log(init.opacity / (1 - init.opacity)));
   g.colour.resize(n, 3);
+  if (init.sh_degree != 0 && init.sh_degree != 1) throw InputError("Gaussian binding: init sh_degree must be 0 or 1");
+  if (init.sh_degree == 1) g.sh1 = Eigen::MatrixXd::Zero(n, 9);
   std::mt19937_64 rng(init.seed);
   std::uniform_real_distribution<double> u01(0.0, 1.0);
   for (int i = 0; i < n; ++i) {
@@ -305,9 +313,11 @@ BoundGaussians select(const BoundGaussians& g, const std::vector<int>& keep) {
   r.rotation.resize(m, 4);
   r.opacity.resize(m);
   r.colour.resize(m, 3);
+  if (g.sh_degree() == 1) r.sh1.resize(m, 9);
   for (int j = 0; j < m; ++j) {
     const int i = keep[j];
     if (i < 0 || i >= g.size()) throw InputError("Gaussian binding: select index " + std::to_string(i) + " out of range");
+    if (g.sh_degree() == 1) r.sh1.row(j) = g.sh1.row(i);
     r.face[j] = g.face[i];
     r.bary.row(j) = g.bary.row(i);
     r.offset[j] = g.offset[i];
@@ -324,6 +334,9 @@ BoundGaussians concatenate(const BoundGaussians& a, const BoundGaussians& b) {
   if (a.pose_dim() != b.pose_dim())
     throw InputError("Gaussian binding: concatenate: pose_weights have " + std::to_string(a.pose_dim()) + " and " +
                      std::to_string(b.pose_dim()) + " columns");
+  if (a.sh_degree() != b.sh_degree())
+    throw InputError("Gaussian binding: concatenate: SH degrees " + std::to_string(a.sh_degree()) + " and " +
+                     std::to_string(b.sh_degree()));
   const int n = a.size() + b.size();
   BoundGaussians r;
   r.face.resize(n);
@@ -340,6 +353,7 @@ BoundGaussians concatenate(const BoundGaussians& a, const BoundGaussians& b) {
   r.rotation = stack(a.rotation, b.rotation);
   r.opacity = stack(a.opacity, b.opacity);
   r.colour = stack(a.colour, b.colour);
+  if (a.sh_degree() == 1) r.sh1 = stack(a.sh1, b.sh1);
   return r;
 }
 

@@ -22,6 +22,7 @@ void validate_free(const FreeGaussians& g) {
   check("rotation", g.rotation.rows(), g.rotation.cols(), 4, g.rotation.allFinite());
   check("opacity", g.opacity.rows(), 1, 1, g.opacity.allFinite());
   check("colour", g.colour.rows(), g.colour.cols(), 3, g.colour.allFinite());
+  if (g.sh1.size() > 0 || g.sh1.cols() > 0) check("sh1", g.sh1.rows(), g.sh1.cols(), 9, g.sh1.allFinite());
   for (Eigen::Index i = 0; i < n; ++i)
     if (!(g.rotation.row(i).norm() > 1e-12)) throw InputError("free Gaussians: rotation of Gaussian " + std::to_string(i) + " is zero");
 }
@@ -32,6 +33,7 @@ WorldGaussians free_world(const FreeGaussians& g) {
   WorldGaussians w;
   w.means = g.means;
   w.colour = g.colour;
+  w.sh1 = g.sh1;
   w.covs.resize(n, 6);
   w.opacity.resize(n);
   for (int i = 0; i < n; ++i) {
@@ -50,9 +52,13 @@ FreeGaussians free_backward(const FreeGaussians& g, const WorldGradients& grad) 
   if (grad.means.rows() != n || grad.covs.rows() != n || grad.opacity.rows() != n || grad.colour.rows() != n ||
       grad.means.cols() != 3 || grad.covs.cols() != 6 || grad.colour.cols() != 3)
     throw InputError("free Gaussians: the gradient's shapes do not match the " + std::to_string(n) + " Gaussians");
+  const bool sh = g.sh1.size() > 0 || g.sh1.cols() > 0;
+  if (sh && (grad.sh1.rows() != n || grad.sh1.cols() != 9))
+    throw InputError("free Gaussians: the gradient has no sh1 of " + std::to_string(n) + "x9");
   FreeGaussians r;
   r.means = grad.means;
   r.colour = grad.colour;
+  if (sh) r.sh1 = grad.sh1;
   r.log_scale.resize(n, 3);
   r.rotation.resize(n, 4);
   r.opacity.resize(n);
@@ -75,7 +81,7 @@ FreeGaussians free_backward(const FreeGaussians& g, const WorldGradients& grad) 
 FreeGaussians free_from_binding(const Eigen::MatrixXd& V, const Eigen::MatrixXi& F, const BoundGaussians& g,
                                 const Eigen::VectorXd& pose) {
   const PlyGaussians p = ply_gaussians(V, F, g, pose);
-  return {p.means, p.log_scale, p.rotation, p.opacity, p.colour};
+  return {p.means, p.log_scale, p.rotation, p.opacity, p.colour, p.sh1};
 }
 
 FreeGaussians select(const FreeGaussians& g, const std::vector<int>& keep) {
@@ -86,9 +92,12 @@ FreeGaussians select(const FreeGaussians& g, const std::vector<int>& keep) {
   r.rotation.resize(m, 4);
   r.opacity.resize(m);
   r.colour.resize(m, 3);
+  const bool sh = g.sh1.size() > 0 || g.sh1.cols() > 0;
+  if (sh) r.sh1.resize(m, 9);
   for (int j = 0; j < m; ++j) {
     const int i = keep[j];
     if (i < 0 || i >= g.size()) throw InputError("free Gaussians: select index " + std::to_string(i) + " out of range");
+    if (sh) r.sh1.row(j) = g.sh1.row(i);
     r.means.row(j) = g.means.row(i);
     r.log_scale.row(j) = g.log_scale.row(i);
     r.rotation.row(j) = g.rotation.row(i);

@@ -45,6 +45,7 @@ PlyGaussians ply_gaussians(const Eigen::MatrixXd& V, const Eigen::MatrixXi& F, c
   const int n = g.size();
   p.means = w.means;
   p.colour = w.colour;
+  p.sh1 = w.sh1;
   p.opacity = g.opacity;
   p.log_scale.resize(n, 3);
   p.rotation.resize(n, 4);
@@ -65,6 +66,7 @@ PlyGaussians ply_gaussians(const WorldGaussians& w) {
   PlyGaussians p;
   p.means = w.means;
   p.colour = w.colour;
+  p.sh1 = w.sh1;
   p.opacity.resize(n);
   p.log_scale.resize(n, 3);
   p.rotation.resize(n, 4);
@@ -99,16 +101,25 @@ void write_gaussians_ply(const std::string& path, const PlyGaussians& g) {
   if (g.log_scale.rows() != n || g.rotation.rows() != n || g.opacity.rows() != n || g.colour.rows() != n ||
       g.means.cols() != 3 || g.log_scale.cols() != 3 || g.rotation.cols() != 4 || g.colour.cols() != 3)
     throw InputError(path + ": the Gaussians' fields disagree in size");
+  const bool sh = g.sh1.size() > 0 || g.sh1.cols() > 0;
+  if (sh && (g.sh1.rows() != n || g.sh1.cols() != 9)) throw InputError(path + ": the Gaussians' sh1 is not n x 9");
+  const int rest = sh ? 9 : 0, stride = kNumProps + rest;
   std::ostringstream h;
   h << "ply\nformat binary_little_endian 1.0\ncomment ratbody GaussianRat, world mm\nelement vertex " << n << "\n";
-  for (const char* p : kProps) h << "property float " << p << "\n";
+  for (int k = 0; k < kNumProps; ++k) {
+    h << "property float " << kProps[k] << "\n";
+    if (k == 8)  // 3DGS's order: f_rest after f_dc
+      for (int j = 0; j < rest; ++j) h << "property float f_rest_" << j << "\n";
+  }
   h << "end_header\n";
-  std::vector<float> body(size_t(n) * kNumProps);
+  std::vector<float> body(size_t(n) * stride);
   for (int i = 0; i < n; ++i) {
-    float* r = &body[size_t(i) * kNumProps];
+    float* r = &body[size_t(i) * stride];
     for (int c = 0; c < 3; ++c) r[c] = float(g.means(i, c));
     r[3] = r[4] = r[5] = 0;
     for (int c = 0; c < 3; ++c) r[6 + c] = float((g.colour(i, c) - 0.5) / kShC0);
+    for (int j = 0; j < rest; ++j) r[9 + j] = float(g.sh1(i, j));
+    r += rest;
     r[9] = float(g.opacity[i]);
     for (int c = 0; c < 3; ++c) r[10 + c] = float(g.log_scale(i, c));
     for (int c = 0; c < 4; ++c) r[13 + c] = float(g.rotation(i, c));
@@ -176,6 +187,15 @@ PlyGaussians read_gaussians_ply(const std::string& path) {
   for (size_t i = 0; i < props.size(); ++i) col[props[i]] = static_cast<int>(i);
   for (const char* p : kProps)
     if (!col.count(p) && std::string(p)[0] != 'n') throw InputError(path + ": no property " + std::string(p));
+  int rest = 0;
+  while (col.count("f_rest_" + std::to_string(rest))) ++rest;
+  {
+    int named = 0;
+    for (const auto& [name, c] : col) named += name.rfind("f_rest_", 0) == 0;
+    if (named != rest) throw InputError(path + ": the f_rest_* properties are not numbered 0 to " + std::to_string(named - 1));
+  }
+  if (rest % 3 != 0) throw InputError(path + ": " + std::to_string(rest) + " f_rest_* properties, not 3 per channel");
+  if (rest > 0 && rest < 9) throw InputError(path + ": " + std::to_string(rest) + " f_rest_* properties (degree 1 needs 9)");
   const size_t stride = props.size();
   std::vector<float> body(size_t(n) * stride);
   in.read(reinterpret_cast<char*>(body.data()), static_cast<std::streamsize>(body.size() * sizeof(float)));
@@ -189,6 +209,8 @@ PlyGaussians read_gaussians_ply(const std::string& path) {
   g.opacity.resize(n);
   g.log_scale.resize(n, 3);
   g.rotation.resize(n, 4);
+  if (rest > 0) g.sh1.resize(n, 9);
+  const int per_channel = rest / 3;
   auto at = [&](long i, const char* p) {
     const float v = body[size_t(i) * stride + col.at(p)];
     if (!std::isfinite(v)) throw InputError(path + ": Gaussian " + std::to_string(i) + ": " + p + " is not finite");
@@ -197,6 +219,8 @@ PlyGaussians read_gaussians_ply(const std::string& path) {
   for (long i = 0; i < n; ++i) {
     g.means.row(i) << at(i, "x"), at(i, "y"), at(i, "z");
     g.colour.row(i) << at(i, "f_dc_0") * kShC0 + 0.5, at(i, "f_dc_1") * kShC0 + 0.5, at(i, "f_dc_2") * kShC0 + 0.5;
+    for (int c = 0; c < 3 && rest > 0; ++c)
+      for (int j = 0; j < 3; ++j) g.sh1(i, 3 * c + j) = at(i, ("f_rest_" + std::to_string(c * per_channel + j)).c_str());
     g.opacity[i] = at(i, "opacity");
     g.log_scale.row(i) << at(i, "scale_0"), at(i, "scale_1"), at(i, "scale_2");
     g.rotation.row(i) << at(i, "rot_0"), at(i, "rot_1"), at(i, "rot_2"), at(i, "rot_3");

@@ -39,6 +39,15 @@ void check(const char* fn, Backend& be, const PinholeCamera& cam, const Gaussian
   need(fn, g.covs, 6ull * g.n, "covs", be);
   need(fn, g.opacity, g.n, "opacity", be);
   need(fn, g.colour, 3ull * g.n, "colour", be);
+  if (g.sh1) need(fn, g.sh1, 9ull * g.n, "sh1", be);
+}
+
+SplatShColourOp sh_op(const PinholeCamera& cam, uint32_t n) {
+  SplatShColourOp op;
+  op.n = n;
+  const std::array<double, 3> c = camera_centre(cam);
+  for (int k = 0; k < 3; ++k) op.centre[k] = c[k];
+  return op;
 }
 
 // Slots hold 12 floats per intersection in one buffer (lavapipe: at most 128 MiB per binding).
@@ -60,6 +69,12 @@ SplatRasterizeOp raster_op(const PinholeCamera& cam, const RenderOptions& opt, u
 
 }  // namespace
 
+std::array<double, 3> camera_centre(const PinholeCamera& c) {
+  std::array<double, 3> o{};
+  for (int k = 0; k < 3; ++k) o[k] = -(c.R[k] * c.t[0] + c.R[3 + k] * c.t[1] + c.R[6 + k] * c.t[2]);
+  return o;
+}
+
 PinholeCamera with_image_clamp(PinholeCamera c) {
   c.clamp_x = splat_image_clamp(c.width, c.fx, c.cx);
   c.clamp_y = splat_image_clamp(c.height, c.fy, c.cy);
@@ -78,8 +93,13 @@ RenderOutput render(Backend& be, const PinholeCamera& camera, const GaussiansWor
   out.depth_order = be.tensor(n1);
   out.offsets = be.tensor(n1 + 1);
   Tensor key = be.tensor(n1), sorted_key = be.tensor(n1);
+  if (n > 0 && g.sh1) {
+    out.view_colour = be.tensor(3 * n1);
+    be.splat_sh_colour(sh_op(camera, n), g.means, g.colour, g.sh1, out.view_colour);
+  }
   if (n > 0) {
-    be.splat_project({n, cam}, g.means, g.covs, g.opacity, g.colour, out.projected, out.rect, key, out.tile_count);
+    be.splat_project({n, cam}, g.means, g.covs, g.opacity, g.sh1 ? out.view_colour : g.colour, out.projected, out.rect,
+                     key, out.tile_count);
     be.splat_sort({n, 32}, key, nullptr, sorted_key, out.depth_order);
   }
   be.splat_scan({n}, out.tile_count, n > 0 ? &out.depth_order : nullptr, out.offsets);
@@ -123,6 +143,7 @@ GaussianGrads render_backward(Backend& be, const PinholeCamera& camera, const Ga
   GaussianGrads out;
   const size_t n1 = std::max<uint32_t>(n, 1);
   out.means = be.tensor(3 * n1), out.covs = be.tensor(6 * n1), out.opacity = be.tensor(n1), out.colour = be.tensor(3 * n1);
+  if (g.sh1) out.sh1 = be.tensor(9 * n1);
   if (n == 0) return out;
   Tensor slots = be.tensor(kSplatRecordFloats * size_t(std::max<uint32_t>(m, 1)));
   Tensor grad2d = be.tensor(kSplatRecordFloats * size_t(n));
@@ -130,7 +151,15 @@ GaussianGrads render_backward(Backend& be, const PinholeCamera& camera, const Ga
   be.splat_rasterize_backward(raster_op(camera, options, m, fw.max_tile_len), fw.projected, fw.tile_ranges, fw.sorted_gaussian,
                               fw.final_T, fw.last_contributor, d_image, slots);
   be.splat_gather({n, m}, fw.depth_order, fw.offsets, fw.slot_of, slots, grad2d);
-  be.splat_project_backward({n, cam}, g.means, g.covs, fw.tile_count, grad2d, out.means, out.covs, out.opacity, out.colour);
+  if (!g.sh1) {
+    be.splat_project_backward({n, cam}, g.means, g.covs, fw.tile_count, grad2d, out.means, out.covs, out.opacity,
+                              out.colour);
+    return out;
+  }
+  // Through the view colour: the projection's gradient of it, then the SH backward (which adds to out.means).
+  Tensor d_view = be.tensor(3 * n1);
+  be.splat_project_backward({n, cam}, g.means, g.covs, fw.tile_count, grad2d, out.means, out.covs, out.opacity, d_view);
+  be.splat_sh_colour_backward(sh_op(camera, n), g.means, g.colour, g.sh1, d_view, out.colour, out.sh1, out.means);
   return out;
 }
 

@@ -63,6 +63,7 @@ GaussiansWorld upload(Backend& be, const WorldGaussians& w) {
   g.covs = be.tensor(as_floats(w.covs));
   g.opacity = be.tensor(as_floats(w.opacity));
   g.colour = be.tensor(as_floats(w.colour));
+  if (w.sh1.size() > 0) g.sh1 = be.tensor(as_floats(w.sh1));
   return g;
 }
 
@@ -122,6 +123,11 @@ struct SplatTrainer::State {
       if (f.name == "pose_weights") return f.cols;
     return 0;
   }
+  bool has_sh1() const {
+    for (const auto& f : fields)
+      if (f.name == "sh1") return true;
+    return false;
+  }
 
   BoundGaussians bound_gaussians() const {
     BoundGaussians g;
@@ -133,11 +139,13 @@ struct SplatTrainer::State {
     g.rotation = as_matrix(field("rotation"), n);
     g.opacity = as_matrix(field("opacity"), n);
     g.colour = as_matrix(field("colour"), n);
+    if (has_sh1()) g.sh1 = as_matrix(field("sh1"), n);
     return g;
   }
   FreeGaussians free_gaussians() const {
     return {as_matrix(field("means"), n), as_matrix(field("log_scale"), n), as_matrix(field("rotation"), n),
-            as_matrix(field("opacity"), n), as_matrix(field("colour"), n)};
+            as_matrix(field("opacity"), n), as_matrix(field("colour"), n),
+            has_sh1() ? as_matrix(field("sh1"), n) : Eigen::MatrixXd()};
   }
   WorldGaussians world(const SplatFrame& fr) const {
     if (!bound) return free_world(free_gaussians());
@@ -157,6 +165,7 @@ struct SplatTrainer::State {
     else if (f.name == "rotation") base = lr.rotation;
     else if (f.name == "opacity") base = lr.opacity;
     else if (f.name == "colour") base = lr.colour;
+    else if (f.name == "sh1") base = lr.sh1;
     if (!f.place || opt.iterations <= 1) return base;
     const double t = std::clamp(double(iteration) / (opt.iterations - 1), 0.0, 1.0);
     return base * std::pow(lr.final_fraction, t);
@@ -212,6 +221,7 @@ SplatTrainer::SplatTrainer(Backend& be, const Eigen::MatrixXi& F, int vertices, 
   s.fields.push_back(make_field("rotation", init.rotation, false));
   s.fields.push_back(make_field("opacity", init.opacity, false));
   s.fields.push_back(make_field("colour", init.colour, false));
+  if (init.sh_degree() == 1) s.fields.push_back(make_field("sh1", init.sh1, false));
   s.grad_accum.assign(s.n, 0.0f);
   s.grad_count.assign(s.n, 0.0f);
 }
@@ -231,6 +241,7 @@ SplatTrainer::SplatTrainer(Backend& be, const FreeGaussians& init, const SplatTr
   s.fields.push_back(make_field("rotation", init.rotation, false));
   s.fields.push_back(make_field("opacity", init.opacity, false));
   s.fields.push_back(make_field("colour", init.colour, false));
+  if (init.sh1.size() > 0) s.fields.push_back(make_field("sh1", init.sh1, false));
   s.grad_accum.assign(s.n, 0.0f);
   s.grad_count.assign(s.n, 0.0f);
 }
@@ -238,6 +249,7 @@ SplatTrainer::SplatTrainer(Backend& be, const FreeGaussians& init, const SplatTr
 int SplatTrainer::iteration() const { return s_->iteration; }
 int SplatTrainer::size() const { return s_->n; }
 bool SplatTrainer::bound() const { return s_->bound; }
+int SplatTrainer::sh_degree() const { return s_->has_sh1() ? 1 : 0; }
 WorldGaussians SplatTrainer::world(const SplatFrame& frame) const { return s_->world(frame); }
 
 SplatModel SplatTrainer::model() const {
@@ -281,6 +293,7 @@ SplatStep SplatTrainer::step(const std::vector<SplatFrame>& frames, const std::v
   wg.covs = download(be, gg.covs, n, 6);
   wg.opacity = download(be, gg.opacity, n, 1);
   wg.colour = download(be, gg.colour, n, 3);
+  if (s.has_sh1()) wg.sh1 = download(be, gg.sh1, n, 9);
   SplatStep st;
   {
     const std::vector<float> img = be.read(out.image);
@@ -304,12 +317,15 @@ SplatStep SplatTrainer::step(const std::vector<SplatFrame>& frames, const std::v
       else if (f.name == "rotation") grads.push_back(as_floats(bg.params.rotation));
       else if (f.name == "opacity") grads.push_back(as_floats(bg.params.opacity));
       else if (f.name == "colour") grads.push_back(as_floats(bg.params.colour));
+      else if (f.name == "sh1") grads.push_back(as_floats(bg.params.sh1));
     }
   } else {
     const FreeGaussians fg = free_backward(s.free_gaussians(), wg);
     grads = {as_floats(fg.means), as_floats(fg.log_scale), as_floats(fg.rotation), as_floats(fg.opacity),
              as_floats(fg.colour)};
+    if (s.has_sh1()) grads.push_back(as_floats(fg.sh1));
   }
+  if (grads.size() != s.fields.size()) throw std::logic_error("splat: a field without its gradient");
   // One Adam step per field on the backend.
   ++s.adam_step;
   for (size_t k = 0; k < s.fields.size(); ++k) {
@@ -466,6 +482,7 @@ void SplatTrainer::save(const std::string& path) const {
   md["iteration"] = std::to_string(s.iteration);
   md["adam_step"] = std::to_string(s.adam_step);
   md["pose_dim"] = std::to_string(s.pose_dim());
+  md["sh_degree"] = s.has_sh1() ? "1" : "0";
   md["mesh.vertices"] = std::to_string(s.vertices);
   md["mesh.faces"] = std::to_string(s.F.rows());
   md["mesh.hash"] = std::to_string(s.bound ? faces_hash(s.F) : 0);
@@ -521,6 +538,9 @@ std::unique_ptr<SplatTrainer::State> state_from(const std::string& path, bool wi
   s->vertices = static_cast<int>(meta_int(f, path, "mesh.vertices"));
   const long faces = meta_int(f, path, "mesh.faces");
   const long pose_dim = meta_int(f, path, "pose_dim");
+  // Files written before SH colour have no sh_degree: degree 0.
+  const long sh_degree = f.metadata.count("sh_degree") ? meta_int(f, path, "sh_degree") : 0;
+  if (sh_degree != 0 && sh_degree != 1) throw InputError(path + ": metadata field sh_degree must be 0 or 1");
   auto dens = f.tensors.find("densify.grad");
   if (dens == f.tensors.end() || dens->second.shape.size() != 1) throw InputError(path + ": tensor densify.grad is missing");
   const uint64_t n = dens->second.shape[0];
@@ -541,6 +561,7 @@ std::unique_ptr<SplatTrainer::State> state_from(const std::string& path, bool wi
   }
   for (auto x : std::vector<std::pair<std::string, int>>{{"log_scale", 3}, {"rotation", 4}, {"opacity", 1}, {"colour", 3}})
     names.push_back(x);
+  if (sh_degree == 1) names.push_back({"sh1", 9});
   for (const auto& [name, cols] : names) {
     Field fl;
     fl.name = name;
@@ -645,6 +666,7 @@ RenderedView render_view(Backend& be, const PinholeCamera& camera, const WorldGa
     for (int k = 0; k < 3; ++k) z += camera.R[6 + k] * w.means(i, k);
     zw.colour.row(i).setConstant(z);
   }
+  zw.sh1.resize(0, 0);  // the depth pass carries z as a plain colour
   RenderOptions black = options;
   black.background = {0, 0, 0};
   const GaussiansWorld gz = upload(be, zw);

@@ -8,7 +8,10 @@
 //   log_scale (3)     σ; the scales are s = exp(σ) · k_f, k_f the face's size
 //   rotation (4)      quaternion (w x y z) in the face frame, normalised before use
 //   opacity (1)       logit; α = sigmoid(opacity)
-//   colour (3)        RGB in [0, 1] units (not clamped here; the rasteriser gets them as they are)
+//   colour (3)        RGB in [0, 1] units (not clamped here; the rasteriser gets them as they are); with sh1, the
+//                     colour's DC part (3DGS's 0.5 + C0·f_dc)
+//   sh1 (9, optional) degree-1 spherical-harmonics coefficients, channel-major (ops.hpp SplatShColourOp): the colour
+//                     seen from a camera is max(0, colour + the degree-1 terms of the view direction)
 //
 // The face frame (orthonormal, right-handed):  e1 = v1 − v0, e2 = v2 − v0, t = e1/|e1|, n = (e1 × e2)/|e1 × e2|,
 // b = n × t,  F_f = [t b n] (columns);  face size k_f = (|e1| + h)/2 with h = |e1 × e2|/|e1| the height on e1.
@@ -39,7 +42,9 @@ struct BoundGaussians {
   Eigen::MatrixXd rotation;      // n×4, w x y z
   Eigen::VectorXd opacity;       // n, logits
   Eigen::MatrixXd colour;        // n×3
+  Eigen::MatrixXd sh1;           // n×9 (degree 1) or empty (degree 0: view-independent RGB)
   int size() const { return static_cast<int>(face.size()); }
+  int sh_degree() const { return sh1.size() > 0 || sh1.cols() == 9 ? 1 : 0; }
   int pose_dim() const { return static_cast<int>(pose_weights.cols()); }
 };
 
@@ -56,6 +61,7 @@ struct WorldGaussians {
   Eigen::MatrixXd covs;     // n×6, upper triangle xx xy xz yy yz zz, mm²
   Eigen::VectorXd opacity;  // n, in (0, 1)
   Eigen::MatrixXd colour;   // n×3
+  Eigen::MatrixXd sh1;      // n×9 or empty, as BoundGaussians::sh1 (passed through unchanged by the binding)
   int size() const { return static_cast<int>(means.rows()); }
 };
 
@@ -92,6 +98,7 @@ struct BindingInit {
   double scale_normal = 0.1;    // exp(σ) along n
   Eigen::Vector3d colour = Eigen::Vector3d(0.5, 0.5, 0.5);
   double colour_jitter = 0.05;  // uniform ± on each channel
+  int sh_degree = 0;            // 1: an sh1 field (n×9) starting at zero (the colour the same from every view)
   std::uint64_t seed = 1;
 };
 // per_face Gaussians on every face of a mesh with F.rows() faces: random barycentric places (seeded), offset 0,

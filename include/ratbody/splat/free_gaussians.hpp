@@ -1,6 +1,6 @@
 // Free 3D Gaussians (plain 3DGS, bound to nothing): the one-scene baseline of issue 18 / the paper's Table B.
 // Gaussian i: mean μ (mm), log-scales σ, rotation quaternion q (w x y z, normalised before use), opacity logit,
-// RGB colour; Σ = R(q/|q|) diag(exp(2σ)) Rᵀ.
+// RGB colour (optionally degree-1 SH, sh1); Σ = R(q/|q|) diag(exp(2σ)) Rᵀ.
 #pragma once
 #include <Eigen/Core>
 
@@ -13,7 +13,8 @@ struct FreeGaussians {
   Eigen::MatrixXd log_scale;  // n×3
   Eigen::MatrixXd rotation;   // n×4
   Eigen::VectorXd opacity;    // n, logits
-  Eigen::MatrixXd colour;     // n×3
+  Eigen::MatrixXd colour;     // n×3 (with sh1: the DC part)
+  Eigen::MatrixXd sh1;        // n×9 degree-1 SH coefficients, or empty (BoundGaussians::sh1)
   int size() const { return static_cast<int>(means.rows()); }
 };
 

@@ -25,6 +25,8 @@
 //                    before T would drop below 1e-4; C = Σ c α T + T_final · background.
 //   splat_rasterize_backward, splat_gather, splat_project_backward: the backward, each intersection writing its
 //                    partial gradients to its own slot, a per-Gaussian gather summing its slots in tile order.
+//   splat_sh_colour  (Gaussians with sh1 only) the colour seen from the camera centre, degree-1 SH, clamped at 0;
+//                    its backward runs after splat_project_backward.
 //   splat_ssim       the loss (separable 11×11 Gaussian window, σ 1.5, zero padding) and its gradient.
 // Pixel (px, py) has its centre at image coordinates (px, py) (OpenCV's convention: cx, cy as calibrated).
 #pragma once
@@ -51,6 +53,9 @@ struct PinholeCamera {
   SplatClampRange clamp_x, clamp_y;
 };
 
+// The camera's centre in world coordinates, −Rᵀ t (mm).
+std::array<double, 3> camera_centre(const PinholeCamera& camera);
+
 // The camera with its clamp intervals set from its own image (the full image, before any crop).
 PinholeCamera with_image_clamp(PinholeCamera camera);
 
@@ -60,7 +65,10 @@ struct GaussiansWorld {
   Tensor means;    // 3n  xyz (mm)
   Tensor covs;     // 6n  upper triangle xx xy xz yy yz zz (mm²)
   Tensor opacity;  // n   in (0, 1] (the caller applies the sigmoid; the kernels rely on o ≤ 1)
-  Tensor colour;   // 3n  RGB in [0, 1]
+  Tensor colour;   // 3n  RGB in [0, 1]; with sh1, the colour's DC part (3DGS's 0.5 + C0·f_dc)
+  // 9n degree-1 spherical-harmonics coefficients, channel-major (ops.hpp SplatShColourOp); empty: the colour is
+  // view-independent. Given, each render first computes the colour seen from its camera (splat_sh_colour).
+  Tensor sh1;
 };
 
 struct RenderOptions {
@@ -84,6 +92,7 @@ struct RenderOutput {
   Tensor tile_ranges;      // 2·tiles u32: [start, end) of each tile (row-major tiles) in the sorted list
   Tensor sorted_gaussian;  // M u32: the Gaussian of each sorted intersection
   Tensor slot_of;          // M u32: for expanded intersection e (depth order), its position in the sorted list
+  Tensor view_colour;      // 3n: the colour seen from the camera (splat_sh_colour) when the Gaussians have sh1
 };
 
 RenderOutput render(Backend& backend, const PinholeCamera& camera, const GaussiansWorld& gaussians,
@@ -94,6 +103,7 @@ RenderOutput render(Backend& backend, const PinholeCamera& camera, const Gaussia
 // opacity n, colour 3n. Culled Gaussians (behind the near plane, off screen, opacity ≤ 1/255) get zeros.
 struct GaussianGrads {
   Tensor means, covs, opacity, colour;
+  Tensor sh1;  // 9n when the Gaussians have sh1 (means then include the view direction's part)
 };
 
 // The gradient of the loss with respect to the Gaussians given d_image = ∂L/∂image (height·width·3), with the

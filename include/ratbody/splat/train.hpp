@@ -52,6 +52,10 @@ struct SplatLearningRates {
   double means = 0.05;  // mm
   // Both.
   double log_scale = 0.01, rotation = 0.002, opacity = 0.05, colour = 0.01;
+  // Degree-1 SH coefficients (when the Gaussians have sh1): 3DGS's ratio of the view-dependent to the DC colour's
+  // change per step (f_rest at 1/20 of f_dc's rate, times C1/C0) on our colour rate, in coefficient units:
+  // 0.01 · (1/20) · (C1/C0) / C1 ≈ 0.0018.
+  double sh1 = 0.0018;
   double final_fraction = 0.01;  // the place fields' rate at the last iteration, as a fraction of the first
 };
 
@@ -122,6 +126,7 @@ class SplatTrainer {
   int iteration() const;
   int size() const;
   bool bound() const;
+  int sh_degree() const;  // 1 when the Gaussians have sh1 (view-dependent colour), else 0
   SplatModel model() const;
   WorldGaussians world(const SplatFrame& frame) const;
   // Parameters, Adam moments, step, densification statistics, seed, background; temporary name, then rename.
