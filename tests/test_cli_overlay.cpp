@@ -205,6 +205,13 @@ TEST(CliOverlay, PredictingFromKeypointsDrawsTheSamePicturesAsPredictsFolder) {
   EXPECT_EQ(splat::VideoReader(a + "/cam03.mp4").frames(), 3);
   for (const char* still : {"/cam03_000001.png", "/cam03_000003.png"})
     EXPECT_TRUE(test::read_file(a + still) == test::read_file(b + still)) << still << " differs";
+  // A folder of the camera's frames as images reads as its video.
+  const std::string c = fresh("overlay_from_image_folder");
+  r = test::run_cli("overlay --surfaces " + part + " --calibration " + s.calibration + " --video cam03=" + s.data +
+                    "/images/s07w/cam03 --frames 1:4 --stills 2 --out " + c);
+  ASSERT_EQ(r.code, 0) << r.out;
+  EXPECT_EQ(splat::VideoReader(c + "/cam03.mp4").frames(), 3);
+  EXPECT_EQ(files_in(c), files_in(a));
   // A second run into a folder that holds outputs is refused; --overwrite replaces them.
   r = test::run_cli("overlay --surfaces " + s.surfaces + " --calibration " + s.calibration + videos + " --out " + a);
   EXPECT_EQ(r.code, 2) << r.out;

@@ -148,7 +148,8 @@ int run(const std::vector<std::string>& args) {
       .option("session", "", "ratbody dataset: which session")
       .option("individual", "", "the rat: a ratbody dataset's individual, or a name for this rat")
       .option("calibration", "", "(required) Anipose calibration.toml of the cameras (its distortion is applied)")
-      .option("video", "", "(required, once per camera) CAM=FILE: camera CAM's video (its name in the calibration)")
+      .option("video", "", "(required, once per camera) CAM=FILE: camera CAM's video (its name in the calibration), or a folder of its frames "
+                          "as images (.png/.jpg, in name order); the MP4 written keeps the video's frame rate (30 for a folder)")
       .option("frames", "", "A:B: only video frames A to B-1")
       .option("stills", "3", "PNG stills per camera, evenly spread over the frames with a surface (0: none)")
       .option("opacity", "0.55", "of the surface over the video, 0..1")

@@ -57,8 +57,8 @@ int run(const std::vector<std::string>& argv) {
   const fs::path parent = fs::absolute(out).parent_path();
   if (!fs::is_directory(parent, ec)) throw BadInput("--out " + out + ": its folder " + parent.string() + " does not exist");
 
-  // One camera distance for the whole sequence: the bounding box of every frame's vertices, its sphere filling
-  // 80 % of the shorter side, so the rat's motion is seen against a still frame.
+  // One camera distance for the whole sequence: the sphere about the bounding box of every frame's vertices just
+  // inside the shorter side, so the rat's motion is seen against a still frame and never leaves it.
   Eigen::Vector3d lo = Eigen::Vector3d::Constant(INFINITY), hi = -lo;
   std::vector<Eigen::MatrixXd> meshes;
   for (int f : frames) {
@@ -69,7 +69,7 @@ int run(const std::vector<std::string>& argv) {
   const Eigen::Vector3d centre = (lo + hi) / 2;
   const double radius = std::max((hi - lo).norm() / 2, 1.0);
   const double f_px = 0.5 * std::min(W, H) / std::tan(25.0 * kPi / 180);  // 50° across the shorter side
-  const double distance = radius / std::sin(25.0 * kPi / 180) / 0.8;
+  const double distance = radius / std::sin(0.95 * 25.0 * kPi / 180);
 
   // Written whole or not at all: the MP4 through VideoFile, PNGs into a staging folder renamed at the end.
   std::unique_ptr<splat::VideoFile> video;

@@ -1,5 +1,7 @@
 #include "ratbody/splat/video_reader.hpp"
 
+#include <algorithm>
+#include <cctype>
 #include <cmath>
 #include <filesystem>
 #include <opencv2/core.hpp>
@@ -12,6 +14,7 @@ namespace ratbody::splat {
 struct VideoReader::State {
   std::string path;
   cv::VideoCapture capture;
+  std::vector<std::string> images;  // a folder of images instead of a video file
   int width = 0, height = 0;
   long frames = 0, position = 0;
   double fps = 0;
@@ -20,6 +23,19 @@ struct VideoReader::State {
 VideoReader::VideoReader(const std::string& path) : s_(std::make_unique<State>()) {
   s_->path = path;
   std::error_code ec;
+  if (std::filesystem::is_directory(path, ec)) {
+    for (const auto& e : std::filesystem::directory_iterator(path)) {
+      std::string ext = e.path().extension().string();
+      std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return char(std::tolower(c)); });
+      if (e.is_regular_file() && (ext == ".png" || ext == ".jpg" || ext == ".jpeg")) s_->images.push_back(e.path().string());
+    }
+    std::sort(s_->images.begin(), s_->images.end());
+    if (s_->images.empty()) throw InputError(path + ": a folder with no images (.png, .jpg) to read as a video");
+    const Image first = read_image(s_->images.front());
+    s_->width = first.width, s_->height = first.height;
+    s_->frames = long(s_->images.size());
+    return;
+  }
   if (!std::filesystem::is_regular_file(path, ec)) throw InputError(path + ": no such video file");
   if (!s_->capture.open(path, cv::CAP_FFMPEG) || !s_->capture.isOpened())
     throw InputError(path + ": cannot be read as a video (OpenCV VideoCapture, FFmpeg)");
@@ -51,6 +67,11 @@ namespace {
 }  // namespace
 
 Image VideoReader::next() {
+  if (!s_->images.empty()) {
+    if (s_->position >= s_->frames) ended(s_->path, s_->position, s_->frames);
+    // read_image names the file when its size is not the first image's.
+    return read_image(s_->images[size_t(s_->position++)], s_->width, s_->height);
+  }
   cv::Mat m;
   if (s_->position >= s_->frames || !s_->capture.read(m) || m.empty()) ended(s_->path, s_->position, s_->frames);
   if (m.cols != s_->width || m.rows != s_->height || m.type() != CV_8UC3)
@@ -67,7 +88,7 @@ Image VideoReader::next() {
 }
 
 void VideoReader::skip() {
-  if (s_->position >= s_->frames || !s_->capture.grab()) ended(s_->path, s_->position, s_->frames);
+  if (s_->position >= s_->frames || (s_->images.empty() && !s_->capture.grab())) ended(s_->path, s_->position, s_->frames);
   ++s_->position;
 }
 

@@ -1,6 +1,7 @@
 // A lab's video read frame by frame (OpenCV's VideoCapture, through FFmpeg): the reading twin of video.hpp, so a
 // long session is never held in memory. The size, frame count and frame rate are the container's; reading checks
-// that every frame it promised is there.
+// that every frame it promised is there. A folder of images (.png, .jpg, .jpeg: one per frame, in name order, all of
+// one size) is read as a video too, with no frame rate.
 #pragma once
 #include <memory>
 #include <string>
@@ -11,7 +12,8 @@ namespace ratbody::splat {
 
 class VideoReader {
  public:
-  // InputError naming `path` when it is missing or cannot be decoded, or says it has no frames.
+  // InputError naming `path` when it is missing or cannot be decoded, or says it has no frames (a folder: holds no
+  // image).
   explicit VideoReader(const std::string& path);
   ~VideoReader();
   VideoReader(const VideoReader&) = delete;
