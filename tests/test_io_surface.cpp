@@ -76,6 +76,31 @@ std::string fresh_dir(const std::string& name) {
 
 }  // namespace
 
+// An ensemble's spread (spread_mm) round-trips bit for bit through CSV (a sixth column) and HDF5 (a dataset); a
+// negative or non-finite spread of a valid point is refused, naming the point.
+TEST(IoSurface, spread_round_trips_through_csv_and_hdf5) {
+  SurfaceTrack s = sample(4, 6, true);
+  std::mt19937 rng(3);
+  std::uniform_real_distribution<float> u(0.f, 5.f);
+  for (size_t i = 0; i < 4 * 6; ++i) s.spread_mm.push_back(s.valid[i] ? u(rng) : std::numeric_limits<float>::quiet_NaN());
+  const std::string dir = temp_path("surface_spread");
+  fs::create_directories(dir);
+  write_surface_csv(dir + "/s.csv", s);
+  EXPECT_EQ(test::read_file(dir + "/s.csv").substr(0, 28), "frame,point,x,y,z,spread_mm\n");
+  write_surface_h5(dir + "/s.h5", s);
+  for (const SurfaceTrack& back : {read_surface_csv(dir + "/s.csv", s.point_names), read_surface_h5(dir + "/s.h5")}) {
+    expect_bit_equal(s, back);
+    ASSERT_EQ(back.spread_mm.size(), s.spread_mm.size());
+    for (size_t i = 0; i < s.spread_mm.size(); ++i)
+      if (s.valid[i]) EXPECT_EQ(std::memcmp(&s.spread_mm[i], &back.spread_mm[i], sizeof(float)), 0) << i;
+  }
+  EXPECT_TRUE(read_surface_h5(dir + "/s.h5").spread_mm.size() == 24 && sample(2, 2, false).spread_mm.empty());
+  s.spread_mm[1] = -1;
+  EXPECT_NE(error_of([&] { write_surface_csv(dir + "/bad.csv", s); }).find("the spread of point d1 of frame 5 is not a finite number >= 0"),
+            std::string::npos);
+  EXPECT_FALSE(fs::exists(dir + "/bad.csv"));
+}
+
 TEST(IoSurface, CsvRoundTripsBitExactly) {
   const std::string dir = fresh_dir("csv");
   for (bool invalid : {false, true}) {

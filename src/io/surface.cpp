@@ -31,6 +31,8 @@ void check_surface(const SurfaceTrack& s, const std::string& what) {
                        std::to_string(F * N * 3));
   if (!s.valid.empty() && s.valid.size() != F * N)
     fail(what, "", "valid holds " + std::to_string(s.valid.size()) + " flags, expected frames × points = " + std::to_string(F * N));
+  if (!s.spread_mm.empty() && s.spread_mm.size() != F * N)
+    fail(what, "", "spread_mm holds " + std::to_string(s.spread_mm.size()) + " values, expected frames × points = " + std::to_string(F * N));
   std::set<std::string> names;
   for (const auto& n : s.point_names) {
     if (n.empty() || n.find_first_of(",\"\r\n") != std::string::npos)
@@ -51,6 +53,12 @@ void check_surface(const SurfaceTrack& s, const std::string& what) {
           if (!std::isfinite(s.xyz[(f * N + j) * 3 + c]))
             fail(what, "", "point " + s.point_names[j] + " of frame " + std::to_string(s.frames[f]) +
                                " is valid but not finite");
+  if (!s.spread_mm.empty())
+    for (size_t f = 0; f < F; ++f)
+      for (size_t j = 0; j < N; ++j)
+        if (s.is_valid(f, j) && !(std::isfinite(s.spread_mm[f * N + j]) && s.spread_mm[f * N + j] >= 0))
+          fail(what, "", "the spread of point " + s.point_names[j] + " of frame " + std::to_string(s.frames[f]) +
+                             " is not a finite number >= 0");
 }
 
 // ---- CSV -----------------------------------------------------------------------------------------------
@@ -68,7 +76,8 @@ void write_surface_csv(const std::string& path, const SurfaceTrack& s) {
   check_surface(s, path);
   const size_t N = s.num_points();
   write_file_atomically(path, [&](std::ostream& os) {
-    os << "frame,point,x,y,z\n";
+    const bool spread = !s.spread_mm.empty();
+    os << (spread ? "frame,point,x,y,z,spread_mm\n" : "frame,point,x,y,z\n");
     std::string row;
     for (size_t f = 0; f < s.num_frames(); ++f)
       for (size_t j = 0; j < N; ++j) {
@@ -80,6 +89,10 @@ void write_surface_csv(const std::string& path, const SurfaceTrack& s) {
           row += ',';
           append_float(row, s.xyz[(f * N + j) * 3 + c]);
         }
+        if (spread) {
+          row += ',';
+          append_float(row, s.spread_mm[f * N + j]);
+        }
         row += '\n';
         os.write(row.data(), static_cast<std::streamsize>(row.size()));
       }
@@ -89,8 +102,10 @@ void write_surface_csv(const std::string& path, const SurfaceTrack& s) {
 SurfaceTrack read_surface_csv(const std::string& path, const std::vector<std::string>& point_names) {
   using detail::where_csv;
   const auto lines = detail::read_lines(path);
-  if (lines.empty() || lines[0] != "frame,point,x,y,z")
-    fail(path, "line 1", "expected the header 'frame,point,x,y,z'");
+  if (lines.empty() || (lines[0] != "frame,point,x,y,z" && lines[0] != "frame,point,x,y,z,spread_mm"))
+    fail(path, "line 1", "expected the header 'frame,point,x,y,z' (or 'frame,point,x,y,z,spread_mm')");
+  const bool spread = lines[0] == "frame,point,x,y,z,spread_mm";
+  const size_t columns = spread ? 6 : 5;
   SurfaceTrack s;
   std::unordered_map<std::string, size_t> index;
   const bool fixed = !point_names.empty();
@@ -100,7 +115,7 @@ SurfaceTrack read_surface_csv(const std::string& path, const std::vector<std::st
   }
   struct Row {
     size_t frame_index, point, line;
-    float p[3];
+    float p[3], spread;
   };
   std::vector<Row> rows;
   std::unordered_map<int, size_t> frame_index;
@@ -111,8 +126,8 @@ SurfaceTrack read_surface_csv(const std::string& path, const std::vector<std::st
       fail(path, where_csv(ln, 0), "empty line");
     }
     const auto fields = detail::split_commas(lines[i]);
-    if (fields.size() != 5)
-      fail(path, where_csv(ln, 0), "has " + std::to_string(fields.size()) + " fields, expected 5 (frame,point,x,y,z)");
+    if (fields.size() != columns)
+      fail(path, where_csv(ln, 0), "has " + std::to_string(fields.size()) + " fields, expected " + std::to_string(columns) + " (" + lines[0] + ")");
     long frame;
     if (!detail::parse_int(fields[0], frame) || frame < 0 || frame > std::numeric_limits<int>::max())
       fail(path, where_csv(ln, 1, "frame"), "expected an integer frame >= 0, got '" + fields[0] + "'");
@@ -131,6 +146,13 @@ SurfaceTrack read_surface_csv(const std::string& path, const std::vector<std::st
       if (t.empty() || res.ec != std::errc() || res.ptr != t.data() + t.size() || !std::isfinite(r.p[c]))
         fail(path, where_csv(ln, 3 + c, std::string(1, "xyz"[c])), "expected a finite number, got '" + t + "'");
     }
+    r.spread = 0;
+    if (spread) {
+      const std::string& t = fields[5];
+      const auto res = std::from_chars(t.data(), t.data() + t.size(), r.spread);
+      if (t.empty() || res.ec != std::errc() || res.ptr != t.data() + t.size() || !std::isfinite(r.spread) || r.spread < 0)
+        fail(path, where_csv(ln, 6, "spread_mm"), "expected a finite number >= 0, got '" + t + "'");
+    }
     const int fr = static_cast<int>(frame);
     auto [fit, fresh] = frame_index.emplace(fr, s.frames.size());
     if (fresh) s.frames.push_back(fr);
@@ -142,12 +164,14 @@ SurfaceTrack read_surface_csv(const std::string& path, const std::vector<std::st
   const size_t F = s.frames.size(), N = s.point_names.size();
   s.xyz.assign(F * N * 3, std::numeric_limits<float>::quiet_NaN());
   s.valid.assign(F * N, 0);
+  if (spread) s.spread_mm.assign(F * N, std::numeric_limits<float>::quiet_NaN());
   for (const auto& r : rows) {
     if (s.valid[r.frame_index * N + r.point])
       fail(path, where_csv(r.line, 0), "point '" + s.point_names[r.point] + "' appears twice in frame " +
                                            std::to_string(s.frames[r.frame_index]));
     s.valid[r.frame_index * N + r.point] = 1;
     for (int c = 0; c < 3; ++c) s.xyz[(r.frame_index * N + r.point) * 3 + c] = r.p[c];
+    if (spread) s.spread_mm[r.frame_index * N + r.point] = r.spread;
   }
   if (rows.size() == F * N) s.valid.clear();
   return s;
@@ -178,7 +202,7 @@ void h5_write_dataset(hid_t file, const std::string& path, const char* name, hid
   H5Id ds(H5Dcreate2(file, name, file_type, space.get(), H5P_DEFAULT, dcpl.get(), H5P_DEFAULT), H5Dclose);
   if (!ds.ok()) fail(path, "", std::string("HDF5 cannot create dataset ") + name);
   h5_check(H5Dwrite(ds.get(), mem_type, H5S_ALL, H5S_ALL, H5P_DEFAULT, data), path, name);
-  if (std::string(name) == "points") {
+  if (std::string(name) == "points" || std::string(name) == "spread_mm") {
     H5Id st = h5_vlen_string_type();
     H5Id as(H5Screate(H5S_SCALAR), H5Sclose);
     H5Id a(H5Acreate2(ds.get(), "units", st.get(), as.get(), H5P_DEFAULT, H5P_DEFAULT), H5Aclose);
@@ -201,6 +225,8 @@ void write_h5_body(const std::string& tmp, const std::string& path, const Surfac
   h5_write_dataset(file.get(), path, "frames", H5T_STD_I32LE, H5T_NATIVE_INT, {F}, s.frames.data());
   if (!s.valid.empty())
     h5_write_dataset(file.get(), path, "valid", H5T_STD_U8LE, H5T_NATIVE_UINT8, {F, N}, s.valid.data());
+  if (!s.spread_mm.empty())
+    h5_write_dataset(file.get(), path, "spread_mm", H5T_IEEE_F32LE, H5T_NATIVE_FLOAT, {F, N}, s.spread_mm.data());
   for (const auto& [name, value] : s.attributes) {
     H5Id as(H5Screate(H5S_SCALAR), H5Sclose);
     H5Id a(H5Acreate2(file.get(), name.c_str(), st.get(), as.get(), H5P_DEFAULT, H5P_DEFAULT), H5Aclose);
@@ -235,7 +261,7 @@ SurfaceTrack read_surface_h5(const std::string& path) {
     return ds;
   };
   H5Id points = open("points", true), names = open("point_names", true), frames = open("frames", true),
-       valid = open("valid", false);
+       valid = open("valid", false), spread = open("spread_mm", false);
   const auto d = detail::h5_dims(points.get());
   if (d.size() != 3 || d[2] != 3) fail(path, "dataset points", "expected [frames, points, 3]");
   const size_t F = d[0], N = d[1];
@@ -282,6 +308,15 @@ SurfaceTrack read_surface_h5(const std::string& path) {
       fail(path, "dataset valid", "cannot read (truncated or damaged file)");
     for (uint8_t& v : s.valid)
       if (v > 1) fail(path, "dataset valid", "expected 0 or 1 flags");
+  }
+  if (spread.ok()) {
+    const auto ds = detail::h5_dims(spread.get());
+    if (ds.size() != 2 || ds[0] != F || ds[1] != N) fail(path, "dataset spread_mm", "expected [frames, points] like points");
+    H5Id t(H5Dget_type(spread.get()), H5Tclose);
+    if (H5Tget_class(t.get()) != H5T_FLOAT || H5Tget_size(t.get()) != 4) fail(path, "dataset spread_mm", "expected float32 values");
+    s.spread_mm.resize(F * N);
+    if (F * N > 0 && H5Dread(spread.get(), H5T_NATIVE_FLOAT, H5S_ALL, H5S_ALL, H5P_DEFAULT, s.spread_mm.data()) < 0)
+      fail(path, "dataset spread_mm", "cannot read (truncated or damaged file)");
   }
   if (detail::h5_string_attribute(points.get(), "units") != "mm")
     fail(path, "dataset points", "attribute units is not \"mm\"");

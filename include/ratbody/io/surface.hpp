@@ -3,8 +3,10 @@
 // whole or not at all; on failure the temporary file is removed and an existing file at PATH is untouched.
 //
 //   CSV   frame,point,x,y,z      one row per valid point, shortest decimal that reads back to the same float
+//         (frame,point,x,y,z,spread_mm with a spread: an ensemble's prediction)
 //   HDF5  points  float32 [F, N, 3] (attribute units = "mm"), point_names string [N], frames int32 [F],
-//         valid uint8 [F, N] (only when some point is invalid); the track's `attributes` as string attributes
+//         valid uint8 [F, N] (only when some point is invalid), spread_mm float32 [F, N] (only with a spread;
+//         attribute units = "mm"); the track's `attributes` as string attributes
 //         of the file's root group (what the surface is: model, map, source file, ... — see ratbody predict)
 //   PLY   one file per frame, DIR/PREFIX_FRAME.ply (FRAME zero-padded to 6 digits): a point cloud of the valid
 //         points, or a mesh of all N points on the given faces (faces with an invalid corner are left out)
@@ -27,6 +29,9 @@ struct SurfaceTrack {
   std::vector<int> frames;               // F frame numbers, distinct, >= 0
   std::vector<float> xyz;                // F × N × 3, mm; valid points finite
   std::vector<uint8_t> valid;            // F × N (1 = valid), or empty: all valid
+  // F × N, mm, or empty: each point's spread, an ensemble's RMS distance of its members from their mean (finite
+  // and >= 0 where the point is valid).
+  std::vector<float> spread_mm;
   // What the surface is (HDF5 root attributes; the CSV and PLY files have none): distinct non-empty names,
   // written and read back in name order.
   std::map<std::string, std::string> attributes;
