@@ -18,11 +18,12 @@
 namespace ratbody::python {
 namespace {
 
-// A model loaded onto its own backend. One call at a time: predict runs without the GIL, and the model and its
-// backend are not safe to use from two threads at once.
+// A model (or an ensemble of models sharing keypoints and points) loaded onto its own backend. One call at a
+// time: predict runs without the GIL, and the models and their backend are not safe to use from two threads at once.
 class Model {
  public:
-  Model(const std::filesystem::path& path, const std::string& backend, const std::string& device) : path_(path.string()) {
+  Model(const std::vector<std::filesystem::path>& paths, const std::string& backend, const std::string& device) {
+    if (paths.empty()) throw InputError("Model: no model file given");
     if (backend == "vk") {
       gpu::ContextOptions co;
       co.device = device;
@@ -34,25 +35,40 @@ class Model {
     } else {
       throw InputError("Model: backend must be vk or ref, got '" + backend + "'");
     }
-    model_ = model::load_checkpoint(path_, *backend_);
+    for (const auto& p : paths) {
+      paths_.push_back(p.string());
+      models_.push_back(model::load_checkpoint(p.string(), *backend_));
+      const auto &first = models_.front()->canonical(), &c = models_.back()->canonical();
+      if (c.keypoint_names != first.keypoint_names || c.point_names != first.point_names)
+        throw InputError("Model: " + p.string() + " has other keypoints or points than " + paths_.front() +
+                         " (an ensemble's models share them)");
+    }
   }
 
   PredictionResult predict(const PredictionRequest& r) {
     const std::lock_guard<std::mutex> one_at_a_time(mutex_);
-    return python::predict(*model_, r);
+    std::vector<model::RatBodyFormer*> members;
+    for (auto& m : models_) members.push_back(m.get());
+    return python::predict(members, r);
   }
 
-  const model::CanonicalModel& canonical() const { return model_->canonical(); }
-  const std::string& path() const { return path_; }
+  const model::CanonicalModel& canonical() const { return models_.front()->canonical(); }
+  // The file, or an ensemble's files joined by commas (as `ratbody predict --model` takes them).
+  std::string path() const {
+    std::string s;
+    for (const auto& p : paths_) s += (s.empty() ? "" : ",") + p;
+    return s;
+  }
+  const std::vector<std::string>& paths() const { return paths_; }
   std::string backend() const { return backend_->name(); }
   std::string device() const { return context_ ? context_->device().name : "cpu"; }
   std::vector<std::string> validation_messages() const { return context_ ? context_->validation_messages() : std::vector<std::string>{}; }
 
  private:
-  std::string path_;
+  std::vector<std::string> paths_;
   std::shared_ptr<gpu::Context> context_;  // vk only
   std::unique_ptr<Backend> backend_;
-  std::unique_ptr<model::RatBodyFormer> model_;  // on backend_: declared after it, so destroyed before it
+  std::vector<std::unique_ptr<model::RatBodyFormer>> models_;  // on backend_: declared after it, so destroyed before it
   std::mutex mutex_;
 };
 
@@ -158,6 +174,14 @@ void bind_model(py::module_& m) {
             return view(p.faces, {py::ssize_t(p.faces.size() / 3), 3}, self);
           },
           "M x 3 int32 vertex indices (the same for every frame); None without meshes=True")
+      .def_property_readonly(
+          "spread", [](py::object self) -> py::object {
+            const auto& p = self.cast<const Prediction&>();
+            if (p.r.spread_mm.empty()) return py::none();
+            return view(p.r.spread_mm, {py::ssize_t(p.r.frames.size()), py::ssize_t(p.point_names.size())}, self);
+          },
+          "frames x N float32, mm, for an ensemble: each point's RMS distance of the models' points from their mean "
+          "(ratbody predict's spread_mm); NaN where not predicted; None for one model")
       .def_readonly("point_names", &Prediction::point_names)
       .def_property_readonly("new_rat", [](const Prediction& p) { return p.r.new_rat; },
                              "True when the individual is not one the model met (its parameters came from the met rats)")
@@ -168,14 +192,23 @@ void bind_model(py::module_& m) {
                              "the sigma (frames) each keypoint was smoothed with; empty when not smoothed")
       .def("__len__", [](const Prediction& p) { return p.r.frames.size(); });
 
-  py::class_<Model>(m, "Model", "A trained model (`ratbody train`'s .safetensors) on a backend: vk (Vulkan) or ref (CPU references).")
+  py::class_<Model>(m, "Model",
+                    "A trained model (`ratbody train`'s .safetensors), or an ensemble of them, on a backend: vk (Vulkan) or ref "
+                    "(CPU references).")
       .def(py::init([](const std::filesystem::path& path, const std::string& backend, const std::string& device) {
              py::gil_scoped_release free;
-             return std::make_unique<Model>(path, backend, device);
+             return std::make_unique<Model>(std::vector<std::filesystem::path>{path}, backend, device);
            }),
            py::arg("path"), py::kw_only(), py::arg("backend") = "vk", py::arg("device") = "",
            "backend: vk or ref. device: a Vulkan device by index or name substring (ratbody.devices()); empty: "
            "$RATBODY_DEVICE, else the best one.")
+      .def(py::init([](const std::vector<std::filesystem::path>& paths, const std::string& backend, const std::string& device) {
+             py::gil_scoped_release free;
+             return std::make_unique<Model>(paths, backend, device);
+           }),
+           py::arg("paths"), py::kw_only(), py::arg("backend") = "vk", py::arg("device") = "",
+           "An ensemble: a list of model files with the same keypoints and points. predict gives the mean of their "
+           "points and, in Prediction.spread, each point's RMS distance of the models from it.")
       .def(
           "predict",
           [](Model& self, const py::object& keypoints, const std::optional<std::vector<int>>& frames,
@@ -220,7 +253,8 @@ Runs without the GIL; one call at a time per Model. Raises InputError on bad inp
       }, "the individuals the model met")
       .def_property_readonly("num_vertices", [](const Model& s) { return s.canonical().surface.num_vertices(); },
                              "vertices of the dense surface")
-      .def_property_readonly("path", &Model::path)
+      .def_property_readonly("path", &Model::path, "the model file (an ensemble's files joined by commas)")
+      .def_property_readonly("paths", &Model::paths, "the model files (one, or an ensemble's)")
       .def_property_readonly("backend", &Model::backend)
       .def_property_readonly("device", &Model::device, "the Vulkan device's name, or 'cpu' for the ref backend")
       .def("validation_messages", &Model::validation_messages,

@@ -1,8 +1,7 @@
 // What the Python module's Model.predict does, in plain C++ (no Python types): keypoints of one rat, frames × K × 3
-// with NaN for missing, to surface points and, when asked, whole surfaces on the canonical connectivity. The same
-// library steps as `ratbody predict` (src/cli/cmd_predict.cpp): a rat the model has not met gets new-rat parameters
-// from the met rats and, optionally, each point in the guise of the met rat that carries its bead; prepare (the
-// initial guess), predict_world (the network), predict_in_guises, dense_surfaces (ARAP onto the predictions).
+// with NaN for missing, to surface points and, when asked, whole surfaces on the canonical connectivity, with one
+// model or an ensemble. The library's model::predict_sequence, as `ratbody predict` calls it, so the two give the
+// same bytes.
 #pragma once
 #include <cstddef>
 #include <cstdint>
@@ -30,6 +29,7 @@ struct PredictionResult {
   std::vector<float> points;       // F × N × 3, mm; NaN in frames that could not be predicted
   std::vector<uint8_t> predicted;  // F: 1 where the frame had enough keypoints to be predicted
   std::vector<float> vertices;     // F × V × 3 when meshes were asked for (NaN in frames not predicted), else empty
+  std::vector<float> spread_mm;    // F × N for an ensemble: each point's RMS distance of the members from their mean; else empty
   bool new_rat = false;            // the individual was not one the model met
   double size = 0;                 // the rat's size read off its keypoints (new rats), else its trained size
   int guises = 0;                  // guises its points were predicted in (new rats with new_rat_guises)
@@ -37,7 +37,7 @@ struct PredictionResult {
 };
 
 // InputError on keypoints of the wrong size, infinite coordinates, repeated frame numbers, or a smoothing σ out
-// of range. The model is the same after the call as before (a new rat's parameters are not kept), also when it throws.
-PredictionResult predict(model::RatBodyFormer& model, const PredictionRequest& request);
+// of range. The models are the same after the call as before (a new rat's parameters are not kept), also when it throws.
+PredictionResult predict(const std::vector<model::RatBodyFormer*>& models, const PredictionRequest& request);
 
 }  // namespace ratbody::python

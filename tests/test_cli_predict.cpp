@@ -317,6 +317,82 @@ TEST(CliPredict, a_folder_with_outputs_is_refused_and_replaced_whole_with_overwr
   EXPECT_FALSE(fs::exists(out + "/.predict.partial"));
 }
 
+// A second tiny model on the same data with another seed: an ensemble's members that differ.
+const std::string& second_model_path() {
+  static const std::string path = [] {
+    const std::string model = test::temp_path("predict_seed2.safetensors");
+    model_path();  // its data
+    auto t = run_cli("train --data " + test::temp_path("predict_data") + " --split D1-a --out " + model +
+                     " --epochs 1 --d 16 --heads 2 --layers 1 --hidden 32 --arap-iterations 2 --ct-every 0 --initial-guess arap --seed 2");
+    EXPECT_EQ(t.code, 0) << t.out;
+    return model;
+  }();
+  return path;
+}
+
+// --model A,B: the mean of the members' points, each point's spread (their RMS distance from the mean, for two
+// members half their distance) in surface.csv and surface.h5; the same model twice: its own points, spread 0.
+TEST(CliPredict, an_ensemble_writes_the_mean_of_its_models_and_their_spread) {
+  const auto all = fixture_frames();
+  const std::string frames = " --frames :" + std::to_string(all[12]) + " --backend ref --keypoints " + kDannce;
+  const std::string a = model_path(), b = second_model_path();
+  std::map<std::string, io::SurfaceTrack> h5;
+  for (const auto& [name, models] : std::vector<std::pair<std::string, std::string>>{{"a", a}, {"b", b}, {"ab", a + "," + b}, {"aa", a + "," + a}}) {
+    const std::string out = test::temp_path("pred_ensemble_" + name);
+    const auto r = run_cli("predict --model " + models + " --map " + kMap + frames + " --out " + out);
+    ASSERT_EQ(r.code, 0) << r.out;
+    h5[name] = io::read_surface_h5(out + "/surface.h5");
+    const io::SurfaceTrack csv = io::read_surface_csv(out + "/surface.csv", h5[name].point_names);
+    EXPECT_EQ(csv.spread_mm.empty(), name.size() == 1) << name;
+    EXPECT_EQ(h5[name].spread_mm.empty(), name.size() == 1) << name;
+    std::ifstream in(out + "/surface.json");
+    const json j = json::parse(in);
+    if (name.size() == 2) {
+      EXPECT_NE(r.out.find("an ensemble of 2 models"), std::string::npos) << r.out;
+      EXPECT_EQ(j["model"]["ensemble"], 2);
+      EXPECT_TRUE(j["outputs"]["spread_mm"].is_string());
+      EXPECT_EQ(h5[name].attributes.at("model_file"), fs::absolute(models.substr(0, models.find(','))).lexically_normal().string() + "," +
+                                                           fs::absolute(models.substr(models.find(',') + 1)).lexically_normal().string());
+      for (size_t f = 0; f < csv.num_frames(); ++f)  // the CSV's rows are the HDF5 file's valid points
+        for (size_t p = 0; p < csv.num_points(); ++p)
+          if (csv.is_valid(f, p)) EXPECT_EQ(csv.spread_mm[f * csv.num_points() + p], h5[name].spread_mm[f * csv.num_points() + p]);
+    } else {
+      EXPECT_EQ(j["model"]["ensemble"], nullptr);
+      EXPECT_EQ(j["outputs"]["spread_mm"], nullptr);
+    }
+  }
+  const size_t N = h5["a"].num_points();
+  ASSERT_EQ(h5["ab"].xyz.size(), h5["a"].xyz.size());
+  EXPECT_EQ(h5["aa"].xyz, h5["a"].xyz) << "the same model twice predicts as the model";
+  size_t checked = 0;
+  double largest = 0;
+  for (size_t f = 0; f < h5["a"].num_frames(); ++f)
+    for (size_t j = 0; j < N; ++j) {
+      if (!h5["a"].is_valid(f, j)) continue;
+      EXPECT_EQ(h5["aa"].spread_mm[f * N + j], 0.0f);
+      double d2 = 0;
+      for (int c = 0; c < 3; ++c) {
+        const size_t i = (f * N + j) * 3 + c;
+        const double pa = h5["a"].xyz[i], pb = h5["b"].xyz[i];
+        EXPECT_NEAR(h5["ab"].xyz[i], (pa + pb) / 2, 1e-4) << "frame " << f << " point " << j;
+        d2 += (pa - pb) * (pa - pb);
+      }
+      // Two members at distance d from each other are d/2 from their mean: sqrt((d²/4 + d²/4) / 2) = d/2.
+      EXPECT_NEAR(h5["ab"].spread_mm[f * N + j], std::sqrt(d2) / 2, 1e-4) << "frame " << f << " point " << j;
+      largest = std::max(largest, std::sqrt(d2) / 2);
+      ++checked;
+    }
+  EXPECT_GT(checked, 6 * N);
+  EXPECT_GT(largest, 0.01) << "two seeds make models that differ";
+
+  // Members with other points (the shipped model's 157 against the test model's): exit 2 naming the file, nothing written.
+  const std::string shipped = std::string(RATBODY_SOURCE_DIR) + "/assets/models/ratbody-sim-rat10.safetensors", out = test::temp_path("pred_ensemble_bad");
+  const auto r = run_cli("predict --model " + a + "," + shipped + " --map " + kMap + frames + " --out " + out);
+  EXPECT_EQ(r.code, 2) << r.out;
+  EXPECT_NE(r.out.find("--model " + shipped + ": its"), std::string::npos) << r.out;
+  EXPECT_FALSE(fs::exists(out + "/surface.csv"));
+}
+
 TEST(CliPredict, an_out_that_cannot_be_made_fails_before_any_work) {
   const std::string file = test::write_text("pred_a_file", "not a folder");
   for (const std::string& out : std::vector<std::string>{file + "/out", file}) {

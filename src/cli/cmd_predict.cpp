@@ -3,6 +3,8 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <memory>
+#include <sstream>
 
 #include "cli/args.hpp"
 #include "cli/backend_choice.hpp"
@@ -40,7 +42,9 @@ int run(const std::vector<std::string>& argv) {
   Args a("predict",
          "Predict body surface points from 3D keypoints (docs/input-formats.md) with a trained model: one keypoint file, or many "
          "sessions (--keypoints A,B,... or --sessions LIST), optionally one shard of them per job (--shard I/N).");
-  a.option("model", "", "model file from `ratbody train` (default: the shipped pretrained model, assets/models/MODEL_CARD.md)")
+  a.option("model", "", "model file from `ratbody train` (default: the shipped pretrained model, assets/models/MODEL_CARD.md); "
+                        "A,B,...: an ensemble, whose mean is the prediction and whose spread (RMS distance of the models from the "
+                        "mean) is written as spread_mm")
       .option("keypoints", "", "keypoint file(s), comma-separated: Anipose CSV, DANNCE .mat, sleap-anipose .h5, DLC .csv/.h5, or a ratbody dataset")
       .option("sessions", "", "a text file listing keypoint files, one per line (# comments; relative to the list's folder); each is a session")
       .option("shard", "", "I/N: of the sessions (in list order), do those with index % N == I (for N jobs of a Slurm array, I = 0..N-1)")
@@ -67,7 +71,17 @@ int run(const std::vector<std::string>& argv) {
   st.smoothing = smoothing_request(a, "predict");
   // Without --model, the model shipped in the library (its card says what it was trained on and how well it does).
   const bool shipped = !a.given("model");
-  st.model_path = shipped ? "shipped:" + model::shipped_model_name() : absolute(a.str("model"));
+  std::vector<std::string> model_files;  // as given
+  if (!shipped) {
+    std::stringstream list(a.str("model"));
+    for (std::string f; std::getline(list, f, ',');) {
+      if (f.empty()) throw BadInput("--model " + a.str("model") + ": an empty name in the list");
+      model_files.push_back(f);
+    }
+    if (model_files.empty()) throw BadInput("--model: no model file given");
+  }
+  for (const auto& f : model_files) st.model_path += (st.model_path.empty() ? "" : ",") + absolute(f);
+  if (shipped) st.model_path = "shipped:" + model::shipped_model_name();
   const std::string out = a.required("out");
   const long guises_flag = a.integer("new-rat-guises");
   if (guises_flag != 0 && guises_flag != 1) throw BadInput("predict: --new-rat-guises must be 0 or 1");
@@ -88,7 +102,8 @@ int run(const std::vector<std::string>& argv) {
     st.map_path = absolute(a.str("map"));
     st.map = io::read_keypoint_map(a.str("map"));
   }
-  if (!shipped && !fs::is_regular_file(a.str("model"))) throw BadInput("--model " + a.str("model") + ": no such file");
+  for (const auto& f : model_files)
+    if (!fs::is_regular_file(f)) throw BadInput("--model " + f + ": no such file");
   const std::vector<SessionInput> inputs = session_inputs(a.str("keypoints"), a.str("sessions"));
   const bool per_session = a.given("sessions") || inputs.size() > 1 || a.given("shard");
   st.request = {{"model", st.model_path},
@@ -146,11 +161,22 @@ int run(const std::vector<std::string>& argv) {
   if (shipped)
     std::printf("predict: no --model: the shipped model %s (simulated rats; assets/models/MODEL_CARD.md says how well it does)\n",
                 model::shipped_model_name().c_str());
-  auto m = shipped ? model::load_shipped_model(*be) : model::load_checkpoint(a.str("model"), *be);
-  check_map_gives_model_keypoints(m->canonical(), st);
+  std::vector<std::unique_ptr<model::RatBodyFormer>> members;
+  if (shipped) members.push_back(model::load_shipped_model(*be));
+  for (const auto& f : model_files) {
+    members.push_back(model::load_checkpoint(f, *be));
+    const auto& first = members.front()->canonical(), &c = members.back()->canonical();
+    if (c.keypoint_names != first.keypoint_names)
+      throw BadInput("--model " + f + ": its keypoints differ from those of " + model_files.front() + " (an ensemble's models share keypoints and points)");
+    if (c.point_names != first.point_names)
+      throw BadInput("--model " + f + ": its points differ from those of " + model_files.front() + " (an ensemble's models share keypoints and points)");
+  }
+  std::vector<model::RatBodyFormer*> models;
+  for (auto& m : members) models.push_back(m.get());
+  check_map_gives_model_keypoints(models.front()->canonical(), st);
   for (const Todo& t : todo) {
     SessionStage stage(t.dir, !per_session);
-    predict_session(*m, st, *t.in, stage.dir());
+    predict_session(models, st, *t.in, stage.dir());
     stage.commit(overwrite);
     std::printf("predict: wrote %s\n", t.dir.string().c_str());
   }

@@ -11,8 +11,7 @@
 #include "cli/version.hpp"
 #include "ratbody/atomic_file.hpp"
 #include "ratbody/io/surface.hpp"
-#include "ratbody/model/dense_surface.hpp"
-#include "ratbody/model/new_rat.hpp"
+#include "ratbody/model/predict_sequence.hpp"
 
 namespace ratbody::cli {
 namespace fs = std::filesystem;
@@ -20,8 +19,7 @@ using nlohmann::json;
 namespace {
 
 // Frames predicted at once: the progress line moves per chunk (every few seconds), and meshes are written per
-// chunk instead of being held for the whole session. A fixed size, so a session gives the same bytes however it
-// is run (the initial guess of an observed set of 16 frames or more in a chunk is solved batched, in float).
+// chunk instead of being held for the whole session (the results do not depend on it: model/predict_sequence.hpp).
 constexpr size_t kChunkFrames = 256;
 
 std::string joined(const std::vector<std::string>& names) {
@@ -46,13 +44,6 @@ std::vector<bool> given_by_map(const model::CanonicalModel& cm, const PredictSet
   }
   return given;
 }
-
-// The model's rats as they were, whatever a session added (a new rat's parameters are the session's own).
-struct KeepRats {
-  std::vector<model::RatParams>& slot;
-  std::vector<model::RatParams> saved;
-  ~KeepRats() { slot = saved; }
-};
 
 }  // namespace
 
@@ -82,9 +73,10 @@ void check_map_gives_model_keypoints(const model::CanonicalModel& cm, const Pred
                 joined(no).c_str());
 }
 
-SessionResult predict_session(model::RatBodyFormer& m, const PredictSettings& st, const SessionInput& in, const fs::path& dir) {
+SessionResult predict_session(const std::vector<model::RatBodyFormer*>& models, const PredictSettings& st, const SessionInput& in,
+                              const fs::path& dir) {
   const auto t0 = std::chrono::steady_clock::now();
-  auto& cm = m.canonical();
+  const model::CanonicalModel& cm = models.front()->canonical();
   io::KeypointTrack kp = io::read_keypoints(in.path, st.format, st.map, st.read);
   const size_t in_file = kp.num_frames();
   if (st.frames) {  // the frames of the range, in file order
@@ -108,90 +100,84 @@ SessionResult predict_session(model::RatBodyFormer& m, const PredictSettings& st
               kp.source_up.c_str(), kp.num_frames(),
               st.frames ? (" of " + std::to_string(in_file) + " (--frames " + st.frames->text() + ")").c_str() : "");
 
-  // The model's keypoints, by name, from the file's.
-  std::vector<int> column(cm.K());
+  // The model's keypoints, by name, from the file's (NaN where a keypoint is missing).
+  const size_t N = cm.N();
+  model::KeypointSequence seq;
+  seq.frames = kp.frames;
+  seq.xyz.assign(kp.num_frames() * cm.K() * 3, std::nan(""));
   for (int k = 0; k < cm.K(); ++k) {
     const auto it = std::find(kp.keypoint_names.begin(), kp.keypoint_names.end(), cm.keypoint_names[k]);
     if (it == kp.keypoint_names.end()) throw BadInput(in.path + ": has no keypoint " + cm.keypoint_names[k] + ", which the model uses");
-    column[k] = static_cast<int>(it - kp.keypoint_names.begin());
+    const size_t column = static_cast<size_t>(it - kp.keypoint_names.begin());
+    for (size_t f = 0; f < kp.num_frames(); ++f)
+      if (kp.is_observed(f, column))
+        for (int c = 0; c < 3; ++c) seq.xyz[(f * cm.K() + k) * 3 + c] = kp.point(f, column)[c];
   }
-  std::vector<model::Frame> frames;
-  for (size_t f = 0; f < kp.num_frames(); ++f) {
-    model::Frame fr;
-    fr.session = in.name, fr.individual = st.rat, fr.frame = kp.frames[f];
-    fr.keypoints = Eigen::MatrixXd::Zero(cm.K(), 3);
-    fr.observed.assign(cm.K(), false);
-    for (int k = 0; k < cm.K(); ++k)
-      if (kp.is_observed(f, column[k])) {
-        fr.observed[k] = true;
-        for (int c = 0; c < 3; ++c) fr.keypoints(k, c) = kp.point(f, column[k])[c];
-      }
-    frames.push_back(std::move(fr));
+  model::SequenceOptions o;
+  o.session = in.name, o.individual = st.rat;
+  o.new_rat_guises = st.guises;
+  o.meshes = st.meshes;
+  o.chunk_frames = kChunkFrames;
+  if (st.smoothing.on) {
+    o.smoothing = st.smoothing.automatic ? model::SequenceOptions::Smoothing::automatic : model::SequenceOptions::Smoothing::sigma;
+    o.smoothing_sigma_frames = st.smoothing.sigma_frames;
   }
-  smooth_as_asked(st.smoothing, "predict", cm.keypoint_names, frames);
-
-  KeepRats keep{cm.rats, cm.rats};
-  std::vector<model::Guise> guises;  // a new rat's points, each in the guise of the met rat whose bead it is
-  const bool new_rat = cm.rat_index(st.rat) < 0;
-  if (new_rat) {
-    const std::vector<model::RatParams> met = cm.rats;
-    cm.rats.push_back(cm.new_rat_params(st.rat, frames, met));
-    if (st.guises) guises = model::new_rat_guises(cm, st.rat, cm.rats.back().size, met);
-    std::printf("predict: %s is new to the model: size %.3f from keypoint lengths, C and T from the %zu rat%s it met", st.rat.c_str(),
-                cm.rats.back().size, met.size(), met.size() == 1 ? "" : "s");
-    if (!guises.empty())
-      std::printf(", %zu of its %d points each in the guise of the rat that carries its bead (%zu guise%s)",
-                  cm.N() - model::points_in_no_guise(cm.N(), guises).size(), cm.N(), guises.size(), guises.size() == 1 ? "" : "s");
-    std::printf(" (no masks: no test-time optimisation)\n");
-  }
-  const int rat = cm.rat_index(st.rat);
-  const double size = cm.rats[rat].size;
 
   // Every frame of the file (or the range) is in the outputs; a frame that could not be predicted has no valid points.
   io::SurfaceTrack s;
   s.point_names = cm.point_names;
   s.frames = kp.frames;
-  const size_t N = cm.N();
   s.xyz.assign(kp.num_frames() * N * 3, std::nanf(""));
   s.valid.assign(kp.num_frames() * N, 0);
-  std::map<int, size_t> row_of;
-  for (size_t f = 0; f < kp.num_frames(); ++f) row_of[kp.frames[f]] = f;
+  if (models.size() > 1) s.spread_mm.assign(kp.num_frames() * N, std::nanf(""));
   std::vector<int> faces;
   for (int f = 0; f < cm.surface.num_faces(); ++f)
     for (int c = 0; c < 3; ++c) faces.push_back(cm.surface.F(f, c));
+  std::vector<std::string> vertex_names;
+  for (int v = 0; v < cm.surface.num_vertices(); ++v) vertex_names.push_back("v" + std::to_string(v));
   SessionResult r;
-  r.frames = frames.size();
   size_t meshes = 0;
-  Progress progress("predict " + in.name, frames.size());
-  for (size_t c0 = 0; c0 < frames.size(); c0 += kChunkFrames) {
-    const std::vector<model::Frame> chunk(frames.begin() + c0, frames.begin() + std::min(frames.size(), c0 + kChunkFrames));
-    int skipped = 0;
-    const auto prepared = m.prepare(chunk, &skipped);
-    r.skipped += skipped;
-    auto points = m.predict_world(prepared);
-    model::predict_in_guises(m, rat, guises, chunk, prepared, points);
-    for (size_t k = 0; k < prepared.size(); ++k) {
-      const size_t f = row_of.at(prepared[k].frame);
-      for (size_t j = 0; j < N; ++j) {
-        s.valid[f * N + j] = 1;
-        for (int c = 0; c < 3; ++c) s.xyz[(f * N + j) * 3 + c] = float(points[k](j, c));
+  Progress progress("predict " + in.name, kp.num_frames());
+  size_t advanced = 0;
+  o.progress = [&](size_t done, size_t) { progress.advance(done - advanced), advanced = done; };
+  const model::SequenceSummary sum = model::predict_sequence(models, seq, o, [&](const model::SequenceChunk& c) {
+    const size_t nv = static_cast<size_t>(cm.surface.num_vertices());
+    io::SurfaceTrack ms;  // the chunk's meshes, written now: a session's meshes are never held whole
+    ms.point_names = vertex_names;
+    for (size_t k = 0; k < c.frames.size(); ++k) {
+      if (!c.predicted[k]) continue;
+      const size_t f = c.first + k;
+      std::copy_n(c.points.begin() + static_cast<std::ptrdiff_t>(k * N * 3), N * 3, s.xyz.begin() + static_cast<std::ptrdiff_t>(f * N * 3));
+      std::fill_n(s.valid.begin() + static_cast<std::ptrdiff_t>(f * N), N, uint8_t{1});
+      if (!c.spread_mm.empty())
+        std::copy_n(c.spread_mm.begin() + static_cast<std::ptrdiff_t>(k * N), N, s.spread_mm.begin() + static_cast<std::ptrdiff_t>(f * N));
+      if (st.meshes) {
+        ms.frames.push_back(c.frames[k]);
+        ms.xyz.insert(ms.xyz.end(), c.vertices.begin() + static_cast<std::ptrdiff_t>(k * nv * 3),
+                      c.vertices.begin() + static_cast<std::ptrdiff_t>((k + 1) * nv * 3));
       }
     }
-    r.predicted += prepared.size();
-    if (st.meshes && !prepared.empty()) {
-      const auto V = model::dense_surfaces(cm, prepared, points);
-      io::SurfaceTrack ms;
-      for (int v = 0; v < cm.surface.num_vertices(); ++v) ms.point_names.push_back("v" + std::to_string(v));
-      for (size_t k = 0; k < prepared.size(); ++k) {
-        ms.frames.push_back(prepared[k].frame);
-        for (Eigen::Index v = 0; v < V[k].rows(); ++v)
-          for (int c = 0; c < 3; ++c) ms.xyz.push_back(float(V[k](v, c)));
-      }
-      meshes += io::write_surface_ply_meshes((dir / "meshes").string(), "mesh", ms, faces).size();
-    }
-    progress.advance(chunk.size());
-  }
+    if (!ms.frames.empty()) meshes += io::write_surface_ply_meshes((dir / "meshes").string(), "mesh", ms, faces).size();
+  });
   progress.finish();
+  r.frames = sum.frames, r.predicted = sum.predicted;
+  r.skipped = static_cast<int>(sum.frames - sum.predicted);
+  const bool new_rat = sum.new_rat;
+  const double size = sum.size;
+  if (!sum.smoothing_sigma_frames.empty()) {
+    std::printf("predict: keypoints smoothed in time (local parabola; Gaussian sigma in frames%s):", st.smoothing.automatic ? ", by cross-validation" : "");
+    for (int k = 0; k < cm.K(); ++k) std::printf(" %s %.1f", cm.keypoint_names[k].c_str(), sum.smoothing_sigma_frames[k]);
+    std::printf("\n");
+  }
+  if (new_rat) {
+    std::printf("predict: %s is new to the model: size %.3f from keypoint lengths, C and T from the %zu rat%s it met", st.rat.c_str(), size,
+                cm.rats.size(), cm.rats.size() == 1 ? "" : "s");
+    if (sum.guises > 0)
+      std::printf(", %d of its %zu points each in the guise of the rat that carries its bead (%d guise%s)", sum.points_in_guises, N, sum.guises,
+                  sum.guises == 1 ? "" : "s");
+    std::printf(" (no masks: no test-time optimisation)\n");
+  }
+  if (models.size() > 1) std::printf("predict: an ensemble of %zu models: the mean of their points, each point's spread_mm their RMS distance from it\n", models.size());
   if (r.predicted == 0)
     throw BadInput(in.path + ": no frame has enough keypoints to predict (3, and a head and the tail base or a left/right pair)");
   if (r.skipped == 0) s.valid.clear();
@@ -219,7 +205,8 @@ SessionResult predict_session(model::RatBodyFormer& m, const PredictSettings& st
                   {"frames_in_file", std::to_string(in_file)},
                   {"frame_count", std::to_string(kp.num_frames())},
                   {"frame_range", st.frames ? st.frames->text() : ""},
-                  {"frames_predicted", std::to_string(r.predicted)}};
+                  {"frames_predicted", std::to_string(r.predicted)},
+                  {"ensemble_models", std::to_string(models.size())}};
   io::write_surface_csv((dir / "surface.csv").string(), s);
   io::write_surface_h5((dir / "surface.h5").string(), s);
   const auto plys = io::write_surface_ply_points((dir / "points").string(), "points", s);
@@ -233,7 +220,8 @@ SessionResult predict_session(model::RatBodyFormer& m, const PredictSettings& st
   j["version"] = 1;
   j["what"] = "body surface points predicted by ratbody predict from 3D keypoints; positions in mm, +z up";
   j["ratbody"] = {{"version", version()}, {"commit", commit()}};
-  j["model"] = {{"file", st.model_path}, {"keypoints", cm.keypoint_names}, {"points", N}, {"surface_vertices", cm.surface.num_vertices()}};
+  j["model"] = {{"file", st.model_path}, {"keypoints", cm.keypoint_names}, {"points", N}, {"surface_vertices", cm.surface.num_vertices()},
+                {"ensemble", models.size() > 1 ? json(models.size()) : json(nullptr)}};
   j["keypoints"] = {{"file", s.attributes["source_file"]},
                     {"format", kp.source_format},
                     {"map", st.map ? json(st.map_path) : json(nullptr)},
@@ -257,7 +245,11 @@ SessionResult predict_session(model::RatBodyFormer& m, const PredictSettings& st
                   {"csv", "surface.csv"},
                   {"hdf5", "surface.h5"},
                   {"points", "points/points_FRAME.ply (" + std::to_string(plys.size()) + " files)"},
-                  {"meshes", st.meshes ? json("meshes/mesh_FRAME.ply (" + std::to_string(meshes) + " files)") : json(nullptr)}};
+                  {"meshes", st.meshes ? json("meshes/mesh_FRAME.ply (" + std::to_string(meshes) + " files)") : json(nullptr)},
+                  {"spread_mm", models.size() > 1 ? json("each point's spread over the ensemble's " + std::to_string(models.size()) +
+                                                         " models, the RMS distance of their points from the mean (mm): surface.csv's "
+                                                         "column spread_mm, surface.h5's dataset spread_mm [frames, points]")
+                                                  : json(nullptr)}};
   j["request"] = st.request;
   write_file_atomically((dir / "surface.json").string(), [&](std::ostream& os) { os << j.dump(2) << "\n"; });
 

@@ -6,6 +6,7 @@
 #include <nlohmann/json.hpp>
 #include <optional>
 #include <string>
+#include <vector>
 
 #include "cli/predict_inputs.hpp"
 #include "cli/smoothing_choice.hpp"
@@ -16,7 +17,7 @@ namespace ratbody::cli {
 
 // What every session of one run shares.
 struct PredictSettings {
-  std::string model_path, map_path;  // absolute; map_path "" without a map
+  std::string model_path, map_path;  // absolute (an ensemble's: its members' paths joined by commas); map_path "" without a map
   io::KeypointFormat format = io::KeypointFormat::automatic;
   std::optional<io::KeypointMap> map;
   io::KeypointReadOptions read;
@@ -39,8 +40,13 @@ struct SessionResult {
   double seconds = 0;
 };
 
-// Predicts `in` with `m` into `dir` (which exists and is empty). The model's rats are as before afterwards.
-SessionResult predict_session(model::RatBodyFormer& m, const PredictSettings& s, const SessionInput& in,
+// Predicts `in` with `models` (one, or an ensemble's members) into `dir` (which exists and is empty). The models'
+// rats are as before afterwards.
+SessionResult predict_session(const std::vector<model::RatBodyFormer*>& models, const PredictSettings& s, const SessionInput& in,
                               const std::filesystem::path& dir);
+inline SessionResult predict_session(model::RatBodyFormer& m, const PredictSettings& s, const SessionInput& in,
+                                     const std::filesystem::path& dir) {
+  return predict_session(std::vector<model::RatBodyFormer*>{&m}, s, in, dir);
+}
 
 }  // namespace ratbody::cli

@@ -19,6 +19,20 @@ def read_surface_csv(path, point_names):
     return frames
 
 
+def read_surface_csv_spread(path, point_names):
+    """An ensemble's surface.csv (frame,point,x,y,z,spread_mm) as ({frame: N x 3 float32}, {frame: N float32})."""
+    index = {name: j for j, name in enumerate(point_names)}
+    frames, spread = {}, {}
+    with open(path) as f:
+        assert f.readline().strip() == "frame,point,x,y,z,spread_mm"
+        for line in f:
+            frame, point, x, y, z, s = line.rstrip("\n").split(",")
+            rows = frames.setdefault(int(frame), np.full((len(point_names), 3), np.nan, dtype=np.float32))
+            rows[index[point]] = np.array([x, y, z], dtype=np.float32)
+            spread.setdefault(int(frame), np.full(len(point_names), np.nan, dtype=np.float32))[index[point]] = np.float32(s)
+    return frames, spread
+
+
 def read_ply_vertices(path):
     """The vertices of a binary little-endian PLY whose vertices are three doubles (as geom::write_ply writes)."""
     data = pathlib.Path(path).read_bytes()

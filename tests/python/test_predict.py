@@ -1,4 +1,5 @@
 """Model.predict against `ratbody predict` on the same files, missing keypoints, new rats, and the GIL."""
+import re
 import threading
 import time
 
@@ -7,7 +8,7 @@ import pytest
 
 import ratbody
 from keypoint_files import write_anipose_csv
-from surface_files import read_ply_vertices, read_surface_csv
+from surface_files import read_ply_vertices, read_surface_csv, read_surface_csv_spread
 
 
 @pytest.fixture(scope="module")
@@ -169,3 +170,33 @@ def test_devices_lists_the_vulkan_device_the_model_runs_on(vk_model, ref_model, 
     assert vk_model.backend == "vk" and ref_model.backend == "ref" and ref_model.device == "cpu"
     by_index = ratbody.Model(model_path, backend="vk", device="0")
     assert by_index.device == ratbody.devices()[0]
+
+
+def test_an_ensemble_equals_the_cli_ensemble_and_one_model_twice_has_spread_0(model_path, no_eyes_model_path, dannce,
+                                                                             cli, tmp_path):
+    """Model([a, b]) is `ratbody predict --model a,b`: the mean of the members' points and each point's spread, bit
+    for bit. One file twice is two members that agree: the single model's points and spread 0. Members with other
+    keypoints are refused, naming the file."""
+    path = part_of(dannce, 12, tmp_path / "dannce_12.csv")
+    code, out = cli("predict", "--model", f"{model_path},{model_path}", "--keypoints", path, "--backend", "ref",
+                    "--up", "+z", "--out", tmp_path / "cli")
+    assert code == 0, out
+    kp = ratbody.read_keypoints(path, up="+z")
+    ensemble = ratbody.Model([model_path, model_path], backend="ref")
+    assert ensemble.paths == [str(model_path), str(model_path)]
+    pred = ensemble.predict(kp)
+    single = ratbody.Model(model_path, backend="ref").predict(kp)
+    assert single.spread is None
+    assert pred.spread.shape == (len(kp), len(ensemble.point_names))
+    np.testing.assert_array_equal(pred.points, single.points)
+    ok = pred.predicted
+    assert ok.sum() > len(kp) // 2
+    assert (pred.spread[ok] == 0).all() and np.isnan(pred.spread[~ok]).all()
+    points, spread = read_surface_csv_spread(tmp_path / "cli" / "surface.csv", pred.point_names)
+    assert sorted(points) == [int(f) for f, p in zip(pred.frames, ok) if p]
+    for i, f in enumerate(pred.frames):
+        if ok[i]:
+            np.testing.assert_array_equal(pred.points[i], points[int(f)])
+            np.testing.assert_array_equal(pred.spread[i], spread[int(f)])
+    with pytest.raises(ratbody.InputError, match=re.escape(str(no_eyes_model_path)) + " has other keypoints or points"):
+        ratbody.Model([model_path, no_eyes_model_path], backend="ref")
