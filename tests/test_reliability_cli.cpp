@@ -266,11 +266,14 @@ TEST(ReliabilityCli, training_that_meets_a_nan_loss_stops_naming_the_batch) {
             std::string::npos) << r.out;
   EXPECT_NE(r.out.find("stopped before the weights took it, nothing of this epoch saved"), std::string::npos) << r.out;
   EXPECT_EQ(r.out.find("epoch 2/3"), std::string::npos) << r.out;
-  // What epoch 1 saved (its step took a finite loss) has finite weights.
-  if (std::filesystem::exists(model)) {
-    const io::SafetensorsFile f = io::read_safetensors(model);
+  // What epoch 1 saved (its step took a finite loss) has finite weights; a run that stopped leaves its best epoch
+  // under MODEL.best, nothing under the model's name.
+  EXPECT_FALSE(std::filesystem::exists(model));
+  ASSERT_TRUE(std::filesystem::exists(model + ".best"));
+  for (const std::string& path : {model + ".best", model + ".train"}) {
+    const io::SafetensorsFile f = io::read_safetensors(path);
     for (const auto& [name, t] : f.tensors)
-      for (float v : t.data) ASSERT_TRUE(std::isfinite(v)) << name;
+      for (float v : t.data) ASSERT_TRUE(std::isfinite(v)) << path << ": " << name;
   }
 }
 

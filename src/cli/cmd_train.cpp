@@ -31,7 +31,7 @@ int run(const std::vector<std::string>& argv) {
   Args a("train", "Train RatBodyFormer on a split of a dataset (docs/model.md).");
   a.option("data", "", "dataset directory (docs/dataset-format.md)")
       .option("split", "", "split name in splits.json, e.g. D1-a")
-      .option("out", "", "model file (safetensors); the training checkpoint is OUT.train")
+      .option("out", "", "model file (safetensors), written when training ends (until then the best epoch is OUT.best); the training checkpoint is OUT.train")
       .option("epochs", "40", "epochs")
       .option("batch", "16", "frames per optimiser step")
       .option("lr", "0.0005", "peak learning rate (warm-up, then cosine decay)")

@@ -97,6 +97,9 @@ TrainResult train(RatBodyFormer& model, const std::vector<PreparedFrame>& train_
   auto params = model.network().parameters();
   nn::AdamW adam(be, params, hyper);
   const std::string state_path = o.out + ".train";
+  // The best epoch so far is kept under a staged name and renamed onto `out` when the run is over, so that a run
+  // killed (or stopped) before its end leaves no model under the final name that looks like the finished one.
+  const std::string best_path = o.out + ".best";
   TrainResult result;
   int start = 0;
   std::vector<std::vector<float>> weight_sum;  // weight averaging: the weights summed over the epochs averaged so far
@@ -117,6 +120,13 @@ TrainResult train(RatBodyFormer& model, const std::vector<PreparedFrame>& train_
     result.best_val_mm = st.best_val_mm;
     result.best_epoch = st.best_epoch;
     weight_sum = std::move(st.weight_sum), averaged = st.averaged;
+  }
+  if (start < o.epochs) {
+    // A model under the final name is an earlier run's: this one replaces it when it ends, and until then nothing
+    // stands there that could be taken for its result.
+    std::error_code ec;
+    std::filesystem::remove(o.out, ec);
+    if (ec) throw InputError(o.out + ": cannot remove the earlier model before training: " + ec.message());
   }
 
   // New-rat practice (TrainOptions::new_rat_practice): a copy of every training frame whose rat is that rat as a
@@ -226,7 +236,7 @@ TrainResult train(RatBodyFormer& model, const std::vector<PreparedFrame>& train_
     const bool improved = val_frames.empty() || result.best_val_mm < 0 || rep.val_mm < result.best_val_mm;
     if (improved) {
       result.best_val_mm = rep.val_mm, result.best_epoch = epoch + 1;
-      save(o.out, nullptr);
+      save(best_path, nullptr);
     }
     rep.best_val_mm = result.best_val_mm, rep.best_epoch = result.best_epoch;
     if (o.average_epochs > 0 && epoch >= o.epochs - o.average_epochs) {
@@ -261,6 +271,16 @@ TrainResult train(RatBodyFormer& model, const std::vector<PreparedFrame>& train_
     result.average_val_mm = val_frames.empty() ? -1 : evaluate_frames(model, val_frames).model_mm;
     result.kept_average = val_frames.empty() || result.average_val_mm < result.best_val_mm;
     if (result.kept_average) save(o.out, nullptr);
+  }
+  // The run is over: its model goes under the final name (a resumed run that finds it there already ended).
+  std::error_code ec;
+  if (result.kept_average) {
+    std::filesystem::remove(best_path, ec);
+  } else if (std::filesystem::exists(best_path)) {
+    std::filesystem::rename(best_path, o.out, ec);
+    if (ec) throw InputError(o.out + ": cannot rename " + best_path + " onto it: " + ec.message());
+  } else if (!std::filesystem::exists(o.out)) {
+    throw InputError(best_path + ": the best epoch's model is missing (removed?); train again without --resume");
   }
   return result;
 }

@@ -18,6 +18,7 @@
 #include "sim/dome.hpp"
 #include "sim/observe.hpp"
 #include "sim/seeds.hpp"
+#include "sim/staged_folder.hpp"
 
 namespace ratbody::sim {
 namespace fs = std::filesystem;
@@ -106,7 +107,8 @@ SimulateSummary simulate(const SimulateOptions& opt) {
   d.keypoint_names = keypoint_names();
   d.calibration = to_calibration(cams);
   SimulateSummary sum;
-  fs::create_directories(opt.out);
+  StagedFolder stage(opt.out);  // the dataset appears under opt.out when it is whole
+  const std::string& root = stage.path();
   long total = 0, done = 0;
   for (const auto& r : P.rats) total += r.frames;
   std::vector<std::pair<std::string, int>> by_age[20];
@@ -156,7 +158,7 @@ SimulateSummary simulate(const SimulateOptions& opt) {
         for (size_t i = 0; i < s.vertices.size(); ++i) mesh.V.row(static_cast<Eigen::Index>(i)) = s.vertices[i].transpose();
         for (size_t i = 0; i < ind.rig.skin.faces.size(); ++i)
           for (int k = 0; k < 3; ++k) mesh.F(static_cast<Eigen::Index>(i), k) = ind.rig.skin.faces[i][k];
-        geom::write_ply((fs::path(opt.out) / "canonical.ply").string(), mesh);
+        geom::write_ply((fs::path(root) / "canonical.ply").string(), mesh);
         canonical_written = true;
       }
       FrameObservation o = observe(ind, s, cams, oo, rng);
@@ -185,16 +187,16 @@ SimulateSummary simulate(const SimulateOptions& opt) {
       }
       for (size_t c = 0; c < cams.size(); ++c) {
         const View& v = o.views[c];
-        write_png(data::frame_image_path(opt.out, "masks", session, cams[c].name, f), v.width, v.height, CV_8UC1, v.mask.data());
+        write_png(data::frame_image_path(root, "masks", session, cams[c].name, f), v.width, v.height, CV_8UC1, v.mask.data());
         ++sum.masks;
         if (opt.images) {
-          write_png(data::frame_image_path(opt.out, "images", session, cams[c].name, f), v.width, v.height, CV_8UC3, v.rgb.data());
+          write_png(data::frame_image_path(root, "images", session, cams[c].name, f), v.width, v.height, CV_8UC3, v.rgb.data());
           ++sum.images;
         }
         if (opt.depth) {
           std::vector<float> d(v.depth.size());
           for (size_t i = 0; i < d.size(); ++i) d[i] = std::isfinite(v.depth[i]) ? v.depth[i] : 0.0f;
-          std::string png = data::frame_image_path(opt.out, "depth", session, cams[c].name, f);
+          std::string png = data::frame_image_path(root, "depth", session, cams[c].name, f);
           write_exr(png.substr(0, png.size() - 4) + ".exr", v.width, v.height, d.data());
           ++sum.depths;
         }
@@ -223,8 +225,9 @@ SimulateSummary simulate(const SimulateOptions& opt) {
       for (const auto& [session, n] : by_age[age]) s.test.push_back({session, 0, n - 1});
     d.splits["D3"] = s;
   }
-  data::write_dataset(opt.out, d);
-  if (any_unmarked && !truth_points.empty()) data::write_truth_markers(opt.out, truth_rows);
+  data::write_dataset(root, d);
+  if (any_unmarked && !truth_points.empty()) data::write_truth_markers(root, truth_rows);
+  stage.commit();
   sum.keypoint_rows = static_cast<int>(d.keypoints.size());
   sum.marker_rows = static_cast<int>(d.markers.size());
   sum.truth_marker_rows = static_cast<int>(truth_rows.size());

@@ -34,7 +34,8 @@ struct TrainOptions {
   // best single epoch's (or when there are no validation frames). 0: the best epoch alone.
   int average_epochs = 0;
   FitOptions fit;
-  std::string out;              // best model (safetensors); the training checkpoint is out + ".train"
+  std::string out;              // best model (safetensors), written when the run ends; until then it is out + ".best",
+                                // and the training checkpoint is out + ".train"
   bool resume = false;
   std::string dataset_dir;      // for masks (L_s); empty: no C, T rounds
   const data::Calibration* calibration = nullptr;

@@ -8,7 +8,7 @@
 namespace ratbody::sim {
 
 struct SimulateOptions {
-  std::string out;              // dataset directory
+  std::string out;              // dataset directory (written into OUT.partial, then moved onto it: sim/staged_folder.hpp)
   std::string preset = "small"; // small | paper
   std::uint64_t seed = 1;
   int width = 0, height = 0;    // 0: the preset's resolution
