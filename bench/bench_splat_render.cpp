@@ -1,6 +1,8 @@
 // GaussianRat's rasteriser: forward (splat::render) and forward + backward (render_backward) at 640×480 with 30k
 // and 100k Gaussians, vk against ref; and the SSIM loss with its gradient at 640×480. Scenes are seeded random
-// Gaussians of 1–6 mm at 150–600 mm in front of a 600-px-focal camera (like tests/test_splat_scene.hpp).
+// Gaussians of 1–6 mm at 150–600 mm in front of a 600-px-focal camera (like tests/test_splat_scene.hpp). The _sh1
+// rows give the Gaussians degree-1 SH colour (sh1 in ±0.3): splat_sh_colour before the projection and its backward
+// after the projection's.
 //   ratbody_bench --benchmark_filter=splat
 #include <benchmark/benchmark.h>
 
@@ -38,11 +40,12 @@ Scene scene(uint32_t n) {
   return s;
 }
 
-void splat_render(benchmark::State& state, const char* name, bool backward) {
+void splat_render(benchmark::State& state, const char* name, bool backward, bool sh = false) {
   const uint32_t n = uint32_t(state.range(0));
   const Scene s = scene(n);
   auto be = bench::backend(name);
-  const splat::GaussiansWorld g{n, be->tensor(s.means), be->tensor(s.covs), be->tensor(s.opacity), be->tensor(s.colour)};
+  splat::GaussiansWorld g{n, be->tensor(s.means), be->tensor(s.covs), be->tensor(s.opacity), be->tensor(s.colour)};
+  if (sh) g.sh1 = be->tensor(random_vector(9 * size_t(n), 7, -0.3f, 0.3f));
   Tensor d = be->tensor(random_vector(3 * 640 * 480, 5, -1e-3f, 1e-3f));
   uint32_t m = 0;
   auto once = [&] {
@@ -79,5 +82,7 @@ BENCHMARK_CAPTURE(splat_render, forward_vk, "vk", false)->Arg(30000)->Arg(100000
 BENCHMARK_CAPTURE(splat_render, forward_ref, "ref", false)->Arg(30000)->Arg(100000)->UseRealTime()->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(splat_render, forward_backward_vk, "vk", true)->Arg(30000)->Arg(100000)->UseRealTime()->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(splat_render, forward_backward_ref, "ref", true)->Arg(30000)->Arg(100000)->UseRealTime()->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(splat_render, forward_backward_sh1_vk, "vk", true, true)->Arg(30000)->Arg(100000)->UseRealTime()->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(splat_render, forward_backward_sh1_ref, "ref", true, true)->Arg(30000)->Arg(100000)->UseRealTime()->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(splat_ssim, vk, "vk")->UseRealTime()->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(splat_ssim, ref, "ref")->UseRealTime()->Unit(benchmark::kMillisecond);
