@@ -6,16 +6,16 @@
 // repeated to the benchmark's frame count and written once as an Anipose CSV (frames numbered 0, 1, ...), the format
 // most labs bring; read back with io::read_keypoints as `ratbody predict --keypoints` reads it. A rat new to the model
 // (as every lab's rat is): new-rat parameters from all its frames, each point in the guise of the met rat that carries
-// its bead (the CLI's default). Then chunks of kChunk frames go through the library's steps as `ratbody predict` does
-// them (src/cli/cmd_predict.cpp), each chunk's files written (surface CSV, HDF5, one point-cloud PLY per frame, with
-// meshes one mesh PLY per frame) into a scratch folder and deleted again, so that 54,000 frames need no 15 GB of disk.
-// Chunks bound the memory: the whole-session arrays of today's CLI (every frame's prepared inputs, points, meshes)
-// are not built, so this is what a streaming predict can reach, not what `ratbody predict` does today.
+// its bead (the CLI's default). Then model::predict_sequence, the function `ratbody predict` and the Python module
+// call, in chunks of the row's size (the CLI's 256, or 1 and 64 to see what the chunk costs), each chunk's files
+// written by the sink (surface CSV, HDF5, one point-cloud PLY per frame, with meshes one mesh PLY per frame) into a
+// scratch folder and deleted again, so that 54,000 frames need no 15 GB of disk. (`ratbody predict` itself keeps the
+// session's points for one surface.csv / .h5; the benchmark writes a file per chunk instead.)
 //
-// Counters (seconds over the whole session): read (the keypoint file, the frames, the new rat's size), guess (prepare:
-// the ARAP initial guess of every frame), network (predict_world), guises (predict_in_guises: prepare and network
-// again per guise), dense (dense_surfaces: ARAP of the whole surface onto the predictions), write (the files);
-// each also as process CPU seconds (NAME_cpu_s; all threads); fps = frames / wall time, fps_cpu = frames / CPU
+// Counters (seconds over the whole session): read (the keypoint file and the sequence), guess (prepare: the ARAP
+// initial guess of every frame), network (predict_world), guises (predict_in_guises: prepare and network again per
+// guise), dense (dense_surfaces: ARAP of the whole surface onto the predictions), write (the files); "guess" also
+// holds the new rat's parameters and guises, made once before the first chunk (under 0.1 ms a frame); each also as process CPU seconds (NAME_cpu_s; all threads); fps = frames / wall time, fps_cpu = frames / CPU
 // time; peak_rss_MB = the process's peak resident memory during the run (VmHWM, reset before it through
 // /proc/self/clear_refs; ru_maxrss_MB is getrusage's, over the process's life).
 //
@@ -24,11 +24,12 @@
 // predicted in two guises) of 120 simulated frames, cached in predict_model/ beside the binary. Its weights do not
 // change the cost; its size (points, vertices, met rats) does.
 //
-// Frames: $RATBODY_BENCH_PREDICT_FRAMES (54000 is the 15-minute 60 Hz session), else 1024 (one chunk). The
-// cost per chunk is the same from chunk to chunk, so a shorter run extrapolates linearly.
+// Frames: $RATBODY_BENCH_PREDICT_FRAMES (54000 is the 15-minute 60 Hz session), else 1024. The cost per
+// chunk is the same from chunk to chunk, so a shorter run extrapolates linearly.
 #include <benchmark/benchmark.h>
 #include <sys/resource.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -44,15 +45,12 @@
 #include "ratbody/io/keypoints.hpp"
 #include "ratbody/io/surface.hpp"
 #include "ratbody/model/checkpoint.hpp"
-#include "ratbody/model/dense_surface.hpp"
-#include "ratbody/model/new_rat.hpp"
+#include "ratbody/model/predict_sequence.hpp"
 
 using namespace ratbody;
 namespace fs = std::filesystem;
 
 namespace {
-
-constexpr size_t kChunk = 1024;
 
 fs::path bench_dir() { return fs::read_symlink("/proc/self/exe").parent_path(); }
 // The checkout (assets/maps) and ../shared beside it (the DANNCE fixture): this file's own path names them.
@@ -138,37 +136,39 @@ struct Stopwatch {
   void restart() { t = std::chrono::steady_clock::now(), c = bench::process_cpu_seconds(); }
 };
 
-std::vector<model::Frame> frames_of(const io::KeypointTrack& kp, size_t begin, size_t end, const std::string& rat) {
-  std::vector<model::Frame> out;
-  const int K = static_cast<int>(kp.num_keypoints());
-  for (size_t f = begin; f < end; ++f) {
-    model::Frame fr;
-    fr.session = "predict", fr.individual = rat, fr.frame = kp.frames[f];
-    fr.keypoints = Eigen::MatrixXd::Zero(K, 3);
-    fr.observed.assign(K, false);
-    for (int k = 0; k < K; ++k)
-      if (kp.is_observed(f, k)) {
-        fr.observed[k] = true;
-        for (int c = 0; c < 3; ++c) fr.keypoints(k, c) = kp.point(f, k)[c];
-      }
-    out.push_back(std::move(fr));
+// The keypoint file as predict_session reads it: the model's keypoints by name, NaN where missing.
+model::KeypointSequence sequence_of(const io::KeypointTrack& kp, const model::CanonicalModel& cm) {
+  model::KeypointSequence seq;
+  seq.frames = kp.frames;
+  seq.xyz.assign(kp.num_frames() * cm.K() * 3, NAN);
+  for (int k = 0; k < cm.K(); ++k) {
+    const auto it = std::find(kp.keypoint_names.begin(), kp.keypoint_names.end(), cm.keypoint_names[k]);
+    if (it == kp.keypoint_names.end()) throw std::runtime_error("bench_predict: the session has no keypoint " + cm.keypoint_names[k]);
+    const size_t column = static_cast<size_t>(it - kp.keypoint_names.begin());
+    for (size_t f = 0; f < kp.num_frames(); ++f)
+      if (kp.is_observed(f, column))
+        for (int c = 0; c < 3; ++c) seq.xyz[(f * cm.K() + k) * 3 + c] = kp.point(f, column)[c];
   }
-  return out;
+  return seq;
 }
 
-void predict_session(benchmark::State& state, const char* backend, bool meshes) {
-  const size_t F = static_cast<size_t>(state.range(0));
+void predict_session(benchmark::State& state, const char* backend, bool meshes, model::InitialGuessSolver solver) {
+  const size_t F = static_cast<size_t>(state.range(0)), chunk_frames = static_cast<size_t>(state.range(1));
   const std::string input = session_file(F);
   auto be = bench::backend(backend);
   auto m = model::load_checkpoint(model_path(), *be);
   auto& cm = m->canonical();
-  const std::vector<model::RatParams> met = cm.rats;
   const fs::path scratch = fs::temp_directory_path() / "ratbody_bench_predict_out";
+  std::vector<int> faces;
+  for (int f = 0; f < cm.surface.num_faces(); ++f)
+    for (int c = 0; c < 3; ++c) faces.push_back(cm.surface.F(f, c));
+  std::vector<std::string> vertex_names;
+  for (int v = 0; v < cm.surface.num_vertices(); ++v) vertex_names.push_back("v" + std::to_string(v));
   Stopwatch t;
-  size_t predicted = 0, guise_count = 0;
+  size_t predicted = 0;
+  int guise_count = 0;
   double rss = 0;
   for (auto _ : state) {
-    cm.rats = met;
     fs::remove_all(scratch);
     t = Stopwatch{};
     predicted = 0;
@@ -179,60 +179,48 @@ void predict_session(benchmark::State& state, const char* backend, bool meshes) 
     io::KeypointReadOptions read;
     read.up = io::UpAxis::pos_z;  // stated, as --up +z: a short run's first frames are too few for the automatic check
     const io::KeypointTrack kp = io::read_keypoints(input, io::KeypointFormat::anipose, std::nullopt, read);
-    cm.rats.push_back(cm.new_rat_params("rat", frames_of(kp, 0, kp.num_frames(), "rat"), met));
-    const auto guises = model::new_rat_guises(cm, "rat", cm.rats.back().size, met);
-    guise_count = guises.size();
-    const int rat = cm.rat_index("rat");
+    const model::KeypointSequence seq = sequence_of(kp, cm);
     t.lap("read");
-    for (size_t begin = 0, chunk = 0; begin < F; begin += kChunk, ++chunk) {
-      const auto frames = frames_of(kp, begin, std::min(F, begin + kChunk), "rat");
-      t.lap("read");
-      const auto prepared = m->prepare(frames);
-      t.lap("guess");
-      auto points = m->predict_world(prepared);
-      t.lap("network");
-      model::predict_in_guises(*m, rat, guises, frames, prepared, points);
-      t.lap("guises");
-      std::vector<Eigen::MatrixXd> V;
-      if (meshes) V = model::dense_surfaces(cm, prepared, points);
-      t.lap("dense");
-
-      io::SurfaceTrack s;
+    model::SequenceOptions o;
+    o.meshes = meshes;
+    o.chunk_frames = chunk_frames;
+    o.initial_guess = solver;
+    o.stage_done = [&](const char* stage) { t.lap(stage); };
+    size_t chunk = 0;
+    const auto summary = model::predict_sequence({m.get()}, seq, o, [&](const model::SequenceChunk& c) {
+      const size_t N = static_cast<size_t>(cm.N()), nv = vertex_names.size();
+      io::SurfaceTrack s, ms;
       s.point_names = cm.point_names;
-      for (size_t k = 0; k < prepared.size(); ++k) {
-        s.frames.push_back(prepared[k].frame);
-        for (int j = 0; j < cm.N(); ++j)
-          for (int c = 0; c < 3; ++c) s.xyz.push_back(static_cast<float>(points[k](j, c)));
+      ms.point_names = vertex_names;
+      for (size_t k = 0; k < c.frames.size(); ++k) {
+        if (!c.predicted[k]) continue;
+        s.frames.push_back(c.frames[k]);
+        s.xyz.insert(s.xyz.end(), c.points.begin() + static_cast<std::ptrdiff_t>(k * N * 3), c.points.begin() + static_cast<std::ptrdiff_t>((k + 1) * N * 3));
+        if (meshes) {
+          ms.frames.push_back(c.frames[k]);
+          ms.xyz.insert(ms.xyz.end(), c.vertices.begin() + static_cast<std::ptrdiff_t>(k * nv * 3),
+                        c.vertices.begin() + static_cast<std::ptrdiff_t>((k + 1) * nv * 3));
+        }
       }
-      const fs::path dir = scratch / std::to_string(chunk);
+      if (s.frames.empty()) return;
+      const fs::path dir = scratch / std::to_string(chunk++);
       fs::create_directories(dir);
       io::write_surface_csv((dir / "surface.csv").string(), s);
       io::write_surface_h5((dir / "surface.h5").string(), s);
       io::write_surface_ply_points((dir / "points").string(), "points", s);
-      if (meshes) {
-        io::SurfaceTrack ms;
-        for (int v = 0; v < cm.surface.num_vertices(); ++v) ms.point_names.push_back("v" + std::to_string(v));
-        std::vector<int> faces;
-        for (int f = 0; f < cm.surface.num_faces(); ++f)
-          for (int c = 0; c < 3; ++c) faces.push_back(cm.surface.F(f, c));
-        ms.frames = s.frames;
-        for (const auto& v : V)
-          for (Eigen::Index i = 0; i < v.rows(); ++i)
-            for (int c = 0; c < 3; ++c) ms.xyz.push_back(static_cast<float>(v(i, c)));
-        io::write_surface_ply_meshes((dir / "meshes").string(), "mesh", ms, faces);
-      }
+      if (meshes) io::write_surface_ply_meshes((dir / "meshes").string(), "mesh", ms, faces);
       t.lap("write");
-      predicted += prepared.size();
+      predicted += s.frames.size();
       fs::remove_all(dir);  // not timed: keeps the disk bounded
       t.restart();
-    }
+    });
+    guise_count = summary.guises;
     const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     state.SetIterationTime(wall);
     t.wall["total"] += wall;
     t.cpu["total"] += bench::process_cpu_seconds() - cpu_start;
     rss = peak_rss_mb();
   }
-  cm.rats = met;
   fs::remove_all(scratch);
   const double iterations = static_cast<double>(state.iterations());
   for (const auto& [name, seconds] : t.wall) state.counters[name + "_s"] = seconds / iterations;
@@ -254,13 +242,19 @@ int64_t session_frames() {
   return env ? std::atoll(env) : 1024;
 }
 
-#define PREDICT_ROW(NAME, BACKEND, MESHES)                                                                     \
-  void NAME(benchmark::State& s) { predict_session(s, BACKEND, MESHES); }                                      \
-  BENCHMARK(NAME)->Arg(session_frames())->Iterations(1)->UseManualTime()->Unit(benchmark::kSecond)
+// Rows: backend, meshes or not, chunk size, the initial guess's solver. The CLI's chunk is 256 and its solver
+// batched; chunks of 1 and 64 and CHOLMOD are the baselines bench/RESULTS.md divides by.
+#define PREDICT_ROW(NAME, BACKEND, MESHES, CHUNK, SOLVER)                                                     \
+  void NAME(benchmark::State& s) { predict_session(s, BACKEND, MESHES, model::InitialGuessSolver::SOLVER); } \
+  BENCHMARK(NAME)->Args({session_frames(), CHUNK})->Iterations(1)->UseManualTime()->Unit(benchmark::kSecond)
 
-PREDICT_ROW(predict_session_points_ref, "ref", false);
-PREDICT_ROW(predict_session_points_vk, "vk", false);
-PREDICT_ROW(predict_session_meshes_ref, "ref", true);
-PREDICT_ROW(predict_session_meshes_vk, "vk", true);
+PREDICT_ROW(predict_session_points_ref, "ref", false, 256, batched);
+PREDICT_ROW(predict_session_points_ref_cholmod, "ref", false, 256, cholmod);
+PREDICT_ROW(predict_session_points_vk, "vk", false, 256, batched);
+PREDICT_ROW(predict_session_points_vk_chunk64, "vk", false, 64, batched);
+PREDICT_ROW(predict_session_points_vk_chunk1, "vk", false, 1, batched);
+PREDICT_ROW(predict_session_points_vk_cholmod, "vk", false, 256, cholmod);
+PREDICT_ROW(predict_session_meshes_ref, "ref", true, 256, batched);
+PREDICT_ROW(predict_session_meshes_vk, "vk", true, 256, batched);
 
 }  // namespace
