@@ -311,6 +311,15 @@ TEST(SplatTrain, RenderViewGivesAlphaAndDepth) {
     }
   }
   EXPECT_GT(covered, 1000);
+  // With degree-1 SH colour the colours change with the view and the depth does not (its pass carries z as colour).
+  {
+    WorldGaussians ws = w;
+    ws.sh1 = Eigen::MatrixXd::Constant(n, 9, 0.3);
+    const RenderedView vs = render_view(*be, c, ws, {});
+    EXPECT_EQ(vs.depth, v.depth);
+    EXPECT_EQ(vs.alpha, v.alpha);
+    EXPECT_NE(vs.rgb, v.rgb);
+  }
   // OpenEXR round trip (RGBA and depth).
   const fs::path dir = scratch();
   const std::string rgba = (dir / "v.exr").string(), depth = (dir / "v_depth.exr").string();
