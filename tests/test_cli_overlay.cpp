@@ -1,13 +1,14 @@
 // ratbody overlay and ratbody view, end to end through the built tool on a short simulated session: the dome's
 // colour images made into MP4s (one per camera), the shipped model's surfaces drawn over them. The drawn surface
 // must cover the simulator's own mask of the rat, the keypoints must be drawn where the calibration (OpenCV's
-// projectPoints, with the lens distortion) puts the true keypoints, and every bad input is exit 2 naming it with
-// nothing written.
+// projectPoints, with the lens distortion) puts the true keypoints, a file in other units and axes (with its
+// calibration in them) must give the same pictures, and every bad input is exit 2 naming it with nothing written.
 #include <gtest/gtest.h>
 
 #include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <filesystem>
 #include <opencv2/calib3d.hpp>
 #include <set>
@@ -289,4 +290,67 @@ TEST(CliView, TurntableOrbitsTheSequence) {
   r = test::run_cli("view --surfaces " + s.data + " --out " + fresh("view_bad.mp4"));
   EXPECT_EQ(r.code, 2) << r.out;
   EXPECT_NE(r.out.find("surface.json"), std::string::npos) << r.out;
+}
+
+TEST(CliOverlay, AFileInCentimetresWithYUpDrawsTheSamePictures) {
+  // The session as a lab might have it: an Anipose CSV in cm with +y up, and its calibration in the same frame and
+  // units (x_cam = R' X + t' with X in cm). predict turns it into mm, +z up; overlay must turn the surface back.
+  const Session& s = session();
+  io::KeypointReadOptions ko;
+  ko.session = "s07w";
+  const io::KeypointTrack truth = io::read_keypoints(s.data, io::KeypointFormat::ratbody, std::nullopt, ko);
+  std::string csv;
+  for (const auto& n : truth.keypoint_names) csv += n + "_x," + n + "_y," + n + "_z,";
+  csv += "fnum\n";
+  for (size_t f = 0; f < truth.num_frames(); ++f) {
+    for (size_t k = 0; k < truth.num_keypoints(); ++k) {
+      const float* p = truth.point(f, k);  // ratbody (X, Y, Z) mm -> file (X, Z, -Y) cm
+      char b[96];
+      std::snprintf(b, sizeof b, "%.9g,%.9g,%.9g,", p[0] / 10.0, p[2] / 10.0, -p[1] / 10.0);
+      csv += b;
+    }
+    csv += std::to_string(truth.frames[f]) + "\n";
+  }
+  const std::string csv_path = test::write_text("overlay_cm_y_up.csv", csv);
+  data::Calibration cal = data::read_calibration(s.calibration);
+  Eigen::Matrix3d M;  // file -> ratbody axes: (x, -z, y)
+  M << 1, 0, 0, 0, 0, -1, 0, 1, 0;
+  for (auto& c : cal.cameras) {
+    const Eigen::Vector3d r(c.rotation[0], c.rotation[1], c.rotation[2]);
+    const Eigen::AngleAxisd aa(Eigen::Matrix3d(Eigen::AngleAxisd(r.norm(), r.normalized()).toRotationMatrix() * M));
+    const Eigen::Vector3d r2 = aa.axis() * aa.angle();
+    for (int i = 0; i < 3; ++i) c.rotation[i] = r2[i], c.translation[i] /= 10.0;
+  }
+  const std::string cal_path = test::temp_path("overlay_cm_y_up.toml");
+  data::write_calibration(cal_path, cal);
+
+  const std::string videos = " --video cam03=" + s.videos.at("cam03") + " --video cam07=" + s.videos.at("cam07");
+  const std::string plain = fresh("overlay_plain"), lab = fresh("overlay_cm_y_up");
+  auto r = test::run_cli("overlay --surfaces " + s.surfaces + " --calibration " + s.calibration + videos + " --out " + plain);
+  ASSERT_EQ(r.code, 0) << r.out;
+  r = test::run_cli("overlay --backend ref --keypoints " + csv_path + " --units cm --up +y --calibration " + cal_path + videos + " --out " + lab);
+  ASSERT_EQ(r.code, 0) << r.out;
+  // The same file drawn through the mm, +z-up calibration: the comparison below tells the two apart.
+  const std::string wrong = fresh("overlay_cm_y_up_wrong_calibration");
+  r = test::run_cli("overlay --backend ref --keypoints " + csv_path + " --units cm --up +y --calibration " + s.calibration + videos +
+                    " --out " + wrong);
+  ASSERT_EQ(r.code, 0) << r.out;
+  auto differing = [](const std::string& a_path, const std::string& b_path) {
+    const splat::Image a = splat::read_image(a_path), b = splat::read_image(b_path, a.width, a.height);
+    size_t n = 0;
+    for (size_t i = 0; i < a.rgb.size(); i += 3) n += a.rgb[i] != b.rgb[i] || a.rgb[i + 1] != b.rgb[i + 1] || a.rgb[i + 2] != b.rgb[i + 2];
+    return n;
+  };
+  size_t most = 0, least_wrong = SIZE_MAX;
+  for (const auto& cam : {"cam03", "cam07"})
+    for (int f : {0, 3, 5}) {
+      const std::string name = std::string("/") + cam + "_" + frame_png(f);
+      // float rounding of cm may move a few pixels of the outline
+      const size_t d = differing(plain + name, lab + name), w = differing(plain + name, wrong + name);
+      EXPECT_LE(d, 20u) << name;
+      EXPECT_GT(w, 200u) << name;
+      most = std::max(most, d), least_wrong = std::min(least_wrong, w);
+    }
+  std::printf("cm, +y up: at most %zu pixels differ from the mm, +z-up run (through the mm calibration: at least %zu)\n", most,
+              least_wrong);
 }

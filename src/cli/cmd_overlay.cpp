@@ -21,6 +21,7 @@
 #include "ratbody/geom/camera_projection.hpp"
 #include "ratbody/geom/overlay_raster.hpp"
 #include "ratbody/model/checkpoint.hpp"
+#include "ratbody/model/dense_surface.hpp"
 #include "ratbody/model/shipped_model.hpp"
 #include "ratbody/splat/camera.hpp"
 #include "ratbody/splat/video.hpp"
@@ -78,6 +79,27 @@ void draw_disc(splat::Image& im, double u, double v, int r, const Colour& colour
       float* px = &im.rgb[(size_t(y) * im.width + x) * 3];
       for (int c = 0; c < 3; ++c) px[c] = d <= r ? colour[c] : 0.0f;
     }
+}
+
+// --floor, as predict reads it: paws | none | a height in mm.
+model::FloorBound floor_bound(const std::string& text) {
+  model::FloorBound f;
+  if (text == "paws") {
+    f.source = model::FloorBound::Source::lowest_paw;
+  } else if (text == "none") {
+    f.source = model::FloorBound::Source::none;
+  } else {
+    size_t used = 0;
+    try {
+      f.z_mm = std::stod(text, &used);
+    } catch (const std::exception&) {
+      used = 0;
+    }
+    if (used != text.size() || !std::isfinite(f.z_mm) || std::abs(f.z_mm) > 1e7)
+      throw BadInput("overlay: --floor must be paws, none or a height in mm (+z up), got '" + text + "'");
+    f.source = model::FloorBound::Source::stated;
+  }
+  return f;
 }
 
 struct CameraVideo {
@@ -147,6 +169,8 @@ int run(const std::vector<std::string>& args) {
       .option("track", "0", "sleap-anipose: which track")
       .option("session", "", "ratbody dataset: which session")
       .option("individual", "", "the rat: a ratbody dataset's individual, or a name for this rat")
+      .option("floor", "paws", "with --keypoints, as predict's --floor: paws (the lowest observed paw of each frame), none, or a "
+                               "height in mm (+z up) that the surface may not go more than 2 mm through")
       .option("calibration", "", "(required) Anipose calibration.toml of the cameras (its distortion is applied)")
       .option("video", "", "(required, once per camera) CAM=FILE: camera CAM's video (its name in the calibration), or a folder of its frames "
                           "as images (.png/.jpg, in name order); the MP4 written keeps the video's frame rate (30 for a folder)")
@@ -166,6 +190,7 @@ int run(const std::vector<std::string>& args) {
   if (video_specs.empty()) throw BadInput("overlay: --video CAM=FILE is required (once per camera)");
   const long stills = a.integer("stills");
   if (stills < 0) throw BadInput("overlay: --stills must be 0 or more");
+  const model::FloorBound floor = floor_bound(a.str("floor"));
   const double opacity = a.number("opacity");
   if (!(opacity >= 0 && opacity <= 1)) throw BadInput("overlay: --opacity must be in 0..1");
   const std::optional<FrameRange> range = a.given("frames") ? std::optional(parse_frame_range(a.str("frames"))) : std::nullopt;
@@ -250,10 +275,11 @@ int run(const std::vector<std::string>& args) {
     st.model_path = shipped ? "shipped:" + model::shipped_model_name() : fs::absolute(a.str("model")).lexically_normal().string();
     st.meshes = true;
     st.frames = range;
+    st.floor = floor;
     st.request = {{"model", st.model_path}, {"map", st.map_path},           {"format", a.str("format")}, {"units", a.str("units")},
                   {"up", a.str("up")},      {"frames", a.str("frames")},   {"min_score", a.str("min-score")},
                   {"track", a.str("track")}, {"session", st.read.session}, {"individual", st.rat},
-                  {"meshes", true},         {"new_rat_guises", 1},         {"smooth_keypoints", "off"},
+                  {"meshes", true},         {"floor", a.str("floor")}, {"new_rat_guises", 1},         {"smooth_keypoints", "off"},
                   {"backend", a.str("backend")}};
     auto be = backend_from(a, "overlay");
     if (shipped) std::printf("overlay: no --model: the shipped model %s predicts the surfaces\n", model::shipped_model_name().c_str());
