@@ -24,6 +24,7 @@
 #include "ratbody/model/new_rat.hpp"
 #include "ratbody/model/observed_keypoints.hpp"
 #include "ratbody/model/keypoint_dropout.hpp"
+#include "ratbody/model/keypoint_noise.hpp"
 #include "ratbody/model/ridge_baseline.hpp"
 #include "ratbody/model/template_fit.hpp"
 #include "ratbody/model/train.hpp"
@@ -142,10 +143,7 @@ int run(const std::vector<std::string>& argv) {
   if (noise > 0) {  // every method sees the same noisy keypoints
     std::mt19937_64 rng(static_cast<uint64_t>(a.integer("noise-seed")));
     std::normal_distribution<double> g(0, noise);
-    for (auto& f : test_all)
-      for (Eigen::Index k = 0; k < f.keypoints.rows(); ++k)
-        if (f.observed[k])
-          for (int c = 0; c < 3; ++c) f.keypoints(k, c) += g(rng);
+    for (auto& f : test_all) model::add_keypoint_noise(f, g, rng);
   }
   const double dropout = a.number("keypoint-dropout");
   if (!(dropout >= 0 && dropout <= 0.9)) throw BadInput("eval: --keypoint-dropout must be in [0, 0.9]");
@@ -299,10 +297,7 @@ int run(const std::vector<std::string>& argv) {
     std::normal_distribution<double> tta_noise(0, tta_sigma);
     for (long c = 0; c < tta; ++c) {
       std::vector<model::Frame> noisy = test_raw;
-      for (auto& f : noisy)
-        for (Eigen::Index i = 0; i < f.keypoints.rows(); ++i)
-          if (f.observed[static_cast<size_t>(i)])
-            for (int x = 0; x < 3; ++x) f.keypoints(i, x) += tta_noise(tta_rng);
+      for (auto& f : noisy) model::add_keypoint_noise(f, tta_noise, tta_rng);
       const auto prepared = m->prepare(noisy);
       if (prepared.size() != test.size()) throw std::logic_error("eval: --tta's noisy copies lost frames");
       members.push_back(m->predict_world(prepared));

@@ -11,6 +11,7 @@
 #include "ratbody/geom/mesh_io.hpp"
 #include "ratbody/model/augment.hpp"
 #include "ratbody/model/keypoint_dropout.hpp"
+#include "ratbody/model/keypoint_noise.hpp"
 #include "ratbody/model/observed_keypoints.hpp"
 #include "ratbody/model/ridge_baseline.hpp"
 #include "ratbody/model/template_canonical.hpp"
@@ -139,9 +140,7 @@ int run(const std::vector<std::string>& argv) {
       std::normal_distribution<double> g(0, aug * double(k) / double(copies));
       for (const auto& f : train_base) {
         model::Frame c = f;
-        for (Eigen::Index i = 0; i < c.keypoints.rows(); ++i)
-          if (c.observed[i])
-            for (int x = 0; x < 3; ++x) c.keypoints(i, x) += g(rng);
+        model::add_keypoint_noise(c, g, rng);
         if (dropout > 0) model::drop_keypoints(c, dropout, 3, drop_rng);
         train_all.push_back(std::move(c));
       }
