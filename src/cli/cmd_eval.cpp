@@ -17,6 +17,7 @@
 #include "cli/backend_choice.hpp"
 #include "cli/command.hpp"
 #include "cli/smoothing_choice.hpp"
+#include "ratbody/atomic_file.hpp"
 #include "ratbody/eval/report.hpp"
 #include "ratbody/geom/umeyama.hpp"
 #include "ratbody/model/checkpoint.hpp"
@@ -500,8 +501,7 @@ int run(const std::vector<std::string>& argv) {
   const eval::Summary s = eval::write_report(report_dir, ev);
   if (!spread.empty()) {  // the ensemble's predictions with each point's spread, beside the report
     const auto path = (std::filesystem::path(report_dir) / "predictions.csv").string();
-    {
-      std::ofstream f(path + ".tmp");
+    write_file_atomically(path, [&](std::ostream& f) {
       f << "session,frame,individual,point,x,y,z,spread_mm,error_mm\n";
       char line[256];
       for (size_t k = 0; k < test.size(); ++k) {
@@ -518,9 +518,7 @@ int run(const std::vector<std::string>& argv) {
           f << '\n';
         }
       }
-      if (!f) throw BadInput(path + ".tmp: cannot write");
-    }
-    std::filesystem::rename(path + ".tmp", path);
+    });
     std::printf("eval: ensemble of %zu%s: spread against error, Spearman %.3f (samples), %.3f (frames); wrote %s\n", model_paths.size(),
                 tta_text.c_str(), rho_points, rho_frames, path.c_str());
   }
