@@ -179,6 +179,19 @@ size_t files_in(const fs::path& dir) {
   return n;
 }
 
+// A std::filesystem error that no command turned into its own message (here import's --out, a name longer than the
+// file system takes) is bad input: exit 2 naming the path (it was exit 1, "internal error: filesystem error: status").
+TEST(CliMain, a_path_the_file_system_refuses_exits_2_naming_it) {
+  const std::string out = test::temp_path(std::string(300, 'a')) + "/data";
+  const auto r = run_cli("import --keypoints " + kDannce + " --map " + std::string(RATBODY_SOURCE_DIR) +
+                         "/assets/maps/dannce_mouse22_markers.json --out " + out + " --fps 50 --age-weeks 12");
+  EXPECT_EQ(r.code, 2) << r.out;
+  EXPECT_NE(r.out.find("ratbody import: "), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find(std::string(300, 'a')), std::string::npos) << "names the path: " << r.out;
+  EXPECT_NE(r.out.find("File name too long"), std::string::npos) << r.out;
+  EXPECT_EQ(r.out.find("internal error"), std::string::npos) << r.out;
+}
+
 TEST(CliPredict, version_names_the_project_version) {
   const auto r = run_cli("--version");
   EXPECT_EQ(r.code, 0);

@@ -1,6 +1,7 @@
 // ratbody: the command-line tool. Subcommands live in src/cli/cmd_*.cpp and register themselves.
 #include <cstdio>
 #include <exception>
+#include <filesystem>
 #include <string>
 #include <vector>
 
@@ -44,6 +45,13 @@ int main(int argc, char** argv) {
     return kExitBadInput;
   } catch (const ratbody::InputError& e) {
     std::fprintf(stderr, "ratbody %s: %s\n", argv[1], e.what());
+    return kExitBadInput;
+  } catch (const std::filesystem::filesystem_error& e) {
+    // A path the file system refuses (too long, not a folder, no space, ...): the user's to fix, so bad input,
+    // naming the path rather than the library call that met it.
+    std::string paths = e.path1().string();
+    if (!e.path2().empty()) paths += " -> " + e.path2().string();
+    std::fprintf(stderr, "ratbody %s: %s: %s\n", argv[1], paths.empty() ? "a path" : paths.c_str(), e.code().message().c_str());
     return kExitBadInput;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "ratbody %s: internal error: %s\n", argv[1], e.what());
