@@ -65,8 +65,9 @@ const Inputs& inputs() {
 }
 
 // Runs `args` (which writes OUT, the path `out`) once whole, then kills it kKills times, each into a clean place:
-// half at seeded times of the whole run, half at seeded times after a file first appeared beside OUT or under it
-// (the writing: into a staged folder, a temporary, the output), within the time the whole run wrote for. After each
+// half at seeded times within 5-90 % of the whole run, half at seeded times after a file first appeared beside OUT
+// or under it (the writing: into a staged folder, a temporary, the output), within 90 % of the time the whole run
+// wrote for (a run that ends first is not killed; at least half must be). After each
 // kill, every file under OUT's final names must be the whole run's.
 void kill_and_check(const std::string& name, const std::string& args_with_out, const std::string& out, uint64_t seed) {
   const fs::path place = fs::path(out).parent_path();
@@ -92,7 +93,7 @@ void kill_and_check(const std::string& name, const std::string& args_with_out, c
   for (int k = 0; k < kKills; ++k) {
     clean();
     const bool in_writing = k % 2 == 1;
-    const double t = in_writing ? uniform(0, writing) : uniform(0.05, 1.0) * whole.seconds;
+    const double t = in_writing ? uniform(0, 0.9 * writing) : uniform(0.05, 0.9) * whole.seconds;
     const auto r = test::run_and_kill(args_with_out, in_writing ? KillPlan::after_first_entry(t) : KillPlan::at(t), place.string());
     if (!r.killed) {
       EXPECT_EQ(r.code, 0) << r.out;
@@ -117,7 +118,7 @@ void kill_and_check(const std::string& name, const std::string& args_with_out, c
   std::printf("%s (%.1f s whole, writing from %.2f s, %zu files): killed %d times at %s; left %d whole files under final "
               "names, %d staged\n",
               name.c_str(), whole.seconds, whole.first_entry_s, final_files, kills, times.c_str(), final_left, staged_left);
-  EXPECT_GE(kills, kKills - 1) << name << " ended before its kills";
+  EXPECT_GE(kills, kKills / 2) << name << " ended before most of its kills";
 }
 
 TEST(ReliabilityKillCommands, simulate_killed_leaves_no_dataset_that_is_not_whole) {

@@ -110,17 +110,19 @@ TEST(ReliabilityKillTrain, killed_in_each_part_of_a_run_and_resumed_it_ends_with
   EXPECT_FALSE(fs::exists(out + ".best")) << "the first write of OUT.best never completed";
   EXPECT_EQ(checkpoint_epoch(out), -1);
 
-  // 2. During epoch 2: a seeded delay after epoch 1's line (an epoch takes about 0.1 s here).
-  r = train(out, KillPlan::after("epoch 1/", uniform(0, 0.05)));
+  // 2. During epoch 2: a seeded delay of at most 20 ms after epoch 1's line (an epoch takes 0.1-0.3 s here).
+  r = train(out, KillPlan::after("epoch 1/", uniform(0, 0.02)));
   ASSERT_TRUE(r.killed) << r.out;
   ++kills;
-  note("after epoch 1's line", r);
+  note("0-20 ms after epoch 1's line", r);
   expect_nothing_that_looks_finished(out, "kill 2 (epoch 2)");
   const int e2 = checkpoint_epoch(out);
   EXPECT_GE(e2, 1);
 
-  // 3. During the C, T round before epoch 4 (it takes seconds; the kill comes 0.1-0.5 s into it).
-  r = train(out, KillPlan::after(e2 < 3 ? "epoch 3/" : "train: validation,", uniform(0.1, 0.5)));
+  // 3. During the C, T round before epoch 4 (it takes seconds; the kill comes 0.1-0.5 s into it). Epoch 3's line is
+  // the one flushed before the round; kill 2 leaves the checkpoint at epoch 1 (2 on a machine far faster than this).
+  ASSERT_LT(e2, 3) << "kill 2 came after epoch 3: no flushed line is left before the round";
+  r = train(out, KillPlan::after("epoch 3/", uniform(0.1, 0.5)));
   ASSERT_TRUE(r.killed) << r.out;
   ++kills;
   note("in the C, T round", r);
