@@ -157,8 +157,8 @@ int run(const std::vector<std::string>& args) {
          "Draw the predicted surface (shaded, semi-transparent) and the keypoints over each camera's own video, through the "
          "calibration with its lens distortion: OUT/CAM.mp4 per camera, OUT/CAM_FRAME.png stills. Video frame n is the keypoint "
          "file's frame n.");
-  a.option("surfaces", "", "a folder of `ratbody predict --meshes` (or give --keypoints to predict here)")
-      .option("keypoints", "", "keypoint file: predicted first (into OUT/surfaces) without --surfaces; with it, the keypoints drawn "
+  a.option("surfaces", "", "(this or --keypoints required) a folder of `ratbody predict --meshes`")
+      .option("keypoints", "", "(this or --surfaces required) keypoint file: predicted first (into OUT/surfaces) without --surfaces; with it, the keypoints drawn "
                                "(default: the file surface.json names)")
       .option("model", "", "model file from `ratbody train`, without --surfaces (default: the shipped pretrained model)")
       .option("map", "", "keypoint map (JSON, assets/maps/), as for predict")
