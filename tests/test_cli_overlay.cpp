@@ -354,3 +354,40 @@ TEST(CliOverlay, AFileInCentimetresWithYUpDrawsTheSamePictures) {
   std::printf("cm, +y up: at most %zu pixels differ from the mm, +z-up run (through the mm calibration: at least %zu)\n", most,
               least_wrong);
 }
+
+TEST(CliOverlay, AFileThatSamplesTheVideoDrawsOnlyItsFrames) {
+  // As DANNCE numbers its predictions with the video frames they were sampled from (sampleID): frames 1, 3 and 5
+  // of the 6-frame video.
+  const Session& s = session();
+  io::KeypointReadOptions ko;
+  ko.session = "s07w";
+  const io::KeypointTrack truth = io::read_keypoints(s.data, io::KeypointFormat::ratbody, std::nullopt, ko);
+  auto anipose = [&](const std::vector<int>& rows, const std::vector<int>& numbers) {
+    std::string csv;
+    for (const auto& n : truth.keypoint_names) csv += n + "_x," + n + "_y," + n + "_z,";
+    csv += "fnum\n";
+    for (size_t i = 0; i < rows.size(); ++i) {
+      for (size_t k = 0; k < truth.num_keypoints(); ++k) {
+        const float* p = truth.point(size_t(rows[i]), k);
+        csv += std::to_string(p[0]) + "," + std::to_string(p[1]) + "," + std::to_string(p[2]) + ",";
+      }
+      csv += std::to_string(numbers[i]) + "\n";
+    }
+    return csv;
+  };
+  const std::string sampled = test::write_text("overlay_sampled.csv", anipose({1, 3, 5}, {1, 3, 5}));
+  const std::string out = fresh("overlay_sampled");
+  auto r = test::run_cli("overlay --backend ref --keypoints " + sampled + " --calibration " + s.calibration + " --video cam03=" +
+                         s.videos.at("cam03") + " --out " + out);
+  ASSERT_EQ(r.code, 0) << r.out;
+  EXPECT_EQ(splat::VideoReader(out + "/cam03.mp4").frames(), 3);
+  EXPECT_EQ(files_in(out), (std::vector<std::string>{"cam03.mp4", "cam03_000001.png", "cam03_000003.png", "cam03_000005.png", "surfaces"}));
+  // A file numbering frames past the video's end is refused.
+  const std::string beyond = test::write_text("overlay_beyond.csv", anipose({1, 3, 5}, {1, 3, 9}));
+  const std::string out2 = fresh("overlay_beyond");
+  r = test::run_cli("overlay --backend ref --keypoints " + beyond + " --calibration " + s.calibration + " --video cam03=" +
+                    s.videos.at("cam03") + " --out " + out2);
+  EXPECT_EQ(r.code, 2) << r.out;
+  EXPECT_NE(r.out.find("numbers frames up to 9"), std::string::npos) << r.out;
+  EXPECT_FALSE(fs::exists(out2));
+}

@@ -8,6 +8,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <memory>
+#include <set>
 
 #include "cli/args.hpp"
 #include "cli/backend_choice.hpp"
@@ -156,7 +157,7 @@ int run(const std::vector<std::string>& args) {
   Args a("overlay",
          "Draw the predicted surface (shaded, semi-transparent) and the keypoints over each camera's own video, through the "
          "calibration with its lens distortion: OUT/CAM.mp4 per camera, OUT/CAM_FRAME.png stills. Video frame n is the keypoint "
-         "file's frame n.");
+         "file's frame n (a file that numbers a sample of the video's frames, as DANNCE's sampleID does: only those are drawn).");
   a.option("surfaces", "", "(this or --keypoints required) a folder of `ratbody predict --meshes`")
       .option("keypoints", "", "(this or --surfaces required) keypoint file: predicted first (into OUT/surfaces) without --surfaces; with it, the keypoints drawn "
                                "(default: the file surface.json names)")
@@ -224,10 +225,14 @@ int run(const std::vector<std::string>& args) {
   if (folder && long(kp.num_frames()) != folder->frames_in_file)
     throw BadInput("--keypoints " + kp.source_path + ": has " + std::to_string(kp.num_frames()) + " frames, the surfaces' keypoint file had " +
                    std::to_string(folder->frames_in_file));
-  for (int f : kp.frames)
-    if (f < 0 || f >= file_frames)
-      throw BadInput(kp.source_path + ": frame number " + std::to_string(f) + " is not a frame of a video of its " +
-                     std::to_string(file_frames) + " frames (video frame n is the file's frame n, numbered from 0)");
+  // Video frame n is the file's frame number n. A file numbering its frames 0..F-1 (Anipose, SLEAP) goes with a
+  // video of exactly F frames; one that numbers a sample of the video's frames (DANNCE's sampleID) with a video
+  // longer than its highest number, of which only the numbered frames are drawn and written.
+  if (kp.frames.empty()) throw BadInput(kp.source_path + ": has no frames");
+  const auto [lowest, highest] = std::minmax_element(kp.frames.begin(), kp.frames.end());
+  if (*lowest < 0) throw BadInput(kp.source_path + ": frame number " + std::to_string(*lowest) + " is not a video frame (negative)");
+  const bool dense = *highest == file_frames - 1 && long(std::set<int>(kp.frames.begin(), kp.frames.end()).size()) == file_frames;
+  const long highest_frame = *highest;
   const std::string up_read = folder ? folder->up_read : kp.source_up, units_read = folder ? folder->units_read : kp.source_units;
 
   std::vector<CameraVideo> cams;
@@ -246,18 +251,26 @@ int run(const std::vector<std::string>& args) {
       throw BadInput("--video " + cv.name + "=" + cv.path + ": is " + std::to_string(cv.reader->width()) + "x" +
                      std::to_string(cv.reader->height()) + ", camera " + cv.name + " of " + cal_path + " is " + std::to_string(cc.width) +
                      "x" + std::to_string(cc.height));
-    if (cv.reader->frames() != file_frames)
+    if (dense && cv.reader->frames() != file_frames)
       throw BadInput("--video " + cv.name + "=" + cv.path + ": has " + std::to_string(cv.reader->frames()) + " frames, the keypoint file " +
                      std::to_string(file_frames) + " (video frame n is the file's frame n)");
+    if (!dense && cv.reader->frames() <= highest_frame)
+      throw BadInput("--video " + cv.name + "=" + cv.path + ": has " + std::to_string(cv.reader->frames()) +
+                     " frames, the keypoint file numbers frames up to " + std::to_string(highest_frame) +
+                     " (video frame n is the file's frame n)");
     cams.push_back(std::move(cv));
   }
-  long first = 0, end = file_frames;
+  long first = 0, end = highest_frame + 1;
   if (range) {
     first = std::max(first, range->first.value_or(0));
-    end = std::min(end, range->end.value_or(file_frames));
-    if (first >= end)
-      throw BadInput("overlay: --frames " + range->text() + " holds none of the videos' frames (0 to " + std::to_string(file_frames - 1) + ")");
+    end = std::min(end, range->end.value_or(end));
   }
+  size_t to_write = 0;  // video frames written: all of the range, or (a sampling file) the numbered ones in it
+  for (long n = first; n < end && dense; ++n) ++to_write;
+  for (int f : kp.frames) to_write += !dense && f >= first && f < end;
+  if (to_write == 0)
+    throw BadInput("overlay: --frames " + (range ? range->text() : std::string()) + " holds none of the keypoint file's frames (numbered " + std::to_string(*lowest) +
+                   " to " + std::to_string(highest_frame) + ")");
 
   const OutputRoot root(out);
   std::error_code ec;
@@ -309,10 +322,10 @@ int run(const std::vector<std::string>& args) {
     c.writer = std::make_unique<splat::VideoFile>((stage.dir / (c.name + ".mp4")).string(), c.reader->width(), c.reader->height(), fps);
   }
   const int radius = std::max(2, std::min(cams[0].camera.width, cams[0].camera.height) / 80);
-  Progress progress("overlay", size_t(end - first));
+  Progress progress("overlay", to_write);
   size_t drawn = 0, pngs = 0;
   for (long n = 0; n < end; ++n) {
-    if (n < first) {
+    if (n < first || (!dense && !kp_row.count(int(n)))) {
       for (auto& c : cams) c.reader->skip();
       continue;
     }
@@ -354,7 +367,7 @@ int run(const std::vector<std::string>& args) {
   progress.finish();
   for (auto& c : cams) c.writer->commit();
   stage.commit(root.path());
-  std::printf("overlay: %ld frames of %zu camera%s (%zu views with a surface), wrote %zu MP4%s and %zu stills in %s\n", end - first,
+  std::printf("overlay: %zu frames of %zu camera%s (%zu views with a surface), wrote %zu MP4%s and %zu stills in %s\n", to_write,
               cams.size(), cams.size() == 1 ? "" : "s", drawn, cams.size(), cams.size() == 1 ? "" : "s", pngs, out.c_str());
   return kExitOk;
 }
