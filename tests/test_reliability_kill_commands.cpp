@@ -150,23 +150,20 @@ TEST(ReliabilityKillCommands, simulate_into_a_folder_with_files_replaces_the_dat
   EXPECT_FALSE(fs::exists(out + ".partial"));
 }
 
-TEST(ReliabilityKillCommands, predict_killed_leaves_no_output_that_is_not_whole) {
-  const std::string out = test::temp_path("killcmd_predict/out");
+// One test for the three that need the model (ctest runs each test in a process of its own, which would make the
+// dataset and the model again for each).
+TEST(ReliabilityKillCommands, predict_eval_and_annotate_killed_leave_no_output_that_is_not_whole) {
+  const std::string predicted = test::temp_path("killcmd_predict/out");
   kill_and_check("predict",
                  "predict --model " + inputs().model + " --keypoints " + inputs().data +
-                     " --session s07w --individual rat_7w --frames 0:24 --meshes --out " + out,
-                 out, 23);
-}
-
-TEST(ReliabilityKillCommands, eval_killed_leaves_no_report_that_is_not_whole) {
-  const std::string out = test::temp_path("killcmd_eval/report");
-  kill_and_check("eval", "eval --model " + inputs().model + " --data " + inputs().data + " --split D1-a --tto-steps 5 --report " + out,
-                 out, 24);
-}
-
-TEST(ReliabilityKillCommands, annotate_killed_leaves_no_dataset_that_is_not_whole) {
-  const std::string out = test::temp_path("killcmd_annotate/labelled");
-  kill_and_check("annotate", "annotate --model " + inputs().model + " --data " + inputs().data + " --split D1-a --out " + out, out, 25);
+                     " --session s07w --individual rat_7w --frames 0:24 --meshes --out " + predicted,
+                 predicted, 23);
+  const std::string report = test::temp_path("killcmd_eval/report");
+  kill_and_check("eval", "eval --model " + inputs().model + " --data " + inputs().data + " --split D1-a --tto-steps 5 --report " + report,
+                 report, 24);
+  const std::string labelled = test::temp_path("killcmd_annotate/labelled");
+  kill_and_check("annotate", "annotate --model " + inputs().model + " --data " + inputs().data + " --split D1-a --out " + labelled,
+                 labelled, 25);
 }
 
 }  // namespace

@@ -85,10 +85,12 @@ void finish_and_compare(const std::string& out, int kills) {
   EXPECT_FALSE(fs::exists(out + ".best"));
 }
 
+void killed_at_seeded_times_and_resumed_it_ends_with_the_uninterrupted_bytes();
+
 // One kill in each part of a run, in this order, each resumed by the next: inside the write of epoch 1's best model
 // (no checkpoint yet: started again); during epoch 2; during the C, T round; inside the write of the checkpoint
 // after the round. The byte counts and delays are drawn from seed 22.
-TEST(ReliabilityKillTrain, killed_in_each_part_of_a_run_and_resumed_it_ends_with_the_uninterrupted_bytes) {
+TEST(ReliabilityKillTrain, killed_in_each_part_of_a_run_or_at_seeded_times_and_resumed_it_ends_with_the_uninterrupted_bytes) {
   const Reference& ref = reference();
   std::mt19937_64 rng(22);
   auto uniform = [&](double a, double b) { return std::uniform_real_distribution<double>(a, b)(rng); };
@@ -142,11 +144,13 @@ TEST(ReliabilityKillTrain, killed_in_each_part_of_a_run_and_resumed_it_ends_with
   std::printf("ratbody train killed %d times (checkpoint at epoch %d after the last), then resumed to the end\n", kills,
               checkpoint_epoch(out));
   finish_and_compare(out, kills);
+  killed_at_seeded_times_and_resumed_it_ends_with_the_uninterrupted_bytes();
 }
 
 // Kills at seeded times from the start of each run (startup, epochs, writes, the round alike), at most 3; each
-// resumed by the next run until one ends by itself.
-TEST(ReliabilityKillTrain, killed_at_seeded_times_and_resumed_it_ends_with_the_uninterrupted_bytes) {
+// resumed by the next run until one ends by itself. (In the test above, not a test of its own: ctest runs each
+// test in its own process, which would make the dataset and the uninterrupted run again.)
+void killed_at_seeded_times_and_resumed_it_ends_with_the_uninterrupted_bytes() {
   const Reference& ref = reference();
   std::mt19937_64 rng(2022);
   const std::string out = test::temp_path("kill_train_times.safetensors");
