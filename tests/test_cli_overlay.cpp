@@ -362,14 +362,14 @@ TEST(CliOverlay, AFileThatSamplesTheVideoDrawsOnlyItsFrames) {
   io::KeypointReadOptions ko;
   ko.session = "s07w";
   const io::KeypointTrack truth = io::read_keypoints(s.data, io::KeypointFormat::ratbody, std::nullopt, ko);
-  auto anipose = [&](const std::vector<int>& rows, const std::vector<int>& numbers) {
+  auto anipose = [&](const std::vector<int>& rows, const std::vector<int>& numbers, int untracked = -1) {
     std::string csv;
     for (const auto& n : truth.keypoint_names) csv += n + "_x," + n + "_y," + n + "_z,";
     csv += "fnum\n";
     for (size_t i = 0; i < rows.size(); ++i) {
       for (size_t k = 0; k < truth.num_keypoints(); ++k) {
         const float* p = truth.point(size_t(rows[i]), k);
-        csv += std::to_string(p[0]) + "," + std::to_string(p[1]) + "," + std::to_string(p[2]) + ",";
+        csv += numbers[i] == untracked ? ",,," : std::to_string(p[0]) + "," + std::to_string(p[1]) + "," + std::to_string(p[2]) + ",";
       }
       csv += std::to_string(numbers[i]) + "\n";
     }
@@ -382,6 +382,15 @@ TEST(CliOverlay, AFileThatSamplesTheVideoDrawsOnlyItsFrames) {
   ASSERT_EQ(r.code, 0) << r.out;
   EXPECT_EQ(splat::VideoReader(out + "/cam03.mp4").frames(), 3);
   EXPECT_EQ(files_in(out), (std::vector<std::string>{"cam03.mp4", "cam03_000001.png", "cam03_000003.png", "cam03_000005.png", "surfaces"}));
+  // A frame with no keypoints has no surface: the video's own picture is written for it, and no still.
+  const std::string gap = test::write_text("overlay_gap.csv", anipose({1, 3, 5}, {1, 3, 5}, 3));
+  const std::string out3 = fresh("overlay_gap");
+  r = test::run_cli("overlay --backend ref --keypoints " + gap + " --calibration " + s.calibration + " --video cam03=" +
+                    s.videos.at("cam03") + " --out " + out3);
+  ASSERT_EQ(r.code, 0) << r.out;
+  EXPECT_NE(r.out.find("3 frames of 1 camera (2 views with a surface)"), std::string::npos) << r.out;
+  EXPECT_EQ(splat::VideoReader(out3 + "/cam03.mp4").frames(), 3);
+  EXPECT_EQ(files_in(out3), (std::vector<std::string>{"cam03.mp4", "cam03_000001.png", "cam03_000005.png", "surfaces"}));
   // A file numbering frames past the video's end is refused.
   const std::string beyond = test::write_text("overlay_beyond.csv", anipose({1, 3, 5}, {1, 3, 9}));
   const std::string out2 = fresh("overlay_beyond");
