@@ -2,9 +2,12 @@
 // when a training checkpoint exists, else started again, as a user would) until it ends; the model and the
 // training checkpoint then hold the bytes of an uninterrupted run. After every kill nothing stands under the final
 // model's name (the best epoch so far is OUT.best until the run ends), and what stands under OUT.train and
-// OUT.best reads back whole. The dataset is the small preset cut to 48 frames a session, the network 16 wide:
-// 5 epochs with a C, T round before the 4th, about 8 s uninterrupted under the validation layer.
+// OUT.best reads back whole; a dead run's temporaries are removed by the next. The dataset is the small preset cut
+// to 48 frames a session, the network 16 wide: 5 epochs with a C, T round before the 4th, about 8 s uninterrupted
+// under the validation layer.
 #include <gtest/gtest.h>
+#include <sys/wait.h>
+#include <unistd.h>
 
 #include <cstdio>
 #include <filesystem>
@@ -143,7 +146,19 @@ TEST(ReliabilityKillTrain, killed_in_each_part_of_a_run_or_at_seeded_times_and_r
 
   std::printf("ratbody train killed %d times (checkpoint at epoch %d after the last), then resumed to the end\n", kills,
               checkpoint_epoch(out));
+  // What a kill inside a write leaves (the FIFOs above are the test's own, removed): a partial temporary named with
+  // the dead run's pid, which the next run removes; one of a live process (this test's) stays.
+  const pid_t dead = fork();
+  if (dead == 0) _exit(0);
+  waitpid(dead, nullptr, 0);
+  const std::string stale = out + ".train.tmp-" + std::to_string(dead) + ".train";
+  const std::string live = out + ".best.tmp-" + std::to_string(getpid()) + ".best";
+  test::write_text(fs::path(stale).filename().string(), "partial");
+  test::write_text(fs::path(live).filename().string(), "being written");
   finish_and_compare(out, kills);
+  EXPECT_FALSE(fs::exists(stale)) << "a dead run's temporary is left";
+  EXPECT_TRUE(fs::exists(live)) << "a live process's temporary was removed";
+  fs::remove(live);
   killed_at_seeded_times_and_resumed_it_ends_with_the_uninterrupted_bytes();
 }
 
