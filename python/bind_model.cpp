@@ -3,6 +3,7 @@
 #include <pybind11/stl/filesystem.h>
 
 #include <algorithm>
+#include <cmath>
 #include <filesystem>
 #include <memory>
 #include <mutex>
@@ -138,6 +139,23 @@ void take_smoothing(const py::object& smooth, PredictionRequest& r) {
   r.smoothing_sigma_frames = smooth.cast<double>();
 }
 
+// floor: 'paws' | 'none' | a height in mm.
+void take_floor(const py::object& floor, PredictionRequest& r) {
+  using S = model::FloorBound::Source;
+  if (py::isinstance<py::str>(floor)) {
+    const std::string f = floor.cast<std::string>();
+    if (f == "paws") r.floor.source = S::lowest_paw;
+    else if (f == "none") r.floor.source = S::none;
+    else throw InputError("predict: floor must be 'paws', 'none' or a height in mm, got '" + f + "'");
+    return;
+  }
+  if (py::isinstance<py::bool_>(floor) || (!py::isinstance<py::int_>(floor) && !py::isinstance<py::float_>(floor)))
+    throw InputError("predict: floor must be 'paws', 'none' or a height in mm");
+  const double z = floor.cast<double>();
+  if (!std::isfinite(z)) throw InputError("predict: floor must be a finite height in mm");
+  r.floor.source = S::stated, r.floor.z_mm = z;
+}
+
 }  // namespace
 
 void bind_model(py::module_& m) {
@@ -212,10 +230,11 @@ void bind_model(py::module_& m) {
       .def(
           "predict",
           [](Model& self, const py::object& keypoints, const std::optional<std::vector<int>>& frames,
-             const std::string& individual, bool new_rat_guises, bool meshes, const py::object& smooth) {
+             const std::string& individual, bool new_rat_guises, bool meshes, const py::object& smooth, const py::object& floor) {
             PredictionRequest r;
             take_keypoints(keypoints, frames, self, r);
             take_smoothing(smooth, r);
+            take_floor(floor, r);
             r.individual = individual;
             r.new_rat_guises = new_rat_guises;
             r.meshes = meshes;
@@ -234,7 +253,7 @@ void bind_model(py::module_& m) {
             return p;
           },
           py::arg("keypoints"), py::kw_only(), py::arg("frames") = py::none(), py::arg("individual") = "rat",
-          py::arg("new_rat_guises") = true, py::arg("meshes") = false, py::arg("smooth") = py::none(),
+          py::arg("new_rat_guises") = true, py::arg("meshes") = false, py::arg("smooth") = py::none(), py::arg("floor") = "paws",
           R"(Surface points (and with meshes=True whole surfaces) from one rat's keypoints, as `ratbody predict` gives them.
 
 keypoints: a Keypoints (read_keypoints; the model's keypoints taken by name) or an array frames x K x 3 (mm, +z
@@ -243,6 +262,8 @@ frames: frame numbers for an array (default 0, 1, ...); they order the frames in
 individual: the rat; one the model has not met (Model.rats) is predicted from the met rats' parameters at its own
             size, and with new_rat_guises each of its points in the guise of the met rat that carries its bead.
 smooth: None, 'auto' (sigma per keypoint by cross-validation) or a sigma in frames: keypoints smoothed in time first.
+floor: with meshes, the floor the surface may not go more than 2 mm through: 'paws' (the lowest observed paw of
+       each frame, as `ratbody predict --floor paws`), 'none', or a height in mm (+z up).
 Runs without the GIL; one call at a time per Model. Raises InputError on bad input.)")
       .def_property_readonly("keypoint_names", [](const Model& s) { return s.canonical().keypoint_names; })
       .def_property_readonly("point_names", [](const Model& s) { return s.canonical().point_names; })

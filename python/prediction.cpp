@@ -14,6 +14,7 @@ PredictionResult predict(const std::vector<model::RatBodyFormer*>& models, const
   o.individual = r.individual;
   o.new_rat_guises = r.new_rat_guises;
   o.meshes = r.meshes;
+  o.floor = r.floor;
   using S = model::SequenceOptions::Smoothing;
   o.smoothing = r.smoothing == PredictionRequest::Smoothing::off ? S::off
                 : r.smoothing == PredictionRequest::Smoothing::automatic ? S::automatic

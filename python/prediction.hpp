@@ -8,6 +8,7 @@
 #include <string>
 #include <vector>
 
+#include "ratbody/model/dense_surface.hpp"
 #include "ratbody/model/ratbodyformer.hpp"
 
 namespace ratbody::python {
@@ -18,6 +19,7 @@ struct PredictionRequest {
   std::string individual = "rat";
   bool new_rat_guises = true;   // a new rat's points each in the guise of the met rat that carries its bead
   bool meshes = false;          // also the dense surface of every predicted frame
+  model::FloorBound floor;      // with meshes: the floor the dense surface may not go through
   // Keypoint smoothing in time before predicting: off, automatic (σ per keypoint by cross-validation), or one σ in
   // frames for every keypoint.
   enum class Smoothing { off, automatic, sigma } smoothing = Smoothing::off;

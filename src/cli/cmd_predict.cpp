@@ -1,5 +1,6 @@
 // ratbody predict: body surface points (and optionally whole surfaces) from a lab's 3D keypoint files, one
 // session or many (--sessions, --shard), each written whole or not at all (cli/predict_outputs.hpp).
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -22,6 +23,28 @@ namespace fs = std::filesystem;
 using nlohmann::json;
 
 std::string absolute(const std::string& p) { return fs::absolute(p).lexically_normal().string(); }
+
+// --floor: paws | none | a height in mm.
+model::FloorBound parse_floor(const std::string& text) {
+  model::FloorBound f;
+  if (text == "paws") {
+    f.source = model::FloorBound::Source::lowest_paw;
+  } else if (text == "none") {
+    f.source = model::FloorBound::Source::none;
+  } else {
+    size_t used = 0;
+    double z = 0;
+    try {
+      z = std::stod(text, &used);
+    } catch (const std::exception&) {
+      used = 0;
+    }
+    if (used != text.size() || !std::isfinite(z) || std::abs(z) > 1e7)
+      throw BadInput("predict: --floor must be paws, none or a height in mm (+z up), got '" + text + "'");
+    f.source = model::FloorBound::Source::stated, f.z_mm = z;
+  }
+  return f;
+}
 
 // A folder that a run with other options made: the first request field that differs, "" when none does.
 std::string differs(const fs::path& dir, const json& request) {
@@ -60,7 +83,10 @@ int run(const std::vector<std::string>& argv) {
       .option("out", "", "(required) output folder: surface.csv, surface.h5, surface.json, points/*.ply (and meshes/*.ply); "
                          "with several sessions, one folder per session inside it")
       .flag("overwrite", "replace the outputs a folder already holds (without it such a folder is refused, and complete sessions are skipped)")
-      .flag("meshes", "also write a whole surface per frame (S̃'s faces, ARAP-fitted to the predicted points)")
+      .flag("meshes", "also write a whole surface per frame (S̃'s faces, ARAP-fitted to the predicted points; the map's surface "
+                      "landmarks, such as DANNCE's tail points, pull it too)")
+      .option("floor", "paws", "with --meshes, the floor the surface may not go more than 2 mm through: paws (the lowest observed "
+                               "paw of each frame) | none | a height Z in mm (+z up)")
       .option("new-rat-guises", "1", "1: a rat the model has not met has each point predicted with the C, T of the met rat that carries its bead, at its size; 0: every point with the met rats' mean");
   add_smoothing_option(a);
   add_backend_options(a);
@@ -87,6 +113,7 @@ int run(const std::vector<std::string>& argv) {
   if (guises_flag != 0 && guises_flag != 1) throw BadInput("predict: --new-rat-guises must be 0 or 1");
   st.guises = guises_flag == 1;
   st.meshes = a.on("meshes");
+  st.floor = parse_floor(a.str("floor"));
   const bool overwrite = a.on("overwrite");
   if (a.given("frames")) st.frames = parse_frame_range(a.str("frames"));
   const Shard shard = a.given("shard") ? parse_shard(a.str("shard")) : Shard{};
@@ -117,6 +144,7 @@ int run(const std::vector<std::string>& argv) {
                 {"session", st.read.session},
                 {"individual", st.rat},
                 {"meshes", st.meshes},
+                {"floor", a.str("floor")},
                 {"new_rat_guises", guises_flag},
                 {"smooth_keypoints", a.str("smooth-keypoints")},
                 {"backend", a.str("backend")}};

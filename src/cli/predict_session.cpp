@@ -18,6 +18,22 @@ namespace fs = std::filesystem;
 using nlohmann::json;
 namespace {
 
+// How surface.json and the summary line name the floor and the landmarks.
+std::string floor_text(const model::FloorBound& f) {
+  using S = model::FloorBound::Source;
+  if (f.source == S::none) return "none";
+  if (f.source == S::lowest_paw) return "the lowest observed paw of each frame";
+  char b[64];
+  std::snprintf(b, sizeof b, "stated, z = %g mm", f.z_mm);
+  return b;
+}
+
+std::string landmark_text(const io::KeypointMap& map) {
+  std::string t;
+  for (const auto& [landmark, point] : map.landmarks) t += (t.empty() ? "" : ", ") + landmark + " = " + point;
+  return t;
+}
+
 // Frames predicted at once: the progress line moves per chunk (every few seconds), and meshes are written per
 // chunk instead of being held for the whole session (the results do not depend on it: model/predict_sequence.hpp).
 constexpr size_t kChunkFrames = 256;
@@ -77,24 +93,34 @@ SessionResult predict_session(const std::vector<model::RatBodyFormer*>& models, 
                               const fs::path& dir) {
   const auto t0 = std::chrono::steady_clock::now();
   const model::CanonicalModel& cm = models.front()->canonical();
-  io::KeypointTrack kp = io::read_keypoints(in.path, st.format, st.map, st.read);
+  // The file's points, then the model's keypoints and the map's surface landmarks from them (io::read_keypoints'
+  // steps, with the landmarks taken from the same read).
+  const io::KeypointTrack source = io::read_source_points(in.path, st.format, st.map ? &*st.map : nullptr, st.read);
+  io::KeypointTrack kp = io::apply_map(source, st.map);
+  if (st.read.up == io::UpAxis::automatic) io::check_up_axis(kp);
+  io::KeypointTrack landmarks = st.map && st.meshes ? io::landmark_track(source, *st.map) : io::KeypointTrack{};
   const size_t in_file = kp.num_frames();
   if (st.frames) {  // the frames of the range, in file order
-    io::KeypointTrack part = kp;
-    part.frames.clear(), part.xyz.clear(), part.observed.clear();
-    const size_t K = kp.num_keypoints();
-    for (size_t f = 0; f < kp.num_frames(); ++f)
-      if (st.frames->contains(kp.frames[f])) {
-        part.frames.push_back(kp.frames[f]);
-        part.xyz.insert(part.xyz.end(), kp.xyz.begin() + 3 * f * K, kp.xyz.begin() + 3 * (f + 1) * K);
-        part.observed.insert(part.observed.end(), kp.observed.begin() + f * K, kp.observed.begin() + (f + 1) * K);
-      }
+    const auto in_range = [&](const io::KeypointTrack& t) {
+      io::KeypointTrack part = t;
+      part.frames.clear(), part.xyz.clear(), part.observed.clear();
+      const size_t K = t.num_keypoints();
+      for (size_t f = 0; f < t.num_frames(); ++f)
+        if (st.frames->contains(t.frames[f])) {
+          part.frames.push_back(t.frames[f]);
+          part.xyz.insert(part.xyz.end(), t.xyz.begin() + 3 * f * K, t.xyz.begin() + 3 * (f + 1) * K);
+          part.observed.insert(part.observed.end(), t.observed.begin() + f * K, t.observed.begin() + (f + 1) * K);
+        }
+      return part;
+    };
+    io::KeypointTrack part = in_range(kp);
     if (part.frames.empty()) {
       const auto [lo, hi] = std::minmax_element(kp.frames.begin(), kp.frames.end());
       throw BadInput(in.path + ": --frames " + st.frames->text() + " holds none of its frames (they are numbered " + std::to_string(*lo) +
                      " to " + std::to_string(*hi) + ")");
     }
     kp = std::move(part);
+    if (!landmarks.keypoint_names.empty()) landmarks = in_range(landmarks);
   }
   std::printf("predict: %s (%s, %s, up %s): %zu frames%s\n", in.path.c_str(), kp.source_format.c_str(), kp.source_units.c_str(),
               kp.source_up.c_str(), kp.num_frames(),
@@ -113,7 +139,10 @@ SessionResult predict_session(const std::vector<model::RatBodyFormer*>& models, 
       if (kp.is_observed(f, column))
         for (int c = 0; c < 3; ++c) seq.xyz[(f * cm.K() + k) * 3 + c] = kp.point(f, column)[c];
   }
+  seq.landmark_names = landmarks.keypoint_names;
+  seq.landmark_xyz.assign(landmarks.xyz.begin(), landmarks.xyz.end());  // NaN where missing
   model::SequenceOptions o;
+  o.floor = st.floor;
   o.session = in.name, o.individual = st.rat;
   o.new_rat_guises = st.guises;
   o.meshes = st.meshes;
@@ -177,6 +206,12 @@ SessionResult predict_session(const std::vector<model::RatBodyFormer*>& models, 
                   sum.guises == 1 ? "" : "s");
     std::printf(" (no masks: no test-time optimisation)\n");
   }
+  if (st.meshes && st.floor.source != model::FloorBound::Source::none)
+    std::printf("predict: the floor (%s): %zu of %zu meshes went more than %.0f mm below it before it held them (%zu vertices in all)%s\n",
+                floor_text(st.floor).c_str(), sum.frames_through_floor, sum.predicted, st.floor.margin_mm, sum.vertices_through_floor,
+                sum.frames_without_floor ? (", " + std::to_string(sum.frames_without_floor) + " without a paw to give it").c_str() : "");
+  if (!seq.landmark_names.empty())
+    std::printf("predict: the meshes are pulled onto the map's surface landmarks (%s)\n", landmark_text(*st.map).c_str());
   if (models.size() > 1) std::printf("predict: an ensemble of %zu models: the mean of their points, each point's spread_mm their RMS distance from it\n", models.size());
   if (r.predicted == 0)
     throw BadInput(in.path + ": no frame has enough keypoints to predict (3, and a head and the tail base or a left/right pair)");
@@ -206,7 +241,9 @@ SessionResult predict_session(const std::vector<model::RatBodyFormer*>& models, 
                   {"frame_count", std::to_string(kp.num_frames())},
                   {"frame_range", st.frames ? st.frames->text() : ""},
                   {"frames_predicted", std::to_string(r.predicted)},
-                  {"ensemble_models", std::to_string(models.size())}};
+                  {"ensemble_models", std::to_string(models.size())},
+                  {"floor", st.meshes ? floor_text(st.floor) : ""},
+                  {"surface_landmarks", seq.landmark_names.empty() ? "" : landmark_text(*st.map)}};
   io::write_surface_csv((dir / "surface.csv").string(), s);
   io::write_surface_h5((dir / "surface.h5").string(), s);
   const auto plys = io::write_surface_ply_points((dir / "points").string(), "points", s);
@@ -250,6 +287,13 @@ SessionResult predict_session(const std::vector<model::RatBodyFormer*>& models, 
                                                          " models, the RMS distance of their points from the mean (mm): surface.csv's "
                                                          "column spread_mm, surface.h5's dataset spread_mm [frames, points]")
                                                   : json(nullptr)}};
+  if (st.meshes)
+    j["meshes"] = {{"floor", {{"bound", floor_text(st.floor)},
+                              {"margin_mm", st.floor.source == model::FloorBound::Source::none ? json(nullptr) : json(st.floor.margin_mm)},
+                              {"meshes_through_it_before", sum.frames_through_floor},
+                              {"vertices_through_it_before", sum.vertices_through_floor},
+                              {"meshes_without_a_floor", sum.frames_without_floor}}},
+                   {"surface_landmarks", seq.landmark_names.empty() ? json(nullptr) : json(landmark_text(*st.map))}};
   j["request"] = st.request;
   write_file_atomically((dir / "surface.json").string(), [&](std::ostream& os) { os << j.dump(2) << "\n"; });
 

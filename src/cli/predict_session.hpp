@@ -11,6 +11,7 @@
 #include "cli/predict_inputs.hpp"
 #include "cli/smoothing_choice.hpp"
 #include "ratbody/io/keypoints.hpp"
+#include "ratbody/model/dense_surface.hpp"
 #include "ratbody/model/ratbodyformer.hpp"
 
 namespace ratbody::cli {
@@ -23,6 +24,7 @@ struct PredictSettings {
   io::KeypointReadOptions read;
   std::optional<FrameRange> frames;
   bool meshes = false, guises = true;
+  model::FloorBound floor;  // with meshes: the floor the dense surface may not go through (--floor)
   SmoothingRequest smoothing;
   std::string rat = "rat";  // the individual's name
   // What was asked, as surface.json records it; a run that resumes a folder compares it (cmd_predict).

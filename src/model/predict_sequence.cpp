@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <map>
 #include <memory>
 #include <set>
 
@@ -10,6 +11,7 @@
 #include "ratbody/model/dense_surface.hpp"
 #include "ratbody/model/keypoint_smoothing.hpp"
 #include "ratbody/model/new_rat.hpp"
+#include "ratbody/model/surface_landmarks.hpp"
 
 namespace ratbody::model {
 namespace {
@@ -95,6 +97,18 @@ SequenceSummary predict_sequence(const std::vector<RatBodyFormer*>& models, cons
   }
   const int K = first.K(), N = first.N();
   std::vector<Frame> frames = frames_of(keypoints, K, o);
+  // Landmarks: their places on the first model's surface, and each frame's targets.
+  const size_t L = keypoints.landmark_names.size();
+  if (keypoints.landmark_xyz.size() != keypoints.frames.size() * L * 3)
+    throw InputError("predict: " + std::to_string(keypoints.landmark_xyz.size()) + " landmark coordinates for " +
+                     std::to_string(keypoints.frames.size()) + " frames of " + std::to_string(L) + " landmarks (F x L x 3)");
+  SurfaceTargets landmarks;
+  if (L > 0 && o.meshes) {
+    landmarks.names = keypoints.landmark_names;
+    landmarks.places = surface_landmark_places(first, landmarks.names);
+  }
+  std::map<int, size_t> row_of;  // frame number → row of the keypoints (and landmarks)
+  for (size_t r = 0; r < keypoints.frames.size(); ++r) row_of[keypoints.frames[r]] = r;
   SequenceSummary summary;
   summary.frames = frames.size();
   summary.smoothing_sigma_frames = smooth(o, K, frames);
@@ -175,10 +189,27 @@ SequenceSummary predict_sequence(const std::vector<RatBodyFormer*>& models, cons
     }
     if (o.meshes) {
       out.vertices.assign(C * nv * 3, std::nanf(""));
-      const auto V = dense_surfaces(first, dense_frames, dense_points);
-      for (size_t k = 0; k < V.size(); ++k)
+      DenseSurfaceOptions dense;
+      dense.floor = o.floor;
+      if (!landmarks.places.empty()) {
+        landmarks.world.clear();
+        for (const PreparedFrame& p : dense_frames) {
+          const double* x = keypoints.landmark_xyz.data() + row_of.at(p.frame) * L * 3;
+          landmarks.world.push_back(Eigen::Map<const Eigen::Matrix<double, Eigen::Dynamic, 3, Eigen::RowMajor>>(x, static_cast<Eigen::Index>(L), 3));
+        }
+        dense.targets = &landmarks;
+      }
+      const auto V = dense_surfaces(first, dense_frames, dense_points, dense);
+      if (o.floor.source != FloorBound::Source::none) out.below_floor.assign(C, 0);
+      for (size_t k = 0; k < V.size(); ++k) {
         for (size_t v = 0; v < nv; ++v)
-          for (int c = 0; c < 3; ++c) out.vertices[(dense_row[k] * nv + v) * 3 + c] = static_cast<float>(V[k](static_cast<Eigen::Index>(v), c));
+          for (int c = 0; c < 3; ++c)
+            out.vertices[(dense_row[k] * nv + v) * 3 + c] = static_cast<float>(V[k].vertices(static_cast<Eigen::Index>(v), c));
+        if (o.floor.source == FloorBound::Source::none) continue;
+        out.below_floor[dense_row[k]] = V[k].below_floor;
+        if (!std::isfinite(V[k].floor_mm)) ++summary.frames_without_floor;
+        if (V[k].below_floor > 0) ++summary.frames_through_floor, summary.vertices_through_floor += size_t(V[k].below_floor);
+      }
       stage("dense");
     }
     sink(out);

@@ -21,6 +21,7 @@
 #include <string>
 #include <vector>
 
+#include "ratbody/model/dense_surface.hpp"
 #include "ratbody/model/ratbodyformer.hpp"
 
 namespace ratbody::model {
@@ -28,6 +29,10 @@ namespace ratbody::model {
 struct KeypointSequence {
   std::vector<int> frames;  // F frame numbers, distinct, in time order (the smoothing walks them in this order)
   std::vector<double> xyz;  // F × K × 3, mm, +z up, in the models' keypoint order; a keypoint with a NaN is missing
+  // Surface landmarks beyond the keypoints (model/surface_landmarks.hpp: "tail:0.3", ...; from a keypoint map's
+  // "surface_landmarks"), F × L × 3 mm, NaN missing: with meshes, the dense surface is pulled onto them.
+  std::vector<std::string> landmark_names;
+  std::vector<double> landmark_xyz;
 };
 
 struct SequenceOptions {
@@ -35,6 +40,7 @@ struct SequenceOptions {
   std::string individual = "rat";
   bool new_rat_guises = true;  // a new rat's points each in the guise of the met rat that carries its bead
   bool meshes = false;         // also the dense surface of every predicted frame
+  FloorBound floor;            // with meshes: the floor the dense surface may not go through (none by default)
   // Keypoint smoothing in time before predicting: off, automatic (σ per keypoint by cross-validation), or one σ
   // in frames for every keypoint ([0, 1000]).
   enum class Smoothing { off, automatic, sigma } smoothing = Smoothing::off;
@@ -61,6 +67,9 @@ struct SequenceChunk {
   // ensemble's spread); only for an ensemble (empty with one model); NaN where not predicted.
   std::vector<float> spread_mm;
   std::vector<float> vertices;     // frames × V × 3 with meshes (on the first model's surface), NaN where not predicted; else empty
+  // With meshes and a floor: per frame, the vertices that lay more than the margin below the floor before the bound
+  // held them (0 where not predicted or the frame had no floor); else empty.
+  std::vector<int> below_floor;
 };
 
 struct SequenceSummary {
@@ -70,11 +79,14 @@ struct SequenceSummary {
   int guises = 0;        // guises the first model predicted a new rat's points in
   int points_in_guises = 0;  // of its N points, those predicted in a guise (the rest with the met rats' mean)
   std::vector<double> smoothing_sigma_frames;  // the σ each keypoint was smoothed with (empty when not smoothed)
+  // With meshes and a floor: frames whose surface went through the floor before the bound, and their vertices
+  // (summed over frames); frames with no floor (no paw observed, under lowest_paw).
+  size_t frames_through_floor = 0, vertices_through_floor = 0, frames_without_floor = 0;
 };
 
 // Predicts `keypoints` with `models` (one, or an ensemble's members: the same keypoint and point names, in the same
 // order) and hands every chunk to `sink` in order. InputError on keypoints of the wrong size, infinite coordinates,
-// repeated frame numbers, no frames, one model object given twice, a smoothing σ out of range, chunk_frames 0, members with other keypoints or
+// repeated frame numbers, no frames, landmarks of the wrong size or unknown names, one model object given twice, a smoothing σ out of range, chunk_frames 0, members with other keypoints or
 // points than the first (naming the member by index). A session where no frame can be predicted is no error here
 // (summary.predicted is 0; the callers say what they need). A frame is predicted where every member could. The models are the same
 // after the call as before (a new rat's parameters and the solver choice are not kept), also when it throws.
