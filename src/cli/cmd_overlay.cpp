@@ -82,27 +82,6 @@ void draw_disc(splat::Image& im, double u, double v, int r, const Colour& colour
     }
 }
 
-// --floor, as predict reads it: paws | none | a height in mm.
-model::FloorBound floor_bound(const std::string& text) {
-  model::FloorBound f;
-  if (text == "paws") {
-    f.source = model::FloorBound::Source::lowest_paw;
-  } else if (text == "none") {
-    f.source = model::FloorBound::Source::none;
-  } else {
-    size_t used = 0;
-    try {
-      f.z_mm = std::stod(text, &used);
-    } catch (const std::exception&) {
-      used = 0;
-    }
-    if (used != text.size() || !std::isfinite(f.z_mm) || std::abs(f.z_mm) > 1e7)
-      throw BadInput("overlay: --floor must be paws, none or a height in mm (+z up), got '" + text + "'");
-    f.source = model::FloorBound::Source::stated;
-  }
-  return f;
-}
-
 struct CameraVideo {
   std::string name, path;
   geom::DistortedPinhole camera;
@@ -191,7 +170,7 @@ int run(const std::vector<std::string>& args) {
   if (video_specs.empty()) throw BadInput("overlay: --video CAM=FILE is required (once per camera)");
   const long stills = a.integer("stills");
   if (stills < 0) throw BadInput("overlay: --stills must be 0 or more");
-  const model::FloorBound floor = floor_bound(a.str("floor"));
+  const model::FloorBound floor = parse_floor(a.str("floor"), "overlay");
   const double opacity = a.number("opacity");
   if (!(opacity >= 0 && opacity <= 1)) throw BadInput("overlay: --opacity must be in 0..1");
   const std::optional<FrameRange> range = a.given("frames") ? std::optional(parse_frame_range(a.str("frames"))) : std::nullopt;

@@ -24,28 +24,6 @@ using nlohmann::json;
 
 std::string absolute(const std::string& p) { return fs::absolute(p).lexically_normal().string(); }
 
-// --floor: paws | none | a height in mm.
-model::FloorBound parse_floor(const std::string& text) {
-  model::FloorBound f;
-  if (text == "paws") {
-    f.source = model::FloorBound::Source::lowest_paw;
-  } else if (text == "none") {
-    f.source = model::FloorBound::Source::none;
-  } else {
-    size_t used = 0;
-    double z = 0;
-    try {
-      z = std::stod(text, &used);
-    } catch (const std::exception&) {
-      used = 0;
-    }
-    if (used != text.size() || !std::isfinite(z) || std::abs(z) > 1e7)
-      throw BadInput("predict: --floor must be paws, none or a height in mm (+z up), got '" + text + "'");
-    f.source = model::FloorBound::Source::stated, f.z_mm = z;
-  }
-  return f;
-}
-
 // A folder that a run with other options made: the first request field that differs, "" when none does.
 std::string differs(const fs::path& dir, const json& request) {
   json j;
@@ -113,7 +91,7 @@ int run(const std::vector<std::string>& argv) {
   if (guises_flag != 0 && guises_flag != 1) throw BadInput("predict: --new-rat-guises must be 0 or 1");
   st.guises = guises_flag == 1;
   st.meshes = a.on("meshes");
-  st.floor = parse_floor(a.str("floor"));
+  st.floor = parse_floor(a.str("floor"), "predict");
   const bool overwrite = a.on("overwrite");
   if (a.given("frames")) st.frames = parse_frame_range(a.str("frames"));
   const Shard shard = a.given("shard") ? parse_shard(a.str("shard")) : Shard{};

@@ -2,6 +2,7 @@
 #include "cli/predict_inputs.hpp"
 
 #include <charconv>
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <map>
@@ -120,6 +121,26 @@ Shard parse_shard(const std::string& text) {
 
 std::string FrameRange::text() const {
   return (first ? std::to_string(*first) : "") + ":" + (end ? std::to_string(*end) : "");
+}
+
+model::FloorBound parse_floor(const std::string& text, const std::string& command) {
+  model::FloorBound f;
+  if (text == "paws") {
+    f.source = model::FloorBound::Source::lowest_paw;
+  } else if (text == "none") {
+    f.source = model::FloorBound::Source::none;
+  } else {
+    size_t used = 0;
+    try {
+      f.z_mm = std::stod(text, &used);
+    } catch (const std::exception&) {
+      used = 0;
+    }
+    if (used != text.size() || !std::isfinite(f.z_mm) || std::abs(f.z_mm) > 1e7)
+      throw BadInput(command + ": --floor must be paws, none or a height in mm (+z up), got '" + text + "'");
+    f.source = model::FloorBound::Source::stated;
+  }
+  return f;
 }
 
 FrameRange parse_frame_range(const std::string& text) {

@@ -6,6 +6,8 @@
 #include <string>
 #include <vector>
 
+#include "ratbody/model/dense_surface.hpp"
+
 namespace ratbody::cli {
 
 struct SessionInput {
@@ -35,5 +37,9 @@ struct FrameRange {
   std::string text() const;  // "A:B", "A:", ":B"
 };
 FrameRange parse_frame_range(const std::string& text);
+
+// --floor of predict and overlay: paws (the lowest observed paw of each frame) | none | a height in mm (+z up);
+// anything else is BadInput naming the command.
+model::FloorBound parse_floor(const std::string& text, const std::string& command);
 
 }  // namespace ratbody::cli
