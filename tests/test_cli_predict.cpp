@@ -137,6 +137,17 @@ TEST(CliPredictInputs, sessions_are_named_by_file_and_by_path_where_files_share_
   EXPECT_NE(bad_input([&] { cli::session_inputs((root / "rat2/other.csv").string() + "," + (root / "rat2/other.csv").string(), ""); }).find("listed twice"),
             std::string::npos);
   EXPECT_NE(bad_input([] { cli::session_inputs("", ""); }).find("--keypoints or --sessions is required"), std::string::npos);
+  // A list line NAME<tab>PATH names its session (the workflow names each by its folder).
+  std::ofstream(root / "named.txt") << "first day\trat1/day1/save_data_AVG.mat\nrat1/day2/save_data_AVG.mat\n";
+  const auto n = cli::session_inputs("", (root / "named.txt").string());
+  ASSERT_EQ(n.size(), 2u);
+  EXPECT_EQ(n[0].name, "first day");
+  EXPECT_EQ(n[1].name, "save_data_AVG");
+  std::ofstream(root / "slash.txt") << "rat1/day1\trat1/day1/save_data_AVG.mat\n";
+  EXPECT_NE(bad_input([&] { cli::session_inputs("", (root / "slash.txt").string()); }).find("slash.txt:1: the session name 'rat1/day1' holds a '/'"),
+            std::string::npos);
+  std::ofstream(root / "clash.txt") << "same\trat1/day1/save_data_AVG.mat\nsame\trat2/other.csv\n";
+  EXPECT_NE(bad_input([&] { cli::session_inputs("", (root / "clash.txt").string()); }).find("both make the session name 'same'"), std::string::npos);
 }
 
 TEST(CliPredictInputs, the_dannce_rat23_map_names_the_23_joints_and_no_eyes) {

@@ -54,14 +54,18 @@ fs::path common_folder(const std::vector<fs::path>& paths) {
 }  // namespace
 
 std::vector<SessionInput> session_inputs(const std::string& keypoints, const std::string& list_file) {
-  std::vector<std::pair<std::string, std::string>> given;  // path, where it was given (for messages)
+  struct Given {
+    std::string path, where;  // where: the option or the list's line (for messages)
+    std::string name;         // a list line's own name for the session ("" when it gives none)
+  };
+  std::vector<Given> given;
   if (!keypoints.empty()) {
     size_t start = 0;
     while (true) {
       const size_t comma = keypoints.find(',', start);
       const std::string p = trim(keypoints.substr(start, comma == std::string::npos ? std::string::npos : comma - start));
       if (p.empty()) throw BadInput("--keypoints '" + keypoints + "': an empty path in the list");
-      given.emplace_back(p, "--keypoints");
+      given.push_back({p, "--keypoints", ""});
       if (comma == std::string::npos) break;
       start = comma + 1;
     }
@@ -73,24 +77,32 @@ std::vector<SessionInput> session_inputs(const std::string& keypoints, const std
     size_t line_no = 0;
     for (std::string line; std::getline(in, line);) {
       ++line_no;
-      const std::string p = trim(line);
+      std::string p = trim(line);
       if (p.empty() || p[0] == '#') continue;
-      given.emplace_back(fs::path(p).is_absolute() ? p : (base / p).string(), list_file + ":" + std::to_string(line_no));
+      const std::string where = list_file + ":" + std::to_string(line_no);
+      std::string name;  // "NAME<TAB>PATH": the session's name is given
+      if (const auto tab = p.find('\t'); tab != std::string::npos) {
+        name = trim(p.substr(0, tab)), p = trim(p.substr(tab + 1));
+        if (name.empty() || p.empty()) throw BadInput(where + ": expected PATH or NAME<tab>PATH");
+        if (name.find('/') != std::string::npos) throw BadInput(where + ": the session name '" + name + "' holds a '/'");
+      }
+      given.push_back({fs::path(p).is_absolute() ? p : (base / p).string(), where, name});
     }
     if (given.empty()) throw BadInput("--sessions " + list_file + ": lists no keypoint file");
   }
   if (given.empty()) throw BadInput("--keypoints or --sessions is required");
   std::vector<SessionInput> out;
   std::set<std::string> seen;
-  for (const auto& [p, where] : given) {
+  for (const auto& g : given) {
     std::error_code ec;
-    if (!fs::exists(p, ec)) throw BadInput(where + ": " + p + ": no such file or directory");
-    if (!seen.insert(fs::weakly_canonical(p).string()).second) throw BadInput(where + ": " + p + " is listed twice");
-    out.push_back({p, stem_of(p)});
+    if (!fs::exists(g.path, ec)) throw BadInput(g.where + ": " + g.path + ": no such file or directory");
+    if (!seen.insert(fs::weakly_canonical(g.path).string()).second) throw BadInput(g.where + ": " + g.path + " is listed twice");
+    out.push_back({g.path, g.name.empty() ? stem_of(g.path) : g.name});
   }
-  // Shared stems: named by their paths from their common folder instead.
+  // Shared stems: named by their paths from their common folder instead (a name the list gives stays).
   std::map<std::string, std::vector<size_t>> by_stem;
-  for (size_t i = 0; i < out.size(); ++i) by_stem[out[i].name].push_back(i);
+  for (size_t i = 0; i < out.size(); ++i)
+    if (given[i].name.empty()) by_stem[out[i].name].push_back(i);
   for (const auto& [stem, ids] : by_stem) {
     if (ids.size() < 2) continue;
     std::vector<fs::path> paths;

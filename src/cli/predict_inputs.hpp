@@ -17,9 +17,10 @@ struct SessionInput {
 
 // `keypoints`: one path or several separated by commas; `list_file`: a text file with one path per line (blank
 // lines and lines starting with '#' skipped; relative paths are relative to the list's folder); either may be
-// empty, not both. Every path must exist. A session's name is its file name without the extension (a
-// directory: its name); where two sessions would share a name, each of those is named by its path from their
-// common folder, '/' written '_', so every name is unique and the same in every shard of the list.
+// empty, not both. Every path must exist. A list line "NAME<tab>PATH" names its session (workflows/Snakefile
+// names each by its folder); otherwise a session's name is its file name without the extension (a
+// directory: its name), and where two such sessions would share a name, each of those is named by its path from
+// their common folder, '/' written '_', so every name is unique and the same in every shard of the list.
 std::vector<SessionInput> session_inputs(const std::string& keypoints, const std::string& list_file);
 
 struct Shard {
