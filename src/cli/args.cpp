@@ -1,27 +1,76 @@
 #include "cli/args.hpp"
 
+#include <cmath>
 #include <cstdio>
 #include <sstream>
 
 namespace ratbody::cli {
+namespace {
 
-Args& Args::option(const std::string& name, const std::string& default_value, const std::string& help) {
+// The words a yes/no option reads; 1 or 0 for a word, -1 for anything else.
+int boolean_word(const std::string& w) {
+  if (w == "1" || w == "yes" || w == "true" || w == "on") return 1;
+  if (w == "0" || w == "no" || w == "false" || w == "off") return 0;
+  return -1;
+}
+
+// A bound as a reader writes it: 1e6 rather than 1e+06 or 1000000.
+std::string bound_text(double v) {
+  char b[32];
+  std::snprintf(b, sizeof b, "%g", v);
+  std::string s = b;
+  for (const char* from : {"e+0", "e+", "e-0"}) {
+    const auto at = s.find(from);
+    if (at != std::string::npos) {
+      s.replace(at, std::string(from).size(), std::string(from) == "e-0" ? "e-" : "e");
+      break;
+    }
+  }
+  return s;
+}
+
+std::string range_text(double lo, double hi, Ends ends) {
+  const bool low_open = ends == Ends::open_low, high_open = ends == Ends::open_high;
+  if (std::isinf(hi)) return std::string(low_open ? "> " : ">= ") + bound_text(lo);
+  return std::string(low_open ? "(" : "[") + bound_text(lo) + ", " + bound_text(hi) + (high_open ? ")" : "]");
+}
+
+}  // namespace
+
+Args& Args::declare(const std::string& name, Spec spec) {
+  if (specs_.count(name) || aliases_.count(name)) throw std::logic_error("Args: --" + name + " declared twice");
   order_.push_back(name);
-  specs_[name] = {default_value, help, false};
-  values_[name] = default_value;
+  values_[name] = spec.default_value;
+  specs_[name] = std::move(spec);
   return *this;
 }
 
-Args& Args::flag(const std::string& name, const std::string& help) {
-  order_.push_back(name);
-  specs_[name] = {"", help, true};
-  values_[name] = "";
+Args& Args::option(const std::string& name, const std::string& default_value, const std::string& help) {
+  return declare(name, {default_value, help, Kind::option, false, {}});
+}
+
+Args& Args::required_option(const std::string& name, const std::string& help) {
+  return declare(name, {"", help, Kind::option, true, {}});
+}
+
+Args& Args::flag(const std::string& name, const std::string& help) { return declare(name, {"", help, Kind::flag, false, {}}); }
+
+Args& Args::boolean(const std::string& name, bool default_value, const std::string& help) {
+  return declare(name, {default_value ? "1" : "0", help, Kind::boolean, false, {}});
+}
+
+Args& Args::alias(const std::string& old_name, const std::string& name) {
+  auto it = specs_.find(name);
+  if (it == specs_.end()) throw std::logic_error("Args: alias --" + old_name + " of undeclared --" + name);
+  if (specs_.count(old_name) || aliases_.count(old_name)) throw std::logic_error("Args: --" + old_name + " declared twice");
+  aliases_[old_name] = name;
+  it->second.old_names.push_back(old_name);
   return *this;
 }
 
 bool Args::parse(const std::vector<std::string>& args) {
   for (size_t i = 0; i < args.size(); ++i) {
-    std::string a = args[i];
+    const std::string& a = args[i];
     if (a == "--help" || a == "-h") {
       std::fputs(help().c_str(), stdout);
       return false;
@@ -34,18 +83,53 @@ bool Args::parse(const std::vector<std::string>& args) {
       name = name.substr(0, eq);
       inline_value = true;
     }
+    const std::string as_written = "--" + name;
+    bool negated = false;
+    if (!specs_.count(name) && !aliases_.count(name) && name.rfind("no-", 0) == 0) {
+      const std::string rest = name.substr(3);
+      const std::string target = aliases_.count(rest) ? aliases_.at(rest) : rest;
+      if (specs_.count(target) && specs_.at(target).kind == Kind::boolean) name = rest, negated = true;
+    }
+    // A yes/no option's old name was a 0/1 option: by it, a value always follows, as it did.
+    bool old_name = false;
+    if (auto al = aliases_.find(name); al != aliases_.end()) name = al->second, old_name = !negated;
     auto it = specs_.find(name);
-    if (it == specs_.end()) throw BadInput(command_ + ": unknown option --" + name + " (see --help)");
-    if (it->second.is_flag) {
-      if (inline_value) throw BadInput(command_ + ": --" + name + " takes no value");
-      value = "1";
-    } else if (!inline_value) {
-      if (i + 1 >= args.size()) throw BadInput(command_ + ": --" + name + " needs a value");
-      value = args[++i];
+    if (it == specs_.end()) throw BadInput(command_ + ": unknown option " + as_written + " (see --help)");
+    switch (it->second.kind) {
+      case Kind::flag:
+        if (inline_value) throw BadInput(command_ + ": " + as_written + " takes no value");
+        value = "1";
+        break;
+      case Kind::boolean: {
+        if (negated && inline_value) throw BadInput(command_ + ": " + as_written + " takes no value");
+        int v = 1;
+        if (inline_value) {
+          v = boolean_word(value);
+        } else if (old_name) {
+          if (i + 1 >= args.size()) throw BadInput(command_ + ": " + as_written + " needs a value");
+          value = args[++i];
+          v = boolean_word(value);
+        } else if (i + 1 < args.size() && boolean_word(args[i + 1]) >= 0) {
+          v = boolean_word(args[++i]);
+        }
+        if (v < 0) throw BadInput(command_ + ": " + as_written + " expects yes or no (1 or 0), got '" + value + "'");
+        value = (v == 1) != negated ? "1" : "0";
+        break;
+      }
+      case Kind::option:
+        if (!inline_value) {
+          if (i + 1 >= args.size()) throw BadInput(command_ + ": " + as_written + " needs a value");
+          value = args[++i];
+        }
+        break;
     }
     values_[name] = value;
     given_[name] = true;
+    spelled_[name] = as_written;
   }
+  for (const auto& name : order_)
+    if (specs_.at(name).required && str(name).empty())
+      throw BadInput(command_ + ": --" + name + " is required (see --help)");
   return true;
 }
 
@@ -56,7 +140,16 @@ const std::string& Args::str(const std::string& name) const {
 }
 
 bool Args::given(const std::string& name) const { return given_.count(name) > 0; }
-bool Args::on(const std::string& name) const { return !str(name).empty(); }
+
+bool Args::on(const std::string& name) const {
+  const std::string& v = str(name);
+  return specs_.at(name).kind == Kind::boolean ? v == "1" : !v.empty();
+}
+
+std::string Args::spelled(const std::string& name) const {
+  auto it = spelled_.find(name);
+  return it != spelled_.end() ? it->second : "--" + name;
+}
 
 long Args::integer(const std::string& name) const {
   const std::string& s = str(name);
@@ -67,7 +160,7 @@ long Args::integer(const std::string& name) const {
   } catch (...) {
     pos = std::string::npos;
   }
-  if (pos != s.size()) throw BadInput(command_ + ": --" + name + " expects an integer, got '" + s + "'");
+  if (pos != s.size()) throw BadInput(command_ + ": " + spelled(name) + " expects an integer, got '" + s + "'");
   return v;
 }
 
@@ -80,7 +173,38 @@ double Args::number(const std::string& name) const {
   } catch (...) {
     pos = std::string::npos;
   }
-  if (pos != s.size()) throw BadInput(command_ + ": --" + name + " expects a number, got '" + s + "'");
+  if (pos != s.size()) throw BadInput(command_ + ": " + spelled(name) + " expects a number, got '" + s + "'");
+  return v;
+}
+
+long Args::integer_in(const std::string& name, long lo, long hi) const {
+  const std::string& s = str(name);
+  size_t pos = 0;
+  long v = 0;
+  try {
+    v = std::stol(s, &pos);
+  } catch (...) {
+    pos = std::string::npos;
+  }
+  if (pos != s.size() || v < lo || v > hi)
+    throw BadInput(command_ + ": " + spelled(name) + " must be an integer in [" + std::to_string(lo) + ", " + std::to_string(hi) +
+                   "], got '" + s + "'");
+  return v;
+}
+
+double Args::number_in(const std::string& name, double lo, double hi, Ends ends) const {
+  const std::string& s = str(name);
+  size_t pos = 0;
+  double v = 0;
+  try {
+    v = std::stod(s, &pos);
+  } catch (...) {
+    pos = std::string::npos;
+  }
+  const bool above = ends == Ends::open_low ? v > lo : v >= lo, below = ends == Ends::open_high ? v < hi : v <= hi;
+  if (pos != s.size() || !std::isfinite(v) || !above || !below)
+    throw BadInput(command_ + ": " + spelled(name) + " must be a number " + (std::isinf(hi) ? "" : "in ") + range_text(lo, hi, ends) +
+                   ", got '" + s + "'");
   return v;
 }
 
@@ -94,9 +218,13 @@ std::string Args::help() const {
   os << "usage: ratbody " << command_ << " [options]\n" << summary_ << "\n\noptions:\n";
   for (const auto& name : order_) {
     const Spec& s = specs_.at(name);
-    std::string left = "  --" + name + (s.is_flag ? "" : " VALUE");
-    os << left << std::string(left.size() < 28 ? 28 - left.size() : 1, ' ') << s.help;
-    if (!s.is_flag && !s.default_value.empty()) os << " (default: " + s.default_value + ")";
+    std::string left = "  --" + name;
+    if (s.kind == Kind::option) left += " VALUE";
+    if (s.kind == Kind::boolean) left += ", --no-" + name;
+    os << left << std::string(left.size() < 28 ? 28 - left.size() : 1, ' ') << (s.required ? "(required) " : "") << s.help;
+    if (s.kind == Kind::option && !s.default_value.empty()) os << " (default: " + s.default_value + ")";
+    if (s.kind == Kind::boolean) os << " (default: " << (s.default_value == "1" ? "on" : "off") << ")";
+    for (const auto& old : s.old_names) os << " (old name: --" << old << ", kept until the next release)";
     os << "\n";
   }
   os << "  --help                    print this help\n";
