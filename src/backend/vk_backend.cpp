@@ -2,6 +2,7 @@
 // when a result is read (or finish() is called).
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
@@ -649,6 +650,7 @@ class VkBackend final : public Backend {
   std::shared_ptr<detail::Storage> allocate(size_t n) override {
     auto s = std::make_shared<DeviceStorage>();
     // 16 bytes of padding: vec4 reads of an edge tile may pass the last element by up to 3 floats.
+    if (n > (SIZE_MAX - 16) / sizeof(float)) throw GpuError("GPU: a tensor of " + std::to_string(n) + " floats has more bytes than size_t holds");
     s->buffer = std::make_shared<Buffer>(dev_, n * sizeof(float) + 16);
     return s;
   }

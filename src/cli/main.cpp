@@ -53,6 +53,11 @@ int main(int argc, char** argv) {
     if (!e.path2().empty()) paths += " -> " + e.path2().string();
     std::fprintf(stderr, "ratbody %s: %s: %s\n", argv[1], paths.empty() ? "a path" : paths.c_str(), e.code().message().c_str());
     return kExitBadInput;
+  } catch (const ratbody::GpuError& e) {
+    // The GPU runtime failed or a limit of the device was met (a tensor too large for it): said as it is, not as a
+    // fault of ratbody's; exit 1, as the input itself may be fine on a larger device.
+    std::fprintf(stderr, "ratbody %s: %s\n", argv[1], e.what());
+    return kExitInternal;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "ratbody %s: internal error: %s\n", argv[1], e.what());
     return kExitInternal;

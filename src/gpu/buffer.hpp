@@ -27,6 +27,8 @@ class Buffer {
   VkDeviceMemory memory_ = VK_NULL_HANDLE;
   void* mapped_ = nullptr;
   size_t bytes_ = 0;
+  uint32_t heap_ = 0;        // the memory heap allocated from
+  uint64_t allocated_ = 0;   // bytes allocated there (the memory requirement, at least bytes_)
 };
 
 }  // namespace ratbody::gpu

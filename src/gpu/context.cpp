@@ -122,8 +122,10 @@ DeviceInfo describe(VkPhysicalDevice pd, uint32_t index) {
   VkPhysicalDeviceProperties base{};
   vkGetPhysicalDeviceProperties(pd, &base);
   subgroup.pNext = base.apiVersion >= VK_API_VERSION_1_2 ? &driver : nullptr;
+  VkPhysicalDeviceMaintenance3Properties maintenance3{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_MAINTENANCE_3_PROPERTIES};
+  maintenance3.pNext = &subgroup;
   VkPhysicalDeviceProperties2 props{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_PROPERTIES_2};
-  props.pNext = &subgroup;
+  props.pNext = &maintenance3;
   vkGetPhysicalDeviceProperties2(pd, &props);
   const VkPhysicalDeviceLimits& lim = props.properties.limits;
 
@@ -146,6 +148,7 @@ DeviceInfo describe(VkPhysicalDevice pd, uint32_t index) {
   info.max_workgroup_invocations = lim.maxComputeWorkGroupInvocations;
   info.max_push_constant_bytes = lim.maxPushConstantsSize;
   info.max_storage_buffer_range = lim.maxStorageBufferRange;
+  info.max_memory_allocation_bytes = maintenance3.maxMemoryAllocationSize;
   info.timestamps = lim.timestampComputeAndGraphics && lim.timestampPeriod > 0;
   return info;
 }

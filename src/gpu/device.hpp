@@ -2,6 +2,8 @@
 #pragma once
 #include <vulkan/vulkan.h>
 
+#include <array>
+#include <atomic>
 #include <map>
 #include <memory>
 #include <mutex>
@@ -47,6 +49,9 @@ struct Device {
   std::vector<std::string> messages;
 
   Profiler profiler;
+
+  // Bytes of device memory this process holds on each heap (Buffer), for an allocation error that says why.
+  std::array<std::atomic<uint64_t>, VK_MAX_MEMORY_HEAPS> heap_bytes_held{};
 
   ~Device();
 };

@@ -28,6 +28,7 @@ struct DeviceInfo {
   std::array<uint32_t, 3> max_workgroup_count{};
   uint32_t max_push_constant_bytes = 0;
   uint64_t max_storage_buffer_range = 0;
+  uint64_t max_memory_allocation_bytes = 0;  // maxMemoryAllocationSize: the largest single allocation
   bool timestamps = false;
   bool chosen = false;
 };
