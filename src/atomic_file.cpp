@@ -1,6 +1,9 @@
 #include "ratbody/atomic_file.hpp"
 
+#include <signal.h>
 #include <unistd.h>
+
+#include <cerrno>
 
 #include <filesystem>
 #include <fstream>
@@ -62,6 +65,27 @@ void write_file_atomically_via(const std::string& path, const std::function<bool
   commit_through(path, tmp, [&] {
     if (!body(tmp)) throw InputError(path + ": cannot write " + tmp);
   });
+}
+
+bool process_is_gone(long pid) { return pid > 0 && ::kill(static_cast<pid_t>(pid), 0) != 0 && errno == ESRCH; }
+
+int remove_stale_temporaries(const std::string& path) {
+  const fs::path p(path);
+  const std::string prefix = p.filename().string() + ".tmp-", ext = p.extension().string();
+  int removed = 0;
+  std::error_code ec;
+  for (const auto& e : fs::directory_iterator(p.has_parent_path() ? p.parent_path() : ".", ec)) {
+    const std::string name = e.path().filename().string();
+    if (name.size() <= prefix.size() + ext.size() || name.compare(0, prefix.size(), prefix) != 0 ||
+        name.compare(name.size() - ext.size(), ext.size(), ext) != 0)
+      continue;
+    const std::string pid = name.substr(prefix.size(), name.size() - prefix.size() - ext.size());
+    if (pid.empty() || pid.size() > 9 || pid.find_first_not_of("0123456789") != std::string::npos) continue;
+    if (!process_is_gone(std::stol(pid))) continue;  // alive, or not ours to judge
+    std::error_code rm;
+    if (fs::remove(e.path(), rm)) ++removed;
+  }
+  return removed;
 }
 
 }  // namespace ratbody

@@ -2,6 +2,8 @@
 // file; every kind of failure leaves what stood there before (or nothing) and no temporary, with an error
 // naming the path.
 #include <gtest/gtest.h>
+#include <sys/wait.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <filesystem>
@@ -150,4 +152,29 @@ TEST(atomic_file, the_library_writers_use_it) {
   const std::string msg = error_of([&] { geom::write_mesh(p, m); });
   EXPECT_NE(msg.find("mesh.ply"), std::string::npos) << msg;
   EXPECT_EQ(listing(dir), std::vector<std::string>{"mesh.ply"});
+}
+
+// A killed run's temporaries (its pid gone) are removed; a live process's, the file itself and names that only look
+// alike stay.
+TEST(atomic_file, stale_temporaries_of_dead_processes_are_removed) {
+  const std::string dir = fresh_dir("stale");
+  const pid_t dead = fork();
+  if (dead == 0) _exit(0);
+  waitpid(dead, nullptr, 0);
+  const std::string p = dir + "/model.safetensors";
+  for (const std::string& name : {std::string("model.safetensors"), "model.safetensors.tmp-" + std::to_string(dead) + ".safetensors",
+                                  "model.safetensors.tmp-" + std::to_string(getpid()) + ".safetensors",
+                                  "model.safetensors.tmp-" + std::to_string(dead) + ".ply", std::string("model.safetensors.tmp-x.safetensors"),
+                                  "other.safetensors.tmp-" + std::to_string(dead) + ".safetensors"})
+    std::ofstream(dir + "/" + name) << "x";
+  EXPECT_FALSE(process_is_gone(getpid()));
+  EXPECT_TRUE(process_is_gone(dead));
+  EXPECT_EQ(remove_stale_temporaries(p), 1);
+  std::vector<std::string> want = {"model.safetensors", "model.safetensors.tmp-" + std::to_string(dead) + ".ply",
+                                   "model.safetensors.tmp-" + std::to_string(getpid()) + ".safetensors",
+                                   "model.safetensors.tmp-x.safetensors",
+                                   "other.safetensors.tmp-" + std::to_string(dead) + ".safetensors"};
+  std::sort(want.begin(), want.end());
+  EXPECT_EQ(listing(dir), want);
+  EXPECT_EQ(remove_stale_temporaries(dir + "/absent/model.safetensors"), 0);  // a folder that is not there: nothing
 }

@@ -1,7 +1,8 @@
 // The GaussianRat commands end to end on a tiny simulated dataset with images: splat train (and --resume), splat eval
 // (report files), splat export (.ply), render (PNG, orbit); and the bad inputs that must exit 2 naming the file or
-// option: an unknown camera, a frame range without frames, an image of the wrong size, a Gaussians file of another
-// surface, a baseline file given as GaussianRat.
+// option with nothing written: an unknown camera (train, eval, render), a frame range without frames, an image of the
+// wrong size, missing images (train, and eval partway through its views), a Gaussians file of another surface (eval,
+// render), a baseline file given as GaussianRat.
 #include <gtest/gtest.h>
 
 #include <cstdio>
@@ -187,12 +188,15 @@ TEST(SplatCli, BadInputExitsTwoNamingTheFileOrOption) {
                       " --session s07w --frames 0:3 --train-cameras 0 --iterations 2 --out " + e.dir + "/x.safetensors");
   EXPECT_EQ(size.code, 2) << size.out;
   EXPECT_NE(size.out.find(img), std::string::npos) << size.out;
-  // Missing images.
+  EXPECT_FALSE(fs::exists(e.dir + "/x.safetensors"));
+  // Missing images: the first missing one is named.
   fs::remove_all(copy + "/images/s07w/cam02");
   auto none = run_cli("splat train --backend ref --data " + copy + " --model " + e.model +
                       " --session s07w --frames 0:3 --train-cameras 2 --iterations 2 --out " + e.dir + "/x.safetensors");
   EXPECT_EQ(none.code, 2) << none.out;
   EXPECT_NE(none.out.find("no image"), std::string::npos) << none.out;
+  EXPECT_NE(none.out.find(ratbody::data::frame_image_path(copy, "images", "s07w", "cam02", 0)), std::string::npos) << none.out;
+  EXPECT_FALSE(fs::exists(e.dir + "/x.safetensors"));
   // A Gaussians file of another surface (its face hash changed), and a baseline given as GaussianRat.
   const std::string g = e.dir + "/g2.safetensors", b = e.dir + "/b2.safetensors";
   ASSERT_EQ(run_cli("splat train" + common(e) + " --frames 0:1 --train-cameras 0 --iterations 2 --out " + g).code, 0);
@@ -204,14 +208,32 @@ TEST(SplatCli, BadInputExitsTwoNamingTheFileOrOption) {
   auto mis = run_cli("splat eval" + common(e) + " --frames 10:10 --cameras 1 --gaussians " + other + " --report " + e.dir + "/r2");
   EXPECT_EQ(mis.code, 2) << mis.out;
   EXPECT_NE(mis.out.find(other), std::string::npos) << mis.out;
-  EXPECT_FALSE(fs::exists(e.dir + "/r2/report.md"));
+  EXPECT_FALSE(fs::exists(e.dir + "/r2"));
   auto kind = run_cli("splat eval" + common(e) + " --frames 10:10 --cameras 1 --gaussians " + b + " --report " + e.dir + "/r3");
   EXPECT_EQ(kind.code, 2) << kind.out;
   EXPECT_NE(kind.out.find("--gaussians"), std::string::npos) << kind.out;
+  EXPECT_FALSE(fs::exists(e.dir + "/r3"));
+  auto ecam = run_cli("splat eval" + common(e) + " --frames 10:10 --cameras 1,cam99 --gaussians " + g + " --report " + e.dir + "/r6");
+  EXPECT_EQ(ecam.code, 2) << ecam.out;
+  EXPECT_NE(ecam.out.find("cam99"), std::string::npos) << ecam.out;
+  EXPECT_FALSE(fs::exists(e.dir + "/r6"));
+  // A held-out range whose second camera has no images: cam01's view renders first, then cam02's image is missing.
+  // Nothing is written under --report (its pictures of the views before used to be).
+  auto gap = run_cli("splat eval --backend ref --data " + copy + " --model " + e.model + " --session s07w --frames 10:11 --cameras 1,2 --gaussians " +
+                     g + " --report " + e.dir + "/r7");
+  EXPECT_EQ(gap.code, 2) << gap.out;
+  EXPECT_NE(gap.out.find(ratbody::data::frame_image_path(copy, "images", "s07w", "cam02", 10)), std::string::npos) << gap.out;
+  EXPECT_FALSE(fs::exists(e.dir + "/r7"));
+  auto rmis = run_cli("render --backend ref --gaussians " + other + " --model " + e.model + " --keypoints " + e.data +
+                      " --session s07w --individual rat_7w --calibration " + e.data + "/calibration.toml --camera cam00 --out " + e.dir + "/r8");
+  EXPECT_EQ(rmis.code, 2) << rmis.out;
+  EXPECT_NE(rmis.out.find(other), std::string::npos) << rmis.out;
+  EXPECT_FALSE(fs::exists(e.dir + "/r8"));
   auto rcam = run_cli("render --backend ref --gaussians " + g + " --model " + e.model + " --keypoints " + e.data +
                       " --session s07w --individual rat_7w --calibration " + e.data + "/calibration.toml --camera nope --out " + e.dir + "/r4");
   EXPECT_EQ(rcam.code, 2) << rcam.out;
   EXPECT_NE(rcam.out.find("nope"), std::string::npos) << rcam.out;
+  EXPECT_FALSE(fs::exists(e.dir + "/r4"));
   auto rvid = run_cli("render --backend ref --gaussians " + g + " --model " + e.model + " --keypoints " + e.data +
                       " --session s07w --individual rat_7w --calibration " + e.data + "/calibration.toml --camera all --video " +
                       e.dir + "/all.mp4 --out " + e.dir + "/r5");

@@ -26,4 +26,12 @@ void write_file_atomically(const std::string& path, const std::function<void(std
 // that reports failure by returning false gets the same error as one that leaves no file.
 void write_file_atomically_via(const std::string& path, const std::function<bool(const std::string& tmp)>& body);
 
+// Removes what killed runs left beside `path`: the temporaries PATH.tmp-PID.EXT of processes that are gone (a
+// SIGKILL inside a write gives no chance to clean up). Those of a live process (another run writing there) stay.
+// Returns how many were removed. For a command that writes `path` to call when it starts.
+int remove_stale_temporaries(const std::string& path);
+
+// True when `pid` names no running process (kill(pid, 0) fails with ESRCH): a temporary carrying it is stale.
+bool process_is_gone(long pid);
+
 }  // namespace ratbody

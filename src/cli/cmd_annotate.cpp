@@ -13,6 +13,7 @@
 #include "cli/args.hpp"
 #include "cli/backend_choice.hpp"
 #include "cli/command.hpp"
+#include "ratbody/atomic_file.hpp"
 #include "ratbody/capture/semi_auto.hpp"
 #include "ratbody/model/checkpoint.hpp"
 
@@ -69,6 +70,27 @@ void write_text(const fs::path& p, const std::string& text) {
   if (!f) throw BadInput(p.string() + ": cannot write");
 }
 
+// The folder a run makes beside OUT before renaming it onto OUT: .OUT.tmp-PID.
+fs::path staging_folder(const fs::path& out, long pid) {
+  return fs::absolute(out).parent_path() / ("." + out.filename().string() + ".tmp-" + std::to_string(pid));
+}
+
+// Removes the staging folders of killed runs (their process gone: a SIGKILL left the folder half made); a live
+// process's (another annotate writing the same OUT) stays.
+void remove_stale_staging_folders(const fs::path& out) {
+  const std::string stem = "." + out.filename().string() + ".tmp-";
+  std::error_code ec;
+  for (const auto& e : fs::directory_iterator(fs::absolute(out).parent_path(), ec)) {
+    const std::string name = e.path().filename().string();
+    if (name.size() <= stem.size() || name.compare(0, stem.size(), stem) != 0) continue;
+    const std::string pid = name.substr(stem.size());
+    if (pid.size() > 9 || pid.find_first_not_of("0123456789") != std::string::npos) continue;
+    if (!process_is_gone(std::stol(pid))) continue;
+    std::error_code rm;
+    fs::remove_all(e.path(), rm);
+  }
+}
+
 int run(const std::vector<std::string>& argv) {
   Args a("annotate",
          "Semi-automatic annotation: label the unlabelled beads of a split's train_semi_auto frames with a trained model "
@@ -91,6 +113,8 @@ int run(const std::vector<std::string>& argv) {
   if (fs::exists(out) && !(fs::is_directory(out) && fs::is_empty(out)))
     throw BadInput("annotate: --out " + out.string() + " exists and is not an empty directory");
 
+  remove_stale_staging_folders(out);
+
   auto be = backend_from(a, "annotate");
   auto m = model::load_checkpoint(model_path, *be);
   const data::Dataset d = data::read_dataset(dir);
@@ -104,8 +128,7 @@ int run(const std::vector<std::string>& argv) {
 
   // The new folder is made under a temporary name beside OUT and renamed when complete.
   const fs::path src = fs::absolute(dir);
-  const fs::path parent = fs::absolute(out).parent_path();
-  const fs::path tmp = parent / ("." + out.filename().string() + ".tmp-" + std::to_string(::getpid()));
+  const fs::path tmp = staging_folder(out, ::getpid());
   try {
     fs::create_directories(tmp);
     for (const char* f : {"dataset.json", "individuals.csv", "keypoints.csv", "splits.json", "calibration.toml", "canonical.ply",

@@ -13,6 +13,7 @@
 
 #include "cli/args.hpp"
 #include "cli/command.hpp"
+#include "ratbody/atomic_file.hpp"
 #include "ratbody/error.hpp"
 #include "ratbody/data/dataset.hpp"
 
@@ -94,6 +95,9 @@ int run(const std::vector<std::string>& argv) {
   if (!a.parse(rest)) return kExitOk;
   const fs::path out = a.required("out");
   fs::create_directories(out);
+  // RESULTS.md says the run is whole: an earlier run's must not stand beside this run's models until it ends.
+  fs::remove(out / "RESULTS.md");
+  remove_stale_temporaries((out / "RESULTS.md").string());
   const auto t0 = std::chrono::steady_clock::now();
   std::string data = a.str("data");
   if (data.empty()) {
@@ -257,11 +261,7 @@ int run(const std::vector<std::string>& argv) {
   md << "\nWall time " << int(secs / 60) << " min " << int(secs) % 60 << " s. Each report (report.md, histogram.png) is in "
      << out.string() << "/report_*.\n";
   const fs::path results_md = out / "RESULTS.md";
-  {
-    std::ofstream f(results_md.string() + ".tmp");
-    f << md.str();
-  }
-  fs::rename(results_md.string() + ".tmp", results_md);
+  write_file_atomically(results_md.string(), [&](std::ostream& f) { f << md.str(); });
   std::printf("\nexperiment: wrote %s\n%s", results_md.c_str(), md.str().c_str());
   return kExitOk;
 }

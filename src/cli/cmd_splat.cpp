@@ -249,6 +249,7 @@ int run_train(const std::vector<std::string>& argv) {
               margin < 0 ? "" : ", cropped to the rat", o.render.background[0], o.render.background[1], o.render.background[2]);
   const Eigen::MatrixXi& F = cm.surface.F;
   const int nverts = cm.surface.num_vertices();
+  remove_stale_temporaries(out);  // a run killed inside the write of OUT left OUT.tmp-PID.safetensors
   std::unique_ptr<SplatTrainer> t;
   if (a.on("resume") && fs::exists(out)) {
     t = std::make_unique<SplatTrainer>(SplatTrainer::resume(*be, out, F, o));
@@ -289,9 +290,8 @@ int run_train(const std::vector<std::string>& argv) {
   return kExitOk;
 }
 
-// truth | render | |error|×4, side by side (rows: one per method).
-void write_picture(const std::string& path, const std::vector<std::vector<float>>& renders, const std::vector<float>& truth,
-                   int w, int h, Box box) {
+// truth | render | |error|×4, one row per method, cut to the box (the whole frame without one).
+Image side_by_side(const std::vector<std::vector<float>>& renders, const std::vector<float>& truth, int w, int h, Box box) {
   if (box.empty()) box = {0, 0, w, h};
   const int bw = box.x1 - box.x0, bh = box.y1 - box.y0;
   Image pic;
@@ -307,7 +307,7 @@ void write_picture(const std::string& path, const std::vector<std::vector<float>
           pic.rgb[(row + bw + x) * 3 + c] = renders[r][src];
           pic.rgb[(row + 2 * bw + x) * 3 + c] = std::min(1.0f, 4 * std::abs(renders[r][src] - truth[src]));
         }
-  write_png(path, pic);
+  return pic;
 }
 
 int run_eval(const std::vector<std::string>& argv) {
@@ -348,7 +348,6 @@ int run_eval(const std::vector<std::string>& argv) {
     throw BadInput("--gaussians " + gpath + ": trained on another surface than --model " + model_path + "'s");
   const auto frames = session_frames(l.dataset, session, range);
   const FrameSurfaces fs_ = frame_surfaces(*m, frames);
-  fs::create_directories(report);
   nlohmann::json j;
   j["gaussians"] = gpath, j["data"] = dir, j["session"] = session;
   j["frames"] = {range.first, range.second};
@@ -361,8 +360,10 @@ int run_eval(const std::vector<std::string>& argv) {
   std::vector<Sum> total(methods.size());
   std::vector<std::map<std::string, Sum>> per_cam(methods.size());
   std::vector<std::map<int, Sum>> per_frame(methods.size());
-  int pictures = 0;
-  const int max_pictures = static_cast<int>(a.integer("pictures"));
+  // The pictures wait in memory until every view has been read and rendered: a bad view (a missing image, one of the
+  // wrong size) stops eval before anything is written under --report.
+  std::vector<std::pair<std::string, Image>> pictures;
+  const size_t max_pictures = static_cast<size_t>(std::max(0L, a.integer("pictures")));
   for (size_t k = 0; k < fs_.frames.size(); ++k)
     for (const auto& cam : cams) {
       const ViewData v = load_view(l, session, cam, fs_.frames[k], int(k), margin);
@@ -381,11 +382,9 @@ int run_eval(const std::vector<std::string>& argv) {
         renders.push_back(img);
       }
       j["views"].push_back(row);
-      if (pictures < max_pictures) {
-        const std::string pic = (fs::path(report) / ("heldout_" + cam + "_" + std::to_string(fs_.frames[k]) + ".png")).string();
-        write_picture(pic, renders, v.view.image, w, h, v.box);
-        ++pictures;
-      }
+      if (pictures.size() < max_pictures)
+        pictures.push_back({(fs::path(report) / ("heldout_" + cam + "_" + std::to_string(fs_.frames[k]) + ".png")).string(),
+                            side_by_side(renders, v.view.image, w, h, v.box)});
     }
   std::ostringstream md;
   md << "# GaussianRat held-out views\n\n" << gpath << " on " << dir << ", session " << session << ", frames " << range.first
@@ -432,10 +431,12 @@ int run_eval(const std::vector<std::string>& argv) {
   auto write_atomic = [](const fs::path& p, const std::string& text) {
     write_file_atomically(p.string(), [&](std::ostream& o) { o << text; });
   };
+  fs::create_directories(report);
+  for (const auto& [path, pic] : pictures) write_png(path, pic);
   write_atomic(fs::path(report) / "report.json", j.dump(2) + "\n");
   write_atomic(fs::path(report) / "report.md", md.str());
   std::fputs(md.str().c_str(), stdout);
-  std::printf("splat eval: wrote %s/report.md, report.json and %d pictures\n", report.c_str(), pictures);
+  std::printf("splat eval: wrote %s/report.md, report.json and %d pictures\n", report.c_str(), int(pictures.size()));
   return kExitOk;
 }
 

@@ -1,9 +1,6 @@
 #include "ratbody/model/train.hpp"
 
-#include <signal.h>
-
 #include <algorithm>
-#include <cerrno>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -12,6 +9,7 @@
 #include <numbers>
 #include <random>
 
+#include "ratbody/atomic_file.hpp"
 #include "ratbody/error.hpp"
 #include "ratbody/model/batch_losses.hpp"
 #include "ratbody/nn/adamw.hpp"
@@ -55,24 +53,6 @@ Errors evaluate_frames(RatBodyFormer& model, const std::vector<PreparedFrame>& f
 }
 
 namespace {
-
-// Removes what a killed run's writes left beside `path`: write_file_atomically's temporaries PATH.tmp-PID.EXT
-// (atomic_file.hpp) of processes that are gone. Those of a live process (another run writing there) stay.
-void remove_stale_temporaries(const std::string& path) {
-  const std::filesystem::path p(path);
-  const std::string prefix = p.filename().string() + ".tmp-", ext = p.extension().string();
-  std::error_code ec;
-  for (const auto& e : std::filesystem::directory_iterator(p.has_parent_path() ? p.parent_path() : ".", ec)) {
-    const std::string name = e.path().filename().string();
-    if (name.size() <= prefix.size() + ext.size() || name.compare(0, prefix.size(), prefix) != 0 ||
-        name.compare(name.size() - ext.size(), ext.size(), ext) != 0)
-      continue;
-    const std::string pid = name.substr(prefix.size(), name.size() - prefix.size() - ext.size());
-    if (pid.size() > 9 || pid.find_first_not_of("0123456789") != std::string::npos) continue;
-    if (::kill(static_cast<pid_t>(std::stol(pid)), 0) == 0 || errno != ESRCH) continue;  // alive, or not ours to judge
-    std::filesystem::remove(e.path(), ec);
-  }
-}
 
 double learning_rate(const TrainOptions& o, int epoch, int step_in_epoch, int steps_per_epoch) {
   const double t = epoch + double(step_in_epoch) / steps_per_epoch;  // epochs elapsed
