@@ -1,7 +1,7 @@
 // The rasteriser's backward: splat_rasterize_backward and splat_gather against kernels_ref on identical intersection
-// lists (NaN-poisoned outputs), the whole render_backward vk against ref, the reference's backward against central
-// differences of the double render, and reproducibility: three vk runs, and LP_NUM_THREADS 1 and 2, give the same
-// bytes.
+// lists (NaN-poisoned outputs), also on a tile of 40000 intersections, the whole render_backward vk against ref, the
+// reference's backward against central differences of the double render, and reproducibility: three vk runs, and
+// LP_NUM_THREADS 1 and 2, give the same bytes.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -110,6 +110,32 @@ TEST(SplatRenderBackward, VkMatchesReference) {
   const Grads a = backward(*vk, s, d, opt), b = backward(*rf, s, d, opt);
   expect_matches(a.means, b.means, 1e-6, "means");
   expect_matches(a.covs, b.covs, 1e-6, "covs");
+  expect_matches(a.opacity, b.opacity, 1e-6, "opacity");
+  expect_matches(a.colour, b.colour, 1e-6, "colour");
+}
+
+// The forward's 40000-entry tile (test_splat_rasterize.cpp): the backward walks it in 40 dispatches of 1024 from the
+// tile's largest last contributor, and the entries past 32768 get their gradients.
+TEST(SplatRasterizeBackward, TileWithMoreThan32768Intersections) {
+  const auto s = one_tile_scene(40000);
+  const DoubleRender r = render_double(s);
+  ASSERT_EQ(r.m, 40000u);
+  size_t deep = 0;
+  for (uint32_t last : r.last) deep += last > 32768u;
+  ASSERT_GE(deep, 16u) << "pixels whose last contributor is past entry 32768";
+  const std::vector<float> d = random_vector(3 * 48 * 40, 8);
+  auto vk = vk_backend();
+  auto rf = ref_backend();
+  const std::vector<float> got = backward_slots(*vk, s, r, d, {0, 0, 0});
+  expect_matches(got, backward_slots(*rf, s, r, d, {0, 0, 0}), 1e-8, "one tile");
+  // One intersection per Gaussian in one tile: slot e is entry e of the tile's list.
+  size_t deep_slots = 0;
+  for (size_t e = 32768; e < r.m; ++e)
+    for (int k = 0; k < kSplatRecordFloats; ++k) deep_slots += got[kSplatRecordFloats * e + k] != 0.0f ? 1 : 0;
+  EXPECT_GT(deep_slots, 0u) << "no gradient reached the entries past 32768";
+  // And the whole backward on vk (its sorts and gather of the 40000 intersections included) against ref.
+  const Grads a = backward(*vk, s, d, {}), b = backward(*rf, s, d, {});
+  expect_matches(a.means, b.means, 1e-6, "means");
   expect_matches(a.opacity, b.opacity, 1e-6, "opacity");
   expect_matches(a.colour, b.colour, 1e-6, "colour");
 }

@@ -63,28 +63,6 @@ TEST(SplatRasterize, VkMatchesReferenceOnIdenticalLists) {
   }
 }
 
-// 40000 faint Gaussians in one 16 × 16 tile: the list is walked over three dispatches (16384 entries each), and every
-// entry matters (each pixel keeps T well above 1e-4).
-SplatScene one_tile_scene(uint32_t n) {
-  SplatScene s;
-  s.camera.width = 48, s.camera.height = 40, s.camera.fx = s.camera.fy = 100, s.camera.cx = 24, s.camera.cy = 20;
-  s.camera.R = {1, 0, 0, 0, 1, 0, 0, 0, 1};
-  s.camera.t = {0, 0, 0};
-  s.n = n;
-  std::mt19937_64 rng(77);
-  std::uniform_real_distribution<double> u(0.0, 1.0);
-  const double z = 500;
-  for (uint32_t i = 0; i < n; ++i) {
-    const double px = 20 + 8 * u(rng), py = 18 + 8 * u(rng);  // tile (1, 1): pixels 16…31
-    s.means.insert(s.means.end(), {(px - 24) / 100 * z, (py - 20) / 100 * z, z + 100 * u(rng)});
-    const double sig = 1.5 * z / 100;
-    s.covs.insert(s.covs.end(), {sig * sig, 0, 0, sig * sig, 0, sig * sig});
-    s.opacity.push_back(0.0045 + 0.001 * u(rng));
-    s.colour.insert(s.colour.end(), {u(rng), double(i % 7) / 7, double(i % 3) / 3});
-  }
-  return s;
-}
-
 TEST(SplatRasterize, TileWithMoreThan32768Intersections) {
   const auto s = one_tile_scene(40000);
   const DoubleRender r = render_double(s);
