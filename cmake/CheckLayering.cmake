@@ -10,8 +10,6 @@ set(parts gpu backend nn geom data io model splat capture eval sim cli)
 
 # Known exceptions, each a debt of issue 21 ("The house in order") to pay off, not a rule:
 #  - the Vulkan backend records through gpu's internal buffer, pipeline and recorder classes;
-#  - geom's double-precision ARAP runs its local and right-hand-side steps with the kernels' references
-#    (kernels_ref/arap_local, arap_rhs, arap_topology; issue 21 item 2);
 #  - tests and the ARAP benchmark reach into the simulator's and gpu's internals (issue 21 item 3: testing headers);
 #  - test_cli_predict tests the CLI's option parsers and progress line through cli's own headers (a program's parts
 #    have no public headers: a testing header of cli, or the parsers in the library, would pay this off).
@@ -19,9 +17,6 @@ set(known
   "src/backend/vk_backend.cpp -> gpu/buffer.hpp"
   "src/backend/vk_backend.cpp -> gpu/pipeline.hpp"
   "src/backend/vk_backend.cpp -> gpu/recorder.hpp"
-  "src/geom/arap.cpp -> kernels_ref/arap_local.hpp"
-  "src/geom/arap.cpp -> kernels_ref/arap_rhs.hpp"
-  "src/geom/arap.cpp -> kernels_ref/arap_topology.hpp"
   "bench/bench_arap.cpp -> sim/assets.hpp"
   "bench/bench_arap.cpp -> sim/skin.hpp"
   "tests/test_cli_predict.cpp -> cli/args.hpp"

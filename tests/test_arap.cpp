@@ -1,4 +1,4 @@
-// ARAP (geom::Arap over kernels_ref/arap_local, arap_rhs): fixed points, monotone energy, exact hard
+// ARAP (geom::Arap, its own local step and right-hand side, held against kernels_ref/arap_local, arap_rhs): fixed points, monotone energy, exact hard
 // constraints, batches, soft constraints, warm start, the gradient of the energy, bad input.
 #include <gtest/gtest.h>
 
@@ -6,6 +6,7 @@
 #include <Eigen/Sparse>
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <numeric>
 #include <random>
 
@@ -252,6 +253,64 @@ TEST(Arap, GradientOfTheEnergyMatchesFiniteDifferences) {
       const double fd = (arap.energy(Up, frame) - arap.energy(Um, frame)) / (2 * h);
       EXPECT_NEAR(fd, grad(v, d), 1e-5 * (1 + std::abs(grad(v, d)))) << v << "," << d;
     }
+}
+
+TEST(Arap, OneIterationEqualsTheReferenceKernelsLocalAndGlobalStep) {
+  // geom's local step and right-hand side are its own (its own polar factor and weights); the shaders' references are
+  // the oracle: one iteration from a random pose must equal u1 = A⁻¹ (b_ref(R_ref(u0)) + Dᵀ W t), A the system
+  // matrix geom::Arap exposes (soft constraints only, so no Schur step enters). On a sphere (every ring curved) and
+  // on a bar turned and scaled rigidly (rings on its flat sides stay flat: covariances of rank 2, the closed-form
+  // polar factor's hard case).
+  for (const bool flat : {false, true}) {
+    const Mesh m = flat ? bar(8, 2, 2, Eigen::Vector3d(40, 10, 10)) : icosphere(2, 10.0);
+    ArapConstraints cons;
+    cons.soft = random_surface_points(m, 5, 21);
+    cons.soft_weights = {0.5, 1.0, 2.0, 3.5, 0.25};
+    const Arap arap(m, cons);
+    std::mt19937 rng(22);
+    std::normal_distribution<double> g(0, 1.5);
+    Eigen::MatrixXd U0 = m.V * 1.1;
+    if (flat)
+      U0 = (m.V * Eigen::AngleAxisd(0.3, Eigen::Vector3d(1, 2, 3).normalized()).toRotationMatrix().transpose() * 1.1)
+               .rowwise() + Eigen::RowVector3d(3, -2, 1);
+    else
+      for (auto& x : U0.reshaped()) x += g(rng);
+    Eigen::MatrixXd T = positions(m.V, m.F, cons.soft);
+    for (auto& x : T.reshaped()) x += g(rng);
+    const ArapFrame frame{Eigen::MatrixXd::Zero(0, 3), T};
+
+    const int n = m.num_vertices();
+    const Eigen::Matrix<double, Eigen::Dynamic, 3, Eigen::RowMajor> Vr = m.V, Ur = U0;
+    const Eigen::Matrix<int, Eigen::Dynamic, 3, Eigen::RowMajor> Fr = m.F;
+    const auto topo = ref::arap_topology<double>(n, m.num_faces(), Vr.data(), Fr.data());
+    std::vector<double> R(9 * n, std::nan("")), rhs(3 * n, std::nan(""));
+    ref::arap_local(topo.view(), 1, Ur.data(), R.data());
+    ref::arap_rhs(topo.view(), 1, R.data(), rhs.data());
+    const Eigen::Map<const Eigen::Matrix<double, Eigen::Dynamic, 3, Eigen::RowMajor>> b(rhs.data(), n, 3);
+    const Eigen::VectorXd w = Eigen::Map<const Eigen::VectorXd>(cons.soft_weights.data(), 5);
+    const Eigen::MatrixXd full = b + arap.soft_rows().transpose() * w.asDiagonal() * T;
+    const Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> solver(arap.system_matrix());
+    const Eigen::MatrixXd expected = solver.solve(full);
+
+    const Eigen::MatrixXd got = arap.solve(frame, 1, U0);
+    EXPECT_LT(max_row_distance(got, expected), 1e-9 * bounding_box_diagonal(m.V));
+    EXPECT_GT((got - U0).norm(), 1.0);  // the step moved the pose: the comparison is not of two copies of U0
+
+    // And the energy at U0 from geom's own rotations equals the references' (same constraint term).
+    double E_ref = 0.0;
+    for (int f = 0; f < m.num_faces(); ++f)
+      for (int c = 0; c < 3; ++c) {
+        const int i = m.F(f, (c + 1) % 3), j = m.F(f, (c + 2) % 3);
+        const Eigen::Vector3d e = Eigen::Map<const Eigen::Vector3d>(&topo.rest_edge[9 * f + 3 * c]);
+        const Eigen::Vector3d d = (U0.row(i) - U0.row(j)).transpose();
+        for (int a = 0; a < 3; ++a) {
+          const Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>> Rk(&R[9 * m.F(f, a)]);
+          E_ref += topo.w[3 * f + c] * (d - Rk * e).squaredNorm();
+        }
+      }
+    E_ref += w.dot((arap.soft_rows() * U0 - T).rowwise().squaredNorm());
+    EXPECT_NEAR(arap.energy(U0, frame), E_ref, 1e-10 * E_ref);
+  }
 }
 
 TEST(Arap, LocalStepFloatMatchesDouble) {

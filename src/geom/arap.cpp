@@ -1,5 +1,5 @@
 // ARAP precomputation (the CHOLMOD factor, the Schur complement of the hard constraints) and the batched
-// local/global iteration. The local step and the right-hand side are the kernels_ref functions.
+// local/global iteration. The local step and the right-hand side are geom's own (geom/arap_steps.hpp).
 #include "ratbody/geom/arap.hpp"
 
 #include <Eigen/CholmodSupport>
@@ -8,11 +8,10 @@
 #include <Eigen/Sparse>
 #include <algorithm>
 #include <cmath>
+#include <memory>
 #include <string>
 
-#include "kernels_ref/arap_local.hpp"
-#include "kernels_ref/arap_rhs.hpp"
-#include "kernels_ref/arap_topology.hpp"
+#include "geom/arap_steps.hpp"
 #include "ratbody/error.hpp"
 #include "ratbody/geom/cotmatrix.hpp"
 
@@ -75,9 +74,7 @@ void check_points(const Mesh& mesh, const std::vector<SurfacePoint>& points, con
 struct Arap::Impl {
   Mesh rest;
   ArapConstraints constraints;
-  // Flat topology for the kernels (see kernels_ref/arap_local.hpp).
-  ref::ArapTopologyData<double> data;
-  ref::ArapTopology<double> topo;
+  std::unique_ptr<detail::ArapSteps> steps;  // the local step and the global step's right-hand side
   // Global step.
   SpMat C, D;                      // hard rows (h×n), soft rows (s×n)
   SpMat A;                         // −L + DᵀWD + CᵀC
@@ -86,15 +83,11 @@ struct Arap::Impl {
   Eigen::MatrixXd W_h;             // A⁻¹ Cᵀ (n×h)
   Eigen::LLT<Eigen::MatrixXd> S_factor;  // S = C A⁻¹ Cᵀ
 
-  // u for all frames at once: R (B×n×9) → n×3B, column 3b+d is coordinate d of frame b.
-  Eigen::MatrixXd global_step(int B, const std::vector<double>& R, const ArapFrame* frames) const {
+  // u for all frames at once: R (B×n rotations, frame-major) → n×3B, column 3b+d is coordinate d of frame b.
+  Eigen::MatrixXd global_step(int B, const std::vector<Eigen::Matrix3d>& R, const ArapFrame* frames) const {
     const int n = rest.num_vertices();
-    std::vector<double> b(static_cast<size_t>(B) * n * 3);
-    ref::arap_rhs(topo, B, R.data(), b.data());
     Eigen::MatrixXd rhs(n, 3 * B);
-    for (int f = 0; f < B; ++f)
-      for (int i = 0; i < n; ++i)
-        for (int d = 0; d < 3; ++d) rhs(i, 3 * f + d) = b[(static_cast<size_t>(f) * n + i) * 3 + d];
+    for (int f = 0; f < B; ++f) steps->rhs(R.data() + static_cast<size_t>(f) * n, rhs.middleCols(3 * f, 3));
     if (D.rows() > 0) {
       Eigen::MatrixXd Ts(D.rows(), 3 * B);
       for (int f = 0; f < B; ++f) Ts.middleCols(3 * f, 3) = soft_w.asDiagonal() * frames[f].soft_targets;
@@ -127,11 +120,7 @@ Arap::Arap(const Mesh& rest, const ArapConstraints& constraints) : impl_(std::ma
   I.rest = rest;
   I.constraints = constraints;
 
-  // Topology, weights and rest edges in the kernels' flat layout.
-  const Eigen::Matrix<double, Eigen::Dynamic, 3, Eigen::RowMajor> Vr = rest.V;
-  const Eigen::Matrix<int, Eigen::Dynamic, 3, Eigen::RowMajor> Fr = rest.F;
-  I.data = ref::arap_topology<double>(rest.num_vertices(), rest.num_faces(), Vr.data(), Fr.data());
-  I.topo = I.data.view();
+  I.steps = std::make_unique<detail::ArapSteps>(rest);
 
   // A = −L + DᵀWD + CᵀC, factorised once.
   I.C = barycentric_rows(rest, constraints.hard);
@@ -192,23 +181,15 @@ std::vector<Eigen::MatrixXd> Arap::solve(const std::vector<ArapFrame>& frames, i
   std::vector<Eigen::MatrixXd> out(B, Eigen::MatrixXd(n, 3));
   for (int f0 = 0; f0 < B; f0 += kArapChunk) {
     const int Bc = std::min(kArapChunk, B - f0);
-    // Frame-major flat positions U (Bc×n×3), the kernels' layout.
-    std::vector<double> U(static_cast<size_t>(Bc) * n * 3), R(static_cast<size_t>(Bc) * n * 9);
-    for (int f = 0; f < Bc; ++f) {
-      const Eigen::MatrixXd& P = init.empty() ? I.rest.V : init[f0 + f];
-      for (int i = 0; i < n; ++i)
-        for (int d = 0; d < 3; ++d) U[(static_cast<size_t>(f) * n + i) * 3 + d] = P(i, d);
-    }
+    // The chunk's poses side by side, n×3Bc (the global step's layout): frame f is columns 3f..3f+2.
+    Eigen::MatrixXd Y(n, 3 * Bc);
+    for (int f = 0; f < Bc; ++f) Y.middleCols(3 * f, 3) = init.empty() ? I.rest.V : init[f0 + f];
+    std::vector<Eigen::Matrix3d> R(static_cast<size_t>(Bc) * n);
     for (int it = 0; it < iterations; ++it) {
-      ref::arap_local(I.topo, Bc, U.data(), R.data());
-      const Eigen::MatrixXd Y = I.global_step(Bc, R, frames.data() + f0);
-      for (int f = 0; f < Bc; ++f)
-        for (int i = 0; i < n; ++i)
-          for (int d = 0; d < 3; ++d) U[(static_cast<size_t>(f) * n + i) * 3 + d] = Y(i, 3 * f + d);
+      for (int f = 0; f < Bc; ++f) I.steps->rotations(Y.middleCols(3 * f, 3), R.data() + static_cast<size_t>(f) * n);
+      Y = I.global_step(Bc, R, frames.data() + f0);
     }
-    for (int f = 0; f < Bc; ++f)
-      for (int i = 0; i < n; ++i)
-        for (int d = 0; d < 3; ++d) out[f0 + f](i, d) = U[(static_cast<size_t>(f) * n + i) * 3 + d];
+    for (int f = 0; f < Bc; ++f) out[f0 + f] = Y.middleCols(3 * f, 3);
   }
   return out;
 }
@@ -225,21 +206,9 @@ double Arap::energy(const Eigen::MatrixXd& U, const ArapFrame& frame) const {
   if (U.rows() != n || U.cols() != 3) throw InputError("ARAP energy: the pose must be " + std::to_string(n) + "×3");
   if (I.D.rows() > 0 && (frame.soft_targets.rows() != I.D.rows() || frame.soft_targets.cols() != 3))
     throw InputError("ARAP energy: expected " + std::to_string(I.D.rows()) + "×3 soft targets");
-  std::vector<double> u(static_cast<size_t>(n) * 3), R(static_cast<size_t>(n) * 9);
-  for (int i = 0; i < n; ++i)
-    for (int d = 0; d < 3; ++d) u[3 * i + d] = U(i, d);
-  ref::arap_local(I.topo, 1, u.data(), R.data());
-  double E = 0.0;
-  for (int f = 0; f < I.topo.m; ++f)
-    for (int c = 0; c < 3; ++c) {
-      const int i = I.data.F[3 * f + (c + 1) % 3], j = I.data.F[3 * f + (c + 2) % 3];
-      const Eigen::Vector3d e = Eigen::Map<const Eigen::Vector3d>(&I.data.rest_edge[9 * f + 3 * c]);
-      const Eigen::Vector3d d = U.row(i).transpose() - U.row(j).transpose();
-      for (int a = 0; a < 3; ++a) {
-        const Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>> Rk(&R[9 * I.data.F[3 * f + a]]);
-        E += I.data.w[3 * f + c] * (d - Rk * e).squaredNorm();
-      }
-    }
+  std::vector<Eigen::Matrix3d> R(n);
+  I.steps->rotations(U, R.data());
+  double E = I.steps->energy(U, R.data());
   if (I.D.rows() > 0) E += I.soft_w.dot((I.D * U - frame.soft_targets).rowwise().squaredNorm());
   return E;
 }
