@@ -1,10 +1,11 @@
 // The GaussianRat commands end to end on a tiny simulated dataset with images: splat train (and --resume), splat eval
-// (report files), splat export (.ply), render (PNG, orbit); and the bad inputs that must exit 2 naming the file or
-// option with nothing written: an unknown camera (train, eval, render), a frame range without frames, an image of the
-// wrong size, missing images (train, and eval partway through its views), a Gaussians file of another surface (eval,
-// render), a baseline file given as GaussianRat.
+// (report files), splat export (.ply), render (PNG, EXR, orbit, strip, MP4, --width/--height, --crop-margin); and the
+// bad inputs that must exit 2 naming the file or option with nothing written: an unknown camera (train, eval,
+// render), a frame range without frames, an image of the wrong size, missing images (train, and eval partway through
+// its views), a Gaussians file of another surface (eval, render), a baseline file given as GaussianRat.
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -99,6 +100,33 @@ TEST(SplatCli, TrainEvalExportRender) {
   EXPECT_GT(fs::file_size(mp4), 100u) << rv.out;
   EXPECT_NE(rv.out.find("3 frames at 10 fps"), std::string::npos) << rv.out;
   EXPECT_TRUE(fs::exists(out + "_video/cam01/000002.png")) << rv.out;
+  // --width/--height: the same view at half the calibrated 160×120, about the 2×2 mean of the full frame's pixels.
+  auto rh = run_cli("render --backend ref --gaussians " + g + " --model " + e.model + " --keypoints " + e.data +
+                    " --session s07w --individual rat_7w --calibration " + e.data + "/calibration.toml --camera cam01 --frames 0:0 --width 80 --height 60 --out " +
+                    out + "_half");
+  ASSERT_EQ(rh.code, 0) << rh.out;
+  {
+    const ratbody::splat::Image half = ratbody::splat::read_image(out + "_half/cam01/000000.png");
+    const ratbody::splat::Image whole = ratbody::splat::read_image(out + "_video/cam01/000000.png");
+    ASSERT_EQ(half.width, 80);
+    ASSERT_EQ(half.height, 60);
+    ASSERT_EQ(whole.width, 160);
+    double diff = 0, spread = 0;
+    for (int y = 0; y < 60; ++y)
+      for (int x = 0; x < 80; ++x)
+        for (int c = 0; c < 3; ++c) {
+          double m = 0;
+          for (int k = 0; k < 4; ++k) m += whole.rgb[(size_t(2 * y + k / 2) * 160 + 2 * x + k % 2) * 3 + c] / 4;
+          diff += std::abs(half.rgb[(size_t(y) * 80 + x) * 3 + c] - m);
+          spread += std::abs(m - whole.rgb[c]);
+        }
+    std::printf("render --width 80 --height 60: mean |half - 2x2 mean of full| %.4f, full's mean |pixel - corner| %.4f\n",
+                diff / (80 * 60 * 3), spread / (80 * 60 * 3));
+    // Measured 0.0040 against 0.0092: the rat's edges differ (the 0.3 px low-pass is wider at half size); a frame of
+    // background alone, or the rat in another place, is at least the second figure away.
+    EXPECT_GT(spread / (80 * 60 * 3), 0.005) << "the view shows nothing but the background";
+    EXPECT_LT(diff, 0.6 * spread) << "the half-size render is not the full view at half size";
+  }
   // --crop-margin: every frame of the camera cut to one box around the rat (even sides, inside the 160×120 view),
   // the strip the three frames of --every 2 side by side, each the full frame's pixels in the box it names: the crop
   // keeps the full image's Jacobian clamp (PinholeCamera::clamp_x / _y), so it projects every Gaussian as the full
