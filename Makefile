@@ -11,7 +11,8 @@ PACKAGES := cmake make g++ pkg-config \
   libeigen3-dev libsuitesparse-dev libcgal-dev libopencv-dev libopenexr-dev \
   libgtest-dev libgmock-dev libbenchmark-dev libopenblas-dev \
   libtinyxml2-dev libspectra-dev libmatio-dev libhdf5-dev nlohmann-json3-dev \
-  pybind11-dev python3-dev python3-numpy python3-pytest python3-matplotlib
+  pybind11-dev python3-dev python3-numpy python3-pytest python3-matplotlib \
+  snakemake
 
 # Only `make bench` needs these: the PyTorch peer of the network benchmark (bench/peer_torch.py).
 BENCH_PACKAGES := python3-torch

@@ -47,3 +47,6 @@ if(TARGET test_cli)
   target_compile_definitions(test_cli PRIVATE RATBODY_CLI_PATH="$<TARGET_FILE:ratbody_cli>")
   add_dependencies(test_cli ratbody_cli)
 endif()
+
+# workflows/Snakefile on the fixtures (label workflow).
+add_subdirectory(workflow)
