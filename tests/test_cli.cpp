@@ -53,13 +53,14 @@ TEST(cli, bad_input_exits_with_2) {
   r = run("selfcheck --seed abc");
   EXPECT_EQ(r.code, 2);
   EXPECT_NE(r.out.find("--seed expects an integer"), std::string::npos) << r.out;
-  for (const char* option : {"--tto-prior", "--tto-contour"})
+  // Under the new names and the old ones (kept for a release), the error names the option as written.
+  for (const char* option : {"--new-rat-fit-prior", "--new-rat-fit-contour", "--tto-prior", "--tto-contour"})
     for (const char* w : {"-1", "nan"}) {  // checked before any file is read
-      r = run(std::string("eval --model m --data d --split s --report out ") + option + " " + w);
+      r = run(std::string("eval --model m --data d --split s --out out ") + option + " " + w);
       EXPECT_EQ(r.code, 2) << option << " " << w;
-      EXPECT_NE(r.out.find(std::string(option) + " must be in [0, 1e6)"), std::string::npos) << r.out;
+      EXPECT_NE(r.out.find(std::string(option) + " must be a number in [0, 1e6), got '" + w + "'"), std::string::npos) << r.out;
     }
-  for (const char* command : {"eval --model m --data d --split s --report out", "predict --model m --keypoints k --out o"})
+  for (const char* command : {"eval --model m --data d --split s --out out", "predict --model m --keypoints k --out o"})
     for (const char* v : {"-1", "nan", "2x", "often", "1e9"}) {  // checked before any file is read
       r = run(std::string(command) + " --smooth-keypoints " + v);
       EXPECT_EQ(r.code, 2) << command << " " << v;
@@ -69,13 +70,13 @@ TEST(cli, bad_input_exits_with_2) {
   for (const char* v : {"-0.1", "1.5", "nan"}) {  // checked before any file is read
     r = run(std::string("train --data d --split s --out o --new-rat-practice ") + v);
     EXPECT_EQ(r.code, 2) << v;
-    EXPECT_NE(r.out.find("--new-rat-practice must be in [0, 1]"), std::string::npos) << r.out;
+    EXPECT_NE(r.out.find("--new-rat-practice must be a number in [0, 1], got '" + std::string(v) + "'"), std::string::npos) << r.out;
   }
   for (const char* command : {"eval --model m --data d --split s --report out", "predict --model m --keypoints k --out o"})
     for (const char* v : {"2", "-1"}) {  // checked before any file is read
       r = run(std::string(command) + " --new-rat-guises " + v);
       EXPECT_EQ(r.code, 2) << command << " " << v;
-      EXPECT_NE(r.out.find("--new-rat-guises must be 0 or 1"), std::string::npos) << r.out;
+      EXPECT_NE(r.out.find("--new-rat-guises expects yes or no (1 or 0), got '" + std::string(v) + "'"), std::string::npos) << r.out;
     }
   r = run("devices --device no-such-device-xyz");
   EXPECT_EQ(r.code, 2);

@@ -3,10 +3,15 @@
 // marker in --help.
 #include <gtest/gtest.h>
 
+#include <filesystem>
+#include <fstream>
+#include <sstream>
 #include <string>
 #include <vector>
 
 #include "cli/args.hpp"
+#include "support/files.hpp"
+#include "support/run_cli.hpp"
 
 namespace {
 using ratbody::cli::Args;
@@ -98,10 +103,62 @@ TEST(cli_args, required_options_are_marked_in_help_and_checked_by_parse) {
   const std::string h = a.help();
   EXPECT_NE(h.find("--out VALUE               (required) output folder\n"), std::string::npos) << h;
   EXPECT_NE(h.find("width (default: 64) (old name: --d, kept until the next release)"), std::string::npos) << h;
-  EXPECT_NE(h.find("--fit, --no-fit           fit it (default: off)"), std::string::npos) << h;
+  EXPECT_NE(h.find("--fit                     fit it (default: off)\n"), std::string::npos) << h;
+  Args b("demo-command", "");
+  b.boolean("fit", true, "fit it");
+  EXPECT_NE(b.help().find("--fit                     fit it (default: on; off with --no-fit)\n"), std::string::npos) << b.help();
   EXPECT_EQ(bad_input([] {
               Args b("demo-command", "");
               b.option("x", "", "").parse({"--y", "1"});
             }),
             "demo-command: unknown option --y (see --help)");
+}
+
+// Through the built tool: the commands' renamed options, the required marker and a bad backend name.
+namespace {
+std::string file_text(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+}  // namespace
+
+TEST(cli_args, an_old_option_name_predicts_what_the_new_name_predicts) {
+  // The DANNCE fixture's rat is new to the shipped model: predicting its points per bead or with the mean differs.
+  const std::string base = "predict --keypoints " + std::string(RATBODY_SHARED_DIR) + "/fixtures/dannce/save_data_AVG.mat --map " +
+                           std::string(RATBODY_SOURCE_DIR) + "/assets/maps/dannce_mouse22.json --frames 0:20 --backend ref --out ";
+  auto surface = [&](const std::string& name, const std::string& options) {
+    const std::string out = ratbody::test::temp_path("args_alias_" + name);
+    std::filesystem::remove_all(out);
+    const auto r = ratbody::test::run_cli(base + out + " " + options);
+    EXPECT_EQ(r.code, 0) << r.out;
+    return file_text(out + "/surface.csv");
+  };
+  const std::string old_off = surface("old_off", "--new-rat-guises 0"), new_off = surface("new_off", "--no-new-rat-per-point");
+  const std::string old_on = surface("old_on", "--new-rat-guises 1"), by_default = surface("default", "");
+  ASSERT_FALSE(new_off.empty());
+  EXPECT_EQ(old_off, new_off);
+  EXPECT_EQ(old_on, by_default);
+  EXPECT_NE(new_off, by_default);  // the option does something, so the equalities above say something
+}
+
+TEST(cli_args, help_marks_required_options_and_names_old_spellings) {
+  const auto r = ratbody::test::run_cli("train --help");
+  EXPECT_EQ(r.code, 0);
+  EXPECT_NE(r.out.find("  --data VALUE              (required) dataset directory"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("(old name: --ct-every, kept until the next release)"), std::string::npos) << r.out;
+  EXPECT_EQ(r.out.find("  --ct-every"), std::string::npos) << r.out;  // not listed as an option of its own
+  const auto e = ratbody::test::run_cli("eval --data d --split s --out o");
+  EXPECT_EQ(e.code, 2);
+  EXPECT_NE(e.out.find("eval: --model is required (see --help)"), std::string::npos) << e.out;
+}
+
+TEST(cli_args, a_bad_backend_name_is_named_before_any_work) {
+  for (const std::string command : {"predict --keypoints k --out o", "train --data d --split s --out o",
+                                    "eval --model m --data d --split s --out o"}) {
+    const auto r = ratbody::test::run_cli(command + " --backend cuda");
+    EXPECT_EQ(r.code, 2) << command << ": " << r.out;
+    EXPECT_NE(r.out.find(": --backend must be vk or ref, got 'cuda'"), std::string::npos) << command << ": " << r.out;
+  }
 }

@@ -220,10 +220,9 @@ std::string Args::help() const {
     const Spec& s = specs_.at(name);
     std::string left = "  --" + name;
     if (s.kind == Kind::option) left += " VALUE";
-    if (s.kind == Kind::boolean) left += ", --no-" + name;
     os << left << std::string(left.size() < 28 ? 28 - left.size() : 1, ' ') << (s.required ? "(required) " : "") << s.help;
     if (s.kind == Kind::option && !s.default_value.empty()) os << " (default: " + s.default_value + ")";
-    if (s.kind == Kind::boolean) os << " (default: " << (s.default_value == "1" ? "on" : "off") << ")";
+    if (s.kind == Kind::boolean) os << (s.default_value == "1" ? " (default: on; off with --no-" + name + ")" : " (default: off)");
     for (const auto& old : s.old_names) os << " (old name: --" << old << ", kept until the next release)";
     os << "\n";
   }

@@ -1,4 +1,4 @@
-// The --backend / --device options of the commands that run the model.
+// The --backend / --device options of the commands that run the model, and the one parser of backend names.
 #pragma once
 #include <memory>
 #include <string>
@@ -9,18 +9,26 @@
 
 namespace ratbody::cli {
 
-inline void add_backend_options(Args& a) {
-  a.option("backend", "vk", "vk (Vulkan kernels) or ref (CPU references)")
-      .option("device", "", "Vulkan device, by index or name substring (see `ratbody devices`)");
+// `default_backend` is vk everywhere but `experiment` (ref: its many trainings run fastest on the CPU path).
+inline void add_backend_options(Args& a, const std::string& default_backend = "vk") {
+  a.option("backend", default_backend, "vk (the Vulkan kernels, on the GPU) or ref (the CPU references)")
+      .option("device", "", "Vulkan device, by index or name substring (see `ratbody devices`; with --backend vk)");
 }
 
-inline std::unique_ptr<Backend> backend_from(const Args& a, const std::string& command) {
-  const std::string name = a.str("backend");
-  if (name == "ref") return make_ref_backend();
-  if (name != "vk") throw BadInput(command + ": --backend must be vk or ref, got '" + name + "'");
+// "vk" or "ref" as --backend gives it; BadInput naming the command, the option and the value otherwise.
+inline std::string backend_name(const Args& a) {
+  const std::string& name = a.str("backend");
+  if (name != "vk" && name != "ref") throw BadInput(a.command() + ": " + a.spelled("backend") + " must be vk or ref, got '" + name + "'");
+  return name;
+}
+
+inline std::unique_ptr<Backend> backend_from(const Args& a) {
+  if (backend_name(a) == "ref") return make_ref_backend();
   gpu::ContextOptions co;
   co.device = a.str("device");
   return make_vk_backend(std::make_shared<gpu::Context>(co));
 }
+// The form the commands used before Args knew its command's name.
+inline std::unique_ptr<Backend> backend_from(const Args& a, const std::string& /*command*/) { return backend_from(a); }
 
 }  // namespace ratbody::cli

@@ -16,6 +16,7 @@
 #include "cli/args.hpp"
 #include "cli/backend_choice.hpp"
 #include "cli/command.hpp"
+#include "cli/new_rat_options.hpp"
 #include "cli/smoothing_choice.hpp"
 #include "ratbody/atomic_file.hpp"
 #include "ratbody/eval/report.hpp"
@@ -79,27 +80,28 @@ Eigen::MatrixXd observed_rows(const Eigen::MatrixXd& P, const std::vector<bool>&
 
 int run(const std::vector<std::string>& argv) {
   Args a("eval", "Evaluate a model on a split's test frames; write report.json, report.md and histogram.png.");
-  a.option("model", "", "model file from `ratbody train`; several, comma-separated (trained on the same split, e.g. with other --seed): their mean is evaluated, and each point's spread over them is written with the predictions (predictions.csv) and ranked against the error")
-      .option("data", "", "dataset directory (docs/dataset-format.md)")
-      .option("split", "", "split name in splits.json; its test frames are evaluated")
-      .option("report", "", "report directory (created)")
-      .option("new-rat-guises", "1", "1: a rat the model has not met has each point predicted with the C, T of the met rat that carries its bead, at its size; 0: every point with the met rats' mean")
-      .option("tto-steps", "60", "test-time optimisation steps of C, T for rats the model has not met (0: none)")
-      .option("tto-prior", "0", "test-time optimisation: weight (px per mm²) of the parameters' squared drift from where the round starts (the met rats' C, T at the new rat's size)")
-      .option("tto-contour", "0.1", "test-time optimisation: weight (px per px²) of L_c, which pulls the points seen edge-on onto the masks' boundaries (0: none; with --tto-keypoint-params 1 only)")
-      .option("tto-keypoint-params", "1", "1: test-time optimisation also fits C_P, T_P through the network's inputs; 0: C_B, T_B only")
-      .option("keypoint-noise", "0", "add Gaussian noise of this per-axis sigma (mm) to the test keypoints")
-      .option("noise-seed", "1", "seed of --keypoint-noise and --keypoint-dropout")
+  a.required_option("model", "model file from `ratbody train`; several, comma-separated (trained on the same split, e.g. with other --seed): their mean is evaluated, and each point's spread over them is written with the predictions (predictions.csv) and ranked against the error")
+      .required_option("data", "dataset directory (docs/dataset-format.md)")
+      .required_option("split", "split name in splits.json; its test frames are evaluated")
+      .required_option("out", "report folder (created): report.json, report.md, histogram.png, predictions.csv")
+      .alias("report", "out");
+  add_new_rat_option(a);
+  add_new_rat_fit_options(a);
+  a.option("keypoint-noise", "0", "add Gaussian noise of this per-axis sigma (mm) to the test keypoints")
+      .option("noise-seed", "1", "seed of --keypoint-noise, --keypoint-dropout and --noisy-copies")
       .option("keypoint-dropout", "0", "make each observed test keypoint missing with this probability (a detector's misses; at least 3 stay per frame), in [0, 0.9]")
-      .option("tta", "0", "test-time augmentation: also predict each test frame from this many copies of its keypoints with Gaussian noise of --tta-sigma; the mean of all is evaluated and each point's spread over them written and ranked against the error, as an ensemble's (0: none)")
-      .option("tta-sigma", "4", "per-axis sigma (mm) of --tta's keypoint noise")
+      .option("noisy-copies", "0", "test-time augmentation: also predict each test frame from this many copies of its keypoints with Gaussian noise of --noisy-copies-sigma; the mean of all is evaluated and each point's spread over them written and ranked against the error, as an ensemble's (0: none)")
+      .alias("tta", "noisy-copies")
+      .option("noisy-copies-sigma", "4", "per-axis sigma (mm) of --noisy-copies' keypoint noise")
+      .alias("tta-sigma", "noisy-copies-sigma")
       .option("train-frames", "400", "at most this many of the split's training frames (evenly spaced) are scored for the train / validation gap (0: none)")
       .flag("no-template-fit", "leave out the template-fit (MAMMAL-style) baseline");
   add_smoothing_option(a);
   add_backend_options(a);
   if (!a.parse(argv)) return kExitOk;
+  backend_name(a);
   const SmoothingRequest smoothing = smoothing_request(a, "eval");
-  const std::string model_arg = a.required("model"), dir = a.required("data"), split_name = a.required("split");
+  const std::string model_arg = a.str("model"), dir = a.str("data"), split_name = a.str("split");
   std::vector<std::string> model_paths;
   {
     std::stringstream ss(model_arg);
@@ -108,21 +110,18 @@ int run(const std::vector<std::string>& argv) {
     if (model_paths.empty()) throw BadInput("eval: --model names no file");
   }
   const std::string model_path = model_paths[0];
-  const std::string report_dir = a.required("report");
-  const long tto = a.integer("tto-steps");
-  if (tto < 0 || tto > 100000) throw BadInput("eval: --tto-steps must be in [0, 100000]");
-  const double tto_prior = a.number("tto-prior");
-  if (!(tto_prior >= 0 && tto_prior < 1e6)) throw BadInput("eval: --tto-prior must be in [0, 1e6)");
-  const double tto_contour = a.number("tto-contour");
-  if (!(tto_contour >= 0 && tto_contour < 1e6)) throw BadInput("eval: --tto-contour must be in [0, 1e6)");
-  const long tto_kp = a.integer("tto-keypoint-params");
-  if (tto_kp != 0 && tto_kp != 1) throw BadInput("eval: --tto-keypoint-params must be 0 or 1");
-  const long gap_frames = a.integer("train-frames");
-  if (gap_frames < 0) throw BadInput("eval: --train-frames must be >= 0");
-  const long guises_flag = a.integer("new-rat-guises");
-  if (guises_flag != 0 && guises_flag != 1) throw BadInput("eval: --new-rat-guises must be 0 or 1");
-  const bool in_guises = guises_flag == 1;
-  auto be = backend_from(a, "eval");
+  const std::string report_dir = a.str("out");
+  const NewRatFit fit = new_rat_fit(a);
+  const long tto = fit.steps;
+  const double tto_prior = fit.prior, tto_contour = fit.contour;
+  const long gap_frames = a.integer_in("train-frames", 0, 100000000);
+  const bool in_guises = a.on("new-rat-per-point");
+  const double noise = a.number_in("keypoint-noise", 0, 1e6);
+  const double dropout = a.number_in("keypoint-dropout", 0, 0.9);
+  const long noise_seed = a.integer("noise-seed");
+  const long tta = a.integer_in("noisy-copies", 0, 1000);
+  const double tta_sigma = a.number_in("noisy-copies-sigma", 0, 1e6, Ends::open_low);
+  auto be = backend_from(a);
   auto m = model::load_checkpoint(model_path, *be);
   const data::Dataset d = [&] {
     data::Dataset x = data::read_dataset(dir);
@@ -135,22 +134,18 @@ int run(const std::vector<std::string>& argv) {
   if (d.keypoint_names != m->canonical().keypoint_names)
     throw BadInput(dir + "/dataset.json: keypoints differ from the model's (" + model_path + ")");
   const auto all = model::dataset_frames(d);
-  const double noise = a.number("keypoint-noise");
-  if (!(noise >= 0)) throw BadInput("eval: --keypoint-noise must be >= 0");
   // Every frame of the test ranges, labelled or not: the noise and the smoothing act on whole tracks, as on a
   // lab's file, and a new rat's test-time optimisation reads them all.
   const std::vector<model::Frame> test_clean = model::frames_in(all, it->second.test, false);
   std::vector<model::Frame> test_all = test_clean;
   if (noise > 0) {  // every method sees the same noisy keypoints
-    std::mt19937_64 rng(static_cast<uint64_t>(a.integer("noise-seed")));
+    std::mt19937_64 rng(static_cast<uint64_t>(noise_seed));
     std::normal_distribution<double> g(0, noise);
     for (auto& f : test_all) model::add_keypoint_noise(f, g, rng);
   }
-  const double dropout = a.number("keypoint-dropout");
-  if (!(dropout >= 0 && dropout <= 0.9)) throw BadInput("eval: --keypoint-dropout must be in [0, 0.9]");
   long dropped = 0;
   if (dropout > 0) {  // every method sees the same missing keypoints
-    std::mt19937_64 rng(static_cast<uint64_t>(a.integer("noise-seed")) * 2654435761ull + 7);
+    std::mt19937_64 rng(static_cast<uint64_t>(noise_seed) * 2654435761ull + 7);
     for (auto& f : test_all) dropped += model::drop_keypoints(f, dropout, 3, rng);
   }
   smooth_as_asked(smoothing, "eval", d.keypoint_names, test_all);
@@ -205,7 +200,7 @@ int run(const std::vector<std::string>& argv) {
       // is in no guise.
       model::FitOptions fo;
       fo.steps = static_cast<int>(tto);
-      fo.keypoint_params = tto_kp == 1;
+      fo.keypoint_params = fit.keypoint_params;
       fo.weight_prior = tto_prior;
       fo.weight_contour = tto_contour;
       // The round's frames and their masks, chosen and read once: which frames have masks does not depend on C, T.
@@ -280,27 +275,24 @@ int run(const std::vector<std::string>& argv) {
   // An ensemble (several --model): every model predicts the same frames with its own C, T (and ridge); the mean is
   // the prediction, the RMS distance of the members from it each point's spread.
   std::vector<Eigen::MatrixXd> pred_first, spread;
-  const long tta = a.integer("tta");
-  const double tta_sigma = a.number("tta-sigma");
   std::string tta_text;
   if (tta > 0) {
     char t[96];
     std::snprintf(t, sizeof t, " and %ld noisy copies of the keypoints (sigma %.1f mm)", tta, tta_sigma);
     tta_text = t;
   }
-  if (tta < 0 || tta > 1000 || !(tta_sigma > 0)) throw BadInput("eval: --tta must be in [0, 1000] and --tta-sigma > 0");
   if (model_paths.size() > 1 || tta > 0) {
     if (!new_rats.empty())
-      throw BadInput("eval: an ensemble (several --model, or --tta) is for rats the models have met; " + *new_rats.begin() + " is new");
+      throw BadInput("eval: an ensemble (several --model, or --noisy-copies) is for rats the models have met; " + *new_rats.begin() + " is new");
     std::vector<std::vector<Eigen::MatrixXd>> members{pred};
     // Test-time augmentation: the first model on noisy copies of the test keypoints (seeded by --noise-seed).
-    std::mt19937_64 tta_rng(static_cast<uint64_t>(a.integer("noise-seed")) * 6364136223846793005ull + 1442695040888963407ull);
+    std::mt19937_64 tta_rng(static_cast<uint64_t>(noise_seed) * 6364136223846793005ull + 1442695040888963407ull);
     std::normal_distribution<double> tta_noise(0, tta_sigma);
     for (long c = 0; c < tta; ++c) {
       std::vector<model::Frame> noisy = test_raw;
       for (auto& f : noisy) model::add_keypoint_noise(f, tta_noise, tta_rng);
       const auto prepared = m->prepare(noisy);
-      if (prepared.size() != test.size()) throw std::logic_error("eval: --tta's noisy copies lost frames");
+      if (prepared.size() != test.size()) throw std::logic_error("eval: --noisy-copies' copies lost frames");
       members.push_back(m->predict_world(prepared));
     }
     for (size_t i = 1; i < model_paths.size(); ++i) {

@@ -13,7 +13,9 @@
 #include "cli/args.hpp"
 #include "cli/backend_choice.hpp"
 #include "cli/command.hpp"
+#include "cli/model_options.hpp"
 #include "cli/predict_inputs.hpp"
+#include "cli/predict_options.hpp"
 #include "cli/predict_outputs.hpp"
 #include "cli/predict_session.hpp"
 #include "cli/progress.hpp"
@@ -139,60 +141,39 @@ int run(const std::vector<std::string>& args) {
          "file's frame n (a file that numbers a sample of the video's frames, as DANNCE's sampleID does: only those are drawn).");
   a.option("surfaces", "", "(this or --keypoints required) a folder of `ratbody predict --meshes`")
       .option("keypoints", "", "(this or --surfaces required) keypoint file: predicted first (into OUT/surfaces) without --surfaces; with it, the keypoints drawn "
-                               "(default: the file surface.json names)")
-      .option("model", "", "model file from `ratbody train`, without --surfaces (default: the shipped pretrained model)")
-      .option("map", "", "keypoint map (JSON, assets/maps/), as for predict")
-      .option("format", "auto", "auto | ratbody | anipose | dannce | sleap | dlc")
-      .option("units", "auto", "auto | mm | cm | m (the keypoint file's; the calibration is in the same units)")
-      .option("up", "auto", "auto | +z | -z | +y | -y | +x | -x (the keypoint file's up axis)")
-      .option("min-score", "0", "points scored below this are missing")
-      .option("track", "0", "sleap-anipose: which track")
-      .option("session", "", "ratbody dataset: which session")
-      .option("individual", "", "the rat: a ratbody dataset's individual, or a name for this rat")
-      .option("floor", "paws", "with --keypoints, as predict's --floor: paws (the lowest observed paw of each frame), none, or a "
-                               "height in mm (+z up) that the surface may not go more than 2 mm through")
-      .option("calibration", "", "(required) Anipose calibration.toml of the cameras (its distortion is applied)")
+                               "(default: the file surface.json names)");
+  add_model_option(a);
+  // As predict reads and predicts the file (the calibration is in the keypoint file's units); --frames are video frames too.
+  add_keypoint_reading_options(a);
+  add_prediction_options(a);
+  a.required_option("calibration", "Anipose calibration.toml of the cameras (its distortion is applied)")
       .option("video", "", "(required, once per camera) CAM=FILE: camera CAM's video (its name in the calibration), or a folder of its frames "
                           "as images (.png/.jpg, in name order); the MP4 written keeps the video's frame rate (30 for a folder)")
-      .option("frames", "", "A:B: only video frames A to B-1")
       .option("stills", "3", "PNG stills per camera, evenly spread over the frames with a surface (0: none)")
       .option("opacity", "0.55", "of the surface over the video, 0..1")
-      .option("out", "", "(required) output folder: CAM.mp4, CAM_FRAME.png (and surfaces/ when predicted here)")
+      .required_option("out", "output folder (created): CAM.mp4, CAM_FRAME.png (and surfaces/ when predicted here)")
       .flag("overwrite", "replace what an earlier overlay wrote in --out (without it a folder that holds files is refused)");
   add_backend_options(a);
   if (!a.parse(argv)) return kExitOk;
 
   // Everything that can be checked is, before any work and before --out is touched.
-  const std::string out = a.required("out"), cal_path = a.required("calibration");
+  const std::string out = a.str("out"), cal_path = a.str("calibration");
   const bool from_surfaces = a.given("surfaces");
   if (!from_surfaces && !a.given("keypoints")) throw BadInput("overlay: give --surfaces DIR (predict's output) or --keypoints FILE");
   if (from_surfaces && a.given("model")) throw BadInput("overlay: --model predicts from --keypoints; not with --surfaces");
   if (video_specs.empty()) throw BadInput("overlay: --video CAM=FILE is required (once per camera)");
-  const long stills = a.integer("stills");
-  if (stills < 0) throw BadInput("overlay: --stills must be 0 or more");
-  const model::FloorBound floor = parse_floor(a.str("floor"), "overlay");
-  const double opacity = a.number("opacity");
-  if (!(opacity >= 0 && opacity <= 1)) throw BadInput("overlay: --opacity must be in 0..1");
-  const std::optional<FrameRange> range = a.given("frames") ? std::optional(parse_frame_range(a.str("frames"))) : std::nullopt;
+  backend_name(a);
+  const ModelChoice models = model_choice(a);
+  PredictSettings st = predict_settings_from(a, models, true);
+  const long stills = a.integer_in("stills", 0, 100000);
+  const double opacity = a.number_in("opacity", 0, 1);
+  const std::optional<FrameRange> range = st.frames;
   const data::Calibration cal = data::read_calibration(cal_path);
 
   std::optional<SurfacesFolder> folder;
   if (from_surfaces) folder = read_surfaces_folder(a.str("surfaces"));
-  PredictSettings st;
   io::KeypointTrack kp;
   if (a.given("keypoints")) {
-    st.format = io::parse_keypoint_format(a.str("format"));
-    st.read.units = io::parse_units(a.str("units"));
-    st.read.up = io::parse_up_axis(a.str("up"));
-    st.read.min_score = a.number("min-score");
-    st.read.track = int(a.integer("track"));
-    st.read.session = a.str("session");
-    st.read.individual = a.str("individual");
-    st.rat = st.read.individual.empty() ? "rat" : st.read.individual;
-    if (a.given("map")) {
-      st.map_path = fs::absolute(a.str("map")).lexically_normal().string();
-      st.map = io::read_keypoint_map(a.str("map"));
-    }
     const std::string kp_path = a.str("keypoints");
     std::error_code ec;
     if (!fs::exists(kp_path, ec)) throw BadInput("--keypoints " + kp_path + ": no such file");
@@ -262,24 +243,15 @@ int run(const std::vector<std::string>& args) {
 
   if (!from_surfaces) {
     // Predict first, as `ratbody predict --meshes` does, into OUT/surfaces.
-    const bool shipped = !a.given("model");
-    if (!shipped && !fs::is_regular_file(a.str("model"))) throw BadInput("--model " + a.str("model") + ": no such file");
-    st.model_path = shipped ? "shipped:" + model::shipped_model_name() : fs::absolute(a.str("model")).lexically_normal().string();
-    st.meshes = true;
-    st.frames = range;
-    st.floor = floor;
-    st.request = {{"model", st.model_path}, {"map", st.map_path},           {"format", a.str("format")}, {"units", a.str("units")},
-                  {"up", a.str("up")},      {"frames", a.str("frames")},   {"min_score", a.str("min-score")},
-                  {"track", a.str("track")}, {"session", st.read.session}, {"individual", st.rat},
-                  {"meshes", true},         {"floor", a.str("floor")}, {"new_rat_guises", 1},         {"smooth_keypoints", "off"},
-                  {"backend", a.str("backend")}};
-    auto be = backend_from(a, "overlay");
-    if (shipped) std::printf("overlay: no --model: the shipped model %s predicts the surfaces\n", model::shipped_model_name().c_str());
-    auto m = shipped ? model::load_shipped_model(*be) : model::load_checkpoint(a.str("model"), *be);
-    check_map_gives_model_keypoints(m->canonical(), st);
+    check_model_files(models);
+    auto be = backend_from(a);
+    const auto members = load_models(models, *be, "overlay");
+    std::vector<model::RatBodyFormer*> run_models;
+    for (const auto& m : members) run_models.push_back(m.get());
+    check_map_gives_model_keypoints(run_models.front()->canonical(), st);
     const fs::path dir = stage.dir / "surfaces";
     fs::create_directories(dir);
-    predict_session(*m, st, SessionInput{a.str("keypoints"), fs::path(a.str("keypoints")).stem().string()}, dir);
+    predict_session(run_models, st, SessionInput{a.str("keypoints"), fs::path(a.str("keypoints")).stem().string()}, dir);
     folder = read_surfaces_folder(dir.string(), "predicted surfaces");
   }
 

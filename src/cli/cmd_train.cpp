@@ -30,20 +30,29 @@ std::string duration(double s) {
 
 int run(const std::vector<std::string>& argv) {
   Args a("train", "Train RatBodyFormer on a split of a dataset (docs/model.md).");
-  a.option("data", "", "dataset directory (docs/dataset-format.md)")
-      .option("split", "", "split name in splits.json, e.g. D1-a")
-      .option("out", "", "model file (safetensors), written when training ends (until then the best epoch is OUT.best); the training checkpoint is OUT.train")
+  a.required_option("data", "dataset directory (docs/dataset-format.md)")
+      .required_option("split", "split name in splits.json, e.g. D1-a")
+      .required_option("out", "model file to write (safetensors), when training ends (until then the best epoch is OUT.best); the "
+                              "training checkpoint is OUT.train")
       .option("epochs", "40", "epochs")
       .option("batch", "16", "frames per optimiser step")
       .option("lr", "0.0005", "peak learning rate (warm-up, then cosine decay)")
       .option("seed", "1", "seed of the initialisation and the shuffling")
-      .option("ct-every", "10", "epochs between rounds of C, T on L_s + L_p (0: never)")
-      .option("ct-keypoint-params", "1", "1: the C, T rounds also fit C_P, T_P through the network's inputs; 0: C_B, T_B only, network output held")
+      .option("rat-fit-every", "10", "epochs between rounds that fit each rat's scale and offset parameters (the paper's C, T) to its "
+                                     "masks, on the silhouette and position-consistency losses L_s + L_p (0: never)")
+      .alias("ct-every", "rat-fit-every")
+      .boolean("rat-fit-keypoint-params", true, "the rat-fit rounds also fit the keypoint-side parameters (C_P, T_P) through the network's "
+                                                "inputs; --no-rat-fit-keypoint-params: the body-side ones (C_B, T_B) only, the network's output held")
+      .alias("ct-keypoint-params", "rat-fit-keypoint-params")
       .option("new-rat-practice", "0", "fraction of the training frames that each epoch enter the network with the C, T a rat it has not met starts from (the met rats' mean T, their size-relative C at the rat's own size) instead of the rat's own: trains it for new rats (D3); in [0, 1]")
-      .option("lambda-p", "0.1", "weight of L_p")
+      .option("position-consistency-weight", "0.1", "weight of the position-consistency loss L_p, which keeps each point where its "
+                                                    "neighbours on the canonical surface put it (the paper's λ_p)")
+      .alias("lambda-p", "position-consistency-weight")
       .option("weight-decay", "0.0001", "AdamW's decoupled weight decay")
       .option("average-epochs", "0", "average the network's weights over the last N epochs and keep the average when it validates better than the best epoch (0: the best epoch)")
-      .option("d", "64", "model width (the compact network by default: 64 wide, 4 heads, 2 + 2 layers, FFN 256, as `ratbody experiment` uses; the paper's is --d 128 --heads 8 --layers 3 --hidden 512)")
+      .option("width", "64", "network width, d (the compact network by default: 64 wide, 4 heads, 2 + 2 layers, FFN 256, as `ratbody "
+                             "experiment` uses; the paper's is --width 128 --heads 8 --layers 3 --hidden 512)")
+      .alias("d", "width")
       .option("heads", "4", "attention heads")
       .option("layers", "2", "encoder and decoder layers (each)")
       .option("hidden", "256", "feed-forward hidden width")
@@ -57,42 +66,35 @@ int run(const std::vector<std::string>& argv) {
       .flag("resume", "resume from OUT.train (same options) and end as an uninterrupted run would");
   add_backend_options(a);
   if (!a.parse(argv)) return kExitOk;
-  const std::string dir = a.required("data"), split_name = a.required("split"), out = a.required("out");
-  auto positive = [&](const char* name, long max) {
-    const long v = a.integer(name);
-    if (v < 1 || v > max) throw BadInput(std::string("train: --") + name + " must be in [1, " + std::to_string(max) + "]");
-    return static_cast<int>(v);
-  };
+  backend_name(a);
+  const std::string guess = a.str("initial-guess");
+  if (guess != "ridge" && guess != "arap") throw BadInput("train: --initial-guess must be ridge or arap, got '" + guess + "'");
+  const std::string dir = a.str("data"), split_name = a.str("split"), out = a.str("out");
+  auto positive = [&](const char* name, long max) { return static_cast<int>(a.integer_in(name, 1, max)); };
   model::TrainOptions o;
   o.epochs = positive("epochs", 1000000);
   o.batch = positive("batch", 4096);
-  o.lr = a.number("lr");
-  o.seed = static_cast<uint64_t>(positive("seed", 1L << 40) );
-  o.ct_every = static_cast<int>(a.integer("ct-every"));
-  if (o.ct_every < 0) throw BadInput("train: --ct-every must be >= 0");
-  o.lambda_p = a.number("lambda-p");
-  o.weight_decay = a.number("weight-decay");
-  if (!(o.weight_decay >= 0 && o.weight_decay < 1)) throw BadInput("train: --weight-decay must be in [0, 1)");
-  const long average = a.integer("average-epochs");
-  if (average < 0 || average > o.epochs) throw BadInput("train: --average-epochs must be in [0, --epochs]");
-  o.average_epochs = static_cast<int>(average);
-  o.new_rat_practice = a.number("new-rat-practice");
-  if (!(o.new_rat_practice >= 0 && o.new_rat_practice <= 1)) throw BadInput("train: --new-rat-practice must be in [0, 1]");
-  const long ct_kp = a.integer("ct-keypoint-params");
-  if (ct_kp != 0 && ct_kp != 1) throw BadInput("train: --ct-keypoint-params must be 0 or 1");
-  o.fit.keypoint_params = ct_kp == 1;
-  if (!(o.lr > 0) || !(o.lambda_p >= 0)) throw BadInput("train: --lr must be > 0 and --lambda-p >= 0");
+  o.lr = a.number_in("lr", 0, 1, Ends::open_low);
+  o.seed = static_cast<uint64_t>(a.integer_in("seed", 1, 1L << 40));
+  o.ct_every = static_cast<int>(a.integer_in("rat-fit-every", 0, 1000000));
+  o.lambda_p = a.number_in("position-consistency-weight", 0, 1e6);
+  o.weight_decay = a.number_in("weight-decay", 0, 1, Ends::open_high);
+  o.average_epochs = static_cast<int>(a.integer_in("average-epochs", 0, o.epochs));
+  o.new_rat_practice = a.number_in("new-rat-practice", 0, 1);
+  o.fit.keypoint_params = a.on("rat-fit-keypoint-params");
   o.out = out;
   o.resume = a.on("resume");
   model::ModelConfig mc;
-  mc.network.d = positive("d", 4096);
+  mc.network.d = positive("width", 4096);
   mc.network.heads = positive("heads", 256);
   mc.network.encoder_layers = mc.network.decoder_layers = positive("layers", 64);
   mc.network.hidden = positive("hidden", 65536);
   mc.network.seed = o.seed;
   mc.arap_iterations = positive("arap-iterations", 1000);
   mc.rotate = !a.on("no-rotate");
-  if (mc.network.d % mc.network.heads) throw BadInput("train: --d must be a multiple of --heads");
+  if (mc.network.d % mc.network.heads)
+    throw BadInput("train: " + a.spelled("width") + " " + std::to_string(mc.network.d) + " must be a multiple of --heads " +
+                   std::to_string(mc.network.heads));
 
   const data::Dataset d = [&] {
     data::Dataset x = data::read_dataset(dir);
@@ -115,11 +117,9 @@ int run(const std::vector<std::string>& argv) {
   std::set<std::string> rats;
   for (const auto& f : train_raw) rats.insert(f.individual);
   // Keypoint-noise augmentation: the targets stay, the keypoints (and so the initial guess) are perturbed.
-  const double aug = a.number("augment-noise");
-  const long copies = a.integer("augment-copies");
-  if (!(aug >= 0) || copies < 0 || copies > 100) throw BadInput("train: --augment-noise must be >= 0, --augment-copies in [0, 100]");
-  const double dropout = a.number("augment-dropout");
-  if (!(dropout >= 0 && dropout <= 0.9)) throw BadInput("train: --augment-dropout must be in [0, 0.9]");
+  const double aug = a.number_in("augment-noise", 0, 1e6);
+  const long copies = a.integer_in("augment-copies", 0, 100);
+  const double dropout = a.number_in("augment-dropout", 0, 0.9);
   std::vector<model::Frame> train_all = train_raw;
   if (a.on("augment-mirror")) {
     std::set<std::string> ids;
@@ -149,7 +149,7 @@ int run(const std::vector<std::string>& argv) {
   std::printf("train: %s split %s: %zu labelled training frames (%zu rats), %zu validation frames\n", dir.c_str(),
               split_name.c_str(), train_raw.size(), rats.size(), val_raw.size());
 
-  auto be = backend_from(a, "train");
+  auto be = backend_from(a);
   geom::Mesh surface;
   if (std::filesystem::exists(mesh_path)) {
     surface = geom::read_mesh(mesh_path);
@@ -165,8 +165,6 @@ int run(const std::vector<std::string>& argv) {
   auto canonical = model::build_canonical(d, all, surface, {rats.begin(), rats.end()});
   std::printf("train: canonical surface %d vertices, %d keypoints, %d surface points, 1 unit = %.1f mm\n",
               canonical.surface.num_vertices(), canonical.K(), canonical.N(), canonical.unit_mm);
-  const std::string guess = a.str("initial-guess");
-  if (guess != "ridge" && guess != "arap") throw BadInput("train: --initial-guess must be ridge or arap");
   std::optional<model::RidgeBaseline> ridge;
   if (guess == "ridge") {
     ridge = model::RidgeBaseline::fit(d.keypoint_names, model::ridge_frames(train_raw, canonical.point_names),
