@@ -1,18 +1,23 @@
-// Killed runs of the commands that write what users keep (issue 22 item 3): `simulate`, `predict`, `eval` and
-// `annotate` SIGKILLed at seeded times leave no file under a final name that is not the finished run's: every
+// Killed runs of the commands that write what users keep (issue 22 item 3): `simulate`, `predict`, `eval`,
+// `annotate`, `import` and `experiment` SIGKILLed at seeded times leave no file under a final name that is not the finished run's: every
 // file found under the output's final names after a kill holds the bytes the uninterrupted run writes there
 // (names being staged, OUT.partial, .predict.partial/, NAME.tmp, .OUT.tmp-PID, are not final and are counted).
 // Each command runs once whole, into the same path, for the reference bytes, its duration and when it starts to
 // write; 4 kills each, at times drawn from a seed per command (kill_and_check).
 #include <gtest/gtest.h>
+#include <sys/wait.h>
+#include <unistd.h>
 
 #include <cstdio>
 #include <filesystem>
+#include <fstream>
 #include <map>
 #include <random>
+#include <sstream>
 #include <string>
 
 #include "support/files.hpp"
+#include "ratbody/io/keypoints.hpp"
 #include "support/killed_run.hpp"
 
 namespace ratbody {
@@ -162,8 +167,118 @@ TEST(ReliabilityKillCommands, predict_eval_and_annotate_killed_leave_no_output_t
   kill_and_check("eval", "eval --model " + inputs().model + " --data " + inputs().data + " --split D1-a --tto-steps 5 --report " + report,
                  report, 24);
   const std::string labelled = test::temp_path("killcmd_annotate/labelled");
-  kill_and_check("annotate", "annotate --model " + inputs().model + " --data " + inputs().data + " --split D1-a --out " + labelled,
-                 labelled, 25);
+  const std::string annotate = "annotate --model " + inputs().model + " --data " + inputs().data + " --split D1-a --out " + labelled;
+  kill_and_check("annotate", annotate, labelled, 25);
+  // What a kill leaves is the folder being made, .labelled.tmp-PID: the next run removes those of processes that are
+  // gone, and keeps a live process's (another annotate making the same OUT).
+  fs::remove_all(labelled);
+  const pid_t dead = fork();
+  if (dead == 0) _exit(0);
+  waitpid(dead, nullptr, 0);
+  const fs::path stale = fs::path(labelled).parent_path() / (".labelled.tmp-" + std::to_string(dead));
+  const fs::path live = fs::path(labelled).parent_path() / (".labelled.tmp-" + std::to_string(getpid()));
+  for (const auto& d : {stale, live}) {
+    fs::create_directories(d);
+    std::ofstream(d / "markers.csv") << "half";
+  }
+  const auto r = test::run_and_kill(annotate, {});
+  ASSERT_EQ(r.code, 0) << r.out;
+  EXPECT_FALSE(fs::exists(stale)) << "a dead run's staging folder is left";
+  EXPECT_TRUE(fs::exists(live / "markers.csv")) << "a live process's staging folder was removed";
+  EXPECT_TRUE(fs::exists(fs::path(labelled) / "markers.csv"));
+}
+
+// An Anipose file of `frames` frames of a walking rat, every keypoint observed (2 MB for 12000: about 1 s to import).
+std::string walking_rat_csv(int frames) {
+  static const float rat[10][3] = {{100, 0, 40}, {85, 10, 50}, {85, -10, 50}, {70, 15, 55}, {70, -15, 55},
+                                   {60, 20, 2},  {55, -20, 0}, {-30, 25, 1},  {-35, -25, 3}, {-70, 0, 30}};
+  std::ostringstream os;
+  for (const char* k : io::kModelKeypoints) os << k << "_x," << k << "_y," << k << "_z,";
+  os << "fnum\n";
+  for (int f = 0; f < frames; ++f) {
+    for (const auto& p : rat) os << p[0] + 0.01 * f << "," << p[1] << "," << p[2] << ",";
+    os << f << "\n";
+  }
+  return os.str();
+}
+
+// import stages the dataset in OUT.partial and renames it onto OUT when it has read it back: a kill leaves no OUT
+// (or the whole one). It does not remove a stage it finds (the name carries no process id, so a live import's
+// cannot be told from a dead one's): the next run refuses, exit 2, naming it.
+TEST(ReliabilityKillCommands, import_killed_leaves_no_dataset_and_the_next_run_names_its_stage) {
+  std::string map = R"({"format": "ratbody-keypoint-map", "version": 1, "keypoints": {)";
+  for (size_t k = 0; k < io::kModelKeypoints.size(); ++k)
+    map += std::string(k ? ", " : "") + "\"" + io::kModelKeypoints[k] + "\": \"" + io::kModelKeypoints[k] + "\"";
+  const std::string map_path = test::write_text("killcmd_import_map.json", map + "}}");
+  const std::string csv = test::write_text("killcmd_import_rat.csv", walking_rat_csv(12000));
+  const std::string out = test::temp_path("killcmd_import/ds");
+  const std::string args = "import --keypoints " + csv + " --map " + map_path + " --fps 30 --age-weeks 8 --out " + out;
+  kill_and_check("import", args, out, 26);
+
+  fs::remove_all(out);
+  fs::remove_all(out + ".partial");
+  const auto killed = test::run_and_kill(args, KillPlan::after_first_entry(0.05), fs::path(out).parent_path().string());
+  ASSERT_TRUE(killed.killed) << "import ended within 50 ms of its first file: " << killed.out;
+  ASSERT_FALSE(fs::exists(out)) << "a dataset stands under OUT after a kill 50 ms into the writing";
+  if (fs::exists(out + ".partial")) {
+    const auto next = test::run_and_kill(args, {});
+    EXPECT_EQ(next.code, 2) << next.out;
+    EXPECT_NE(next.out.find(out + ".partial exists (a failed import?); remove it first"), std::string::npos) << next.out;
+    EXPECT_FALSE(fs::exists(out));
+    fs::remove_all(out + ".partial");
+  }
+  const auto again = test::run_and_kill(args, {});
+  ASSERT_EQ(again.code, 0) << again.out;
+  EXPECT_TRUE(fs::exists(out + "/dataset.json"));
+}
+
+// experiment's result is OUT/RESULTS.md, written last; the models and reports it makes on the way are each written
+// whole by train and eval. Run into a folder that holds an earlier run's RESULTS.md and killed inside the write of
+// its own (everything else done), it leaves no RESULTS.md: the earlier one is removed when it starts, and its own is
+// never half there. Run again into an empty folder and killed at a seeded time, every model and report it left under
+// a final name is that first run's bytes (the runs are deterministic); train's OUT.best and OUT.train (its
+// best-so-far and checkpoint) are not final names.
+TEST(ReliabilityKillCommands, experiment_killed_leaves_no_results_and_only_whole_models_and_reports) {
+  const std::string data = test::temp_path("killcmd_experiment_data");
+  ASSERT_EQ(test::run_and_kill("simulate --out " + data + " --frames 24", {}).code, 0);
+  const std::string out = test::temp_path("killcmd_experiment/out");
+  const std::string args = "experiment paper --data " + data + " --splits D1-a --epochs 1 --out " + out;
+  fs::create_directories(out);
+  test::write_text("killcmd_experiment/out/RESULTS.md", "# an earlier run's results\n");
+  const auto last_write = test::run_and_kill(args, KillPlan::inside(out + "/RESULTS.md", 512));
+  ASSERT_TRUE(last_write.killed && last_write.write_held) << "killed " << last_write.killed << ", exit " << last_write.code << ", "
+                                                          << last_write.bytes_let_through << " bytes let through: " << last_write.out;
+  EXPECT_FALSE(fs::exists(out + "/RESULTS.md")) << "RESULTS.md stands after a kill inside its write";
+  auto not_final = [](const std::string& rel) {
+    return staged(rel) || rel.ends_with(".safetensors.best") || rel.ends_with(".safetensors.train");
+  };
+  std::map<std::string, std::string> reference;  // the models and reports of the run killed at its last write
+  for (const auto& [rel, bytes] : files_under(out, out))
+    if (!not_final(rel)) reference[rel] = bytes;
+  ASSERT_GE(reference.size(), 10u) << "the models and reports were not all written before RESULTS.md";
+
+  fs::remove_all(out);
+  std::mt19937_64 rng(27);
+  const double t = std::uniform_real_distribution<double>(0.1, 0.9)(rng) * last_write.seconds;
+  const auto at = test::run_and_kill(args, KillPlan::at(t));
+  ASSERT_TRUE(at.killed) << "ended before " << t << " s: " << at.out;
+  EXPECT_FALSE(fs::exists(out + "/RESULTS.md")) << "RESULTS.md stands after a kill at " << t << " s";
+  int whole_files = 0, other = 0;
+  for (const auto& [rel, bytes] : files_under(out, out)) {
+    if (not_final(rel)) {
+      ++other;
+      continue;
+    }
+    ++whole_files;
+    auto it = reference.find(rel);
+    ASSERT_TRUE(it != reference.end()) << "killed at " << t << " s, left " << rel << ", which a run does not write";
+    EXPECT_TRUE(it->second == bytes) << "killed at " << t << " s: " << rel << " (" << bytes.size()
+                                     << " bytes) is not the other run's (" << it->second.size() << " bytes)";
+  }
+  std::printf("experiment killed inside RESULTS.md's write after 512 bytes (%.1f s, %zu models and report files done): no "
+              "RESULTS.md, the earlier one removed; killed at %.2f s: no RESULTS.md, %d files under final names all the "
+              "other run's, %d staged or checkpoints\n",
+              last_write.seconds, reference.size(), t, whole_files, other);
 }
 
 }  // namespace
