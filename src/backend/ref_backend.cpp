@@ -77,10 +77,16 @@ struct HostStorage : detail::Storage {
   std::unique_ptr<float[]> data;
 };
 
-// RATBODY_PROFILE=1: wall time per operation (gemm per shape), printed to stderr when the backend goes.
+// RATBODY_PROFILE set and not "0" (as the vk backend's GPU profiler reads it, src/gpu/context.cpp): wall time per
+// operation (gemm per shape), printed to stderr when the backend goes.
+bool profile_requested() {
+  const char* v = std::getenv("RATBODY_PROFILE");
+  return v && *v && std::string(v) != "0";
+}
+
 class Profile {
  public:
-  Profile() : on_(std::getenv("RATBODY_PROFILE") && std::string(std::getenv("RATBODY_PROFILE")) == "1") {}
+  Profile() : on_(profile_requested()) {}
   ~Profile() {
     if (!on_ || rows_.empty()) return;
     std::vector<std::pair<double, std::string>> v;

@@ -6,8 +6,10 @@
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <optional>
 #include <stdexcept>
 
+#include "backend/env_knobs.hpp"
 #include "gpu/buffer.hpp"
 #include "gpu/pipeline.hpp"
 #include "gpu/recorder.hpp"
@@ -57,8 +59,11 @@ class VkBackend final : public Backend {
     tile_ = gemm_tile(dev_.info);
     // Lanes share A through subgroupShuffle only when a workgroup is exactly one subgroup.
     share_a_ok_ = dev_.info.subgroup_shuffle && tile_.lx == dev_.info.subgroup_size &&
-                  std::getenv("RATBODY_GEMM_NO_SHARE") == nullptr;
+                  !detail::env_switch("RATBODY_GEMM_NO_SHARE");
     group_ = std::min<uint32_t>(64, dev_.info.max_workgroup_invocations);
+    // Tuning overrides, read and checked once (docs/kernels.md, "Environment knobs"): the values the shaders take.
+    arap_fb_knob_ = detail::env_choice("RATBODY_ARAP_FB", {1, 4, 8});
+    subst_tc_knob_ = detail::env_choice("RATBODY_ARAP_SUBST_TC", {1, 2, 4, 8, 12, 16});
   }
   ~VkBackend() override {
     try {
@@ -139,7 +144,7 @@ class VkBackend final : public Backend {
 
     const auto& maxc = dev_.info.max_workgroup_count;
     const uint32_t gx = ceil_div(r.N, uint64_t(tile_.lx) * tile_.tn * 4);
-    const uint32_t rows_per_dispatch = std::min<uint64_t>(maxc[1], 65535) * tile_.tm;
+    const uint32_t rows_per_dispatch = std::min<uint64_t>(maxc[1], 65535) * tile_.tm;  // a 3D split: its own loop
     const uint32_t batch_per_dispatch = std::min<uint32_t>(maxc[2], 65535);
     // Split over batch and rows so that no dispatch exceeds the workgroup-count limits.
     for (uint32_t s0 = 0; s0 < r.batch; s0 += batch_per_dispatch) {
@@ -166,12 +171,7 @@ class VkBackend final : public Backend {
     } push{u32(y.size(), "elementwise size"), u32(a.offset(), "offset"), b ? u32(b->offset(), "offset") : 0,
            u32(y.offset(), "offset"), alpha, 0};
     const std::shared_ptr<Buffer> bindings[] = {buffer(a), b ? buffer(*b) : nullptr, buffer(y)};
-    const uint64_t items = vec4 ? y.size() / 4 : y.size();  // invocations
-    const uint64_t per_dispatch = uint64_t(std::min<uint32_t>(dev_.info.max_workgroup_count[0], 65535)) * group_;
-    for (uint64_t base = 0; base < items; base += per_dispatch) {
-      push.base = static_cast<uint32_t>(base);
-      rec_.dispatch(pipe, bindings, &push, sizeof push, ceil_div(std::min<uint64_t>(per_dispatch, items - base), group_));
-    }
+    dispatch_split(pipe, bindings, push, &decltype(push)::base, vec4 ? y.size() / 4 : y.size());
   }
 
   void run_reduce_sum(ReduceAxis axis, uint32_t rows, uint32_t cols, const Tensor& x, Tensor& y) override {
@@ -292,12 +292,8 @@ class VkBackend final : public Backend {
       uint32_t frames, n, off_l, off_g, frame0;
     } rpush{op.frames, op.n, off(loss), off(grad), 0};
     const std::shared_ptr<Buffer> r[] = {sums, buffer(loss), buffer(grad)};
-    auto& reduce = gpu::pipeline(dev_, "silhouette_loss_reduce", {});
-    const uint32_t per = std::min<uint32_t>(dev_.info.max_workgroup_count[0], 65535);
-    for (uint32_t f0 = 0; f0 < op.frames; f0 += per) {
-      rpush.frame0 = f0;
-      rec_.dispatch(reduce, r, &rpush, sizeof rpush, std::min(per, op.frames - f0));
-    }
+    // One workgroup per frame.
+    dispatch_split(gpu::pipeline(dev_, "silhouette_loss_reduce", {}), r, rpush, &decltype(rpush)::frame0, op.frames, 1);
   }
 
   void run_positional_encoding(const PositionalEncodingOp& op, const Tensor& coords, Tensor& dst) override {
@@ -335,7 +331,7 @@ class VkBackend final : public Backend {
           tc = c;
           break;
         }
-    if (const char* env = std::getenv("RATBODY_ARAP_SUBST_TC"); env && vec4) tc = std::max(1, std::atoi(env));
+    if (subst_tc_knob_ && vec4) tc = *subst_tc_knob_;
     const uint32_t spec[] = {local, vec4, tc};
     auto& pipe = gpu::pipeline(dev_, "arap_subst", spec);
     struct {
@@ -344,7 +340,7 @@ class VkBackend final : public Backend {
     const std::shared_ptr<Buffer> bindings[] = {buffer(rows), buffer(entries), buffer(b), buffer(x)};
     const uint64_t items = entries.size() / 8 + op.blocks;  // one per union entry, one per block (the finish)
     const uint32_t gx = ceil_div(ceil_div(groups, tc), local);
-    if (gx > std::min<uint32_t>(dev_.info.max_workgroup_count[0], 65535))
+    if (gx > max_groups_x())
       throw std::invalid_argument("arap_subst: too many right-hand sides for one dispatch");
     // Chunks of items (limits.glsl): the driver may keep the loops over the TC column groups as loops, and then
     // counts their iterations too: an entry costs up to 1 + TC, a block's finish up to 5 + 14 TC (its zeroing,
@@ -379,14 +375,10 @@ class VkBackend final : public Backend {
     if (t.offset() % 4 != 0) throw std::invalid_argument(std::string(what) + " must start at a multiple of 4 floats");
     return u32(t.offset() / 4, what);
   }
-  // One invocation per item, group_ per workgroup, split at the workgroup-count limit; Push has `base` last.
+  // One invocation per item (the splat kernels' push constants say where a dispatch starts in `base`).
   template <class Push>
   void dispatch_items(gpu::Pipeline& pipe, std::span<const std::shared_ptr<Buffer>> bindings, Push push, uint64_t items) {
-    const uint64_t per = uint64_t(std::min<uint32_t>(dev_.info.max_workgroup_count[0], 65535)) * group_;
-    for (uint64_t b0 = 0; b0 < items; b0 += per) {
-      push.base = static_cast<uint32_t>(b0);
-      rec_.dispatch(pipe, bindings, &push, sizeof push, ceil_div(std::min<uint64_t>(per, items - b0), group_));
-    }
+    dispatch_split(pipe, bindings, push, &Push::base, items);
   }
 
   void run_splat_project(const SplatProjectOp& op, const Tensor& means, const Tensor& covs, const Tensor& opacity,
@@ -658,14 +650,28 @@ class VkBackend final : public Backend {
  private:
   static uint32_t off(const Tensor& t) { return u32(t.offset(), "tensor offset"); }
 
-  // One invocation per row (or element), dispatches split at the workgroup-count limit; Push has row0.
+  // Workgroups along x a dispatch may have: the device's limit, at most 65535 (Vulkan's guaranteed minimum; the
+  // kernels' 32-bit `base` arithmetic is written for it).
+  uint32_t max_groups_x() const { return std::min<uint32_t>(dev_.info.max_workgroup_count[0], 65535); }
+
+  // The one place dispatches are split at the workgroup-count limit: `items` invocations, `per_group` to a
+  // workgroup along x (gy along y, the same in every dispatch), as few dispatches as the limit allows; each is told
+  // where its items start through the push constant `first`.
+  template <class Push>
+  void dispatch_split(gpu::Pipeline& pipe, std::span<const std::shared_ptr<Buffer>> bindings, Push push,
+                      uint32_t Push::*first, uint64_t items, uint32_t per_group = 0, uint32_t gy = 1) {
+    if (per_group == 0) per_group = group_;
+    const uint64_t per = uint64_t(max_groups_x()) * per_group;
+    for (uint64_t i0 = 0; i0 < items; i0 += per) {
+      push.*first = static_cast<uint32_t>(i0);
+      rec_.dispatch(pipe, bindings, &push, sizeof push, ceil_div(std::min<uint64_t>(per, items - i0), per_group), gy);
+    }
+  }
+
+  // One invocation per row (or element): the push constants' `row0`.
   template <class Push>
   void dispatch_rows(gpu::Pipeline& pipe, std::span<const std::shared_ptr<Buffer>> bindings, Push push, uint32_t rows) {
-    const uint64_t per = uint64_t(std::min<uint32_t>(dev_.info.max_workgroup_count[0], 65535)) * group_;
-    for (uint64_t r0 = 0; r0 < rows; r0 += per) {
-      push.row0 = static_cast<uint32_t>(r0);
-      rec_.dispatch(pipe, bindings, &push, sizeof push, ceil_div(std::min<uint64_t>(per, rows - r0), group_));
-    }
+    dispatch_split(pipe, bindings, push, &Push::row0, rows);
   }
 
   // arap_local and arap_rhs: one invocation per (vertex, frame), the same bindings and push constants.
@@ -673,11 +679,10 @@ class VkBackend final : public Backend {
                  Tensor& out) {
     // Four frames per invocation when their records are vec4-aligned (U of arap_local, rhs of arap_rhs): one
     // ring-entry load and one loop iteration serve them all. Eight measured no faster (rat, B = 1024, loaded
-    // VM: 80 against 84 frames per CPU-second). RATBODY_ARAP_FB overrides (tuning).
+    // VM: 80 against 84 frames per CPU-second). RATBODY_ARAP_FB overrides (tuning) where the records allow it.
     const Tensor& three = std::string(kernel) == "arap_local" ? in : out;
     uint32_t fb = three.offset() % 4 == 0 && op.frames % 4 == 0 ? 4 : 1;
-    if (const char* env = std::getenv("RATBODY_ARAP_FB"); env && fb > 1 && op.frames % std::atoi(env) == 0)
-      fb = std::max(1, std::atoi(env));
+    if (arap_fb_knob_ && fb > 1 && op.frames % *arap_fb_knob_ == 0) fb = *arap_fb_knob_;
     const uint32_t spec[] = {group_, fb};
     auto& pipe = gpu::pipeline(dev_, kernel, spec);
     struct {
@@ -685,12 +690,7 @@ class VkBackend final : public Backend {
     } push{op.n, op.frames, off(offset), off(table) / 4, off(in), off(out), 0};
     const std::shared_ptr<Buffer> bindings[] = {buffer(offset), buffer(table), buffer(in), buffer(out)};
     u32(uint64_t(op.n) * op.frames * 12, "arap records");
-    const uint64_t items = uint64_t(op.n) * op.frames / fb;  // invocations
-    const uint64_t per = uint64_t(std::min<uint32_t>(dev_.info.max_workgroup_count[0], 65535)) * group_;
-    for (uint64_t base = 0; base < items; base += per) {
-      push.base = static_cast<uint32_t>(base);
-      rec_.dispatch(pipe, bindings, &push, sizeof push, ceil_div(std::min<uint64_t>(per, items - base), group_));
-    }
+    dispatch_split(pipe, bindings, push, &decltype(push)::base, uint64_t(op.n) * op.frames / fb);
   }
 
   // The vec4 path of gemm.comp reads A and B four floats at a time (see the shader).
@@ -747,16 +747,12 @@ class VkBackend final : public Backend {
       uint32_t rows, cols, off_x, off_y, row0, chunk;
     } push{rows, cols, u32(off_x, "offset"), nchunks > 1 ? 0 : u32(off_y, "offset"), 0, chunk};
     const std::shared_ptr<Buffer> bindings[] = {x, out};
-    const uint64_t per_dispatch = uint64_t(std::min<uint32_t>(dev_.info.max_workgroup_count[0], 65535)) * group_;
-    for (uint64_t r0 = 0; r0 < rows; r0 += per_dispatch) {
-      push.row0 = static_cast<uint32_t>(r0);
-      rec_.dispatch(pipe, bindings, &push, sizeof push, ceil_div(std::min<uint64_t>(per_dispatch, rows - r0), group_),
-                    nchunks);
-    }
+    dispatch_split(pipe, bindings, push, &decltype(push)::row0, rows, group_, nchunks);
     if (nchunks > 1) reduce_cols(rows, nchunks, out, 0, y, off_y);
   }
 
   std::shared_ptr<gpu::Context> ctx_;
+  std::optional<uint32_t> arap_fb_knob_, subst_tc_knob_;
   gpu::detail::Device& dev_;
   gpu::Recorder rec_;
   GemmTile tile_;
