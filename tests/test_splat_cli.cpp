@@ -1,7 +1,7 @@
 // The GaussianRat commands end to end on a tiny simulated dataset with images: splat train (and --resume), splat eval
 // (report files), splat export (.ply), render (PNG, EXR, orbit, strip, MP4, --width/--height, --crop-margin); and the
 // bad inputs that must exit 2 naming the file or option with nothing written: an unknown camera (train, eval,
-// render), a frame range without frames, an image of the wrong size, missing images (train, and eval partway through
+// render), a frame range without frames, an image of the wrong size (train, eval), missing images (train, and eval partway through
 // its views), a Gaussians file of another surface (eval, render), a baseline file given as GaussianRat.
 #include <gtest/gtest.h>
 
@@ -252,6 +252,12 @@ TEST(SplatCli, BadInputExitsTwoNamingTheFileOrOption) {
   EXPECT_EQ(gap.code, 2) << gap.out;
   EXPECT_NE(gap.out.find(ratbody::data::frame_image_path(copy, "images", "s07w", "cam02", 10)), std::string::npos) << gap.out;
   EXPECT_FALSE(fs::exists(e.dir + "/r7"));
+  // An image of the wrong size met by eval after a good view (cam01 of frame 2, then the 10×10 cam00 of frame 2).
+  auto esize = run_cli("splat eval --backend ref --data " + copy + " --model " + e.model + " --session s07w --frames 2:2 --cameras 1,0 --gaussians " +
+                       g + " --report " + e.dir + "/r9");
+  EXPECT_EQ(esize.code, 2) << esize.out;
+  EXPECT_NE(esize.out.find(img), std::string::npos) << esize.out;
+  EXPECT_FALSE(fs::exists(e.dir + "/r9"));
   auto rmis = run_cli("render --backend ref --gaussians " + other + " --model " + e.model + " --keypoints " + e.data +
                       " --session s07w --individual rat_7w --calibration " + e.data + "/calibration.toml --camera cam00 --out " + e.dir + "/r8");
   EXPECT_EQ(rmis.code, 2) << rmis.out;
