@@ -1,8 +1,8 @@
 // The GaussianRat commands end to end on a tiny simulated dataset with images: splat train (and --resume), splat eval
 // (report files), splat export (.ply), render (PNG, EXR, orbit, strip, MP4, --width/--height, --crop-margin); and the
 // bad inputs that must exit 2 naming the file or option with nothing written: an unknown camera (train, eval,
-// render), a frame range without frames, an image of the wrong size (train, eval), missing images (train, and eval partway through
-// its views), a Gaussians file of another surface (eval, render), a baseline file given as GaussianRat.
+// render), a frame range without frames, an image of the wrong size (train, eval), missing images (train, and eval
+// partway through its views), a Gaussians file of another surface (eval, render), a baseline file given as GaussianRat.
 #include <gtest/gtest.h>
 
 #include <cmath>
