@@ -17,6 +17,7 @@
 #include <map>
 #include <sstream>
 #include <string>
+#include <vector>
 
 #include "ratbody/data/dataset.hpp"
 #include "ratbody/io/keypoints.hpp"
@@ -155,6 +156,47 @@ const PredictFixture& predict_fixture() {
     return x;
   }();
   return fx;
+}
+
+// Regular files under `dir` (recursively), by path: what a user would take for output.
+std::vector<std::string> files_in(const std::string& dir) {
+  std::vector<std::string> out;
+  std::error_code ec;
+  for (auto it = fs::recursive_directory_iterator(dir, ec); !ec && it != fs::recursive_directory_iterator(); it.increment(ec))
+    if (it->is_regular_file()) out.push_back(it->path().string());
+  return out;
+}
+
+// The other writers on a full disk: simulate (into OUT.partial, removed on the failure), train (OUT.best, the model
+// renamed onto OUT at the end) and eval (report files through NAME.tmp) end with exit 2 naming the file, and leave
+// no file: of eval, only the empty report folder it made.
+TEST(ReliabilityCli, a_full_disk_ends_simulate_train_and_eval_with_exit_2_naming_the_file_and_leaves_nothing) {
+  const std::string model = predict_fixture().model, data = test::temp_path("rel_predict_data");
+  const std::string dir = test::temp_path("rel_full_disk_writers");
+  fs::create_directories(dir);
+
+  const CliResult sim = run_with_file_limit("simulate --out " + dir + "/data --frames 24", 20 << 10);
+  EXPECT_EQ(sim.code, 2) << sim.out;
+  EXPECT_NE(sim.out.find(dir + "/data.partial/"), std::string::npos) << sim.out;
+  EXPECT_NE(sim.out.find("write failed (disk full?)"), std::string::npos) << sim.out;
+  EXPECT_TRUE(fs::is_empty(dir)) << "simulate left something in " << dir;
+
+  const CliResult tr = run_with_file_limit("train --data " + data + " --split D1-a --out " + dir + "/m.safetensors --epochs 2 --d 16 "
+                                           "--heads 2 --layers 1 --hidden 32 --arap-iterations 2 --ct-every 0",
+                                           100 << 10);
+  EXPECT_EQ(tr.code, 2) << tr.out;
+  EXPECT_NE(tr.out.find(dir + "/m.safetensors.best: write failed (disk full?)"), std::string::npos) << tr.out;
+  EXPECT_TRUE(fs::is_empty(dir)) << "train left something in " << dir;
+
+  const CliResult ev = run_with_file_limit("eval --model " + model + " --data " + data + " --split D1-a --tto-steps 5 --report " + dir + "/report",
+                                           30 << 10);
+  EXPECT_EQ(ev.code, 2) << ev.out;
+  EXPECT_NE(ev.out.find(dir + "/report"), std::string::npos) << ev.out;
+  EXPECT_NE(ev.out.find("disk full?"), std::string::npos) << ev.out;
+  EXPECT_EQ(files_in(dir), std::vector<std::string>{}) << "eval left files in " << dir;
+  for (const auto& [r, name] : {std::pair{&sim, "ratbody simulate:"}, {&tr, "ratbody train:"}, {&ev, "ratbody eval:"}})
+    if (const size_t at = r->out.find(name); at != std::string::npos)
+      std::printf("%s\n", r->out.substr(at, r->out.find('\n', at) - at).c_str());  // what a user reads
 }
 
 std::string rat_csv(const std::string& name, double scale,
