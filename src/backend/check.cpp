@@ -58,8 +58,10 @@ std::vector<float> run_case(Backend& be, const KernelCase& kc) {
   return be.read(out);
 }
 
-std::vector<NamedCase> standard_cases(uint64_t seed) {
-  std::vector<NamedCase> cases;
+namespace {
+
+// The self-check cases of GEMM.
+void add_gemm_cases(std::vector<NamedCase>& cases, uint64_t seed) {
   // GEMM: a tile-multiple shape, odd shapes, both transposes, a batch with beta and bias.
   struct G {
     uint32_t M, N, K, batch;
@@ -88,6 +90,10 @@ std::vector<NamedCase> standard_cases(uint64_t seed) {
                         (g.tb ? " Bt" : "") + (g.bias ? " +bias" : "") + (g.beta != 0 ? " beta" : "");
     cases.push_back({"gemm", shape, 1e-10, std::move(kc)});
   }
+}
+
+// The self-check cases of element-wise ops.
+void add_elementwise_cases(std::vector<NamedCase>& cases, uint64_t seed) {
   // Element-wise: every op at a length that is not a multiple of the workgroup.
   for (EwOp op : {EwOp::add, EwOp::mul, EwOp::scale, EwOp::relu, EwOp::relu_bwd, EwOp::gelu, EwOp::gelu_bwd}) {
     KernelCase kc;
@@ -99,6 +105,10 @@ std::vector<NamedCase> standard_cases(uint64_t seed) {
     };
     cases.push_back({"elementwise", to_string(op) + " n=1003", 1e-10, std::move(kc)});
   }
+}
+
+// The self-check cases of the reductions.
+void add_reduce_cases(std::vector<NamedCase>& cases, uint64_t seed) {
   // Reductions: a shape with one chunk and one with several (two passes).
   for (auto [rows, cols] : {std::pair<uint32_t, uint32_t>{7, 5}, {1000, 37}, {3, 1000}}) {
     for (ReduceAxis axis : {ReduceAxis::rows, ReduceAxis::cols}) {
@@ -112,6 +122,10 @@ std::vector<NamedCase> standard_cases(uint64_t seed) {
                        std::to_string(rows) + "x" + std::to_string(cols), 1e-10, std::move(kc)});
     }
   }
+}
+
+// The self-check cases of the Transformer's layer norm, softmax and AdamW.
+void add_transformer_cases(std::vector<NamedCase>& cases, uint64_t seed) {
   // Transformer pieces at the model's widths: layer norm over d = 128, attention softmax over 10 keys with a
   // keep mask per frame, one AdamW step. Several outputs share one poisoned output tensor.
   {
@@ -168,6 +182,10 @@ std::vector<NamedCase> standard_cases(uint64_t seed) {
     };
     cases.push_back({"adamw", "n=1001, 2 steps", 1e-11, std::move(kc)});
   }
+}
+
+// The self-check cases of the losses L_3D (point_l2), L_p and L_s.
+void add_loss_cases(std::vector<NamedCase>& cases, uint64_t seed) {
   {
     const uint32_t n = 333;
     KernelCase kc;
@@ -248,6 +266,10 @@ std::vector<NamedCase> standard_cases(uint64_t seed) {
                        std::move(kc)});
     }
   }
+}
+
+// The self-check cases of the positional encoding.
+void add_positional_encoding_cases(std::vector<NamedCase>& cases, uint64_t seed) {
   {
     // The model's positional features: 157 tokens of 16 coordinates, 2 frequencies, into columns 3..66 of 67.
     const PositionalEncodingOp op{157, 16, 2, 157 * 4, 67, 3};
@@ -258,6 +280,10 @@ std::vector<NamedCase> standard_cases(uint64_t seed) {
     kc.run = [=](Backend& be, std::vector<Tensor>& in, Tensor& out) { be.positional_encoding(op, in[0], out); };
     cases.push_back({"positional_enc", "157 tokens x 4, E 16, L 2", 1e-10, std::move(kc)});
   }
+}
+
+// The self-check cases of the ARAP kernels.
+void add_arap_cases(std::vector<NamedCase>& cases, uint64_t seed) {
   // ARAP: the ring kernels on a bumpy grid (frames 4: the four-frame path; 3: one frame per invocation), and
   // a random substitution walk longer than one dispatch (vec4 and scalar columns).
   {
@@ -323,6 +349,10 @@ std::vector<NamedCase> standard_cases(uint64_t seed) {
       cases.push_back({"arap_subst", shape, 1e-10, std::move(kc)});
     }
   }
+}
+
+// The self-check cases of GaussianRat's rasteriser.
+void add_splat_cases(std::vector<NamedCase>& cases, uint64_t seed) {
   {
     // GaussianRat's projection (records) and its backward, 1000 Gaussians in front of a 160x120 camera, means
     // inside the image (so float and double keep the same ones); and the SSIM loss's gradient at 61x47.
@@ -390,6 +420,20 @@ std::vector<NamedCase> standard_cases(uint64_t seed) {
     };
     cases.push_back({"splat_ssim", "61x47, gradient", 1e-9, std::move(ssim)});
   }
+}
+
+}  // namespace
+
+std::vector<NamedCase> standard_cases(uint64_t seed) {
+  std::vector<NamedCase> cases;  // in this order in every self-check table
+  add_gemm_cases(cases, seed);
+  add_elementwise_cases(cases, seed);
+  add_reduce_cases(cases, seed);
+  add_transformer_cases(cases, seed);
+  add_loss_cases(cases, seed);
+  add_positional_encoding_cases(cases, seed);
+  add_arap_cases(cases, seed);
+  add_splat_cases(cases, seed);
   return cases;
 }
 
