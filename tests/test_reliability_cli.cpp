@@ -168,9 +168,9 @@ std::vector<std::string> files_in(const std::string& dir) {
 }
 
 // The other writers on a full disk: simulate (into OUT.partial, removed on the failure), train (OUT.best, the model
-// renamed onto OUT at the end) and eval (report files through NAME.tmp) end with exit 2 naming the file, and leave
-// no file: of eval, only the empty report folder it made.
-TEST(ReliabilityCli, a_full_disk_ends_simulate_train_and_eval_with_exit_2_naming_the_file_and_leaves_nothing) {
+// renamed onto OUT at the end), eval (report files through NAME.tmp) and predict (OUT/.predict.partial) end with
+// exit 2 naming the file, and leave no file: of eval, only the empty report folder it made.
+TEST(ReliabilityCli, a_full_disk_ends_simulate_train_eval_and_predict_with_exit_2_naming_the_file_and_leaves_nothing) {
   const std::string model = predict_fixture().model, data = test::temp_path("rel_predict_data");
   const std::string dir = test::temp_path("rel_full_disk_writers");
   fs::create_directories(dir);
@@ -194,7 +194,17 @@ TEST(ReliabilityCli, a_full_disk_ends_simulate_train_and_eval_with_exit_2_naming
   EXPECT_NE(ev.out.find(dir + "/report"), std::string::npos) << ev.out;
   EXPECT_NE(ev.out.find("disk full?"), std::string::npos) << ev.out;
   EXPECT_EQ(files_in(dir), std::vector<std::string>{}) << "eval left files in " << dir;
-  for (const auto& [r, name] : {std::pair{&sim, "ratbody simulate:"}, {&tr, "ratbody train:"}, {&ev, "ratbody eval:"}})
+  fs::remove_all(dir + "/report");
+
+  const CliResult pr = run_with_file_limit("predict --model " + model + " --keypoints " + data + " --session s07w --individual rat_7w "
+                                           "--frames 0:12 --meshes --out " + dir + "/pred",
+                                           20 << 10);
+  EXPECT_EQ(pr.code, 2) << pr.out;
+  EXPECT_NE(pr.out.find(dir + "/pred/.predict.partial/"), std::string::npos) << pr.out;
+  EXPECT_NE(pr.out.find("disk full?"), std::string::npos) << pr.out;
+  EXPECT_TRUE(fs::is_empty(dir)) << "predict left something in " << dir;
+  for (const auto& [r, name] :
+       {std::pair{&sim, "ratbody simulate:"}, {&tr, "ratbody train:"}, {&ev, "ratbody eval:"}, {&pr, "ratbody predict:"}})
     if (const size_t at = r->out.find(name); at != std::string::npos)
       std::printf("%s\n", r->out.substr(at, r->out.find('\n', at) - at).c_str());  // what a user reads
 }
