@@ -1,6 +1,7 @@
 // ratbody train: train RatBodyFormer on a split of a dataset (docs/model.md).
 #include <cstdio>
 #include <filesystem>
+#include <limits>
 #include <random>
 #include <optional>
 #include <set>
@@ -8,6 +9,7 @@
 #include "cli/args.hpp"
 #include "cli/backend_choice.hpp"
 #include "cli/command.hpp"
+#include "cli/dataset_options.hpp"
 #include "ratbody/geom/mesh_io.hpp"
 #include "ratbody/model/augment.hpp"
 #include "ratbody/model/keypoint_dropout.hpp"
@@ -28,11 +30,12 @@ std::string duration(double s) {
   return b;
 }
 
+constexpr double kNoLimit = std::numeric_limits<double>::infinity();
+
 int run(const std::vector<std::string>& argv) {
   Args a("train", "Train RatBodyFormer on a split of a dataset (docs/model.md).");
-  a.required_option("data", "dataset directory (docs/dataset-format.md)")
-      .required_option("split", "split name in splits.json, e.g. D1-a")
-      .required_option("out", "model file to write (safetensors), when training ends (until then the best epoch is OUT.best); the "
+  add_dataset_options(a, "split name in splits.json, e.g. D1-a");
+  a.required_option("out", "model file to write (safetensors), when training ends (until then the best epoch is OUT.best); the "
                               "training checkpoint is OUT.train")
       .option("epochs", "40", "epochs")
       .option("batch", "16", "frames per optimiser step")
@@ -74,10 +77,10 @@ int run(const std::vector<std::string>& argv) {
   model::TrainOptions o;
   o.epochs = positive("epochs", 1000000);
   o.batch = positive("batch", 4096);
-  o.lr = a.number_in("lr", 0, 1, Ends::open_low);
+  o.lr = a.number_in("lr", 0, kNoLimit, Ends::open_low);  // no upper bound: a test drives a training to NaN with 1e30
   o.seed = static_cast<uint64_t>(a.integer_in("seed", 1, 1L << 40));
   o.ct_every = static_cast<int>(a.integer_in("rat-fit-every", 0, 1000000));
-  o.lambda_p = a.number_in("position-consistency-weight", 0, 1e6);
+  o.lambda_p = a.number_in("position-consistency-weight", 0);
   o.weight_decay = a.number_in("weight-decay", 0, 1, Ends::open_high);
   o.average_epochs = static_cast<int>(a.integer_in("average-epochs", 0, o.epochs));
   o.new_rat_practice = a.number_in("new-rat-practice", 0, 1);
@@ -108,16 +111,14 @@ int run(const std::vector<std::string>& argv) {
     }
     return x;
   }();
-  auto it = d.splits.find(split_name);
-  if (it == d.splits.end()) throw BadInput(dir + "/splits.json: no split named '" + split_name + "'");
-  const data::Split& split = it->second;
+  const data::Split& split = split_named(d, a);
   const std::string mesh_path = (std::filesystem::path(dir) / "canonical.ply").string();
   const auto all = model::dataset_frames(d);
   const auto train_raw = model::frames_in(all, split.train, true), val_raw = model::frames_in(all, split.val, true);
   std::set<std::string> rats;
   for (const auto& f : train_raw) rats.insert(f.individual);
   // Keypoint-noise augmentation: the targets stay, the keypoints (and so the initial guess) are perturbed.
-  const double aug = a.number_in("augment-noise", 0, 1e6);
+  const double aug = a.number_in("augment-noise", 0);
   const long copies = a.integer_in("augment-copies", 0, 100);
   const double dropout = a.number_in("augment-dropout", 0, 0.9);
   std::vector<model::Frame> train_all = train_raw;
