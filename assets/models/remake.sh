@@ -9,7 +9,7 @@ bin=./build/ratbody
 mkdir -p "$work"
 [ -f "$work/paper/dataset.json" ] || $bin simulate --preset paper --resolution 160x120 --out "$work/paper"
 $bin train --data "$work/paper" --split D3 --out "$work/ratbody-sim-rat10.safetensors" --backend ref --seed 1 --epochs 20 \
-  --augment-noise 8 --augment-copies 1 --augment-dropout 0.1 --ct-every 0
+  --augment-noise 8 --augment-copies 1 --augment-dropout 0.1 --rat-fit-every 0
 if cmp "$work/ratbody-sim-rat10.safetensors" assets/models/ratbody-sim-rat10.safetensors; then
   echo "remake: the same bytes as assets/models/ratbody-sim-rat10.safetensors"
 else
