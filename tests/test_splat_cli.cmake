@@ -1,5 +1,3 @@
 # Runs the built tool (GaussianRat's commands) and reads its outputs with the splat and io readers.
-find_package(Eigen3 3.3 REQUIRED NO_MODULE)
-target_link_libraries(${name} PRIVATE Eigen3::Eigen)
 target_compile_definitions(${name} PRIVATE RATBODY_CLI_PATH="$<TARGET_FILE:ratbody_cli>")
 add_dependencies(${name} ratbody_cli)
