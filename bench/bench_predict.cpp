@@ -9,8 +9,8 @@
 // its bead (the CLI's default). Then model::predict_sequence, the function `ratbody predict` and the Python module
 // call, in chunks of the row's size (the CLI's 256, or 1 and 64 to see what the chunk costs), each chunk's files
 // written by the sink (surface CSV, HDF5, one point-cloud PLY per frame, with meshes one mesh PLY per frame) into a
-// scratch folder and deleted again, so that 54,000 frames need no 15 GB of disk. (`ratbody predict` itself keeps the
-// session's points for one surface.csv / .h5; the benchmark writes a file per chunk instead.)
+// scratch folder and deleted again, so that 54,000 frames need no 15 GB of disk. (`ratbody predict` itself writes one
+// surface.csv / .h5 a chunk at a time, io::SurfaceStreamWriter; the benchmark writes a file per chunk instead.)
 //
 // Counters (seconds over the whole session): read (the keypoint file and the sequence), guess (prepare: the ARAP
 // initial guess of every frame), network (predict_world), guises (predict_in_guises: prepare and network again per

@@ -152,13 +152,12 @@ SessionResult predict_session(const std::vector<model::RatBodyFormer*>& models, 
     o.smoothing_sigma_frames = st.smoothing.sigma_frames;
   }
 
-  // Every frame of the file (or the range) is in the outputs; a frame that could not be predicted has no valid points.
-  io::SurfaceTrack s;
-  s.point_names = cm.point_names;
-  s.frames = kp.frames;
-  s.xyz.assign(kp.num_frames() * N * 3, std::nanf(""));
-  s.valid.assign(kp.num_frames() * N, 0);
-  if (models.size() > 1) s.spread_mm.assign(kp.num_frames() * N, std::nanf(""));
+  // Every frame of the file (or the range) is in the outputs; a frame that could not be predicted has no valid
+  // points. surface.csv and surface.h5 are written a chunk at a time, as the point clouds and meshes are: a
+  // session's points are never held whole (docs/reliability.md, large inputs).
+  io::SurfaceStreamWriter surface((dir / "surface.csv").string(), (dir / "surface.h5").string(), cm.point_names, kp.frames,
+                                  models.size() > 1);
+  size_t plys = 0;
   std::vector<int> faces;
   for (int f = 0; f < cm.surface.num_faces(); ++f)
     for (int c = 0; c < 3; ++c) faces.push_back(cm.surface.F(f, c));
@@ -171,15 +170,16 @@ SessionResult predict_session(const std::vector<model::RatBodyFormer*>& models, 
   o.progress = [&](size_t done, size_t) { progress.advance(done - advanced), advanced = done; };
   const model::SequenceSummary sum = model::predict_sequence(models, seq, o, [&](const model::SequenceChunk& c) {
     const size_t nv = static_cast<size_t>(cm.surface.num_vertices());
+    surface.add(c.first, c.frames.size(), c.points, c.spread_mm, c.predicted);
+    io::SurfaceTrack pt;  // the chunk's point clouds (a frame not predicted: an empty one)
+    pt.point_names = cm.point_names, pt.frames = c.frames, pt.xyz = c.points;
+    if (std::find(c.predicted.begin(), c.predicted.end(), uint8_t{0}) != c.predicted.end())
+      for (size_t k = 0; k < c.frames.size(); ++k) pt.valid.insert(pt.valid.end(), N, c.predicted[k] ? 1 : 0);
+    plys += io::write_surface_ply_points((dir / "points").string(), "points", pt).size();
     io::SurfaceTrack ms;  // the chunk's meshes, written now: a session's meshes are never held whole
     ms.point_names = vertex_names;
     for (size_t k = 0; k < c.frames.size(); ++k) {
       if (!c.predicted[k]) continue;
-      const size_t f = c.first + k;
-      std::copy_n(c.points.begin() + static_cast<std::ptrdiff_t>(k * N * 3), N * 3, s.xyz.begin() + static_cast<std::ptrdiff_t>(f * N * 3));
-      std::fill_n(s.valid.begin() + static_cast<std::ptrdiff_t>(f * N), N, uint8_t{1});
-      if (!c.spread_mm.empty())
-        std::copy_n(c.spread_mm.begin() + static_cast<std::ptrdiff_t>(k * N), N, s.spread_mm.begin() + static_cast<std::ptrdiff_t>(f * N));
       if (st.meshes) {
         ms.frames.push_back(c.frames[k]);
         ms.xyz.insert(ms.xyz.end(), c.vertices.begin() + static_cast<std::ptrdiff_t>(k * nv * 3),
@@ -215,14 +215,13 @@ SessionResult predict_session(const std::vector<model::RatBodyFormer*>& models, 
   if (models.size() > 1) std::printf("predict: an ensemble of %zu models: the mean of their points, each point's spread_mm their RMS distance from it\n", models.size());
   if (r.predicted == 0)
     throw BadInput(in.path + ": no frame has enough keypoints to predict (3, and a head and the tail base or a left/right pair)");
-  if (r.skipped == 0) s.valid.clear();
 
   // What the outputs are, in the HDF5 file's attributes and in surface.json.
   const std::string units_how = st.read.units == io::Units::automatic ? "checked" : "stated";
   const std::string up_how = st.read.up == io::UpAxis::automatic ? "checked" : "stated";
   const std::string up_change = kp.source_up == "+z" ? "none" : kp.source_up + " rotated onto +z";
   const auto [lo, hi] = std::minmax_element(kp.frames.begin(), kp.frames.end());
-  s.attributes = {{"ratbody_version", version()},
+  const std::map<std::string, std::string> attributes = {{"ratbody_version", version()},
                   {"ratbody_commit", commit()},
                   {"model_file", st.model_path},
                   {"map_file", st.map_path},
@@ -244,9 +243,7 @@ SessionResult predict_session(const std::vector<model::RatBodyFormer*>& models, 
                   {"ensemble_models", std::to_string(models.size())},
                   {"floor", st.meshes ? floor_text(st.floor) : ""},
                   {"surface_landmarks", seq.landmark_names.empty() ? "" : landmark_text(*st.map)}};
-  io::write_surface_csv((dir / "surface.csv").string(), s);
-  io::write_surface_h5((dir / "surface.h5").string(), s);
-  const auto plys = io::write_surface_ply_points((dir / "points").string(), "points", s);
+  surface.finish(attributes);
 
   std::vector<std::string> missing;  // the model's keypoints the map does not give
   const auto given = given_by_map(cm, st);
@@ -259,7 +256,7 @@ SessionResult predict_session(const std::vector<model::RatBodyFormer*>& models, 
   j["ratbody"] = {{"version", version()}, {"commit", commit()}};
   j["model"] = {{"file", st.model_path}, {"keypoints", cm.keypoint_names}, {"points", N}, {"surface_vertices", cm.surface.num_vertices()},
                 {"ensemble", models.size() > 1 ? json(models.size()) : json(nullptr)}};
-  j["keypoints"] = {{"file", s.attributes["source_file"]},
+  j["keypoints"] = {{"file", attributes.at("source_file")},
                     {"format", kp.source_format},
                     {"map", st.map ? json(st.map_path) : json(nullptr)},
                     {"map_skeleton", st.map ? json(st.map->skeleton) : json(nullptr)},
@@ -281,7 +278,7 @@ SessionResult predict_session(const std::vector<model::RatBodyFormer*>& models, 
   j["outputs"] = {{"units", "mm"},
                   {"csv", "surface.csv"},
                   {"hdf5", "surface.h5"},
-                  {"points", "points/points_FRAME.ply (" + std::to_string(plys.size()) + " files)"},
+                  {"points", "points/points_FRAME.ply (" + std::to_string(plys) + " files)"},
                   {"meshes", st.meshes ? json("meshes/mesh_FRAME.ply (" + std::to_string(meshes) + " files)") : json(nullptr)},
                   {"spread_mm", models.size() > 1 ? json("each point's spread over the ensemble's " + std::to_string(models.size()) +
                                                          " models, the RMS distance of their points from the mean (mm): surface.csv's "
@@ -299,7 +296,7 @@ SessionResult predict_session(const std::vector<model::RatBodyFormer*>& models, 
 
   r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   std::printf("predict: %zu frames predicted (%.1f frames/s), %d without enough keypoints; %zu point clouds%s\n", r.predicted,
-              double(r.frames) / std::max(r.seconds, 1e-9), r.skipped, plys.size(),
+              double(r.frames) / std::max(r.seconds, 1e-9), r.skipped, plys,
               st.meshes ? (", " + std::to_string(meshes) + " meshes (" + std::to_string(cm.surface.num_vertices()) + " vertices, " +
                            std::to_string(cm.surface.num_faces()) + " faces each)").c_str()
                         : "");

@@ -6,7 +6,9 @@
 #include <charconv>
 #include <cmath>
 #include <cstdio>
+#include <algorithm>
 #include <filesystem>
+#include <fstream>
 #include <limits>
 #include <map>
 #include <ostream>
@@ -246,6 +248,185 @@ void write_surface_h5(const std::string& path, const SurfaceTrack& s) {
     write_h5_body(tmp, path, s);
     return true;
   });
+}
+
+// ---- streamed: surface.csv and surface.h5 a chunk at a time -------------------------------------------
+struct SurfaceStreamWriter::Impl {
+  std::string csv_path, h5_path, csv_tmp, h5_tmp;
+  std::vector<std::string> names;
+  std::vector<int> frames;
+  std::vector<uint8_t> predicted;  // per frame: the valid dataset is made from it at finish
+  bool spread = false, finished = false;
+  size_t next = 0;  // the first frame not yet added
+  std::ofstream csv;
+  H5Id file, points, spread_ds;
+
+  void write_rows(size_t first, size_t count, hid_t ds, size_t width, const std::vector<float>& v) {
+    const hsize_t N = names.size();
+    std::vector<hsize_t> start{first, 0}, size{count, N};
+    if (width == 3) start.push_back(0), size.push_back(3);
+    H5Id fs(H5Dget_space(ds), H5Sclose);
+    H5Id ms(H5Screate_simple(static_cast<int>(size.size()), size.data(), nullptr), H5Sclose);
+    h5_check(H5Sselect_hyperslab(fs.get(), H5S_SELECT_SET, start.data(), nullptr, size.data(), nullptr), h5_path, "a chunk");
+    h5_check(H5Dwrite(ds, H5T_NATIVE_FLOAT, ms.get(), fs.get(), H5P_DEFAULT, v.data()), h5_path, "a chunk");
+  }
+  H5Id make_dataset(const char* name, hid_t type, const std::vector<hsize_t>& dims) {
+    H5Id space(H5Screate_simple(static_cast<int>(dims.size()), dims.data(), nullptr), H5Sclose);
+    H5Id dcpl(H5Pcreate(H5P_DATASET_CREATE), H5Pclose);
+    H5Pset_obj_track_times(dcpl.get(), false);  // the same surface, the same bytes (as h5_write_dataset)
+    H5Id ds(H5Dcreate2(file.get(), name, type, space.get(), H5P_DEFAULT, dcpl.get(), H5P_DEFAULT), H5Dclose);
+    if (!ds.ok()) fail(h5_path, "", std::string("HDF5 cannot create dataset ") + name);
+    return ds;
+  }
+  void units(hid_t ds) {
+    H5Id st = h5_vlen_string_type();
+    H5Id as(H5Screate(H5S_SCALAR), H5Sclose);
+    H5Id a(H5Acreate2(ds, "units", st.get(), as.get(), H5P_DEFAULT, H5P_DEFAULT), H5Aclose);
+    const char* mm = "mm";
+    h5_check(a.ok() ? H5Awrite(a.get(), st.get(), &mm) : -1, h5_path, "the units attribute");
+  }
+  void remove_temporaries() {
+    csv.close();
+    spread_ds.reset(), points.reset(), file.reset();
+    std::error_code ec;
+    fs::remove(csv_tmp, ec), fs::remove(h5_tmp, ec);
+  }
+};
+
+SurfaceStreamWriter::SurfaceStreamWriter(const std::string& csv_path, const std::string& h5_path, std::vector<std::string> point_names,
+                                         std::vector<int> frames, bool spread)
+    : impl_(std::make_unique<Impl>()) {
+  Impl& m = *impl_;
+  m.csv_path = csv_path, m.h5_path = h5_path, m.csv_tmp = temporary_path(csv_path), m.h5_tmp = temporary_path(h5_path);
+  m.names = std::move(point_names), m.frames = std::move(frames), m.spread = spread;
+  m.predicted.assign(m.frames.size(), 0);
+  SurfaceTrack shape;  // the names checked as check_surface checks a track's (on one frame: no session-sized array)
+  shape.point_names = m.names, shape.frames = {0}, shape.xyz.assign(m.names.size() * 3, 0.0f);
+  check_surface(shape, csv_path);
+  if (m.frames.empty()) fail(csv_path, "", "a surface needs at least one frame");
+  std::vector<int> sorted = m.frames;
+  std::sort(sorted.begin(), sorted.end());
+  if (sorted.front() < 0) fail(csv_path, "", "frame " + std::to_string(sorted.front()) + " is negative");
+  if (const auto twice = std::adjacent_find(sorted.begin(), sorted.end()); twice != sorted.end())
+    fail(csv_path, "", "frame " + std::to_string(*twice) + " appears twice");
+  m.csv.open(m.csv_tmp, std::ios::binary | std::ios::trunc);
+  if (!m.csv) fail(csv_path, "", "cannot create " + m.csv_tmp);
+  m.csv << (spread ? "frame,point,x,y,z,spread_mm\n" : "frame,point,x,y,z\n");
+  detail::H5Quiet quiet;
+  H5Id fcpl(H5Pcreate(H5P_FILE_CREATE), H5Pclose);
+  H5Pset_obj_track_times(fcpl.get(), false);
+  m.file = H5Id(H5Fcreate(m.h5_tmp.c_str(), H5F_ACC_TRUNC, fcpl.get(), H5P_DEFAULT), H5Fclose);
+  if (!m.file.ok()) {
+    m.remove_temporaries();
+    fail(h5_path, "", "cannot create " + m.h5_tmp);
+  }
+  try {
+    const hsize_t F = m.frames.size(), N = m.names.size();
+    m.points = m.make_dataset("points", H5T_IEEE_F32LE, {F, N, 3});
+    m.units(m.points.get());
+    std::vector<const char*> names;
+    for (const auto& n : m.names) names.push_back(n.c_str());
+    H5Id st = h5_vlen_string_type();
+    H5Id nd = m.make_dataset("point_names", st.get(), {N});
+    h5_check(H5Dwrite(nd.get(), st.get(), H5S_ALL, H5S_ALL, H5P_DEFAULT, names.data()), h5_path, "point_names");
+    H5Id fd = m.make_dataset("frames", H5T_STD_I32LE, {F});
+    h5_check(H5Dwrite(fd.get(), H5T_NATIVE_INT, H5S_ALL, H5S_ALL, H5P_DEFAULT, m.frames.data()), h5_path, "frames");
+    if (spread) {
+      m.spread_ds = m.make_dataset("spread_mm", H5T_IEEE_F32LE, {F, N});
+      m.units(m.spread_ds.get());
+    }
+  } catch (...) {
+    m.remove_temporaries();
+    throw;
+  }
+}
+
+SurfaceStreamWriter::~SurfaceStreamWriter() {
+  if (impl_ && !impl_->finished) impl_->remove_temporaries();
+}
+
+void SurfaceStreamWriter::add(size_t first, size_t count, const std::vector<float>& xyz, const std::vector<float>& spread,
+                              const std::vector<uint8_t>& predicted) {
+  Impl& m = *impl_;
+  const size_t N = m.names.size();
+  if (m.finished || first != m.next || first + count > m.frames.size() || xyz.size() != count * N * 3 || predicted.size() != count ||
+      spread.size() != (m.spread ? count * N : 0))
+    fail(m.csv_path, "", "a chunk of frames " + std::to_string(first) + " + " + std::to_string(count) + " out of order or of the wrong size");
+  for (size_t k = 0; k < count; ++k)  // the whole chunk checked before any of it is written
+    for (size_t j = 0; j < N && predicted[k]; ++j) {
+      const float* p = &xyz[(k * N + j) * 3];
+      if (!std::isfinite(p[0]) || !std::isfinite(p[1]) || !std::isfinite(p[2]) || (m.spread && !(std::isfinite(spread[k * N + j]) && spread[k * N + j] >= 0)))
+        fail(m.csv_path, "frame " + std::to_string(m.frames[first + k]), "point " + m.names[j] + " is not finite");
+    }
+  std::string row;
+  for (size_t k = 0; k < count; ++k) {
+    m.predicted[first + k] = predicted[k] ? 1 : 0;
+    if (!predicted[k]) continue;
+    for (size_t j = 0; j < N; ++j) {
+      const float* p = &xyz[(k * N + j) * 3];
+      row = std::to_string(m.frames[first + k]);
+      row += ',';
+      row += m.names[j];
+      for (int c = 0; c < 3; ++c) {
+        row += ',';
+        append_float(row, p[c]);
+      }
+      if (m.spread) {
+        row += ',';
+        append_float(row, spread[k * N + j]);
+      }
+      row += '\n';
+      m.csv.write(row.data(), static_cast<std::streamsize>(row.size()));
+    }
+  }
+  if (!m.csv) fail(m.csv_path, "", "cannot write " + m.csv_tmp + " (disk full?)");
+  detail::H5Quiet quiet;
+  if (count > 0) {
+    m.write_rows(first, count, m.points.get(), 3, xyz);
+    if (m.spread) m.write_rows(first, count, m.spread_ds.get(), 1, spread);
+  }
+  m.next = first + count;
+}
+
+void SurfaceStreamWriter::finish(const std::map<std::string, std::string>& attributes) {
+  Impl& m = *impl_;
+  if (m.finished || m.next != m.frames.size())
+    fail(m.csv_path, "", "finished after " + std::to_string(m.next) + " of " + std::to_string(m.frames.size()) + " frames");
+  const size_t N = m.names.size();
+  m.csv.flush();
+  if (!m.csv) fail(m.csv_path, "", "cannot write " + m.csv_tmp + " (disk full?)");
+  m.csv.close();
+  detail::H5Quiet quiet;
+  if (std::find(m.predicted.begin(), m.predicted.end(), uint8_t{0}) != m.predicted.end()) {
+    const hsize_t F = m.frames.size();
+    H5Id vd = m.make_dataset("valid", H5T_STD_U8LE, {F, N});
+    std::vector<uint8_t> rows;
+    for (size_t f0 = 0; f0 < m.frames.size(); f0 += 4096) {  // a few MB at a time
+      const size_t n = std::min<size_t>(4096, m.frames.size() - f0);
+      rows.assign(n * N, 0);
+      for (size_t k = 0; k < n; ++k) std::fill_n(rows.begin() + static_cast<std::ptrdiff_t>(k * N), N, m.predicted[f0 + k]);
+      hsize_t start[2] = {f0, 0}, size[2] = {n, N};
+      H5Id fs(H5Dget_space(vd.get()), H5Sclose);
+      H5Id ms(H5Screate_simple(2, size, nullptr), H5Sclose);
+      h5_check(H5Sselect_hyperslab(fs.get(), H5S_SELECT_SET, start, nullptr, size, nullptr), m.h5_path, "valid");
+      h5_check(H5Dwrite(vd.get(), H5T_NATIVE_UINT8, ms.get(), fs.get(), H5P_DEFAULT, rows.data()), m.h5_path, "valid");
+    }
+  }
+  H5Id st = h5_vlen_string_type();
+  for (const auto& [name, value] : attributes) {
+    H5Id as(H5Screate(H5S_SCALAR), H5Sclose);
+    H5Id a(H5Acreate2(m.file.get(), name.c_str(), st.get(), as.get(), H5P_DEFAULT, H5P_DEFAULT), H5Aclose);
+    const char* v = value.c_str();
+    h5_check(a.ok() ? H5Awrite(a.get(), st.get(), &v) : -1, m.h5_path, "the attribute " + name);
+  }
+  h5_check(H5Fflush(m.file.get(), H5F_SCOPE_GLOBAL), m.h5_path, "the file");
+  m.spread_ds.reset(), m.points.reset(), m.file.reset();
+  std::error_code ec;
+  fs::rename(m.csv_tmp, m.csv_path, ec);
+  if (ec) fail(m.csv_path, "", "cannot rename " + m.csv_tmp + " onto it: " + ec.message());
+  fs::rename(m.h5_tmp, m.h5_path, ec);
+  if (ec) fail(m.h5_path, "", "cannot rename " + m.h5_tmp + " onto it: " + ec.message());
+  m.finished = true;
 }
 
 SurfaceTrack read_surface_h5(const std::string& path) {

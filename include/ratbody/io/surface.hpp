@@ -19,6 +19,7 @@
 #include <cstddef>
 #include <cstdint>
 #include <map>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -64,5 +65,31 @@ std::vector<std::string> write_surface_ply_meshes(const std::string& dir, const 
                                                   const SurfaceTrack& s, const std::vector<int>& faces);
 // DIR/PREFIX_000042.ply
 std::string surface_ply_path(const std::string& dir, const std::string& prefix, int frame);
+
+// A session's surface.csv and surface.h5 written a chunk of frames at a time, so that `ratbody predict` never
+// holds a session's points whole (docs/reliability.md, large inputs). The CSV's bytes are write_surface_csv's for
+// the same track; the HDF5 file holds write_surface_h5's datasets and attributes (points, frames and spread_mm
+// made at their full size when opened and filled chunk by chunk; valid, when a frame was not predicted, at
+// finish). Both are written under temporaries (temporary_path) and renamed onto their names by finish();
+// destroyed before it, the temporaries are removed. InputError naming the path on any failure.
+class SurfaceStreamWriter {
+ public:
+  // `frames`: every frame of the session, in order; `spread`: an ensemble's spread_mm is written too.
+  SurfaceStreamWriter(const std::string& csv_path, const std::string& h5_path, std::vector<std::string> point_names,
+                      std::vector<int> frames, bool spread);
+  ~SurfaceStreamWriter();
+  SurfaceStreamWriter(const SurfaceStreamWriter&) = delete;
+  SurfaceStreamWriter& operator=(const SurfaceStreamWriter&) = delete;
+  // The session's frames [first, first + count), in order, each once: xyz count × N × 3, spread count × N (empty
+  // without spread), predicted per frame (a frame not predicted has no valid point; its xyz are written as given).
+  void add(size_t first, size_t count, const std::vector<float>& xyz, const std::vector<float>& spread,
+           const std::vector<uint8_t>& predicted);
+  // After every frame was added: the root attributes are written and both files renamed into place.
+  void finish(const std::map<std::string, std::string>& attributes);
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
 
 }  // namespace ratbody::io
