@@ -52,7 +52,7 @@ TEST(cli, bad_input_exits_with_2) {
   EXPECT_NE(r.out.find("unknown option --no-such-option"), std::string::npos) << r.out;
   r = run("selfcheck --seed abc");
   EXPECT_EQ(r.code, 2);
-  EXPECT_NE(r.out.find("--seed expects an integer"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("selfcheck: --seed must be an integer in [0, 1099511627776], got 'abc'"), std::string::npos) << r.out;
   // Under the new names and the old ones (kept for a release), the error names the option as written.
   for (const char* option : {"--new-rat-fit-prior", "--new-rat-fit-contour", "--tto-prior", "--tto-contour"})
     for (const char* w : {"-1", "nan"}) {  // checked before any file is read

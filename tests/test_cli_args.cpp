@@ -156,9 +156,24 @@ TEST(cli_args, help_marks_required_options_and_names_old_spellings) {
 
 TEST(cli_args, a_bad_backend_name_is_named_before_any_work) {
   for (const std::string command : {"predict --keypoints k --out o", "train --data d --split s --out o",
-                                    "eval --model m --data d --split s --out o"}) {
+                                    "eval --model m --data d --split s --out o", "experiment --out o"}) {
     const auto r = ratbody::test::run_cli(command + " --backend cuda");
     EXPECT_EQ(r.code, 2) << command << ": " << r.out;
     EXPECT_NE(r.out.find(": --backend must be vk or ref, got 'cuda'"), std::string::npos) << command << ": " << r.out;
+  }
+}
+
+// predict's keypoint-reading and prediction options are declared once (cli/predict_options.hpp): overlay, which
+// predicts first from a keypoint file, lists each with predict's exact line, so the two cannot drift apart.
+TEST(cli_args, overlay_has_predicts_keypoint_options_word_for_word) {
+  const std::string predict = ratbody::test::run_cli("predict --help").out, overlay = ratbody::test::run_cli("overlay --help").out;
+  auto line = [](const std::string& help, const std::string& option) {
+    const auto at = help.find("\n  --" + option + " ");
+    return at == std::string::npos ? std::string() : help.substr(at, help.find('\n', at + 1) - at);
+  };
+  for (const char* option : {"format", "map", "units", "up", "frames", "min-score", "track", "session", "individual", "floor",
+                             "new-rat-per-point", "smooth-keypoints", "model", "backend", "device"}) {
+    ASSERT_FALSE(line(predict, option).empty()) << option << " not in predict --help";
+    EXPECT_EQ(line(overlay, option), line(predict, option)) << option;
   }
 }

@@ -9,9 +9,10 @@
 
 namespace ratbody::cli {
 
-// `default_backend` is vk everywhere but `experiment` (ref: its many trainings run fastest on the CPU path).
-inline void add_backend_options(Args& a, const std::string& default_backend = "vk") {
-  a.option("backend", default_backend, "vk (the Vulkan kernels, on the GPU) or ref (the CPU references)")
+// `default_backend` is vk everywhere but `experiment` (ref: its many trainings run fastest on the CPU path), whose
+// `why_default` says so in --help.
+inline void add_backend_options(Args& a, const std::string& default_backend = "vk", const std::string& why_default = "") {
+  a.option("backend", default_backend, "vk (the Vulkan kernels, on the GPU) or ref (the CPU references)" + why_default)
       .option("device", "", "Vulkan device, by index or name substring (see `ratbody devices`; with --backend vk)");
 }
 

@@ -13,6 +13,7 @@
 #include "cli/args.hpp"
 #include "cli/backend_choice.hpp"
 #include "cli/command.hpp"
+#include "cli/dataset_options.hpp"
 #include "ratbody/atomic_file.hpp"
 #include "ratbody/capture/semi_auto.hpp"
 #include "ratbody/model/checkpoint.hpp"
@@ -95,31 +96,28 @@ int run(const std::vector<std::string>& argv) {
   Args a("annotate",
          "Semi-automatic annotation: label the unlabelled beads of a split's train_semi_auto frames with a trained model "
          "(Hungarian matching to its predictions) and write the dataset with them as a new folder (docs/annotation.md).");
-  a.option("model", "", "model file from `ratbody train` (trained on the manual labels)")
-      .option("data", "", "dataset directory (docs/dataset-format.md)")
-      .option("split", "", "split name in splits.json; its train_semi_auto frames are annotated")
-      .option("out", "", "output dataset directory (must not exist, or be empty)")
+  a.required_option("model", "model file from `ratbody train` (trained on the manual labels)");
+  add_dataset_options(a, "split name in splits.json; its train_semi_auto frames are annotated");
+  a.required_option("out", "output folder, created (must not exist, or be empty): the dataset with the new labels")
       .option("gate", "8", "mm: a bead is never given a marker predicted farther than this")
       .option("margin", "2", "mm: leave a match out when another labelling of the frame is worse by less than this (0: keep all)");
   add_backend_options(a);
   if (!a.parse(argv)) return kExitOk;
-  const std::string model_path = a.required("model"), dir = a.required("data"), split = a.required("split");
-  const fs::path out = a.required("out");
+  backend_name(a);
+  const std::string model_path = a.str("model"), dir = a.str("data"), split = a.str("split");
+  const fs::path out = a.str("out");
   capture::SemiAutoOptions o;
-  o.gate_mm = a.number("gate");
-  o.margin_mm = a.number("margin");
-  if (!(o.gate_mm >= 0 && o.gate_mm < 1e6)) throw BadInput("annotate: --gate must be in [0, 1e6) mm");
-  if (!(o.margin_mm >= 0 && o.margin_mm < 1e6)) throw BadInput("annotate: --margin must be in [0, 1e6) mm");
+  o.gate_mm = a.number_in("gate", 0, 1e6, Ends::open_high);
+  o.margin_mm = a.number_in("margin", 0, 1e6, Ends::open_high);
   if (fs::exists(out) && !(fs::is_directory(out) && fs::is_empty(out)))
     throw BadInput("annotate: --out " + out.string() + " exists and is not an empty directory");
 
   remove_stale_staging_folders(out);
 
-  auto be = backend_from(a, "annotate");
+  auto be = backend_from(a);
   auto m = model::load_checkpoint(model_path, *be);
   const data::Dataset d = data::read_dataset(dir);
-  if (!d.splits.count(split)) throw BadInput(dir + "/splits.json: no split named '" + split + "'");
-  if (d.splits.at(split).train_semi_auto.empty())
+  if (split_named(d, a).train_semi_auto.empty())
     throw BadInput(dir + "/splits.json: split '" + split + "' has no train_semi_auto ranges");
   if (d.keypoint_names != m->canonical().keypoint_names)
     throw BadInput(dir + "/dataset.json: keypoints differ from the model's (" + model_path + ")");

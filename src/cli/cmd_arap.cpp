@@ -10,16 +10,15 @@ namespace {
 
 int run_arap(const std::vector<std::string>& argv) {
   Args args("arap", "Deform a mesh as-rigidly-as-possible to hard and soft point constraints (docs/geometry.md).");
-  args.option("mesh", "", "input mesh, .obj or .ply (mm)")
-      .option("constraints", "", "constraints file (hard/soft points on faces or vertices, see docs/geometry.md)")
-      .option("out", "", "output mesh, .obj or .ply (same faces as --mesh)")
+  args.required_option("mesh", "input mesh, .obj or .ply (mm)")
+      .required_option("constraints", "constraints file (hard/soft points on faces or vertices, see docs/geometry.md)")
+      .required_option("out", "output file: the deformed mesh, .obj or .ply (same faces as --mesh)")
       .option("iterations", "10", "local/global ARAP iterations")
       .option("init", "", "optional start pose: a mesh with the same vertices as --mesh (warm start)");
   if (!args.parse(argv)) return kExitOk;
-  const long iterations = args.integer("iterations");
-  if (iterations < 1 || iterations > 100000) throw BadInput("arap: --iterations must be in [1, 100000]");
-  const geom::ArapFileSummary s = geom::arap_deform_file(args.required("mesh"), args.required("constraints"),
-                                                         args.required("out"), static_cast<int>(iterations), args.str("init"));
+  const long iterations = args.integer_in("iterations", 1, 100000);
+  const geom::ArapFileSummary s = geom::arap_deform_file(args.str("mesh"), args.str("constraints"),
+                                                         args.str("out"), static_cast<int>(iterations), args.str("init"));
   std::printf("arap: %d vertices, %d faces, %d hard + %d soft constraints, %d iterations\n", s.vertices, s.faces, s.hard,
               s.soft, s.iterations);
   std::printf("arap: factor %.1f ms, solve %.1f ms; energy %.6g; max hard residual %.3g mm (bbox diagonal %.4g mm)\n",

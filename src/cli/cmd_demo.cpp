@@ -8,6 +8,7 @@
 #include <filesystem>
 
 #include "cli/args.hpp"
+#include "cli/backend_choice.hpp"
 #include "cli/command.hpp"
 #include "cli/devices.hpp"
 
@@ -30,13 +31,16 @@ int run(const std::vector<std::string>& argv) {
   Args args("demo", "The main job on built-in data: devices, kernel self-check, simulate, train, evaluate, predict, GaussianRat.");
   args.option("device", "", "index or name substring of the device (default: $RATBODY_DEVICE, else the best)")
       .option("seed", "1", "seed of the self-check, the simulation and the training")
-      .option("out", "demo-output", "directory for the dataset, the model and the report")
+      .option("out", "demo-output", "output folder (created): the dataset, the model, the report, the predictions and the renders")
       .option("epochs", "40", "training epochs")
-      .option("backend", "vk", "vk or ref");
+      .option("backend", "vk", "vk (the Vulkan kernels, on the GPU) or ref (the CPU references), for every step");
   if (!args.parse(argv)) return kExitOk;
+  backend_name(args);
+  const uint64_t self_check_seed = static_cast<uint64_t>(args.integer_in("seed", 1, 1L << 40));
+  args.integer_in("epochs", 1, 1000000);
   print_devices(args.str("device"));
   std::printf("\n");
-  if (print_selfcheck(args.str("device"), static_cast<uint64_t>(args.integer("seed")))) return kExitInternal;
+  if (print_selfcheck(args.str("device"), self_check_seed)) return kExitInternal;
   const fs::path out = args.str("out");
   const std::string data = (out / "data").string(), model = (out / "model.safetensors").string();
   const std::string report = (out / "report").string(), pred = (out / "predictions").string();
@@ -55,9 +59,9 @@ int run(const std::vector<std::string>& argv) {
   if (!rc)
     rc = step("2/6 train on D1-a", "train",
               with({"--data", data, "--split", "D1-a", "--out", model, "--epochs", args.str("epochs"), "--seed", seed,
-                    "--d", "64", "--heads", "4", "--layers", "2", "--hidden", "256", "--ct-every", "10",
+                    "--width", "64", "--heads", "4", "--layers", "2", "--hidden", "256", "--rat-fit-every", "10",
                     "--augment-noise", "8"}));
-  if (!rc) rc = step("3/6 evaluate on D1-a's test frames", "eval", with({"--model", model, "--data", data, "--split", "D1-a", "--report", report}));
+  if (!rc) rc = step("3/6 evaluate on D1-a's test frames", "eval", with({"--model", model, "--data", data, "--split", "D1-a", "--out", report}));
   if (!rc)
     rc = step("4/6 predict from the dataset's keypoints", "predict",
               with({"--model", model, "--keypoints", data, "--session", "s07w", "--individual", "rat_7w", "--out", pred, "--meshes"}));

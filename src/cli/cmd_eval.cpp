@@ -16,6 +16,7 @@
 #include "cli/args.hpp"
 #include "cli/backend_choice.hpp"
 #include "cli/command.hpp"
+#include "cli/dataset_options.hpp"
 #include "cli/new_rat_options.hpp"
 #include "cli/smoothing_choice.hpp"
 #include "ratbody/atomic_file.hpp"
@@ -80,10 +81,9 @@ Eigen::MatrixXd observed_rows(const Eigen::MatrixXd& P, const std::vector<bool>&
 
 int run(const std::vector<std::string>& argv) {
   Args a("eval", "Evaluate a model on a split's test frames; write report.json, report.md and histogram.png.");
-  a.required_option("model", "model file from `ratbody train`; several, comma-separated (trained on the same split, e.g. with other --seed): their mean is evaluated, and each point's spread over them is written with the predictions (predictions.csv) and ranked against the error")
-      .required_option("data", "dataset directory (docs/dataset-format.md)")
-      .required_option("split", "split name in splits.json; its test frames are evaluated")
-      .required_option("out", "report folder (created): report.json, report.md, histogram.png, predictions.csv")
+  a.required_option("model", "model file from `ratbody train`; several, comma-separated (trained on the same split, e.g. with other --seed): their mean is evaluated, and each point's spread over them is written with the predictions (predictions.csv) and ranked against the error");
+  add_dataset_options(a, "split name in splits.json; its test frames are evaluated");
+  a.required_option("out", "report folder (created): report.json, report.md, histogram.png, predictions.csv")
       .alias("report", "out");
   add_new_rat_option(a);
   add_new_rat_fit_options(a);
@@ -129,14 +129,13 @@ int run(const std::vector<std::string>& argv) {
     if (x.keypoint_names != m->canonical().keypoint_names) model::drop_unobserved_keypoints(x);
     return x;
   }();
-  auto it = d.splits.find(split_name);
-  if (it == d.splits.end()) throw BadInput(dir + "/splits.json: no split named '" + split_name + "'");
+  const data::Split& split = split_named(d, a);
   if (d.keypoint_names != m->canonical().keypoint_names)
     throw BadInput(dir + "/dataset.json: keypoints differ from the model's (" + model_path + ")");
   const auto all = model::dataset_frames(d);
   // Every frame of the test ranges, labelled or not: the noise and the smoothing act on whole tracks, as on a
   // lab's file, and a new rat's test-time optimisation reads them all.
-  const std::vector<model::Frame> test_clean = model::frames_in(all, it->second.test, false);
+  const std::vector<model::Frame> test_clean = model::frames_in(all, split.test, false);
   std::vector<model::Frame> test_all = test_clean;
   if (noise > 0) {  // every method sees the same noisy keypoints
     std::mt19937_64 rng(static_cast<uint64_t>(noise_seed));
@@ -334,8 +333,8 @@ int run(const std::vector<std::string>& argv) {
   // The ridge baseline in the body frame: fitted on the split's labelled training frames (the rats' own points), λ
   // chosen on its validation frames (or folds of the training frames where it has none).
   const auto& cm0 = m->canonical();
-  const std::vector<model::Frame> train_lab = model::frames_in(all, it->second.train, true);
-  const std::vector<model::Frame> val_lab = model::frames_in(all, it->second.val, true);
+  const std::vector<model::Frame> train_lab = model::frames_in(all, split.train, true);
+  const std::vector<model::Frame> val_lab = model::frames_in(all, split.val, true);
   std::optional<model::RidgeBaseline> ridge;
   if (!train_lab.empty())
     ridge = model::RidgeBaseline::fit(d.keypoint_names, model::ridge_frames(train_lab, cm0.point_names),

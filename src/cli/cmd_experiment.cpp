@@ -12,6 +12,7 @@
 #include <sstream>
 
 #include "cli/args.hpp"
+#include "cli/backend_choice.hpp"
 #include "cli/command.hpp"
 #include "ratbody/atomic_file.hpp"
 #include "ratbody/error.hpp"
@@ -80,20 +81,25 @@ std::string mm(const json& o, const char* key) {
 
 int run(const std::vector<std::string>& argv) {
   Args a("experiment", "Run the paper's experiments on simulated data and write OUT/RESULTS.md.");
-  a.option("out", "", "output directory")
+  a.required_option("out", "output folder (created): RESULTS.md, the models, the reports (and data/, the simulated dataset)")
       .option("preset", "paper", "simulator preset: paper (all five rats) or small (D1 and D2 only)")
       .option("data", "", "use this dataset instead of simulating one")
       .option("seed", "1", "seed of the simulation and the training")
       .option("epochs", "40", "training epochs per split")
-      .option("network", "compact", "compact (d 64, 4 heads, 2+2 layers, FFN 256) or full (d 128, 8 heads, 3+3, FFN 512)")
-      .option("splits", "D1-a,D1-b,D1-c,D1-d,D2-a,D2-b,D3", "the splits to run (comma-separated; the noise and ablation rows come with D1-a)")
-      .option("backend", "ref", "ref (the CPU path, fastest on a CPU) or vk (the Vulkan kernels)");
+      .option("network", "compact", "compact (width 64, 4 heads, 2+2 layers, FFN 256: train's defaults) or full (the paper's: width 128, 8 heads, 3+3, FFN 512)")
+      .option("splits", "D1-a,D1-b,D1-c,D1-d,D2-a,D2-b,D3", "the splits to run (comma-separated; the noise and ablation rows come with D1-a)");
+  add_backend_options(a, "ref", "; ref by default here, unlike train and eval (vk): the set's many small trainings run fastest on the CPU path");
   // `ratbody experiment paper ...`: the experiment set is the first word (only "paper" exists).
   std::vector<std::string> rest = argv;
   if (!rest.empty() && rest[0] == "paper") rest.erase(rest.begin());
   else if (!rest.empty() && rest[0].rfind("--", 0) != 0) throw BadInput("experiment: unknown experiment set '" + rest[0] + "' (known: paper)");
   if (!a.parse(rest)) return kExitOk;
-  const fs::path out = a.required("out");
+  backend_name(a);
+  a.integer_in("epochs", 1, 1000000);
+  a.integer_in("seed", 1, 1L << 40);
+  if (a.str("network") != "full" && a.str("network") != "compact")
+    throw BadInput("experiment: --network must be compact or full, got '" + a.str("network") + "'");
+  const fs::path out = a.str("out");
   fs::create_directories(out);
   // RESULTS.md says the run is whole: an earlier run's must not stand beside this run's models until it ends.
   fs::remove(out / "RESULTS.md");
@@ -114,13 +120,13 @@ int run(const std::vector<std::string>& argv) {
       if (!d.splits.count(s) && s != "D3") throw BadInput("experiment: --splits names '" + s + "', which " + data + "/splits.json does not have");
   }
   std::vector<std::string> net = a.str("network") == "full"
-                                     ? std::vector<std::string>{"--d", "128", "--heads", "8", "--layers", "3", "--hidden", "512"}
-                                     : std::vector<std::string>{"--d", "64", "--heads", "4", "--layers", "2", "--hidden", "256"};
-  if (a.str("network") != "full" && a.str("network") != "compact") throw BadInput("experiment: --network must be compact or full");
+                                     ? std::vector<std::string>{"--width", "128", "--heads", "8", "--layers", "3", "--hidden", "512"}
+                                     : std::vector<std::string>{"--width", "64", "--heads", "4", "--layers", "2", "--hidden", "256"};
   auto train = [&](const std::string& split, const std::string& name, std::vector<std::string> extra) {
     std::vector<std::string> args = {"--data", data, "--split", split, "--out", (out / (name + ".safetensors")).string(),
-                                     "--epochs", a.str("epochs"), "--seed", a.str("seed"), "--ct-every", "10", "--augment-noise", "8",
+                                     "--epochs", a.str("epochs"), "--seed", a.str("seed"), "--rat-fit-every", "10", "--augment-noise", "8",
                                      "--backend", a.str("backend")};
+    if (a.given("device")) args.insert(args.end(), {"--device", a.str("device")});
     args.insert(args.end(), net.begin(), net.end());
     args.insert(args.end(), extra.begin(), extra.end());
     return call("train", args);
@@ -128,7 +134,8 @@ int run(const std::vector<std::string>& argv) {
   auto evaluate = [&](const std::string& split, const std::string& model, const std::string& report, std::vector<std::string> extra,
                       std::map<std::string, json>* per_rat = nullptr) {
     std::vector<std::string> args = {"--model", (out / (model + ".safetensors")).string(), "--data", data, "--split", split,
-                                     "--report", (out / report).string(), "--backend", a.str("backend")};
+                                     "--out", (out / report).string(), "--backend", a.str("backend")};
+    if (a.given("device")) args.insert(args.end(), {"--device", a.str("device")});
     args.insert(args.end(), extra.begin(), extra.end());
     if (int rc = call("eval", args)) throw std::runtime_error("experiment: eval failed (exit " + std::to_string(rc) + ")");
     return read_report(out / report, per_rat);
@@ -219,17 +226,17 @@ int run(const std::vector<std::string>& argv) {
     if (int rc = train("D3", "D3", {"--new-rat-practice", "0.5"})) return rc;
     std::map<std::string, json> rats_tto, rats_none, rats_mean;
     auto with = evaluate("D3", "D3", "report_D3", {}, &rats_tto);
-    auto without = evaluate("D3", "D3", "report_D3_no_tto", {"--tto-steps", "0", "--no-template-fit"}, &rats_none);
+    auto without = evaluate("D3", "D3", "report_D3_no_tto", {"--new-rat-fit-steps", "0", "--no-template-fit"}, &rats_none);
     // What the guises add: every point predicted with the met rats' mean C, T (the start) instead.
-    auto mean = evaluate("D3", "D3", "report_D3_mean_start", {"--tto-steps", "0", "--no-template-fit", "--new-rat-guises", "0"},
+    auto mean = evaluate("D3", "D3", "report_D3_mean_start", {"--new-rat-fit-steps", "0", "--no-template-fit", "--no-new-rat-per-point"},
                          &rats_mean);
     md << "\n## D3 (unseen ages: trained on the 7, 9 and 11 week rats, tested on the 5 and 14 week rats)\n\n"
        << "Trained with `--new-rat-practice 0.5` (each epoch half the frames enter with the C, T a new rat starts "
           "from). A new rat's points are predicted in its met rats' guises (each with the C, T of the rat that carries "
-          "its bead, at the new rat's size; `--new-rat-guises 1`, the default). Ground truth: `truth_markers.csv`, the "
+          "its bead, at the new rat's size; `--new-rat-per-point`, the default). Ground truth: `truth_markers.csv`, the "
           "training rats' bead places on the unseen rats' skins, observed like beads (seen by two cameras or more, about "
           "1 mm triangulation noise). Mean / median / p90 in mm.\n\n"
-       << "| rat | RatBodyFormer, test-time optimised | RatBodyFormer, no test-time round | no round, every point with the met rats' mean C, T (`--new-rat-guises 0`) | ARAP initial guess | ridge (body frame) | template fit |\n"
+       << "| rat | RatBodyFormer, test-time optimised | RatBodyFormer, no test-time round | no round, every point with the met rats' mean C, T (`--no-new-rat-per-point`) | ARAP initial guess | ridge (body frame) | template fit |\n"
        << "|---|---|---|---|---|---|---|\n";
     auto cell = [&](std::map<std::string, json>& per_rat, const char* m, const std::string& rat) {
       if (!per_rat.count(m) || !per_rat[m].contains(rat)) return std::string("–");

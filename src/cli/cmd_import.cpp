@@ -39,25 +39,23 @@ bool plain_name(const std::string& s) {
 
 int run(const std::vector<std::string>& argv) {
   Args a("import", "Turn a keypoint file and a keypoint map into a ratbody dataset with the paper's temporal splits.");
-  a.option("keypoints", "", "keypoint file: Anipose CSV, DANNCE .mat, sleap-anipose .h5, DeepLabCut CSV/HDF5 (docs/input-formats.md)")
-      .option("map", "", "keypoint map JSON (assets/maps/); may list \"markers\": the skeleton's other points to keep as markers")
-      .option("out", "", "dataset directory to create (must not exist)")
+  a.required_option("keypoints", "keypoint file: Anipose CSV, DANNCE .mat, sleap-anipose .h5, DeepLabCut CSV/HDF5 (docs/input-formats.md)")
+      .required_option("map", "keypoint map JSON (assets/maps/); may list \"markers\": the skeleton's other points to keep as markers")
+      .required_option("out", "output folder, created (must not exist): the dataset (docs/dataset-format.md)")
       .option("format", "auto", "auto, anipose, dannce, sleap or dlc")
       .option("markers", "", "comma-separated points of the file's skeleton to keep as markers (label manual), added to the map's list")
-      .option("fps", "", "frames per second of the recording (required: not every format stores it)")
+      .required_option("fps", "frames per second of the recording (not every format stores it)")
       .option("session", "", "session name (default: the file's name without extension)")
       .option("individual", "animal", "the animal's name")
-      .option("age-weeks", "", "the animal's age in weeks (required: individuals.csv holds it)")
+      .required_option("age-weeks", "the animal's age in weeks (individuals.csv holds it)")
       .option("units", "auto", "units of the file: auto (checked to be mm), mm, cm or m")
       .option("up", "auto", "the file's up axis: auto (checked to be +z), +z, -z, +y, -y, +x or -x")
       .option("min-score", "0", "points scored below this are missing (Anipose _score, DANNCE p_max, DLC likelihood)")
       .option("track", "0", "sleap-anipose: which track");
   if (!a.parse(argv)) return kExitOk;
-  const std::string path = a.required("keypoints"), map_path = a.required("map"), out = a.required("out");
-  const double fps = a.given("fps") ? a.number("fps") : 0;
-  if (!(fps > 0 && fps < 1e6)) throw BadInput("import: --fps is required (frames per second of the recording, > 0)");
-  const double age = a.given("age-weeks") ? a.number("age-weeks") : 0;
-  if (!(age > 0 && age < 1e4)) throw BadInput("import: --age-weeks is required (the animal's age in weeks, > 0)");
+  const std::string path = a.str("keypoints"), map_path = a.str("map"), out = a.str("out");
+  const double fps = a.number_in("fps", 0, 1e6, Ends::open_low);
+  const double age = a.number_in("age-weeks", 0, 1e4, Ends::open_low);
   if (fs::exists(out)) throw BadInput("import: " + out + " exists; give a new directory");
   const std::string partial = out + ".partial";
   if (fs::exists(partial)) throw BadInput("import: " + partial + " exists (a failed import?); remove it first");
@@ -94,7 +92,7 @@ int run(const std::vector<std::string>& argv) {
   ro.units = io::parse_units(a.str("units"));
   ro.up = io::parse_up_axis(a.str("up"));
   ro.min_score = a.number("min-score");
-  ro.track = static_cast<int>(a.integer("track"));
+  ro.track = static_cast<int>(a.integer_in("track", 0, 1000000));
   const io::KeypointFormat format = io::parse_keypoint_format(a.str("format"));
   const io::KeypointTrack source = io::read_source_points(path, format, &map, ro);
   const io::KeypointTrack kp = io::apply_map(source, map);

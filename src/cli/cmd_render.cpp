@@ -100,14 +100,14 @@ Image write_view(Backend& be, const PinholeCamera& c, const WorldGaussians& w, c
 
 int run(const std::vector<std::string>& argv) {
   Args a("render", "Render GaussianRat offscreen from a keypoint file: PNG per frame and camera, or an orbit of new views.");
-  a.option("gaussians", "", "GaussianRat file (`ratbody splat train`)")
-      .option("model", "", "RatBodyFormer model the Gaussians were trained with")
-      .option("keypoints", "", "keypoint file (as `ratbody predict` reads it)")
+  a.required_option("gaussians", "GaussianRat file (`ratbody splat train`)")
+      .required_option("model", "RatBodyFormer model the Gaussians were trained with")
+      .required_option("keypoints", "keypoint file (as `ratbody predict` reads it)")
       .option("format", "auto", "auto | ratbody | anipose | dannce | sleap | dlc")
       .option("map", "", "keypoint map (JSON, assets/maps/)")
       .option("session", "", "ratbody dataset: which session")
       .option("individual", "", "the rat: a ratbody dataset's individual, or a name for this rat")
-      .option("calibration", "", "Anipose calibration.toml (pinhole with its matrix; distortion is not applied)")
+      .required_option("calibration", "Anipose calibration.toml (pinhole with its matrix; distortion is not applied)")
       .option("camera", "all", "camera name, or all")
       .option("width", "0", "image width (0: the calibration's)")
       .option("height", "0", "image height (0: the calibration's)")
@@ -119,18 +119,16 @@ int run(const std::vector<std::string>& argv) {
       .option("fps", "30", "frames per second of --video")
       .option("orbit", "0", "instead of the cameras: this many views on a circle framing the first frame's rat")
       .option("crop-margin", "", "cut each camera's frames to the box around the rat's surface over all the frames, grown by this many pixels (not with --orbit)")
-      .option("out", "", "output directory: CAMERA/FRAME.png (or orbit/FRAME_VIEW.png and orbit/FRAME_strip.png, the views side by side)");
+      .required_option("out", "output folder (created): CAMERA/FRAME.png (or orbit/FRAME_VIEW.png and orbit/FRAME_strip.png, the views side by side)");
   add_backend_options(a);
   if (!a.parse(argv)) return kExitOk;
-  const std::string gpath = a.required("gaussians"), out = a.required("out"), cal_path = a.required("calibration");
-  const long W = a.integer("width"), H = a.integer("height"), orbit = a.integer("orbit");
-  if (W < 0 || H < 0 || (W == 0) != (H == 0)) throw BadInput("--width and --height: both positive, or both 0");
-  if (orbit < 0) throw BadInput("--orbit must be non-negative");
-  const long every = a.integer("every");
-  if (every < 1) throw BadInput("--every must be at least 1");
+  backend_name(a);
+  const std::string gpath = a.str("gaussians"), out = a.str("out"), cal_path = a.str("calibration");
+  const long W = a.integer_in("width", 0, 16384), H = a.integer_in("height", 0, 16384), orbit = a.integer_in("orbit", 0, 100000);
+  if ((W == 0) != (H == 0)) throw BadInput("--width and --height: both positive, or both 0");
+  const long every = a.integer_in("every", 1, 1000000);
   const bool crop = a.given("crop-margin");
-  const long crop_margin = crop ? a.integer("crop-margin") : 0;
-  if (crop && crop_margin < 0) throw BadInput("--crop-margin must be non-negative");
+  const long crop_margin = crop ? a.integer_in("crop-margin", 0, 100000) : 0;
   if (crop && orbit > 0) throw BadInput("--crop-margin: not with --orbit (its views frame the rat already)");
   const SplatModel sm = load_splat_model(gpath);
   const data::Calibration cal = data::read_calibration(cal_path);
@@ -144,12 +142,11 @@ int run(const std::vector<std::string>& argv) {
   }
   if (cams.empty()) throw BadInput(cal_path + ": no cameras");
   const std::string video_path = a.str("video");
-  const double fps = a.number("fps");
+  const double fps = a.number_in("fps", 0, 1000, Ends::open_low);
   if (!video_path.empty() && (orbit > 0 || cams.size() != 1))
     throw BadInput("--video: give one --camera (not all, not with --orbit); the video is that camera's frames");
-  if (!video_path.empty() && !(fps > 0 && fps <= 1000)) throw BadInput("--fps must be in (0, 1000]");
-  auto be = backend_from(a, "render");
-  auto m = model::load_checkpoint(a.required("model"), *be);
+  auto be = backend_from(a);
+  auto m = model::load_checkpoint(a.str("model"), *be);
   auto& cm = m->canonical();
   const auto& F = cm.surface.F;
   if (sm.bound && (sm.mesh_faces != F.rows() || sm.mesh_hash != faces_hash(F)))
@@ -159,7 +156,7 @@ int run(const std::vector<std::string>& argv) {
   ko.individual = a.str("individual");
   std::optional<io::KeypointMap> map;
   if (a.given("map")) map = io::read_keypoint_map(a.str("map"));
-  const std::string kp_path = a.required("keypoints");
+  const std::string kp_path = a.str("keypoints");
   const io::KeypointTrack kp = io::read_keypoints(kp_path, io::parse_keypoint_format(a.str("format")), map, ko);
   if (kp.keypoint_names != cm.keypoint_names) throw BadInput(kp_path + ": keypoints differ from the model's");
   std::vector<model::Frame> frames;

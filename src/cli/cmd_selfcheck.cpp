@@ -37,7 +37,8 @@ int run(const std::vector<std::string>& argv) {
   args.option("device", "", "index or name substring of the device (default: $RATBODY_DEVICE, else the best)");
   args.option("seed", "1", "seed of the random inputs");
   if (!args.parse(argv)) return kExitOk;
-  return print_selfcheck(args.str("device"), static_cast<uint64_t>(args.integer("seed"))) ? kExitInternal : kExitOk;
+  const auto seed = static_cast<uint64_t>(args.integer_in("seed", 0, 1L << 40));
+  return print_selfcheck(args.str("device"), seed) ? kExitInternal : kExitOk;
 }
 CommandRegistration reg("selfcheck", {"check every GPU kernel against its CPU reference", run});
 }  // namespace

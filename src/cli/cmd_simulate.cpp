@@ -13,7 +13,7 @@ namespace {
 
 int run(const std::vector<std::string>& argv) {
   Args a("simulate", "Simulate the 15-camera RatDome and write a dataset (docs/dataset-format.md).");
-  a.option("out", "", "dataset directory (with --contact-sheet: the PNG to write)")
+  a.required_option("out", "output folder: the dataset (with --contact-sheet: the PNG file to write; with --template: the folder for the template)")
       .option("preset", "small", "small (2 rats, 7 and 11 weeks, short sessions) or paper (the paper's 5 rats)")
       .option("seed", "1", "seed of every random choice; the same seed gives the same bytes")
       .option("resolution", "", "WxH of the cameras (default: 160x120 small, 640x480 paper)")
@@ -26,15 +26,14 @@ int run(const std::vector<std::string>& argv) {
       .flag("template", "write the template rat in its reference pose into --out (what assets/template/ ships)");
   if (!a.parse(argv)) return kExitOk;
   sim::SimulateOptions o;
-  o.out = a.required("out");
+  o.out = a.str("out");
   if (a.on("template")) {
     sim::write_reference_template(o.out);
     std::printf("wrote %s/rat_reference_pose.ply and rat_reference_keypoints.csv\n", o.out.c_str());
     return kExitOk;
   }
   o.preset = a.str("preset");
-  long seed = a.integer("seed");
-  if (seed < 0) throw BadInput("simulate: --seed must be >= 0");
+  const long seed = a.integer_in("seed", 0, 1L << 40);
   o.seed = static_cast<std::uint64_t>(seed);
   if (a.given("resolution")) {
     int w = 0, h = 0;
@@ -45,17 +44,11 @@ int run(const std::vector<std::string>& argv) {
   }
   o.images = a.on("images");
   o.depth = a.on("depth");
-  o.keypoint_noise_mm = a.number("keypoint-noise");
-  if (o.keypoint_noise_mm < 0) throw BadInput("simulate: --keypoint-noise must be >= 0");
-  o.keypoint_dropout = a.number("keypoint-dropout");
-  if (!(o.keypoint_dropout >= 0 && o.keypoint_dropout <= 1)) throw BadInput("simulate: --keypoint-dropout must be in 0..1");
-  if (a.given("frames")) {
-    long f = a.integer("frames");
-    if (f < 1 || f > 1000000) throw BadInput("simulate: --frames must be in 1..1000000");
-    o.frames = static_cast<int>(f);
-  }
+  o.keypoint_noise_mm = a.number_in("keypoint-noise", 0, 1e6);
+  o.keypoint_dropout = a.number_in("keypoint-dropout", 0, 1);
+  if (a.given("frames")) o.frames = static_cast<int>(a.integer_in("frames", 1, 1000000));
   if (a.given("contact-sheet")) {
-    long frame = a.integer("contact-sheet");
+    const long frame = a.integer_in("contact-sheet", 0, 100000000);
     sim::contact_sheet(o, static_cast<int>(frame), o.out);
     std::printf("wrote %s\n", o.out.c_str());
     return kExitOk;

@@ -182,33 +182,30 @@ void add_training_options(Args& a) {
 
 SplatTrainOptions training_options(const Args& a) {
   SplatTrainOptions o;
-  o.iterations = static_cast<int>(a.integer("iterations"));
-  if (o.iterations < 1) throw BadInput("--iterations must be at least 1");
-  o.seed = static_cast<std::uint64_t>(a.integer("seed"));
-  const long every = a.integer("densify-every");
-  if (every < 0) throw BadInput("--densify-every must be non-negative");
+  o.iterations = static_cast<int>(a.integer_in("iterations", 1, 100000000));
+  o.seed = static_cast<std::uint64_t>(a.integer_in("seed", 0, 1L << 40));
+  const long every = a.integer_in("densify-every", 0, 100000000);
   o.densify.enabled = every > 0;
   o.densify.every = every > 0 ? static_cast<int>(every) : 100;
   o.densify.from = std::min(200, o.iterations / 10);
-  const long reset = a.integer("opacity-reset-every");
-  if (reset < 0) throw BadInput("--opacity-reset-every must be non-negative");
+  const long reset = a.integer_in("opacity-reset-every", 0, 100000000);
   o.densify.opacity_reset_every = static_cast<int>(reset);
-  o.lr.colour = a.number("lr-colour");
-  o.lr.sh1 = a.number("lr-sh1");
-  o.lr.offset = a.number("lr-offset");
-  o.lr.means = a.number("lr-means");
+  o.lr.colour = a.number_in("lr-colour", 0, 1e3);
+  o.lr.sh1 = a.number_in("lr-sh1", 0, 1e3);
+  o.lr.offset = a.number_in("lr-offset", 0, 1e3);
+  o.lr.means = a.number_in("lr-means", 0, 1e3);
   return o;
 }
 
 int run_train(const std::vector<std::string>& argv) {
   Args a("splat train", "Train GaussianRat (Gaussians bound to the model's dense surface) on a session's colour images, "
                         "or with --baseline the one-scene 3DGS baseline on the range's first frame.");
-  a.option("data", "", "dataset directory with images/, masks/ and calibration.toml")
-      .option("model", "", "RatBodyFormer model (`ratbody train`)")
-      .option("session", "", "the session")
-      .option("frames", "", "frames A:B (inclusive) to train on")
+  a.required_option("data", "dataset directory with images/, masks/ and calibration.toml")
+      .required_option("model", "RatBodyFormer model (`ratbody train`)")
+      .required_option("session", "the session")
+      .required_option("frames", "frames A:B (inclusive) to train on")
       .option("train-cameras", "all", "cameras to train on: all, or names / indices, comma-separated")
-      .option("out", "", "Gaussians file to write (safetensors; also the checkpoint)")
+      .required_option("out", "output file: the Gaussians (safetensors; also the checkpoint)")
       .flag("resume", "continue from --out if it exists (the same bytes as an uninterrupted run)")
       .flag("baseline", "train free Gaussians on the first frame of --frames (the one-scene baseline)");
   add_training_options(a);
@@ -218,12 +215,11 @@ int run_train(const std::vector<std::string>& argv) {
   const std::string model_path = a.required("model");
   const auto range = frame_range(a.required("frames"), "frames");
   const SplatTrainOptions o0 = training_options(a);
-  const long sh_degree = a.integer("sh-degree");
-  if (sh_degree != 0 && sh_degree != 1) throw BadInput("--sh-degree must be 0 or 1 (got " + std::to_string(sh_degree) + ")");
-  const double scale = a.number("scale");
-  const int margin = static_cast<int>(a.integer("crop-margin"));
-  const long checkpoint_every = a.integer("checkpoint-every");
-  auto be = backend_from(a, "splat train");
+  const long sh_degree = a.integer_in("sh-degree", 0, 1);
+  const double scale = a.number_in("scale", 0, 1, Ends::open_low);
+  const int margin = static_cast<int>(a.integer_in("crop-margin", -1, 100000));
+  const long checkpoint_every = a.integer_in("checkpoint-every", 0, 100000000);
+  auto be = backend_from(a);
   data::Calibration cal = data::read_dataset(dir).calibration.value_or(data::Calibration{});
   if (cal.cameras.empty()) throw BadInput(dir + ": the dataset has no calibration.toml");
   const auto cams = camera_names(a.str("train-cameras"), cal, "train-cameras");
@@ -260,7 +256,7 @@ int run_train(const std::vector<std::string>& argv) {
     std::printf("splat train: resumed %s at iteration %d\n", out.c_str(), t->iteration());
   } else {
     BindingInit init;
-    init.per_face = static_cast<int>(a.integer("per-face"));
+    init.per_face = static_cast<int>(a.integer_in("per-face", 1, 1000));
     init.seed = o.seed;
     init.sh_degree = static_cast<int>(sh_degree);
     const BoundGaussians g = init_binding(cm.surface.num_faces(), static_cast<int>(fs_.surfaces[0].pose.size()), init);
@@ -313,24 +309,27 @@ Image side_by_side(const std::vector<std::vector<float>>& renders, const std::ve
 int run_eval(const std::vector<std::string>& argv) {
   Args a("splat eval", "PSNR and SSIM of GaussianRat (and the one-scene baseline) on held-out views and frames, on the "
                        "whole frame and inside the rat's dilated mask box.");
-  a.option("gaussians", "", "GaussianRat file (`ratbody splat train`)")
+  a.required_option("gaussians", "GaussianRat file (`ratbody splat train`)")
       .option("baseline", "", "one-scene baseline file (`ratbody splat train --baseline`), optional")
-      .option("model", "", "RatBodyFormer model the Gaussians were trained with")
-      .option("data", "", "dataset directory")
-      .option("session", "", "the session")
-      .option("frames", "", "held-out frames A:B")
+      .required_option("model", "RatBodyFormer model the Gaussians were trained with")
+      .required_option("data", "dataset directory")
+      .required_option("session", "the session")
+      .required_option("frames", "held-out frames A:B")
       .option("cameras", "all", "held-out cameras: all, or names / indices, comma-separated")
       .option("scale", "1", "image resolution as a fraction of the calibrated one (as trained)")
       .option("margin", "24", "pixels the mask box is grown by")
       .option("pictures", "3", "truth | render | error pictures to write (the first views)")
-      .option("report", "", "output directory: report.md, report.json, pictures");
+      .required_option("out", "output folder (created): report.md, report.json, pictures")
+      .alias("report", "out");
   add_backend_options(a);
   if (!a.parse(argv)) return kExitOk;
-  const std::string dir = a.required("data"), session = a.required("session"), report = a.required("report");
+  const std::string dir = a.required("data"), session = a.required("session"), report = a.str("out");
   const std::string gpath = a.required("gaussians"), model_path = a.required("model");
   const auto range = frame_range(a.required("frames"), "frames");
-  const int margin = static_cast<int>(a.integer("margin"));
-  auto be = backend_from(a, "splat eval");
+  const int margin = static_cast<int>(a.integer_in("margin", 0, 100000));
+  const double scale = a.number_in("scale", 0, 1, Ends::open_low);
+  const long pictures_wanted = a.integer_in("pictures", 0, 100000);
+  auto be = backend_from(a);
   std::vector<std::pair<std::string, SplatModel>> methods;
   methods.push_back({"GaussianRat", load_splat_model(gpath)});
   if (!methods[0].second.bound) throw BadInput("--gaussians " + gpath + ": a baseline file (pass it as --baseline)");
@@ -341,7 +340,7 @@ int run_eval(const std::vector<std::string>& argv) {
   data::Calibration cal = data::read_dataset(dir).calibration.value_or(data::Calibration{});
   if (cal.cameras.empty()) throw BadInput(dir + ": the dataset has no calibration.toml");
   const auto cams = camera_names(a.str("cameras"), cal, "cameras");
-  const Loaded l = load_dataset(dir, cams, a.number("scale"));
+  const Loaded l = load_dataset(dir, cams, scale);
   auto m = model::load_checkpoint(model_path, *be);
   const auto& F = m->canonical().surface.F;
   if (methods[0].second.mesh_faces != F.rows() || methods[0].second.mesh_hash != faces_hash(F))
@@ -363,7 +362,7 @@ int run_eval(const std::vector<std::string>& argv) {
   // The pictures wait in memory until every view has been read and rendered: a bad view (a missing image, one of the
   // wrong size) stops eval before anything is written under --report.
   std::vector<std::pair<std::string, Image>> pictures;
-  const size_t max_pictures = static_cast<size_t>(std::max(0L, a.integer("pictures")));
+  const size_t max_pictures = static_cast<size_t>(pictures_wanted);
   for (size_t k = 0; k < fs_.frames.size(); ++k)
     for (const auto& cam : cams) {
       const ViewData v = load_view(l, session, cam, fs_.frames[k], int(k), margin);
@@ -442,20 +441,21 @@ int run_eval(const std::vector<std::string>& argv) {
 
 int run_export(const std::vector<std::string>& argv) {
   Args a("splat export", "Write one frame's Gaussians in world space as a standard 3DGS .ply (for splat viewers).");
-  a.option("gaussians", "", "Gaussians file (`ratbody splat train`)")
-      .option("model", "", "RatBodyFormer model (GaussianRat files)")
-      .option("data", "", "dataset directory (GaussianRat files: the frame's keypoints)")
-      .option("session", "", "the session")
-      .option("frame", "", "the frame")
-      .option("out", "", ".ply to write");
+  a.required_option("gaussians", "Gaussians file (`ratbody splat train`)")
+      .option("model", "", "RatBodyFormer model (required for GaussianRat files)")
+      .option("data", "", "dataset directory (required for GaussianRat files: the frame's keypoints)")
+      .option("session", "", "the session (required for GaussianRat files)")
+      .option("frame", "", "the frame (required for GaussianRat files)")
+      .required_option("out", "output file: the .ply to write");
   add_backend_options(a);
   if (!a.parse(argv)) return kExitOk;
-  const std::string gpath = a.required("gaussians"), out = a.required("out");
+  backend_name(a);
+  const std::string gpath = a.str("gaussians"), out = a.str("out");
   const SplatModel sm = load_splat_model(gpath);
   if (!sm.bound) {
     write_gaussians_ply(out, ply_gaussians(free_world(sm.free)));
   } else {
-    auto be = backend_from(a, "splat export");
+    auto be = backend_from(a);
     auto m = model::load_checkpoint(a.required("model"), *be);
     const auto& F = m->canonical().surface.F;
     if (sm.mesh_faces != F.rows() || sm.mesh_hash != faces_hash(F))

@@ -26,8 +26,8 @@ constexpr double kPi = 3.14159265358979323846;
 
 int run(const std::vector<std::string>& argv) {
   Args a("view", "Render a predicted mesh sequence offscreen (CPU): a fixed view framing it, or a turntable orbiting it while it plays.");
-  a.option("surfaces", "", "(required) a folder of `ratbody predict --meshes`")
-      .option("out", "", "(required) FILE.mp4, or a folder for one PNG per frame (FRAME.png)")
+  a.required_option("surfaces", "a folder of `ratbody predict --meshes`")
+      .required_option("out", "output file FILE.mp4, or an output folder (created) for one PNG per frame (FRAME.png)")
       .flag("turntable", "the camera orbits the rat once over the sequence (without: it stays at --azimuth)")
       .option("size", "640x480", "WxH of the pictures")
       .option("azimuth", "-90", "degrees about +z of the camera (-90: from -y, the rat's side when it faces +x); the orbit's start")
@@ -36,14 +36,15 @@ int run(const std::vector<std::string>& argv) {
       .option("fps", "30", "frames per second of an MP4")
       .flag("overwrite", "replace --out when it exists");
   if (!a.parse(argv)) return kExitOk;
-  const SurfacesFolder folder = read_surfaces_folder(a.required("surfaces"));
-  const std::string out = a.required("out");
+  const SurfacesFolder folder = read_surfaces_folder(a.str("surfaces"));
+  const std::string out = a.str("out");
   int W = 0, H = 0;
   char x = 0, extra = 0;
   if (std::sscanf(a.str("size").c_str(), "%d%c%d%c", &W, &x, &H, &extra) != 3 || x != 'x' || W < 16 || H < 16 || W > 8192 || H > 8192)
     throw BadInput("view: --size expects WxH (16..8192), got '" + a.str("size") + "'");
-  const double fps = a.number("fps"), elevation = a.number("elevation") * kPi / 180, azimuth = a.number("azimuth") * kPi / 180;
-  if (!(fps > 0 && fps <= 1000)) throw BadInput("view: --fps must be in (0, 1000]");
+  const double fps = a.number_in("fps", 0, 1000, Ends::open_low);
+  const double azimuth = a.number_in("azimuth", -3600, 3600) * kPi / 180;
+  const double elevation = a.number("elevation") * kPi / 180;
   if (!(std::abs(elevation) < kPi / 2)) throw BadInput("view: --elevation must be between -90 and 90 degrees");
   std::vector<int> frames;
   const std::optional<FrameRange> range = a.given("frames") ? std::optional(parse_frame_range(a.str("frames"))) : std::nullopt;
