@@ -232,10 +232,9 @@ TEST(ReliabilityKillCommands, import_killed_leaves_no_dataset_and_the_next_run_n
   EXPECT_TRUE(fs::exists(out + "/dataset.json"));
 }
 
-// experiment's result is OUT/RESULTS.md, written last; the models and reports it makes on the way are each written
-// whole by train and eval. Run into a folder that holds an earlier run's RESULTS.md and killed inside the write of
-// its own (everything else done), it leaves no RESULTS.md: the earlier one is removed when it starts, and its own is
-// never half there. Run again into an empty folder and killed at a seeded time, every model and report it left under
+// experiment's result is OUT/RESULTS.md, written last (write_file_atomically); the models and reports it makes on
+// the way are each written whole by train and eval. Run into a folder that holds an earlier run's RESULTS.md and
+// killed as its last step begins, it leaves no RESULTS.md: the earlier one is removed when it starts. Run again into an empty folder and killed a seeded delay into its last training, every model and report it left under
 // a final name is that first run's bytes (the runs are deterministic); train's OUT.best and OUT.train (its
 // best-so-far and checkpoint) are not final names.
 TEST(ReliabilityKillCommands, experiment_killed_leaves_no_results_and_only_whole_models_and_reports) {
@@ -245,24 +244,29 @@ TEST(ReliabilityKillCommands, experiment_killed_leaves_no_results_and_only_whole
   const std::string args = "experiment paper --data " + data + " --splits D1-a --epochs 1 --out " + out;
   fs::create_directories(out);
   test::write_text("killcmd_experiment/out/RESULTS.md", "# an earlier run's results\n");
-  const auto last_write = test::run_and_kill(args, KillPlan::inside(out + "/RESULTS.md", 512));
-  ASSERT_TRUE(last_write.killed && last_write.write_held) << "killed " << last_write.killed << ", exit " << last_write.code << ", "
-                                                          << last_write.bytes_let_through << " bytes let through: " << last_write.out;
-  EXPECT_FALSE(fs::exists(out + "/RESULTS.md")) << "RESULTS.md stands after a kill inside its write";
+  // Killed as its last step (the ablation's eval) begins. (Not inside RESULTS.md's write: at about 3 kB it fits in a
+  // FIFO's one-page buffer, so killed_run.hpp cannot hold that write; write_file_atomically's own tests cover it.)
+  const std::string last_step = "== ratbody eval --model " + out + "/D1-a_no_rotate.safetensors";
+  const auto last_write = test::run_and_kill(args, KillPlan::after(last_step, 0));
+  ASSERT_TRUE(last_write.killed) << "ended before its last step: " << last_write.out;
+  EXPECT_FALSE(fs::exists(out + "/RESULTS.md")) << "RESULTS.md stands after a kill at the last step";
   auto not_final = [](const std::string& rel) {
     return staged(rel) || rel.ends_with(".safetensors.best") || rel.ends_with(".safetensors.train");
   };
-  std::map<std::string, std::string> reference;  // the models and reports of the run killed at its last write
+  std::map<std::string, std::string> reference;  // the models and reports of the run killed at its last step
   for (const auto& [rel, bytes] : files_under(out, out))
     if (!not_final(rel)) reference[rel] = bytes;
   ASSERT_GE(reference.size(), 10u) << "the models and reports were not all written before RESULTS.md";
 
   fs::remove_all(out);
+  // Killed a seeded delay into its last training (the ablation's, after the D1-a model and its 7 reports: a point
+  // fixed by the run's own events, not by the machine's speed, as a time from the start would be).
   std::mt19937_64 rng(27);
-  const double t = std::uniform_real_distribution<double>(0.1, 0.9)(rng) * last_write.seconds;
-  const auto at = test::run_and_kill(args, KillPlan::at(t));
-  ASSERT_TRUE(at.killed) << "ended before " << t << " s: " << at.out;
-  EXPECT_FALSE(fs::exists(out + "/RESULTS.md")) << "RESULTS.md stands after a kill at " << t << " s";
+  const double t = std::uniform_real_distribution<double>(0, 0.5)(rng);
+  const std::string last_training = "== ratbody train --data " + data + " --split D1-a --out " + out + "/D1-a_no_rotate.safetensors";
+  const auto at = test::run_and_kill(args, KillPlan::after(last_training, t));
+  ASSERT_TRUE(at.killed) << "ended " << t << " s after its last training began: " << at.out;
+  EXPECT_FALSE(fs::exists(out + "/RESULTS.md")) << "RESULTS.md stands after a kill " << t << " s into the last training";
   int whole_files = 0, other = 0;
   for (const auto& [rel, bytes] : files_under(out, out)) {
     if (not_final(rel)) {
@@ -271,12 +275,12 @@ TEST(ReliabilityKillCommands, experiment_killed_leaves_no_results_and_only_whole
     }
     ++whole_files;
     auto it = reference.find(rel);
-    ASSERT_TRUE(it != reference.end()) << "killed at " << t << " s, left " << rel << ", which a run does not write";
-    EXPECT_TRUE(it->second == bytes) << "killed at " << t << " s: " << rel << " (" << bytes.size()
+    ASSERT_TRUE(it != reference.end()) << "killed " << t << " s into the last training, left " << rel << ", which a run does not write";
+    EXPECT_TRUE(it->second == bytes) << "killed " << t << " s into the last training: " << rel << " (" << bytes.size()
                                      << " bytes) is not the other run's (" << it->second.size() << " bytes)";
   }
-  std::printf("experiment killed inside RESULTS.md's write after 512 bytes (%.1f s, %zu models and report files done): no "
-              "RESULTS.md, the earlier one removed; killed at %.2f s: no RESULTS.md, %d files under final names all the "
+  std::printf("experiment killed as its last step began (%.1f s, %zu model and report files done): no RESULTS.md, the "
+              "earlier one removed; killed %.2f s into the last training: no RESULTS.md, %d files under final names all the "
               "other run's, %d staged or checkpoints\n",
               last_write.seconds, reference.size(), t, whole_files, other);
 }
