@@ -29,7 +29,5 @@ inline std::unique_ptr<Backend> backend_from(const Args& a) {
   co.device = a.str("device");
   return make_vk_backend(std::make_shared<gpu::Context>(co));
 }
-// The form the commands used before Args knew its command's name.
-inline std::unique_ptr<Backend> backend_from(const Args& a, const std::string& /*command*/) { return backend_from(a); }
 
 }  // namespace ratbody::cli
