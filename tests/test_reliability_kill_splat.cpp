@@ -1,7 +1,7 @@
 // Killed runs of `ratbody splat train` (issue 22 item 3): OUT is both its result and its checkpoint (written every
 // --checkpoint-every iterations through write_file_atomically), and --resume continues from it bit for bit. The tool
-// is SIGKILLed inside the write of OUT (a seeded number of its bytes let through) and at seeded times, each run
-// resumed by the next, until one ends by itself: OUT then holds the bytes of an uninterrupted run. After every kill,
+// is SIGKILLed inside the write of OUT (a seeded number of its bytes let through) and a seeded delay after its first
+// checkpoint's temporary appears, each run resumed by the next, until one ends by itself: OUT then holds the bytes of an uninterrupted run. After every kill,
 // OUT is absent or a whole checkpoint (it reads back, at an iteration that is a multiple of --checkpoint-every), and
 // a kill inside a write leaves OUT as it was before. A dead run's temporary OUT.tmp-PID.safetensors is removed by the
 // next. Tiny: 1 frame, 2 cameras at half resolution, 30 iterations on the ref backend (about 4-8 s uninterrupted under the
@@ -71,18 +71,22 @@ TEST(ReliabilityKillSplat, killed_and_resumed_it_ends_with_the_uninterrupted_byt
   const std::string reference = test::read_file(whole_out);
   ASSERT_GT(reference.size(), 100000u);
 
-  const std::string out = test::temp_path("kill_splat.safetensors");
+  const std::string place = test::temp_path("kill_splat");  // a folder of OUT's own, watched for its first file
+  fs::create_directories(place);
+  const std::string out = place + "/g.safetensors";
   std::mt19937_64 rng(2212);
   auto uniform = [&](double a, double b) { return std::uniform_real_distribution<double>(a, b)(rng); };
   int kills = 0;
   std::string log;
-  // Kills alternate: inside the first write of OUT each run makes, then at a seeded time of the run; 3 at most.
+  // 1: inside the first write of OUT (no checkpoint yet); 2: a seeded 0-0.2 s after the first checkpoint's temporary
+  // appears (in its write, or just after: each run is placed by its own events, not by the machine's speed); 3: inside
+  // the first write of OUT the resumed run makes (OUT must stay as it was).
   for (int k = 0; k < 3; ++k) {
     const int before = checkpoint_iteration(out);
-    const bool in_write = k % 2 == 0;
+    const bool in_write = k != 1;
     const size_t bytes = size_t(uniform(0, double(reference.size())));
-    const double t = uniform(0.1, 0.9) * whole.seconds;
-    const auto r = test::run_and_kill(splat_args(out), in_write ? KillPlan::inside(out, bytes) : KillPlan::at(t));
+    const double t = uniform(0, 0.2);
+    const auto r = test::run_and_kill(splat_args(out), in_write ? KillPlan::inside(out, bytes) : KillPlan::after_first_entry(t), place);
     if (!r.killed) {
       ASSERT_EQ(r.code, 0) << r.out;
       break;  // it ended first
@@ -94,7 +98,8 @@ TEST(ReliabilityKillSplat, killed_and_resumed_it_ends_with_the_uninterrupted_byt
       std::snprintf(b, sizeof b, "%sinside OUT's write after %zu bytes (checkpoint %d before, %d after)", log.empty() ? "" : "; ", bytes,
                     before, after);
     else
-      std::snprintf(b, sizeof b, "%sat %.2f s (checkpoint %d before, %d after)", log.empty() ? "" : "; ", t, before, after);
+      std::snprintf(b, sizeof b, "%s%.2f s after the first checkpoint's temporary appeared (checkpoint %d before, %d after)",
+                    log.empty() ? "" : "; ", t, before, after);
     log += b;
     if (in_write) {
       EXPECT_TRUE(r.write_held) << r.out;
@@ -104,7 +109,7 @@ TEST(ReliabilityKillSplat, killed_and_resumed_it_ends_with_the_uninterrupted_byt
     EXPECT_LT(after, kIterations) << "killed before the end, yet OUT holds the last iteration";
     if (after >= 0) EXPECT_EQ(after % kCheckpointEvery, 0) << "a checkpoint between --checkpoint-every iterations";
   }
-  EXPECT_GE(kills, 2) << log;
+  EXPECT_EQ(kills, 3) << log;
 
   // A kill inside a write leaves the partial temporary under the dead run's pid (the FIFOs above are the test's own,
   // removed): the next run removes it; a live process's stays.

@@ -4,7 +4,9 @@
 // deterministically: before the tool starts, the temporary that write_file_atomically will open (PATH.tmp-PID.EXT,
 // atomic_file.hpp) is made a FIFO with a one-page buffer; the tool's open succeeds, its writes go into the FIFO, the
 // test reads a chosen number of bytes and then kills it, blocked in the middle of the write with the rest unwritten
-// (the FIFO is removed after; the rename onto PATH never happened). The validation layer is on, as in run_cli.hpp.
+// (the FIFO is removed after; the rename onto PATH never happened). A file smaller than the page the FIFO buffers
+// cannot be held: the tool writes it whole and goes on (write_held is then false). The validation layer is on, as in
+// run_cli.hpp.
 #pragma once
 #include <fcntl.h>
 #include <gtest/gtest.h>
