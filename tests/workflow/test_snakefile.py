@@ -7,6 +7,7 @@ session. RATBODY_CLI is the built tool; the shipped model predicts.
 """
 import json
 import os
+import shutil
 import signal
 import struct
 import subprocess
@@ -19,7 +20,8 @@ import pytest
 SOURCE = Path(__file__).resolve().parents[2]
 SNAKEFILE = SOURCE / "workflows" / "Snakefile"
 FIXTURES = Path(os.environ.get("RATBODY_SHARED_DIR", SOURCE.parent / "shared")) / "fixtures"
-RATBODY = os.environ.get("RATBODY_CLI", str(SOURCE / "build" / "ratbody"))
+BUILT = os.environ.get("RATBODY_CLI", str(SOURCE / "build" / "ratbody"))
+RATBODY = BUILT  # a copy made at the start (ratbody_copy): one binary for every run the bytes are compared between
 DANNCE = FIXTURES / "dannce" / "save_data_AVG.mat"
 SLEAP = FIXTURES / "sleap_anipose" / "mouse_points3d.h5"
 # The camera of the DANNCE session: 1 m above the fixture's rat (near x 80, y 28 mm), looking straight down.
@@ -114,6 +116,13 @@ def run(cfg, cwd, *more):
 
 def files_under(root):
     return {str(p.relative_to(root)): p.read_bytes() for p in sorted(Path(root).rglob("*")) if p.is_file()}
+
+
+@pytest.fixture(scope="session", autouse=True)
+def ratbody_copy(tmp_path_factory):
+    global RATBODY
+    RATBODY = str(tmp_path_factory.mktemp("bin") / "ratbody")
+    shutil.copy2(BUILT, RATBODY)
 
 
 @pytest.fixture(autouse=True)
