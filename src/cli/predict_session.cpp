@@ -95,10 +95,11 @@ SessionResult predict_session(const std::vector<model::RatBodyFormer*>& models, 
   const model::CanonicalModel& cm = models.front()->canonical();
   // The file's points, then the model's keypoints and the map's surface landmarks from them (io::read_keypoints'
   // steps, with the landmarks taken from the same read).
-  const io::KeypointTrack source = io::read_source_points(in.path, st.format, st.map ? &*st.map : nullptr, st.read);
+  io::KeypointTrack source = io::read_source_points(in.path, st.format, st.map ? &*st.map : nullptr, st.read);
   io::KeypointTrack kp = io::apply_map(source, st.map);
   if (st.read.up == io::UpAxis::automatic) io::check_up_axis(kp);
   io::KeypointTrack landmarks = st.map && st.meshes ? io::landmark_track(source, *st.map) : io::KeypointTrack{};
+  source = io::KeypointTrack{};  // what the session needs is in kp and landmarks: not held twice (large inputs)
   const size_t in_file = kp.num_frames();
   if (st.frames) {  // the frames of the range, in file order
     const auto in_range = [&](const io::KeypointTrack& t) {
@@ -141,6 +142,9 @@ SessionResult predict_session(const std::vector<model::RatBodyFormer*>& models, 
   }
   seq.landmark_names = landmarks.keypoint_names;
   seq.landmark_xyz.assign(landmarks.xyz.begin(), landmarks.xyz.end());  // NaN where missing
+  // The points are in seq now; kp keeps its frame numbers and what it says about the file.
+  std::vector<float>().swap(kp.xyz), std::vector<uint8_t>().swap(kp.observed);
+  landmarks = io::KeypointTrack{};
   model::SequenceOptions o;
   o.floor = st.floor;
   o.session = in.name, o.individual = st.rat;
