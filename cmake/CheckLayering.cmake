@@ -11,8 +11,10 @@ set(parts gpu backend nn geom data io model splat capture eval sim cli)
 # Known exceptions, each a debt of issue 21 ("The house in order") to pay off, not a rule:
 #  - the Vulkan backend records through gpu's internal buffer, pipeline and recorder classes;
 #  - tests and the ARAP benchmark reach into the simulator's and gpu's internals (issue 21 item 3: testing headers);
-#  - test_cli_predict tests the CLI's option parsers and progress line through cli's own headers (a program's parts
-#    have no public headers: a testing header of cli, or the parsers in the library, would pay this off).
+#  - test_cli_predict and test_cli_args test the CLI's option parsers and progress line through cli's own headers (a
+#    program's parts have no public headers: a testing header of cli, or the parsers in the library, would pay this off);
+#  - test_reliability_gpu_limits makes buffers over the device's limits through gpu's Buffer and Device (a testing
+#    header of gpu would pay this off).
 set(known
   "src/backend/vk_backend.cpp -> gpu/buffer.hpp"
   "src/backend/vk_backend.cpp -> gpu/pipeline.hpp"
@@ -22,6 +24,9 @@ set(known
   "tests/test_cli_predict.cpp -> cli/args.hpp"
   "tests/test_cli_predict.cpp -> cli/predict_inputs.hpp"
   "tests/test_cli_predict.cpp -> cli/progress.hpp"
+  "tests/test_cli_args.cpp -> cli/args.hpp"
+  "tests/test_reliability_gpu_limits.cpp -> gpu/buffer.hpp"
+  "tests/test_reliability_gpu_limits.cpp -> gpu/device.hpp"
   "tests/support/welded_rat.hpp -> sim/assets.hpp"
   "tests/support/welded_rat.hpp -> sim/skin.hpp"
   "tests/test_capture_semi_auto.cpp -> sim/behaviour.hpp"
