@@ -220,6 +220,18 @@ void add_loss_cases(std::vector<NamedCase>& cases, uint64_t seed) {
       be.position_consistency({frames, n, 1.0f / n}, {in[0], in[1], in[2], in[3]}, in[4], dist, grad);
     };
     cases.push_back({"position_consistency", "157 points, 8 frames", 1e-10, std::move(kc)});
+    // The second pass alone in the output: the gradient, each point's sum of its terms' contributions (its own
+    // and its three neighbour roles), over 3 frames.
+    const uint32_t gframes = 3;
+    KernelCase gather;
+    gather.inputs = {word_floats(t.neighbours), t.coef, word_floats(t.user_offset), word_floats(t.users),
+                     random_vector(size_t(3) * n * gframes, seed + 67, -2, 2)};
+    gather.output_size = size_t(3) * n * gframes;
+    gather.run = [=](Backend& be, std::vector<Tensor>& in, Tensor& grad) {
+      Tensor dist = be.tensor(size_t(n) * gframes);
+      be.position_consistency({gframes, n, 1.0f / n}, {in[0], in[1], in[2], in[3]}, in[4], dist, grad);
+    };
+    cases.push_back({"position_consistency_gather", "grad, 157 points, 3 frames", 1e-10, std::move(gather)});
   }
   {
     // L_s: 157 points (sigma 150 mm about the origin: partly outside the images, a few behind the cameras),
@@ -265,6 +277,16 @@ void add_loss_cases(std::vector<NamedCase>& cases, uint64_t seed) {
       cases.push_back({"silhouette_loss", std::string(gradient ? "grad" : "loss") + ", 157 points, 6 x 5 views", 1e-10,
                        std::move(kc)});
     }
+    // The per-frame pass over many points (64 at a time, 16 rounds): the loss sums of 1000 points in the same views.
+    const uint32_t many = 1000;
+    KernelCase reduce;
+    reduce.inputs = {cams, dt, random_vector(size_t(3) * many * frames, seed + 102, -260.0f, 260.0f)};
+    reduce.output_size = 2 * frames;
+    reduce.run = [=](Backend& be, std::vector<Tensor>& in, Tensor& loss) {
+      Tensor grad = be.tensor(size_t(3) * many * frames);
+      be.silhouette_loss({frames, many, views}, in[0], in[1], in[2], loss, grad);
+    };
+    cases.push_back({"silhouette_loss_reduce", "loss, 1000 points, 6 x 5 views", 1e-10, std::move(reduce)});
   }
 }
 
@@ -278,7 +300,7 @@ void add_positional_encoding_cases(std::vector<NamedCase>& cases, uint64_t seed)
     kc.output_size = size_t(op.rows) * op.stride;
     kc.output_init = random_vector(kc.output_size, seed + 111);
     kc.run = [=](Backend& be, std::vector<Tensor>& in, Tensor& out) { be.positional_encoding(op, in[0], out); };
-    cases.push_back({"positional_enc", "157 tokens x 4, E 16, L 2", 1e-10, std::move(kc)});
+    cases.push_back({"positional_encoding", "157 tokens x 4, E 16, L 2", 1e-10, std::move(kc)});
   }
 }
 
@@ -386,7 +408,7 @@ void add_splat_cases(std::vector<NamedCase>& cases, uint64_t seed) {
       Tensor dm = out.slice(0, 3 * n), dc = out.slice(3 * n, 6 * n), dop = out.slice(9 * n, n), dcol = out.slice(10 * n, 3 * n);
       be.splat_project_backward({n, cam}, t[0], t[1], t[2], t[3], dm, dc, dop, dcol);
     };
-    cases.push_back({"splat_project_bwd", "1000 Gaussians, 160x120", 1e-9, std::move(bwd)});
+    cases.push_back({"splat_project_backward", "1000 Gaussians, 160x120", 1e-9, std::move(bwd)});
     // Degree-1 SH colour: the camera above; coefficients large enough that some channels clamp at 0.
     SplatShColourOp sh{n, {0, 0, 0}};
     const std::vector<float> base = random_vector(3 * n, seed + 104, 0.0f, 1.0f);
@@ -409,7 +431,7 @@ void add_splat_cases(std::vector<NamedCase>& cases, uint64_t seed) {
       Tensor db = out.slice(0, 3 * n), ds = out.slice(3 * n, 9 * n), dm = out.slice(12 * n, 3 * n);
       be.splat_sh_colour_backward(sh, t[0], t[1], t[2], t[3], db, ds, dm);
     };
-    cases.push_back({"splat_sh_colour_bwd", "1000 Gaussians", 1e-9, std::move(shb)});
+    cases.push_back({"splat_sh_colour_backward", "1000 Gaussians", 1e-9, std::move(shb)});
     const uint32_t w = 61, h = 47;
     KernelCase ssim;
     ssim.inputs = {random_vector(3 * w * h, seed + 102, 0.0f, 1.0f), random_vector(3 * w * h, seed + 103, 0.0f, 1.0f)};
@@ -419,9 +441,215 @@ void add_splat_cases(std::vector<NamedCase>& cases, uint64_t seed) {
       be.splat_ssim({w, h, 0.8f}, t[0], t[1], sums, &d);
     };
     cases.push_back({"splat_ssim", "61x47, gradient", 1e-9, std::move(ssim)});
+    // The separable blur (four pixels of a line per invocation) at lines that are not a multiple of 4: the loss
+    // sums alone (the blur of the five maps, no gradient pass); then the gradient pass at that size.
+    const uint32_t bw = 37, bh = 23;
+    const std::vector<float> bx = random_vector(3 * bw * bh, seed + 108, 0.0f, 1.0f),
+                             by = random_vector(3 * bw * bh, seed + 109, 0.0f, 1.0f);
+    KernelCase blur;
+    blur.inputs = {bx, by};
+    blur.output_size = 2;
+    blur.run = [=](Backend& be, std::vector<Tensor>& t, Tensor& sums) { be.splat_ssim({bw, bh, 0.8f}, t[0], t[1], sums, nullptr); };
+    cases.push_back({"splat_ssim_blur", "37x23, loss sums", 1e-10, std::move(blur)});
+    KernelCase grad;
+    grad.inputs = {bx, by};
+    grad.output_size = 3 * bw * bh;
+    grad.run = [=](Backend& be, std::vector<Tensor>& t, Tensor& d) {
+      Tensor sums = be.tensor(2);
+      be.splat_ssim({bw, bh, 0.3f}, t[0], t[1], sums, &d);
+    };
+    cases.push_back({"splat_ssim_grad", "37x23, gradient, l1 0.3", 1e-9, std::move(grad)});
   }
 }
 
+
+// Word outputs (indices, counts) compared exactly: each word as its two 16-bit halves, values a float holds exactly,
+// so that the normalised error is 0 only when every word is equal (tolerance 0).
+void words_as_values(Backend& be, const Tensor& words, Tensor out) {
+  const std::vector<uint32_t> w = be.read_u32(words);
+  std::vector<float> v(2 * w.size());
+  for (size_t i = 0; i < w.size(); ++i) v[2 * i] = float(w[i] >> 16), v[2 * i + 1] = float(w[i] & 0xffffu);
+  be.write(out, v);
+}
+
+std::vector<float> read_floats(Backend& be, const Tensor& t) { return be.read(t); }
+
+// A word output of n entries poisoned as run_case poisons float outputs (a word left unwritten reads 0x7fc00000).
+Tensor poisoned(Backend& be, size_t n) {
+  Tensor t = be.tensor(n);
+  be.fill(t, std::numeric_limits<float>::quiet_NaN());
+  return t;
+}
+
+// GaussianRat's rasteriser chain (as splat/rasterize.cpp composes it) run once on the ref backend: each stage's
+// case then starts from the ref's outputs of the stages before it.
+struct SplatChain {
+  uint32_t n = 0, m = 0, tiles = 0, tiles_x = 0, max_len = 0;
+  SplatRasterizeOp raster;
+  std::vector<float> proj, count, rect, order, offsets, tile, gaussian, sorted_tile, sorted_value, ranges,
+      sorted_gaussian, slot_of, final_T, last, d_image, slots;
+};
+
+SplatChain splat_chain(uint64_t seed) {
+  // 400 Gaussians before a 70x50 camera (5 x 4 tiles, the last column and row partial), some means outside the
+  // image and some large enough to cover several tiles.
+  auto be = make_ref_backend();
+  SplatChain c;
+  const uint32_t n = 400, W = 70, H = 50;
+  SplatCamera cam;
+  cam.width = W, cam.height = H, cam.fx = cam.fy = 60, cam.cx = 34.5, cam.cy = 24.5;
+  std::mt19937_64 rng(seed + 120);
+  std::uniform_real_distribution<float> u(0, 1);
+  std::vector<float> means, covs, opacity, colour;
+  for (uint32_t i = 0; i < n; ++i) {
+    const float z = 150 + 300 * u(rng), px = -5 + 80 * u(rng), py = -5 + 60 * u(rng);
+    means.insert(means.end(), {(px - 34.5f) / 60 * z, (py - 24.5f) / 60 * z, z});
+    const float a = 1 + 7 * u(rng), b = 1 + 7 * u(rng), cz = 1 + 4 * u(rng), r = 0.8f * (u(rng) - 0.5f);
+    covs.insert(covs.end(), {a * a, r * a * b, 0.3f * r * a * cz, b * b, 0.0f, cz * cz});
+    opacity.push_back(0.05f + 0.9f * u(rng));
+    colour.insert(colour.end(), {u(rng), u(rng), u(rng)});
+  }
+  c.n = n, c.tiles = cam.tiles(), c.tiles_x = cam.tiles_x();
+  Tensor proj = be->tensor(size_t(kSplatRecordFloats) * n), rect = be->tensor(4 * n), key = be->tensor(n),
+         count = be->tensor(n), sorted_key = be->tensor(n), order = be->tensor(n), offsets = be->tensor(n + 1);
+  be->splat_project({n, cam}, be->tensor(means), be->tensor(covs), be->tensor(opacity), be->tensor(colour), proj, rect,
+                    key, count);
+  be->splat_sort({n, 32}, key, nullptr, sorted_key, order);
+  be->splat_scan({n}, count, &order, offsets);
+  c.m = be->read_u32(offsets.slice(n, 1))[0];
+  const uint32_t m = c.m, bits = std::max(1, int(std::bit_width(c.tiles - 1)));
+  Tensor tile = be->tensor(m), gaussian = be->tensor(m), sorted_tile = be->tensor(m), sorted_value = be->tensor(m),
+         ranges = be->tensor(2 * c.tiles), sorted_gaussian = be->tensor(m), slot_of = be->tensor(m);
+  be->splat_expand({n, c.tiles_x, m}, rect, order, offsets, tile, gaussian);
+  be->splat_sort({m, bits}, tile, nullptr, sorted_tile, sorted_value);
+  be->splat_tile_ranges({m, c.tiles}, sorted_tile, sorted_value, gaussian, ranges, sorted_gaussian, slot_of);
+  const std::vector<uint32_t> r = be->read_u32(ranges);
+  for (uint32_t t = 0; t < c.tiles; ++t) c.max_len = std::max(c.max_len, r[2 * t + 1] - r[2 * t]);
+  c.raster.width = W, c.raster.height = H, c.raster.intersections = m, c.raster.max_tile_len = c.max_len;
+  c.raster.background[0] = 0.1f, c.raster.background[1] = 0.2f, c.raster.background[2] = 0.3f;
+  Tensor image = be->tensor(3 * W * H), final_T = be->tensor(W * H), last = be->tensor(W * H);
+  be->splat_rasterize(c.raster, proj, ranges, sorted_gaussian, image, final_T, last);
+  c.d_image = random_vector(3 * W * H, seed + 121);
+  Tensor slots = be->tensor(size_t(kSplatRecordFloats) * m);
+  be->splat_rasterize_backward(c.raster, proj, ranges, sorted_gaussian, final_T, last, be->tensor(c.d_image), slots);
+  for (auto [t, v] : {std::pair{&proj, &c.proj}, {&count, &c.count}, {&rect, &c.rect}, {&order, &c.order},
+                      {&offsets, &c.offsets}, {&tile, &c.tile}, {&gaussian, &c.gaussian}, {&sorted_tile, &c.sorted_tile},
+                      {&sorted_value, &c.sorted_value}, {&ranges, &c.ranges}, {&sorted_gaussian, &c.sorted_gaussian},
+                      {&slot_of, &c.slot_of}, {&final_T, &c.final_T}, {&last, &c.last}, {&slots, &c.slots}})
+    *v = read_floats(*be, *t);
+  return c;
+}
+
+// The self-check cases of the rasteriser's stages after the projection: scan, the radix sort's two passes, expand,
+// tile ranges, blending forward and backward, and the gather of the gradient records.
+void add_splat_stage_cases(std::vector<NamedCase>& cases, uint64_t seed) {
+  const SplatChain c = splat_chain(seed);
+  const uint32_t n = c.n, m = c.m, tiles = c.tiles, tiles_x = c.tiles_x;
+  const std::string scene = "400 Gaussians, 70x50, " + std::to_string(m) + " intersections";
+  {
+    KernelCase kc;  // the chain's scan: tile counts in depth order
+    kc.inputs = {c.count, c.order};
+    kc.output_size = 2 * size_t(n + 1);
+    kc.run = [=](Backend& be, std::vector<Tensor>& t, Tensor& out) {
+      Tensor offsets = poisoned(be, n + 1);
+      be.splat_scan({n}, t[0], &t[1], offsets);
+      words_as_values(be, offsets, out);
+    };
+    cases.push_back({"splat_scan", "400 counts in depth order", 0, std::move(kc)});
+  }
+  {
+    KernelCase kc;  // 70000 words: chunk sums scanned recursively twice
+    const uint32_t words = 70000;
+    std::mt19937_64 rng(seed + 122);
+    std::vector<uint32_t> w(words);
+    for (auto& x : w) x = uint32_t(rng() % 16);
+    kc.inputs = {word_floats(w)};
+    kc.output_size = 2 * size_t(words + 1);
+    kc.run = [=](Backend& be, std::vector<Tensor>& t, Tensor& out) {
+      Tensor offsets = poisoned(be, words + 1);
+      be.splat_scan({words}, t[0], nullptr, offsets);
+      words_as_values(be, offsets, out);
+    };
+    cases.push_back({"splat_scan", "70000 words", 0, std::move(kc)});
+  }
+  for (bool scatter : {false, true}) {
+    // splat_sort_count: 20000 full 32-bit keys (8 passes), values 0 … n − 1; splat_sort_scatter: 5000 pairs by
+    // 12 bits, keys drawn from 300 (many equal: the order of equal keys shows stability), values given.
+    const uint32_t count = scatter ? 5000 : 20000, bits = scatter ? 12 : 32;
+    std::mt19937_64 rng(seed + (scatter ? 124 : 123));
+    std::vector<uint32_t> keys(count), values(count);
+    for (uint32_t i = 0; i < count; ++i) {
+      keys[i] = scatter ? uint32_t(rng() % 300) * 13 : uint32_t(rng());
+      values[i] = uint32_t(rng());
+    }
+    KernelCase kc;
+    kc.inputs = {word_floats(keys), word_floats(values)};
+    kc.output_size = 4 * size_t(count);
+    kc.run = [=](Backend& be, std::vector<Tensor>& t, Tensor& out) {
+      Tensor k = poisoned(be, count), v = poisoned(be, count);
+      be.splat_sort({count, bits}, t[0], scatter ? &t[1] : nullptr, k, v);
+      words_as_values(be, k, out.slice(0, 2 * size_t(count)));
+      words_as_values(be, v, out.slice(2 * size_t(count), 2 * size_t(count)));
+    };
+    cases.push_back({scatter ? "splat_sort_scatter" : "splat_sort_count",
+                     scatter ? "5000 pairs, 12 bits, equal keys" : "20000 keys, 32 bits", 0, std::move(kc)});
+  }
+  {
+    KernelCase kc;
+    kc.inputs = {c.rect, c.order, c.offsets};
+    kc.output_size = 4 * size_t(m);
+    kc.run = [=](Backend& be, std::vector<Tensor>& t, Tensor& out) {
+      Tensor tile = poisoned(be, m), gaussian = poisoned(be, m);
+      be.splat_expand({n, tiles_x, m}, t[0], t[1], t[2], tile, gaussian);
+      words_as_values(be, tile, out.slice(0, 2 * size_t(m)));
+      words_as_values(be, gaussian, out.slice(2 * size_t(m), 2 * size_t(m)));
+    };
+    cases.push_back({"splat_expand", scene, 0, std::move(kc)});
+  }
+  {
+    KernelCase kc;
+    kc.inputs = {c.sorted_tile, c.sorted_value, c.gaussian};
+    kc.output_size = 4 * size_t(tiles) + 4 * size_t(m);
+    kc.run = [=](Backend& be, std::vector<Tensor>& t, Tensor& out) {
+      Tensor ranges = poisoned(be, 2 * tiles), sg = poisoned(be, m), slot = poisoned(be, m);
+      be.splat_tile_ranges({m, tiles}, t[0], t[1], t[2], ranges, sg, slot);
+      words_as_values(be, ranges, out.slice(0, 4 * size_t(tiles)));
+      words_as_values(be, sg, out.slice(4 * size_t(tiles), 2 * size_t(m)));
+      words_as_values(be, slot, out.slice(4 * size_t(tiles) + 2 * size_t(m), 2 * size_t(m)));
+    };
+    cases.push_back({"splat_tile_ranges", scene, 0, std::move(kc)});
+  }
+  const SplatRasterizeOp raster = c.raster;
+  const size_t np = size_t(raster.width) * raster.height;
+  {
+    // The image and the final transmittance (the last contributor may differ at a pixel whose α sits on 1/255 in
+    // float and double; the backward case below takes the ref's).
+    KernelCase kc;
+    kc.inputs = {c.proj, c.ranges, c.sorted_gaussian};
+    kc.output_size = 4 * np;
+    kc.run = [=](Backend& be, std::vector<Tensor>& t, Tensor& out) {
+      Tensor image = out.slice(0, 3 * np), T = out.slice(3 * np, np), last = be.tensor(np);
+      be.splat_rasterize(raster, t[0], t[1], t[2], image, T, last);
+    };
+    cases.push_back({"splat_rasterize", scene + ", image and T", 1e-9, std::move(kc)});
+  }
+  {
+    KernelCase kc;
+    kc.inputs = {c.proj, c.ranges, c.sorted_gaussian, c.final_T, c.last, c.d_image};
+    kc.output_size = size_t(kSplatRecordFloats) * m;
+    kc.run = [=](Backend& be, std::vector<Tensor>& t, Tensor& slots) {
+      be.splat_rasterize_backward(raster, t[0], t[1], t[2], t[3], t[4], t[5], slots);
+    };
+    cases.push_back({"splat_rasterize_backward", scene, 1e-9, std::move(kc)});
+  }
+  {
+    KernelCase kc;
+    kc.inputs = {c.order, c.offsets, c.slot_of, c.slots};
+    kc.output_size = size_t(kSplatRecordFloats) * n;
+    kc.run = [=](Backend& be, std::vector<Tensor>& t, Tensor& grad) { be.splat_gather({n, m}, t[0], t[1], t[2], t[3], grad); };
+    cases.push_back({"splat_gather", scene, 1e-10, std::move(kc)});
+  }
+}
 }  // namespace
 
 std::vector<NamedCase> standard_cases(uint64_t seed) {
@@ -434,6 +662,7 @@ std::vector<NamedCase> standard_cases(uint64_t seed) {
   add_positional_encoding_cases(cases, seed);
   add_arap_cases(cases, seed);
   add_splat_cases(cases, seed);
+  add_splat_stage_cases(cases, seed);
   return cases;
 }
 
