@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <cstdio>
+#include <optional>
 #include <sstream>
 
 namespace ratbody::cli {
@@ -33,6 +34,29 @@ std::string range_text(double lo, double hi, Ends ends) {
   const bool low_open = ends == Ends::open_low, high_open = ends == Ends::open_high;
   if (std::isinf(hi)) return std::string(low_open ? "> " : ">= ") + bound_text(lo);
   return std::string(low_open ? "(" : "[") + bound_text(lo) + ", " + bound_text(hi) + (high_open ? ")" : "]");
+}
+
+// The whole of `s` read by `convert` (std::stol, std::stod), or nothing when it does not read all of it, reads
+// nothing or is out of the type's range: the one parse behind integer()/integer_in() and number()/number_in().
+template <class T, class Convert>
+std::optional<T> parse_whole(const std::string& s, Convert convert) {
+  size_t pos = 0;
+  T v{};
+  try {
+    v = convert(s, &pos);
+  } catch (...) {
+    return std::nullopt;
+  }
+  if (pos != s.size()) return std::nullopt;
+  return v;
+}
+
+std::optional<long> parse_integer(const std::string& s) {
+  return parse_whole<long>(s, [](const std::string& t, size_t* pos) { return std::stol(t, pos); });
+}
+
+std::optional<double> parse_number(const std::string& s) {
+  return parse_whole<double>(s, [](const std::string& t, size_t* pos) { return std::stod(t, pos); });
 }
 
 }  // namespace
@@ -153,59 +177,36 @@ std::string Args::spelled(const std::string& name) const {
 
 long Args::integer(const std::string& name) const {
   const std::string& s = str(name);
-  size_t pos = 0;
-  long v = 0;
-  try {
-    v = std::stol(s, &pos);
-  } catch (...) {
-    pos = std::string::npos;
-  }
-  if (pos != s.size()) throw BadInput(command_ + ": " + spelled(name) + " expects an integer, got '" + s + "'");
-  return v;
+  const auto v = parse_integer(s);
+  if (!v) throw BadInput(command_ + ": " + spelled(name) + " expects an integer, got '" + s + "'");
+  return *v;
 }
 
 double Args::number(const std::string& name) const {
   const std::string& s = str(name);
-  size_t pos = 0;
-  double v = 0;
-  try {
-    v = std::stod(s, &pos);
-  } catch (...) {
-    pos = std::string::npos;
-  }
-  if (pos != s.size()) throw BadInput(command_ + ": " + spelled(name) + " expects a number, got '" + s + "'");
-  return v;
+  const auto v = parse_number(s);
+  if (!v) throw BadInput(command_ + ": " + spelled(name) + " expects a number, got '" + s + "'");
+  return *v;
 }
 
 long Args::integer_in(const std::string& name, long lo, long hi) const {
   const std::string& s = str(name);
-  size_t pos = 0;
-  long v = 0;
-  try {
-    v = std::stol(s, &pos);
-  } catch (...) {
-    pos = std::string::npos;
-  }
-  if (pos != s.size() || v < lo || v > hi)
+  const auto v = parse_integer(s);
+  if (!v || *v < lo || *v > hi)
     throw BadInput(command_ + ": " + spelled(name) + " must be an integer in [" + std::to_string(lo) + ", " + std::to_string(hi) +
                    "], got '" + s + "'");
-  return v;
+  return *v;
 }
 
 double Args::number_in(const std::string& name, double lo, double hi, Ends ends) const {
   const std::string& s = str(name);
-  size_t pos = 0;
-  double v = 0;
-  try {
-    v = std::stod(s, &pos);
-  } catch (...) {
-    pos = std::string::npos;
-  }
-  const bool above = ends == Ends::open_low ? v > lo : v >= lo, below = ends == Ends::open_high ? v < hi : v <= hi;
-  if (pos != s.size() || !std::isfinite(v) || !above || !below)
+  const auto v = parse_number(s);
+  const bool above = v && (ends == Ends::open_low ? *v > lo : *v >= lo),
+             below = v && (ends == Ends::open_high ? *v < hi : *v <= hi);
+  if (!v || !std::isfinite(*v) || !above || !below)
     throw BadInput(command_ + ": " + spelled(name) + " must be a number " + (std::isinf(hi) ? "" : "in ") + range_text(lo, hi, ends) +
                    ", got '" + s + "'");
-  return v;
+  return *v;
 }
 
 std::string Args::required(const std::string& name) const {
