@@ -169,6 +169,10 @@ class Backend {
                        Tensor& colour);
   void splat_sh_colour_backward(const SplatShColourOp& op, const Tensor& means, const Tensor& base, const Tensor& sh1,
                                 const Tensor& d_colour, Tensor& d_base, Tensor& d_sh1, Tensor& d_means);
+  // Densification's compaction (SplatCompactOp): dst (rows_out × cols) from src (n × cols), flags (2n words) and
+  // their exclusive scan offsets (2n + 1 words); delta (n × cols) may be null. dst may not alias the inputs.
+  void splat_compact(const SplatCompactOp& op, const Tensor& src, const Tensor& flags, const Tensor& offsets,
+                     const Tensor* delta, Tensor& dst);
   // sums: 2 floats (Σ|x − y|, Σ SSIM); d_image may be null (the loss only).
   void splat_ssim(const SplatSsimOp& op, const Tensor& image, const Tensor& target, Tensor& sums, Tensor* d_image);
 
@@ -233,6 +237,9 @@ class Backend {
   virtual void run_splat_sh_colour_backward(const SplatShColourOp& op, const Tensor& means, const Tensor& base,
                                             const Tensor& sh1, const Tensor& d_colour, Tensor& d_base, Tensor& d_sh1,
                                             Tensor& d_means) = 0;
+
+  virtual void run_splat_compact(const SplatCompactOp& op, const Tensor& src, const Tensor& flags,
+                                 const Tensor& offsets, const Tensor* delta, Tensor& dst) = 0;
 
   virtual std::shared_ptr<detail::Storage> allocate(size_t n) = 0;
   void check_owned(const Tensor& t, const char* what) const;

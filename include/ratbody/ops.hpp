@@ -192,6 +192,17 @@ struct SplatShColourOp {
 struct SplatScanOp {
   uint32_t n = 0;
 };
+// Compaction of n Gaussians' parameter rows (cols floats each) by a scan, for densification and pruning
+// (kernels_ref/splat_compact.hpp): flags (2n words, each 0 or 1) say which rows come out — flags[i] (i < n): row i
+// survives; flags[n + i]: row i has a child (a clone or a split half) — and offsets (2n + 1 words) is their
+// exclusive scan (splat_scan). Entry j with flags[j] = 1 writes out row offsets[j] from row r = j mod n: a survivor
+// as it is; a child as its parent plus delta's row r (when delta is given: −0 adds nothing) or, zero_children
+// (Adam moments), zeros. So the survivors keep their order and the children follow them in their parents' order;
+// rows_out = offsets[2n] rows are written, each exactly once, without atomics.
+struct SplatCompactOp {
+  uint32_t n = 0, cols = 0, rows_out = 0;
+  bool zero_children = false;
+};
 // Stable sort of n (key, value) word pairs by the key's low `bits` bits (higher bits must be 0 unless bits = 32);
 // values, when not given, are 0 … n − 1.
 struct SplatSortOp {

@@ -432,6 +432,27 @@ void Backend::splat_sh_colour_backward(const SplatShColourOp& op, const Tensor& 
   run_splat_sh_colour_backward(op, means, base, sh1, d_colour, d_base, d_sh1, d_means);
 }
 
+void Backend::splat_compact(const SplatCompactOp& op, const Tensor& src, const Tensor& flags, const Tensor& offsets,
+                            const Tensor* delta, Tensor& dst) {
+  const char* k = "splat_compact";
+  for (const Tensor* t : {&src, &flags, &offsets, (const Tensor*)&dst}) check_owned(*t, k);
+  if (delta) check_owned(*delta, k);
+  // The kernel loops over a row's columns (lavapipe's loop limit, shaders/limits.glsl).
+  if (op.cols == 0 || op.cols > 32768) throw std::invalid_argument("splat_compact: cols must be in 1..32768");
+  if (op.n > (UINT32_MAX - 1) / 2) throw std::invalid_argument("splat_compact: n must be below 2^31");
+  if (op.rows_out > 2ull * op.n) throw std::invalid_argument("splat_compact: rows_out exceeds 2n");
+  detail::need(src, uint64_t(op.n) * op.cols, k, "src");
+  detail::need(flags, 2ull * op.n, k, "flags");
+  detail::need(offsets, 2ull * op.n + 1, k, "offsets");
+  if (delta) detail::need(*delta, uint64_t(op.n) * op.cols, k, "delta");
+  detail::need(dst, uint64_t(op.rows_out) * op.cols, k, "dst");
+  if (dst.storage() == src.storage() || dst.storage() == flags.storage() || dst.storage() == offsets.storage() ||
+      (delta && dst.storage() == delta->storage()))
+    throw std::invalid_argument("splat_compact: dst may not alias an input");
+  if (op.n == 0 || op.rows_out == 0) return;
+  run_splat_compact(op, src, flags, offsets, delta, dst);
+}
+
 void Backend::check_owned(const Tensor& t, const char* what) const {
   if (!t) throw std::invalid_argument(std::string(what) + ": empty tensor handle");
   if (t.backend() != this)

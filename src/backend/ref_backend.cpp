@@ -22,6 +22,7 @@
 #include "kernels_ref/positional_encoding.hpp"
 #include "kernels_ref/silhouette_loss.hpp"
 #include "kernels_ref/softmax.hpp"
+#include "kernels_ref/splat_compact.hpp"
 #include "kernels_ref/splat_project.hpp"
 #include "kernels_ref/splat_rasterize.hpp"
 #include "kernels_ref/splat_sh.hpp"
@@ -374,6 +375,25 @@ class RefBackend final : public Backend {
     ref::splat_sh_colour_backward<float>(op, span(means).data(), span(base).data(), span(sh1).data(),
                                          span(d_colour).data(), span(d_base).data(), span(d_sh1).data(),
                                          span(d_means).data());
+  }
+  // The flags and their scan are checked (0 or 1 each; offsets their exclusive scan, ending at rows_out): the
+  // device trusts them.
+  void run_splat_compact(const SplatCompactOp& op, const Tensor& src, const Tensor& flags, const Tensor& offsets,
+                         const Tensor* delta, Tensor& dst) override {
+    const Timed timer = timed("splat_compact");
+    const std::vector<uint32_t> f = words(flags), o = words(offsets);
+    const uint64_t entries = 2ull * op.n;
+    if (o[0] != 0) throw std::invalid_argument("splat_compact: offsets[0] is not 0");
+    for (uint64_t j = 0; j < entries; ++j) {
+      if (f[j] > 1) throw std::invalid_argument("splat_compact: flag " + std::to_string(j) + " is neither 0 nor 1");
+      if (o[j + 1] != o[j] + f[j])
+        throw std::invalid_argument("splat_compact: offsets are not the exclusive scan of the flags at " + std::to_string(j));
+    }
+    if (o[entries] != op.rows_out)
+      throw std::invalid_argument("splat_compact: the flags give " + std::to_string(o[entries]) + " rows, rows_out is " +
+                                  std::to_string(op.rows_out));
+    ref::splat_compact<float>(op, span(src).data(), f.data(), o.data(), delta ? span(*delta).data() : nullptr,
+                              span(dst).data());
   }
   void run_splat_ssim(const SplatSsimOp& op, const Tensor& image, const Tensor& target, Tensor& sums,
                       Tensor* d_image) override {

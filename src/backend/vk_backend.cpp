@@ -596,6 +596,21 @@ class VkBackend final : public Backend {
     dispatch_items(gpu::pipeline(dev_, "splat_sh_colour_backward", spec), b, push, op.n);
   }
 
+  // Densification's compaction: one invocation per flag entry (2n), each writing its row (a scatter by the scan's
+  // offsets: no two entries share an output row, so no atomics).
+  void run_splat_compact(const SplatCompactOp& op, const Tensor& src, const Tensor& flags, const Tensor& offsets,
+                         const Tensor* delta, Tensor& dst) override {
+    u32(uint64_t(op.n) * op.cols + src.offset(), "splat_compact src");
+    u32(uint64_t(op.rows_out) * op.cols + dst.offset(), "splat_compact dst");
+    struct {
+      uint32_t n, cols, zero_children, has_delta, off_src, off_flags, off_offsets, off_delta, off_dst, base;
+    } push{op.n, op.cols, op.zero_children ? 1u : 0u, delta ? 1u : 0u, off(src), off(flags), off(offsets),
+           delta ? off(*delta) : 0u, off(dst), 0};
+    const std::shared_ptr<Buffer> b[] = {buffer(src), buffer(flags), buffer(offsets), delta ? buffer(*delta) : nullptr, buffer(dst)};
+    const uint32_t spec[] = {group_};
+    dispatch_items(gpu::pipeline(dev_, "splat_compact", spec), b, push, 2ull * op.n);
+  }
+
   // SSIM: the five maps of each channel blurred along rows then columns (splat_ssim_blur), the per-pixel SSIM, |x − y|
   // and the partials a, b, c (splat_ssim), their sums by reduce_cols (fixed order), the partials blurred again and
   // the gradient (splat_ssim_grad).

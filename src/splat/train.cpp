@@ -428,32 +428,45 @@ void SplatTrainer::State::densify(const std::vector<SplatFrame>& frames) {
     }
     children.push_back(std::move(c));
   }
-  // Rebuild: survivors in order, then the children (copies of their parents after the parent's change).
-  std::vector<int> rows;
-  for (int i = 0; i < n; ++i)
-    if (keep[i]) rows.push_back(i);
-  const int m = static_cast<int>(rows.size() + children.size());
+  // Rebuild on the backend by compaction (SplatCompactOp): flags n survivors then n children, their exclusive scan,
+  // so the survivors keep their order and the children (copies of their parents after the parent's change, split
+  // halves moved by delta_place) follow in their parents' order; new Gaussians start with zero Adam moments.
+  std::vector<uint32_t> flags(2 * size_t(n), 0);
+  for (int i = 0; i < n; ++i) flags[i] = keep[i] ? 1u : 0u;
+  for (const Child& c : children) flags[size_t(n) + c.parent] = 1u;
+  const int m = static_cast<int>(std::count(flags.begin(), flags.end(), 1u));
+  Tensor flag_words = be->tensor_u32(flags), offsets = be->tensor(2 * size_t(n) + 1);
+  be->splat_scan(SplatScanOp{2 * static_cast<uint32_t>(n)}, flag_words, nullptr, offsets);
+  const std::string place = bound ? "bary" : "means";
+  auto compact = [&](const std::vector<float>& rows, int cols, bool zero_children, const std::vector<float>* delta) {
+    SplatCompactOp op;
+    op.n = static_cast<uint32_t>(n), op.cols = static_cast<uint32_t>(cols), op.rows_out = static_cast<uint32_t>(m);
+    op.zero_children = zero_children;
+    Tensor src = be->tensor(rows), dst = be->tensor(size_t(m) * cols);
+    if (delta) {
+      const Tensor d = be->tensor(*delta);
+      be->splat_compact(op, src, flag_words, offsets, &d, dst);
+    } else {
+      be->splat_compact(op, src, flag_words, offsets, nullptr, dst);
+    }
+    return be->read(dst);
+  };
   for (Field& f : fields) {
-    std::vector<float> value(size_t(m) * f.cols), mm(value.size(), 0.0f), vv(value.size(), 0.0f);
-    for (size_t j = 0; j < rows.size(); ++j)
-      for (int c = 0; c < f.cols; ++c) {
-        const size_t from = size_t(rows[j]) * f.cols + c, to = j * f.cols + c;
-        value[to] = f.value[from], mm[to] = f.m[from], vv[to] = f.v[from];
-      }
-    const std::string place = bound ? "bary" : "means";
-    for (size_t j = 0; j < children.size(); ++j)
-      for (int c = 0; c < f.cols; ++c) {
-        const size_t to = (rows.size() + j) * f.cols + c;
-        value[to] = f.value[size_t(children[j].parent) * f.cols + c];
-        if (f.name == place && !children[j].delta_place.empty()) value[to] += children[j].delta_place[c];
-      }
-    f.value = std::move(value), f.m = std::move(mm), f.v = std::move(vv);
+    // A child's move: −0 where it has none (x + −0 = x, so clones and survivors' bytes are their parents').
+    std::vector<float> delta;
+    if (f.name == place) {
+      delta.assign(f.value.size(), -0.0f);
+      for (const Child& c : children)
+        for (size_t k = 0; k < c.delta_place.size(); ++k) delta[size_t(c.parent) * f.cols + k] = c.delta_place[k];
+    }
+    f.value = compact(f.value, f.cols, false, delta.empty() ? nullptr : &delta);
+    f.m = compact(f.m, f.cols, true, nullptr);
+    f.v = compact(f.v, f.cols, true, nullptr);
   }
   if (bound) {
-    std::vector<int> nf(m);
-    for (size_t j = 0; j < rows.size(); ++j) nf[j] = face[rows[j]];
-    for (size_t j = 0; j < children.size(); ++j) nf[rows.size() + j] = face[children[j].parent];
-    face = std::move(nf);
+    // Face ids travel as floats (exact below 2^24; the checkpoint stores them so too).
+    const std::vector<float> faces = compact(std::vector<float>(face.begin(), face.end()), 1, false, nullptr);
+    face.assign(faces.begin(), faces.end());
   }
   n = m;
   grad_accum.assign(n, 0.0f);

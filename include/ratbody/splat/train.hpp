@@ -10,6 +10,9 @@
 // [from, until): the Gaussians whose mean world-space position gradient is in the top `grow_fraction` are
 // cloned (small ones) or split in two at 1/1.6 of the size (large ones); Gaussians below `prune_opacity` are
 // removed, except that each face keeps its most opaque Gaussian. New Gaussians start with zero Adam moments.
+// The decisions are the host's; the new parameter and moment arrays are written on the backend by splat_compact
+// (a scan of survivor and child flags, ops.hpp SplatCompactOp): survivors in order, then the children in their
+// parents' order.
 // Optionally (SplatDensify::opacity_reset_every) the opacities are reset to a low value now and then, as 3DGS.
 //
 // Parameters and Adam moments are float32 (the checkpoint's dtype), so a checkpoint holds the whole state:
