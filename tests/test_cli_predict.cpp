@@ -277,7 +277,11 @@ TEST(CliPredict, a_model_trained_without_eyes_predicts_a_file_without_eyes) {
   const json j = json::parse(in);
   EXPECT_EQ(j["model"]["keypoints"].size(), 8u);
   EXPECT_EQ(j["frames"]["predicted"], 20);
-  EXPECT_EQ(io::read_surface_h5(out + "/surface.h5").num_points(), 8u);  // SpineF, SpineM, ... as the dataset's markers
+  const io::SurfaceTrack h5 = io::read_surface_h5(out + "/surface.h5");
+  EXPECT_EQ(h5.num_points(), 8u);  // SpineF, SpineM, ... as the dataset's markers
+  // A model without eyes still names where each point is (its head from the nose and ears).
+  ASSERT_EQ(h5.point_attributes.at("location").size(), 8u);
+  ASSERT_EQ(j["point_locations"]["points"].size(), 8u);
 }
 
 // No --model: the model shipped in the library (assets/models/MODEL_CARD.md) predicts a lab's files with no training,
@@ -304,6 +308,27 @@ TEST(CliPredict, without_model_the_shipped_model_predicts_the_fixtures) {
     for (float v : s.xyz) finite += std::isfinite(v);
     EXPECT_EQ(finite, s.xyz.size());
     EXPECT_EQ(std::distance(fs::directory_iterator(out + "/meshes"), fs::directory_iterator{}), 12);
+    // Every point says where on the body it is, in surface.json and as surface.h5's point_names attributes. The
+    // shipped model's points are simulated beads named by region (d dorsal, v ventral, l lateral).
+    const json& locs = j["point_locations"]["points"];
+    ASSERT_EQ(locs.size(), 157u);
+    ASSERT_EQ(s.point_attributes.at("location").size(), 157u);
+    std::map<std::string, int> dorsal_beads, ventral_beads;
+    for (size_t p = 0; p < locs.size(); ++p) {
+      EXPECT_EQ(locs[p]["point"], s.point_names[p]);
+      EXPECT_EQ(locs[p]["location"], s.point_attributes.at("location")[p]);
+      EXPECT_EQ(locs[p]["side"], s.point_attributes.at("side")[p]);
+      EXPECT_EQ(locs[p]["nearest_landmark"], s.point_attributes.at("nearest_landmark")[p]);
+      const std::string side = locs[p]["side"], label = locs[p]["location"];
+      EXPECT_TRUE(side == "dorsal" || side == "ventral" || side == "left lateral" || side == "right lateral") << side;
+      EXPECT_EQ(label.rfind(side + ", near " + locs[p]["nearest_landmark"].get<std::string>() + " (", 0), 0u) << label;
+      const std::string bead = s.point_names[p].substr(s.point_names[p].find('/') + 1);
+      if (bead[0] == 'd') ++dorsal_beads[side];
+      if (bead[0] == 'v') ++ventral_beads[side];
+    }
+    EXPECT_GT(dorsal_beads["dorsal"], 2 * (dorsal_beads["ventral"] + dorsal_beads["left lateral"] + dorsal_beads["right lateral"]));
+    EXPECT_GT(ventral_beads["ventral"], 10);
+    EXPECT_EQ(ventral_beads["dorsal"], 0);
   }
 }
 

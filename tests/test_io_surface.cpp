@@ -149,6 +149,24 @@ TEST(IoSurface, H5AttributesRoundTripAndTheSameTrackMakesTheSameBytes) {
   EXPECT_NE(error_of([&] { write_surface_h5(dir + "/c.h5", s); }).find("an attribute has an empty name"), std::string::npos);
 }
 
+// What each point is travels as string-array attributes of point_names (one value per point), read back as written;
+// a wrong count is refused naming the attribute.
+TEST(IoSurface, H5PointAttributesRoundTrip) {
+  const std::string dir = fresh_dir("h5_point_attributes");
+  SurfaceTrack s = sample(3, 4, false);
+  s.point_attributes = {{"location", {"dorsal, near tail_base (12 mm)", "ventral, near nose (30 mm)", "left lateral, near ear_left (5 mm)",
+                                      "right lateral, near paw_back_right (0 mm)"}},
+                        {"side", {"dorsal", "ventral", "left lateral", "right lateral"}}};
+  write_surface_h5(dir + "/a.h5", s);
+  const SurfaceTrack back = read_surface_h5(dir + "/a.h5");
+  EXPECT_EQ(back.point_attributes, s.point_attributes);
+  EXPECT_EQ(back.point_names, s.point_names);
+  s.point_attributes["side"].pop_back();
+  EXPECT_NE(error_of([&] { write_surface_h5(dir + "/b.h5", s); }).find("point attribute side holds 3 values, expected one per point (4)"),
+            std::string::npos);
+  EXPECT_FALSE(fs::exists(dir + "/b.h5"));
+}
+
 TEST(IoSurface, PlyPointsAndMeshes) {
   const std::string dir = fresh_dir("ply");
   SurfaceTrack s = sample(3, 5, false);

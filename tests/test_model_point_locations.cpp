@@ -53,8 +53,8 @@ TEST(ModelPointLocations, beads_placed_on_the_back_belly_and_flanks_are_named_so
   ASSERT_GT(total['d'], 50);
   ASSERT_GT(total['v'], 10);
   ASSERT_GT(total['l'], 30);
-  // Measured 65/86, 16/16 and 54/55: the dorsal beads that read lateral lie near the dorsal/lateral border (the
-  // simulator's dorsal is within 53 degrees of up, in another pose).
+  // Measured 65/86, 16/16 and 54/55: the 21 dorsal beads that read lateral face 47-67 degrees from the dorsal
+  // direction (the simulator's dorsal is within 53 degrees of up, in the rig's standing pose).
   std::printf("beads read as their region: dorsal %d/%d, ventral %d/%d, lateral %d/%d\n", agree['d'], total['d'], agree['v'],
               total['v'], agree['l'], total['l']);
   EXPECT_GE(agree['d'], 0.7 * total['d']);

@@ -11,6 +11,7 @@
 #include "cli/version.hpp"
 #include "ratbody/atomic_file.hpp"
 #include "ratbody/io/surface.hpp"
+#include "ratbody/model/point_locations.hpp"
 #include "ratbody/model/predict_sequence.hpp"
 
 namespace ratbody::cli {
@@ -247,7 +248,22 @@ SessionResult predict_session(const std::vector<model::RatBodyFormer*>& models, 
                   {"ensemble_models", std::to_string(models.size())},
                   {"floor", st.meshes ? floor_text(st.floor) : ""},
                   {"surface_landmarks", seq.landmark_names.empty() ? "" : landmark_text(*st.map)}};
-  surface.finish(attributes);
+  // Where on the body each point is (model/point_locations.hpp), beside its bead id.
+  const std::vector<model::PointLocation> locations = model::point_locations(cm);
+  std::map<std::string, std::vector<std::string>> point_attributes;
+  json location_list = json::array();
+  for (size_t j = 0; j < N; ++j) {
+    const model::PointLocation& l = locations[j];
+    point_attributes["location"].push_back(l.label);
+    point_attributes["side"].push_back(model::body_side_name(l.side));
+    point_attributes["nearest_landmark"].push_back(l.landmark);
+    location_list.push_back({{"point", cm.point_names[j]},
+                             {"side", model::body_side_name(l.side)},
+                             {"nearest_landmark", l.landmark},
+                             {"landmark_mm", std::round(l.landmark_mm * 10) / 10},
+                             {"location", l.label}});
+  }
+  surface.finish(attributes, point_attributes);
 
   std::vector<std::string> missing;  // the model's keypoints the map does not give
   const auto given = given_by_map(cm, st);
@@ -295,6 +311,13 @@ SessionResult predict_session(const std::vector<model::RatBodyFormer*>& models, 
                               {"vertices_through_it_before", sum.vertices_through_floor},
                               {"meshes_without_a_floor", sum.frames_without_floor}}},
                    {"surface_landmarks", seq.landmark_names.empty() ? json(nullptr) : json(landmark_text(*st.map))}};
+  j["point_locations"] = {
+      {"how", "on the model's canonical surface: side from the point's surface normal across the body axis (head - tail_base), "
+              "dorsal or ventral within " + std::to_string(static_cast<int>(model::kDorsalVentralHalfAngleDeg)) +
+              " degrees of the dorsal direction or its opposite, else lateral on the point's side of the sagittal plane; "
+              "nearest_landmark the model's keypoint nearest to it, landmark_mm the straight-line distance at the canonical "
+              "size; also surface.h5's point_names attributes location, side and nearest_landmark"},
+      {"points", location_list}};
   j["request"] = st.request;
   write_file_atomically((dir / "surface.json").string(), [&](std::ostream& os) { os << j.dump(2) << "\n"; });
 

@@ -43,6 +43,12 @@ void check_surface(const SurfaceTrack& s, const std::string& what) {
   }
   for (const auto& [name, value] : s.attributes)
     if (name.empty()) fail(what, "", "an attribute has an empty name");
+  for (const auto& [name, values] : s.point_attributes) {
+    if (name.empty()) fail(what, "", "a point attribute has an empty name");
+    if (values.size() != N)
+      fail(what, "", "point attribute " + name + " holds " + std::to_string(values.size()) + " values, expected one per point (" +
+                         std::to_string(N) + ")");
+  }
   std::set<int> frames;
   for (int f : s.frames) {
     if (f < 0) fail(what, "", "frame " + std::to_string(f) + " is negative");
@@ -213,6 +219,22 @@ void h5_write_dataset(hid_t file, const std::string& path, const char* name, hid
   }
 }
 
+// Each of `point_attributes` as a string-array attribute [N] of the dataset point_names (SurfaceTrack::point_attributes).
+void write_point_attributes(hid_t file, const std::string& path, const std::map<std::string, std::vector<std::string>>& point_attributes) {
+  if (point_attributes.empty()) return;
+  H5Id names(H5Dopen2(file, "point_names", H5P_DEFAULT), H5Dclose);
+  if (!names.ok()) fail(path, "", "HDF5 cannot open dataset point_names for its attributes");
+  H5Id st = h5_vlen_string_type();
+  for (const auto& [name, values] : point_attributes) {
+    const hsize_t n = values.size();
+    H5Id as(H5Screate_simple(1, &n, nullptr), H5Sclose);
+    H5Id a(H5Acreate2(names.get(), name.c_str(), st.get(), as.get(), H5P_DEFAULT, H5P_DEFAULT), H5Aclose);
+    std::vector<const char*> v;
+    for (const auto& x : values) v.push_back(x.c_str());
+    h5_check(a.ok() ? H5Awrite(a.get(), st.get(), v.data()) : -1, path, "the point_names attribute " + name);
+  }
+}
+
 void write_h5_body(const std::string& tmp, const std::string& path, const SurfaceTrack& s) {
   H5Id fcpl(H5Pcreate(H5P_FILE_CREATE), H5Pclose);
   H5Pset_obj_track_times(fcpl.get(), false);  // the root group's times too
@@ -235,6 +257,7 @@ void write_h5_body(const std::string& tmp, const std::string& path, const Surfac
     const char* v = value.c_str();
     h5_check(a.ok() ? H5Awrite(a.get(), st.get(), &v) : -1, path, "the attribute " + name);
   }
+  write_point_attributes(file.get(), path, s.point_attributes);
   h5_check(H5Fflush(file.get(), H5F_SCOPE_GLOBAL), path, "the file");
   file.reset();
 }
@@ -388,11 +411,16 @@ void SurfaceStreamWriter::add(size_t first, size_t count, const std::vector<floa
   m.next = first + count;
 }
 
-void SurfaceStreamWriter::finish(const std::map<std::string, std::string>& attributes) {
+void SurfaceStreamWriter::finish(const std::map<std::string, std::string>& attributes,
+                                 const std::map<std::string, std::vector<std::string>>& point_attributes) {
   Impl& m = *impl_;
   if (m.finished || m.next != m.frames.size())
     fail(m.csv_path, "", "finished after " + std::to_string(m.next) + " of " + std::to_string(m.frames.size()) + " frames");
   const size_t N = m.names.size();
+  for (const auto& [name, values] : point_attributes)
+    if (name.empty() || values.size() != N)
+      fail(m.h5_path, "", "point attribute '" + name + "' holds " + std::to_string(values.size()) + " values, expected one per point (" +
+                              std::to_string(N) + ")");
   m.csv.flush();
   if (!m.csv) fail(m.csv_path, "", "cannot write " + m.csv_tmp + " (disk full?)");
   m.csv.close();
@@ -419,6 +447,7 @@ void SurfaceStreamWriter::finish(const std::map<std::string, std::string>& attri
     const char* v = value.c_str();
     h5_check(a.ok() ? H5Awrite(a.get(), st.get(), &v) : -1, m.h5_path, "the attribute " + name);
   }
+  write_point_attributes(m.file.get(), m.h5_path, point_attributes);
   h5_check(H5Fflush(m.file.get(), H5F_SCOPE_GLOBAL), m.h5_path, "the file");
   m.spread_ds.reset(), m.points.reset(), m.file.reset();
   std::error_code ec;
@@ -511,6 +540,30 @@ SurfaceTrack read_surface_h5(const std::string& path) {
       },
       &attribute_names);
   for (const auto& n : attribute_names) s.attributes[n] = detail::h5_string_attribute(file.get(), n);
+  // point_names' string-array attributes of one value per point (what each point is).
+  std::vector<std::string> point_attribute_names;
+  H5Aiterate2(
+      names.get(), H5_INDEX_NAME, H5_ITER_INC, nullptr,
+      [](hid_t, const char* name, const H5A_info_t*, void* out) -> herr_t {
+        static_cast<std::vector<std::string>*>(out)->emplace_back(name);
+        return 0;
+      },
+      &point_attribute_names);
+  for (const auto& n : point_attribute_names) {
+    H5Id a(H5Aopen(names.get(), n.c_str(), H5P_DEFAULT), H5Aclose);
+    H5Id t(H5Aget_type(a.get()), H5Tclose), sp(H5Aget_space(a.get()), H5Sclose);
+    if (!a.ok() || H5Tget_class(t.get()) != H5T_STRING || H5Tis_variable_str(t.get()) <= 0 || H5Sget_simple_extent_ndims(sp.get()) != 1 ||
+        H5Sget_simple_extent_npoints(sp.get()) != static_cast<hssize_t>(N))
+      fail(path, "dataset point_names", "attribute " + n + " is not " + std::to_string(N) + " variable-length strings, one per point");
+    H5Id mem = h5_vlen_string_type();
+    std::vector<char*> raw(N, nullptr);
+    if (N > 0 && H5Aread(a.get(), mem.get(), raw.data()) < 0) fail(path, "dataset point_names", "cannot read attribute " + n);
+    auto& values = s.point_attributes[n];
+    for (char* r : raw) {
+      values.emplace_back(r ? r : "");
+      H5free_memory(r);
+    }
+  }
   check_surface(s, path);
   return s;
 }

@@ -67,7 +67,7 @@ std::vector<PointLocation> point_locations(const CanonicalModel& cm) {
   // high in the trunk (it joins the ears to the base of the tail), so measured from it half of the simulator's
   // dorsal beads read as lateral; the skin's own facing does not depend on where the axis is drawn. Measured on
   // the shipped model (tests/test_model_point_locations.cpp): of the simulator's beads, placed by their
-  // normal in the rig's standing pose, dorsal 65/86 dorsal (the rest on the dorsal/lateral border: lateral),
+  // normal in the rig's standing pose, dorsal 65/86 dorsal (the other 21 face 47-67 degrees from d: lateral),
   // lateral 54/55 lateral, ventral 16/16 ventral.
   const double flip = signed_volume6(cm.surface) < 0 ? -1 : 1;
   const double cos_half = std::cos(kDorsalVentralHalfAngleDeg * M_PI / 180);

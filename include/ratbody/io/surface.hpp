@@ -7,7 +7,9 @@
 //   HDF5  points  float32 [F, N, 3] (attribute units = "mm"), point_names string [N], frames int32 [F],
 //         valid uint8 [F, N] (only when some point is invalid), spread_mm float32 [F, N] (only with a spread;
 //         attribute units = "mm"); the track's `attributes` as string attributes
-//         of the file's root group (what the surface is: model, map, source file, ... — see ratbody predict)
+//         of the file's root group (what the surface is: model, map, source file, ... — see ratbody predict);
+//         its `point_attributes` as string-array attributes [N] of point_names (what each point is, e.g.
+//         location = "dorsal, near tail_base (12 mm)")
 //   PLY   one file per frame, DIR/PREFIX_FRAME.ply (FRAME zero-padded to 6 digits): a point cloud of the valid
 //         points, or a mesh of all N points on the given faces (faces with an invalid corner are left out)
 //
@@ -36,6 +38,9 @@ struct SurfaceTrack {
   // What the surface is (HDF5 root attributes; the CSV and PLY files have none): distinct non-empty names,
   // written and read back in name order.
   std::map<std::string, std::string> attributes;
+  // What each point is (HDF5 attributes of the dataset point_names, one string per point in its order; the
+  // CSV and PLY files have none): distinct non-empty names, each N values.
+  std::map<std::string, std::vector<std::string>> point_attributes;
 
   size_t num_frames() const { return frames.size(); }
   size_t num_points() const { return point_names.size(); }
@@ -84,8 +89,10 @@ class SurfaceStreamWriter {
   // without spread), predicted per frame (a frame not predicted has no valid point; its xyz are written as given).
   void add(size_t first, size_t count, const std::vector<float>& xyz, const std::vector<float>& spread,
            const std::vector<uint8_t>& predicted);
-  // After every frame was added: the root attributes are written and both files renamed into place.
-  void finish(const std::map<std::string, std::string>& attributes);
+  // After every frame was added: the root attributes (and point_names' attributes, each N strings: see
+  // SurfaceTrack::point_attributes) are written and both files renamed into place.
+  void finish(const std::map<std::string, std::string>& attributes,
+              const std::map<std::string, std::vector<std::string>>& point_attributes = {});
 
  private:
   struct Impl;
