@@ -244,6 +244,21 @@ TEST(CliOverlay, BadVideosAreRefusedNamingThemAndNothingIsWritten) {
     EXPECT_NE(r.out.find(c.named), std::string::npos) << c.video << ": " << r.out;
     EXPECT_FALSE(fs::exists(out)) << c.video;
   }
+  // --frames: only the asked frames must be in the video. The 4-frame clip draws frames 1 to 3 of the 6-frame
+  // file; asked for frames 2 to 5 it is refused, naming the video, its frame count and the range.
+  {
+    const std::string part = fresh("overlay_short_video_part");
+    const auto ok = test::run_cli("overlay --surfaces " + s.surfaces + " --calibration " + s.calibration + " --video cam00=" + dir +
+                                  "/short.mp4 --frames 1:4 --stills 1 --out " + part);
+    ASSERT_EQ(ok.code, 0) << ok.out;
+    EXPECT_EQ(splat::VideoReader(part + "/cam00.mp4").frames(), 3);
+    const std::string bad = fresh("overlay_short_video_bad");
+    const auto no = test::run_cli("overlay --surfaces " + s.surfaces + " --calibration " + s.calibration + " --video cam00=" + dir +
+                                  "/short.mp4 --frames 2:6 --out " + bad);
+    EXPECT_EQ(no.code, 2) << no.out;
+    EXPECT_NE(no.out.find("--video cam00=" + dir + "/short.mp4: has 4 frames, --frames 2:6 asks for frames 2 to 5"), std::string::npos) << no.out;
+    EXPECT_FALSE(fs::exists(bad));
+  }
   // A good video beside a bad one: still nothing written, the good one's MP4 included.
   const std::string out = fresh("overlay_bad_out");
   const auto r = test::run_cli("overlay --surfaces " + s.surfaces + " --calibration " + s.calibration + s.video_args() + " --video cam01=" +

@@ -195,6 +195,23 @@ int run(const std::vector<std::string>& args) {
   const long highest_frame = *highest;
   const std::string up_read = folder ? folder->up_read : kp.source_up, units_read = folder ? folder->units_read : kp.source_units;
 
+  // The video frames drawn: [first, end), all of them, or (a sampling file) the numbered ones in it. With
+  // --frames, the videos need to hold only those (first_asked to last_asked), not the whole file's.
+  long first = 0, end = highest_frame + 1;
+  if (range) {
+    first = std::max(first, range->first.value_or(0));
+    end = std::min(end, range->end.value_or(end));
+  }
+  size_t to_write = 0;
+  long first_asked = end, last_asked = -1;
+  for (long n = first; n < end && dense; ++n) ++to_write, first_asked = std::min(first_asked, n), last_asked = n;
+  for (int f : kp.frames)
+    if (!dense && f >= first && f < end) ++to_write, first_asked = std::min(first_asked, long(f)), last_asked = std::max(last_asked, long(f));
+  if (to_write == 0)
+    throw BadInput("overlay: --frames " + (range ? range->text() : std::string()) + " holds none of the keypoint file's frames (numbered " + std::to_string(*lowest) +
+                   " to " + std::to_string(highest_frame) + ")");
+  end = last_asked + 1;  // no video frame after the last one drawn is read
+
   std::vector<CameraVideo> cams;
   for (const std::string& spec : video_specs) {
     const auto eq = spec.find('=');
@@ -211,26 +228,19 @@ int run(const std::vector<std::string>& args) {
       throw BadInput("--video " + cv.name + "=" + cv.path + ": is " + std::to_string(cv.reader->width()) + "x" +
                      std::to_string(cv.reader->height()) + ", camera " + cv.name + " of " + cal_path + " is " + std::to_string(cc.width) +
                      "x" + std::to_string(cc.height));
-    if (dense && cv.reader->frames() != file_frames)
+    if (range && cv.reader->frames() <= last_asked)  // a part of the file: only its frames must be in the video
+      throw BadInput("--video " + cv.name + "=" + cv.path + ": has " + std::to_string(cv.reader->frames()) + " frames, --frames " +
+                     range->text() + " asks for frames " + std::to_string(first_asked) + " to " + std::to_string(last_asked) +
+                     " (video frame n is the file's frame n)");
+    if (!range && dense && cv.reader->frames() != file_frames)
       throw BadInput("--video " + cv.name + "=" + cv.path + ": has " + std::to_string(cv.reader->frames()) + " frames, the keypoint file " +
                      std::to_string(file_frames) + " (video frame n is the file's frame n)");
-    if (!dense && cv.reader->frames() <= highest_frame)
+    if (!range && !dense && cv.reader->frames() <= highest_frame)
       throw BadInput("--video " + cv.name + "=" + cv.path + ": has " + std::to_string(cv.reader->frames()) +
                      " frames, the keypoint file numbers frames up to " + std::to_string(highest_frame) +
                      " (video frame n is the file's frame n)");
     cams.push_back(std::move(cv));
   }
-  long first = 0, end = highest_frame + 1;
-  if (range) {
-    first = std::max(first, range->first.value_or(0));
-    end = std::min(end, range->end.value_or(end));
-  }
-  size_t to_write = 0;  // video frames written: all of the range, or (a sampling file) the numbered ones in it
-  for (long n = first; n < end && dense; ++n) ++to_write;
-  for (int f : kp.frames) to_write += !dense && f >= first && f < end;
-  if (to_write == 0)
-    throw BadInput("overlay: --frames " + (range ? range->text() : std::string()) + " holds none of the keypoint file's frames (numbered " + std::to_string(*lowest) +
-                   " to " + std::to_string(highest_frame) + ")");
 
   const OutputRoot root(out);
   std::error_code ec;
