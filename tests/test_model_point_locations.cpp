@@ -49,6 +49,10 @@ TEST(ModelPointLocations, beads_placed_on_the_back_belly_and_flanks_are_named_so
     EXPECT_EQ(locs[j].label.rfind(model::body_side_name(s) + ", near " + locs[j].landmark + " (", 0), 0u) << locs[j].label;
     EXPECT_GE(locs[j].landmark_mm, 0);
     EXPECT_LT(locs[j].landmark_mm, 150) << cm.point_names[j];
+    // The beads are on the trunk: between the tail base and the head along the body.
+    EXPECT_GT(locs[j].along_body, -0.1) << cm.point_names[j];
+    EXPECT_LT(locs[j].along_body, 1.0) << cm.point_names[j];
+    EXPECT_NE(locs[j].label.find("% of the way to the head"), std::string::npos) << locs[j].label;
   }
   ASSERT_GT(total['d'], 50);
   ASSERT_GT(total['v'], 10);
@@ -79,6 +83,17 @@ TEST(ModelPointLocations, a_point_at_the_snout_names_the_nose_and_one_at_an_ear_
     EXPECT_NEAR(loc.landmark_mm, 0, 1e-6);
     EXPECT_NE(loc.label.find("near " + kp + " (0 mm)"), std::string::npos) << loc.label;
   }
+  // Along the body: the tail base at 0, the nose ahead of the ears, both near the head's end (1 = the mean of the
+  // nose, eyes and ears).
+  const auto at = [&](const std::string& kp) {
+    const int k = index_of(cm.keypoint_names, kp);
+    cm.point_places[0] = cm.keypoint_places[k], cm.b_tilde.row(0) = cm.p_tilde.row(k);
+    return model::point_locations(cm)[0].along_body;
+  };
+  EXPECT_NEAR(at("tail_base"), 0, 1e-9);
+  EXPECT_GT(at("nose"), at("ear_left"));
+  EXPECT_GT(at("ear_left"), 0.7);
+  EXPECT_GT(at("nose"), 1.0);
   // The left ear is on the left of the body, the right ear on the right (whatever the normal says of its face,
   // an ear's place is not dorsal-ventral only by chance: check the sagittal side only where it reads lateral).
   const int el = index_of(cm.keypoint_names, "ear_left"), er = index_of(cm.keypoint_names, "ear_right");

@@ -261,6 +261,7 @@ SessionResult predict_session(const std::vector<model::RatBodyFormer*>& models, 
                              {"side", model::body_side_name(l.side)},
                              {"nearest_landmark", l.landmark},
                              {"landmark_mm", std::round(l.landmark_mm * 10) / 10},
+                             {"along_body", std::round(l.along_body * 1000) / 1000},
                              {"location", l.label}});
   }
   surface.finish(attributes, point_attributes);
@@ -316,7 +317,8 @@ SessionResult predict_session(const std::vector<model::RatBodyFormer*>& models, 
               "dorsal or ventral within " + std::to_string(static_cast<int>(model::kDorsalVentralHalfAngleDeg)) +
               " degrees of the dorsal direction or its opposite, else lateral on the point's side of the sagittal plane; "
               "nearest_landmark the model's keypoint nearest to it, landmark_mm the straight-line distance at the canonical "
-              "size; also surface.h5's point_names attributes location, side and nearest_landmark"},
+              "size; along_body the point's place along the axis, 0 at tail_base, 1 at the head; also surface.h5's "
+              "point_names attributes location, side and nearest_landmark"},
       {"points", location_list}};
   j["request"] = st.request;
   write_file_atomically((dir / "surface.json").string(), [&](std::ostream& os) { os << j.dump(2) << "\n"; });

@@ -62,6 +62,9 @@ std::vector<PointLocation> point_locations(const CanonicalModel& cm) {
   // The sagittal plane passes through the axis; the rear keypoint (or the keypoints' mean) is on it.
   const Eigen::Vector3d origin =
       roles.rear.empty() ? Eigen::Vector3d(cm.p_tilde.colwise().mean().transpose()) : mean_row(cm.p_tilde, roles.rear);
+  // The body's length along the axis, tail base to head (without both, none: along_body is left 0, not labelled).
+  const bool has_length = !roles.head.empty() && !roles.rear.empty();
+  const double length = has_length ? (mean_row(cm.p_tilde, roles.head) - origin).dot(a) : 0;
 
   // Side from the surface normal, not from the point's direction from the axis: a straight head–rear line runs
   // high in the trunk (it joins the ears to the base of the tail), so measured from it half of the simulator's
@@ -94,6 +97,12 @@ std::vector<PointLocation> point_locations(const CanonicalModel& cm) {
     char mm[32];
     std::snprintf(mm, sizeof mm, "%.0f", loc.landmark_mm);
     loc.label = body_side_name(loc.side) + ", near " + loc.landmark + " (" + mm + " mm)";
+    if (has_length && length > 0) {
+      loc.along_body = (p - origin).dot(a) / length;
+      char along[64];
+      std::snprintf(along, sizeof along, ", %.0f%% of the way to the head", 100 * loc.along_body);
+      loc.label += along;
+    }
   }
   return out;
 }

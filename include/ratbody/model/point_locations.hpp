@@ -23,7 +23,10 @@ struct PointLocation {
   BodySide side = BodySide::dorsal;
   std::string landmark;     // the nearest keypoint landmark (a keypoint name of the model)
   double landmark_mm = 0;   // its straight-line distance from the point on S̃, mm at the model's canonical size
-  std::string label;        // "dorsal, near tail_base (12 mm)"
+  // Where along the body: the point projected onto the axis, 0 at the tail base, 1 at the head (beyond them: < 0,
+  // > 1). The model's ten keypoints leave the trunk 50-60 mm from any of them; this says where on the trunk.
+  double along_body = 0;
+  std::string label;        // "dorsal, near tail_base (12 mm), 20% of the way to the head"
 };
 
 // The angle between a point's surface normal (projected across the axis) and d within which it is dorsal, and
