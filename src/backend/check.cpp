@@ -650,6 +650,34 @@ void add_splat_stage_cases(std::vector<NamedCase>& cases, uint64_t seed) {
     cases.push_back({"splat_gather", scene, 1e-10, std::move(kc)});
   }
 }
+
+// The self-check cases of densification's compaction: 20000 Gaussians, 95 % kept and 5 % of the kept with a child
+// (as bench_splat_compact.cpp), rows of 3 with a delta on the children and of 4 with zero children (Adam moments).
+void add_splat_compact_cases(std::vector<NamedCase>& cases, uint64_t seed) {
+  const uint32_t n = 20000;
+  std::mt19937_64 rng(seed + 130);
+  std::bernoulli_distribution keep(0.95), child(0.05);
+  std::vector<uint32_t> flags(2 * size_t(n), 0), offsets(2 * size_t(n) + 1, 0);
+  for (uint32_t i = 0; i < n; ++i) {
+    flags[i] = keep(rng);
+    flags[n + i] = flags[i] && child(rng);
+  }
+  for (size_t j = 0; j < flags.size(); ++j) offsets[j + 1] = offsets[j] + flags[j];
+  const uint32_t rows = offsets.back();
+  for (bool zero_children : {false, true}) {
+    const uint32_t cols = zero_children ? 4 : 3;
+    KernelCase kc;
+    kc.inputs = {random_vector(size_t(n) * cols, seed + 131 + cols), word_floats(flags), word_floats(offsets),
+                 random_vector(size_t(n) * cols, seed + 135 + cols)};
+    kc.output_size = size_t(rows) * cols;
+    kc.run = [=](Backend& be, std::vector<Tensor>& t, Tensor& dst) {
+      be.splat_compact({n, cols, rows, zero_children}, t[0], t[1], t[2], zero_children ? nullptr : &t[3], dst);
+    };
+    cases.push_back({"splat_compact",
+                     std::to_string(n) + " x " + std::to_string(cols) + (zero_children ? ", zero children" : ", delta"), 0,
+                     std::move(kc)});
+  }
+}
 }  // namespace
 
 std::vector<NamedCase> standard_cases(uint64_t seed) {
@@ -663,6 +691,7 @@ std::vector<NamedCase> standard_cases(uint64_t seed) {
   add_arap_cases(cases, seed);
   add_splat_cases(cases, seed);
   add_splat_stage_cases(cases, seed);
+  add_splat_compact_cases(cases, seed);
   return cases;
 }
 
