@@ -8,7 +8,7 @@
 using namespace ratbody;
 
 namespace {
-void elementwise_backend(benchmark::State& state, const char* backend, EwOp op) {
+void elementwise(benchmark::State& state, const char* backend, EwOp op) {
   const size_t n = state.range(0);
   auto be = bench::backend(backend);
   Tensor a = be->tensor(random_vector(n, 1)), b = be->tensor(random_vector(n, 2)), y = be->tensor(n);
@@ -22,7 +22,7 @@ void elementwise_backend(benchmark::State& state, const char* backend, EwOp op) 
 }
 }  // namespace
 
-BENCHMARK_CAPTURE(elementwise_backend, add_vk, "vk", EwOp::add)->Arg(1 << 20)->UseRealTime()->Unit(benchmark::kMillisecond);
-BENCHMARK_CAPTURE(elementwise_backend, add_ref, "ref", EwOp::add)->Arg(1 << 20)->UseRealTime()->Unit(benchmark::kMillisecond);
-BENCHMARK_CAPTURE(elementwise_backend, gelu_bwd_vk, "vk", EwOp::gelu_bwd)->Arg(1 << 20)->UseRealTime()->Unit(benchmark::kMillisecond);
-BENCHMARK_CAPTURE(elementwise_backend, gelu_bwd_ref, "ref", EwOp::gelu_bwd)->Arg(1 << 20)->UseRealTime()->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(elementwise, add_vk, "vk", EwOp::add)->Arg(1 << 20)->UseRealTime()->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(elementwise, add_ref, "ref", EwOp::add)->Arg(1 << 20)->UseRealTime()->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(elementwise, gelu_bwd_vk, "vk", EwOp::gelu_bwd)->Arg(1 << 20)->UseRealTime()->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(elementwise, gelu_bwd_ref, "ref", EwOp::gelu_bwd)->Arg(1 << 20)->UseRealTime()->Unit(benchmark::kMillisecond);

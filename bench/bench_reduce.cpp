@@ -25,7 +25,7 @@ void reduce_backend(benchmark::State& state, const char* backend, ReduceAxis axi
 void shapes(benchmark::internal::Benchmark* b) { b->Args({19200, 128})->UseRealTime()->Unit(benchmark::kMillisecond); }
 }  // namespace
 
-BENCHMARK_CAPTURE(reduce_backend, rows_vk, "vk", ReduceAxis::rows)->Apply(shapes);
-BENCHMARK_CAPTURE(reduce_backend, rows_ref, "ref", ReduceAxis::rows)->Apply(shapes);
-BENCHMARK_CAPTURE(reduce_backend, cols_vk, "vk", ReduceAxis::cols)->Apply(shapes);
-BENCHMARK_CAPTURE(reduce_backend, cols_ref, "ref", ReduceAxis::cols)->Apply(shapes);
+BENCHMARK_CAPTURE(reduce_backend, reduce_rows_vk, "vk", ReduceAxis::rows)->Apply(shapes);
+BENCHMARK_CAPTURE(reduce_backend, reduce_rows_ref, "ref", ReduceAxis::rows)->Apply(shapes);
+BENCHMARK_CAPTURE(reduce_backend, reduce_cols_vk, "vk", ReduceAxis::cols)->Apply(shapes);
+BENCHMARK_CAPTURE(reduce_backend, reduce_cols_ref, "ref", ReduceAxis::cols)->Apply(shapes);
