@@ -1,5 +1,6 @@
 // One Vulkan context per benchmark process (device from RATBODY_DEVICE, else the best).
 #pragma once
+#include <benchmark/benchmark.h>
 #include <time.h>
 
 #include <memory>
@@ -24,6 +25,11 @@ inline double process_cpu_seconds() {
   timespec t{};
   clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &t);
   return t.tv_sec + 1e-9 * t.tv_nsec;
+}
+
+// Elements per second of wall time, for the kernels' throughput rows.
+inline void rate(benchmark::State& state, double elements) {
+  state.counters["Gelem/s"] = benchmark::Counter(elements * 1e-9, benchmark::Counter::kIsIterationInvariantRate);
 }
 
 }  // namespace ratbody::bench
