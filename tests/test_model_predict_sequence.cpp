@@ -166,3 +166,59 @@ TEST(ModelPredictSequence, bad_requests_are_refused) {
 }
 
 }  // namespace
+
+// The KeypointChunks form (a file read a chunk at a time, as `ratbody predict` reads one) gives the KeypointSequence
+// form's bytes: points, meshes pulled onto the map's surface landmarks, the new rat's size (read in its own pass over
+// the chunks); with smoothing, the chunks are gathered first. Chunks of 5 from the source, 4 for the prediction.
+TEST(ModelPredictSequence, chunks_from_a_source_give_the_sequence_bytes) {
+  auto be = test::ref_backend();
+  auto m = model::load_shipped_model(*be);
+  model::KeypointSequence seq = fixture(m->canonical(), 10);
+  const io::KeypointMap map = io::read_keypoint_map(kMap);
+  const io::KeypointTrack marks = io::landmark_track(io::read_source_points(kDannce, io::KeypointFormat::dannce, &map), map);
+  seq.landmark_names = marks.keypoint_names;
+  seq.landmark_xyz.assign(marks.xyz.begin(), marks.xyz.begin() + static_cast<std::ptrdiff_t>(10 * marks.num_keypoints() * 3));
+  ASSERT_EQ(seq.landmark_names.size(), 2u);
+  const size_t K = static_cast<size_t>(m->canonical().K()), L = seq.landmark_names.size();
+  size_t at = 0, rewinds = 0;
+  model::KeypointChunks chunks;
+  chunks.frames = seq.frames, chunks.landmark_names = seq.landmark_names;
+  chunks.rewind = [&] { at = 0, ++rewinds; };
+  chunks.next = [&](size_t n, model::KeypointSequence& out) {
+    const size_t a = at, b = std::min(seq.frames.size(), at + std::min<size_t>(n, 5));  // the source's own reads
+    out.frames.assign(seq.frames.begin() + a, seq.frames.begin() + b);
+    out.xyz.assign(seq.xyz.begin() + a * K * 3, seq.xyz.begin() + b * K * 3);
+    out.landmark_xyz.assign(seq.landmark_xyz.begin() + a * L * 3, seq.landmark_xyz.begin() + b * L * 3);
+    at = b;
+    return a < b;
+  };
+  model::SequenceOptions o;
+  o.meshes = true, o.chunk_frames = 4;
+  o.floor.source = model::FloorBound::Source::lowest_paw;
+  for (bool smoothing : {false, true}) {
+    o.smoothing = smoothing ? model::SequenceOptions::Smoothing::sigma : model::SequenceOptions::Smoothing::off;
+    o.smoothing_sigma_frames = 1.5;
+    const Whole whole = run({m.get()}, seq, o);
+    Whole streamed;
+    rewinds = 0;
+    const model::SequenceSummary sum = model::predict_sequence({m.get()}, chunks, o, [&](const model::SequenceChunk& c) {
+      EXPECT_EQ(c.first, streamed.frames.size());
+      streamed.frames.insert(streamed.frames.end(), c.frames.begin(), c.frames.end());
+      streamed.predicted.insert(streamed.predicted.end(), c.predicted.begin(), c.predicted.end());
+      streamed.points.insert(streamed.points.end(), c.points.begin(), c.points.end());
+      streamed.vertices.insert(streamed.vertices.end(), c.vertices.begin(), c.vertices.end());
+      ++streamed.chunks;
+    });
+    EXPECT_TRUE(sum.new_rat);
+    EXPECT_EQ(rewinds, smoothing ? 1u : 2u) << "one pass for the new rat's size, one for the prediction";
+    EXPECT_EQ(streamed.chunks, whole.chunks);
+    EXPECT_EQ(streamed.frames, whole.frames);
+    EXPECT_EQ(streamed.predicted, whole.predicted);
+    EXPECT_TRUE(same_bytes(streamed.points, whole.points)) << "smoothing " << smoothing;
+    EXPECT_TRUE(same_bytes(streamed.vertices, whole.vertices)) << "smoothing " << smoothing;
+  }
+  // Chunks whose frames are not the session's are refused.
+  chunks.frames.back() += 1000;
+  o.smoothing = model::SequenceOptions::Smoothing::off;
+  EXPECT_THROW(model::predict_sequence({m.get()}, chunks, o, [](const model::SequenceChunk&) {}), InputError);
+}

@@ -10,6 +10,7 @@
 #include "cli/progress.hpp"
 #include "cli/version.hpp"
 #include "ratbody/atomic_file.hpp"
+#include "ratbody/io/keypoint_stream.hpp"
 #include "ratbody/io/surface.hpp"
 #include "ratbody/model/point_locations.hpp"
 #include "ratbody/model/predict_sequence.hpp"
@@ -94,58 +95,52 @@ SessionResult predict_session(const std::vector<model::RatBodyFormer*>& models, 
                               const fs::path& dir) {
   const auto t0 = std::chrono::steady_clock::now();
   const model::CanonicalModel& cm = models.front()->canonical();
-  // The file's points, then the model's keypoints and the map's surface landmarks from them (io::read_keypoints'
-  // steps, with the landmarks taken from the same read).
-  io::KeypointTrack source = io::read_source_points(in.path, st.format, st.map ? &*st.map : nullptr, st.read);
-  io::KeypointTrack kp = io::apply_map(source, st.map);
-  if (st.read.up == io::UpAxis::automatic) io::check_up_axis(kp);
-  io::KeypointTrack landmarks = st.map && st.meshes ? io::landmark_track(source, *st.map) : io::KeypointTrack{};
-  source = io::KeypointTrack{};  // what the session needs is in kp and landmarks: not held twice (large inputs)
+  // The file a chunk at a time (io/keypoint_stream.hpp: the CSV formats; the others are read whole): the model's
+  // keypoints and the map's surface landmarks, with read_keypoints' checks, done before any work.
+  io::KeypointStream stream(in.path, st.format, st.map, st.read, st.map && st.meshes);
+  const io::KeypointTrack& kp = stream.about();  // names, every frame number, what the file is; no points
   const size_t in_file = kp.num_frames();
-  if (st.frames) {  // the frames of the range, in file order
-    const auto in_range = [&](const io::KeypointTrack& t) {
-      io::KeypointTrack part = t;
-      part.frames.clear(), part.xyz.clear(), part.observed.clear();
-      const size_t K = t.num_keypoints();
-      for (size_t f = 0; f < t.num_frames(); ++f)
-        if (st.frames->contains(t.frames[f])) {
-          part.frames.push_back(t.frames[f]);
-          part.xyz.insert(part.xyz.end(), t.xyz.begin() + 3 * f * K, t.xyz.begin() + 3 * (f + 1) * K);
-          part.observed.insert(part.observed.end(), t.observed.begin() + f * K, t.observed.begin() + (f + 1) * K);
-        }
-      return part;
-    };
-    io::KeypointTrack part = in_range(kp);
-    if (part.frames.empty()) {
-      const auto [lo, hi] = std::minmax_element(kp.frames.begin(), kp.frames.end());
-      throw BadInput(in.path + ": --frames " + st.frames->text() + " holds none of its frames (they are numbered " + std::to_string(*lo) +
-                     " to " + std::to_string(*hi) + ")");
-    }
-    kp = std::move(part);
-    if (!landmarks.keypoint_names.empty()) landmarks = in_range(landmarks);
+  std::vector<int> frames;  // the frames predicted: the file's, or those of the range, in file order
+  for (int f : kp.frames)
+    if (!st.frames || st.frames->contains(f)) frames.push_back(f);
+  if (frames.empty()) {
+    const auto [lo, hi] = std::minmax_element(kp.frames.begin(), kp.frames.end());
+    throw BadInput(in.path + ": --frames " + st.frames->text() + " holds none of its frames (they are numbered " + std::to_string(*lo) +
+                   " to " + std::to_string(*hi) + ")");
   }
   std::printf("predict: %s (%s, %s, up %s): %zu frames%s\n", in.path.c_str(), kp.source_format.c_str(), kp.source_units.c_str(),
-              kp.source_up.c_str(), kp.num_frames(),
+              kp.source_up.c_str(), frames.size(),
               st.frames ? (" of " + std::to_string(in_file) + " (--frames " + st.frames->text() + ")").c_str() : "");
 
   // The model's keypoints, by name, from the file's (NaN where a keypoint is missing).
   const size_t N = cm.N();
-  model::KeypointSequence seq;
-  seq.frames = kp.frames;
-  seq.xyz.assign(kp.num_frames() * cm.K() * 3, std::nan(""));
+  std::vector<size_t> column(static_cast<size_t>(cm.K()));
   for (int k = 0; k < cm.K(); ++k) {
     const auto it = std::find(kp.keypoint_names.begin(), kp.keypoint_names.end(), cm.keypoint_names[k]);
     if (it == kp.keypoint_names.end()) throw BadInput(in.path + ": has no keypoint " + cm.keypoint_names[k] + ", which the model uses");
-    const size_t column = static_cast<size_t>(it - kp.keypoint_names.begin());
-    for (size_t f = 0; f < kp.num_frames(); ++f)
-      if (kp.is_observed(f, column))
-        for (int c = 0; c < 3; ++c) seq.xyz[(f * cm.K() + k) * 3 + c] = kp.point(f, column)[c];
+    column[static_cast<size_t>(k)] = static_cast<size_t>(it - kp.keypoint_names.begin());
   }
-  seq.landmark_names = landmarks.keypoint_names;
-  seq.landmark_xyz.assign(landmarks.xyz.begin(), landmarks.xyz.end());  // NaN where missing
-  // The points are in seq now; kp keeps its frame numbers and what it says about the file.
-  std::vector<float>().swap(kp.xyz), std::vector<uint8_t>().swap(kp.observed);
-  landmarks = io::KeypointTrack{};
+  model::KeypointChunks seq;
+  seq.frames = frames;
+  seq.landmark_names = stream.landmark_names();
+  seq.rewind = [&] { stream.rewind(); };
+  seq.next = [&](size_t n, model::KeypointSequence& out) {
+    out.frames.clear(), out.xyz.clear(), out.landmark_xyz.clear();
+    out.landmark_names = seq.landmark_names;
+    io::KeypointTrack part, marks;
+    const size_t K = static_cast<size_t>(cm.K()), L = seq.landmark_names.size();
+    while (out.frames.size() < n && stream.next(n - out.frames.size(), part, L > 0 ? &marks : nullptr))
+      for (size_t f = 0; f < part.num_frames(); ++f) {
+        if (st.frames && !st.frames->contains(part.frames[f])) continue;
+        out.frames.push_back(part.frames[f]);
+        for (size_t k = 0; k < K; ++k)
+          for (int c = 0; c < 3; ++c)
+            out.xyz.push_back(part.is_observed(f, column[k]) ? double(part.point(f, column[k])[c]) : std::nan(""));
+        out.landmark_xyz.insert(out.landmark_xyz.end(), marks.xyz.begin() + static_cast<std::ptrdiff_t>(f * L * 3),
+                                marks.xyz.begin() + static_cast<std::ptrdiff_t>((f + 1) * L * 3));  // NaN where missing
+      }
+    return !out.frames.empty();
+  };
   model::SequenceOptions o;
   o.floor = st.floor;
   o.session = in.name, o.individual = st.rat;
@@ -160,7 +155,7 @@ SessionResult predict_session(const std::vector<model::RatBodyFormer*>& models, 
   // Every frame of the file (or the range) is in the outputs; a frame that could not be predicted has no valid
   // points. surface.csv and surface.h5 are written a chunk at a time, as the point clouds and meshes are: a
   // session's points are never held whole (docs/reliability.md, large inputs).
-  io::SurfaceStreamWriter surface((dir / "surface.csv").string(), (dir / "surface.h5").string(), cm.point_names, kp.frames,
+  io::SurfaceStreamWriter surface((dir / "surface.csv").string(), (dir / "surface.h5").string(), cm.point_names, frames,
                                   models.size() > 1);
   size_t plys = 0;
   std::vector<int> faces;
@@ -170,7 +165,7 @@ SessionResult predict_session(const std::vector<model::RatBodyFormer*>& models, 
   for (int v = 0; v < cm.surface.num_vertices(); ++v) vertex_names.push_back("v" + std::to_string(v));
   SessionResult r;
   size_t meshes = 0;
-  Progress progress("predict " + in.name, kp.num_frames());
+  Progress progress("predict " + in.name, frames.size());
   size_t advanced = 0;
   o.progress = [&](size_t done, size_t) { progress.advance(done - advanced), advanced = done; };
   const model::SequenceSummary sum = model::predict_sequence(models, seq, o, [&](const model::SequenceChunk& c) {
@@ -225,7 +220,7 @@ SessionResult predict_session(const std::vector<model::RatBodyFormer*>& models, 
   const std::string units_how = st.read.units == io::Units::automatic ? "checked" : "stated";
   const std::string up_how = st.read.up == io::UpAxis::automatic ? "checked" : "stated";
   const std::string up_change = kp.source_up == "+z" ? "none" : kp.source_up + " rotated onto +z";
-  const auto [lo, hi] = std::minmax_element(kp.frames.begin(), kp.frames.end());
+  const auto [lo, hi] = std::minmax_element(frames.begin(), frames.end());
   const std::map<std::string, std::string> attributes = {{"ratbody_version", version()},
                   {"ratbody_commit", commit()},
                   {"model_file", st.model_path},
@@ -242,7 +237,7 @@ SessionResult predict_session(const std::vector<model::RatBodyFormer*>& models, 
                   {"rat_new_to_model", new_rat ? "yes" : "no"},
                   {"rat_size", std::to_string(size)},
                   {"frames_in_file", std::to_string(in_file)},
-                  {"frame_count", std::to_string(kp.num_frames())},
+                  {"frame_count", std::to_string(frames.size())},
                   {"frame_range", st.frames ? st.frames->text() : ""},
                   {"frames_predicted", std::to_string(r.predicted)},
                   {"ensemble_models", std::to_string(models.size())},
@@ -287,7 +282,7 @@ SessionResult predict_session(const std::vector<model::RatBodyFormer*>& models, 
                     {"smoothing", st.request.value("smooth_keypoints", "off")}};
   j["frames"] = {{"in_file", in_file},
                  {"range", st.frames ? json(st.frames->text()) : json(nullptr)},
-                 {"count", kp.num_frames()},
+                 {"count", frames.size()},
                  {"first", *lo},
                  {"last", *hi},
                  {"predicted", r.predicted},

@@ -32,6 +32,41 @@ std::vector<std::string> read_lines(const std::string& path) {
   return lines;
 }
 
+LineReader::LineReader(const std::string& path) {
+  if (std::filesystem::is_directory(path)) fail(path, "", "is a directory, expected a file");
+  in_.open(path, std::ios::binary);
+  if (!in_) fail(path, "", "cannot open for reading");
+  // read_lines' checks, over the whole file, before any line is given.
+  std::vector<char> block(1 << 20);
+  size_t breaks = 0;
+  char lastc = '\n';
+  bool any = false;
+  while (in_) {
+    in_.read(block.data(), static_cast<std::streamsize>(block.size()));
+    const size_t n = static_cast<size_t>(in_.gcount());
+    if (n == 0) break;
+    if (std::find(block.begin(), block.begin() + static_cast<std::ptrdiff_t>(n), '\0') != block.begin() + static_cast<std::ptrdiff_t>(n))
+      fail(path, "", "contains NUL bytes: not a text (CSV) file");
+    breaks += static_cast<size_t>(std::count(block.begin(), block.begin() + static_cast<std::ptrdiff_t>(n), '\n'));
+    lastc = block[n - 1], any = true;
+  }
+  if (any && lastc != '\n') fail(path, where_csv(breaks + 1, 0), "the file ends inside this line, without a line break (truncated?)");
+  in_.clear();
+  in_.seekg(0);
+}
+
+bool LineReader::next(std::string& line) {
+  if (again_ && have_last_) {
+    again_ = false, line = last_, ++number_;
+    return true;
+  }
+  again_ = false;
+  if (!std::getline(in_, last_)) return have_last_ = false;
+  if (!last_.empty() && last_.back() == '\r') last_.pop_back();
+  have_last_ = true, line = last_, ++number_;
+  return true;
+}
+
 std::vector<std::string> split_commas(const std::string& line) {
   std::vector<std::string> out;
   size_t begin = 0;

@@ -8,6 +8,7 @@
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
+#include <fstream>
 #include <functional>
 #include <ostream>
 #include <string>
@@ -63,6 +64,23 @@ inline bool parse_int(const std::string& s, long& out) {
 // A CSV file as lines (without the line break; a trailing CR is dropped). A file that does not end with a
 // line break was cut short and is an InputError naming its last line; a file with NUL bytes is not text.
 std::vector<std::string> read_lines(const std::string& path);
+
+// The same lines one at a time, for files too large to hold (a 1,000,000-frame CSV): opening checks the whole file
+// as read_lines does (a directory, unreadable, NUL bytes, no final line break: the same errors) by reading it
+// through once in blocks; then next() gives each line in turn, back() hands the last one back to be read again.
+class LineReader {
+ public:
+  explicit LineReader(const std::string& path);
+  bool next(std::string& line);  // false after the last line
+  void back() { again_ = true, --number_; }
+  size_t line_number() const { return number_; }  // 1-based number of the line next() gave last
+
+ private:
+  std::ifstream in_;
+  std::string last_;
+  bool again_ = false, have_last_ = false;
+  size_t number_ = 0;
+};
 std::vector<std::string> split_commas(const std::string& line);
 // "line 12, column 3 (nose_x)"
 std::string where_csv(size_t line, size_t column, const std::string& header = "");

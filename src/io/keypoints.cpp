@@ -210,26 +210,36 @@ std::vector<std::string> names_from_map(const std::string& path, const KeypointM
 }  // namespace detail
 
 // ---- units ---------------------------------------------------------------------------------------------
-double median_body_extent(const KeypointTrack& t) {
-  const size_t K = t.num_keypoints();
-  std::vector<double> extents;
-  std::vector<const float*> pts;
-  for (size_t f = 0; f < t.num_frames(); ++f) {
-    pts.clear();
-    for (size_t k = 0; k < K; ++k)
-      if (t.is_observed(f, k)) pts.push_back(t.point(f, k));
-    if (pts.size() < 2) continue;
-    double best = 0;
-    for (size_t a = 0; a < pts.size(); ++a)
-      for (size_t b = a + 1; b < pts.size(); ++b) {
-        const double dx = pts[a][0] - pts[b][0], dy = pts[a][1] - pts[b][1], dz = pts[a][2] - pts[b][2];
-        best = std::max(best, dx * dx + dy * dy + dz * dz);
-      }
-    extents.push_back(std::sqrt(best));
-  }
+namespace detail {
+bool frame_extent(const KeypointTrack& t, size_t f, std::vector<const float*>& pts, double& extent) {
+  pts.clear();
+  for (size_t k = 0; k < t.num_keypoints(); ++k)
+    if (t.is_observed(f, k)) pts.push_back(t.point(f, k));
+  if (pts.size() < 2) return false;
+  double best = 0;
+  for (size_t a = 0; a < pts.size(); ++a)
+    for (size_t b = a + 1; b < pts.size(); ++b) {
+      const double dx = pts[a][0] - pts[b][0], dy = pts[a][1] - pts[b][1], dz = pts[a][2] - pts[b][2];
+      best = std::max(best, dx * dx + dy * dy + dz * dz);
+    }
+  extent = std::sqrt(best);
+  return true;
+}
+
+double median_of(std::vector<double> extents) {
   if (extents.empty()) return std::numeric_limits<double>::quiet_NaN();
   std::nth_element(extents.begin(), extents.begin() + extents.size() / 2, extents.end());
   return extents[extents.size() / 2];
+}
+}  // namespace detail
+
+double median_body_extent(const KeypointTrack& t) {
+  std::vector<double> extents;
+  std::vector<const float*> pts;
+  double e;
+  for (size_t f = 0; f < t.num_frames(); ++f)
+    if (detail::frame_extent(t, f, pts, e)) extents.push_back(e);
+  return detail::median_of(std::move(extents));
 }
 
 namespace {
@@ -237,36 +247,42 @@ namespace {
 // A rodent is 50–500 mm long; the window leaves room for a skeleton of a few close points and for a tail.
 constexpr double kMinExtentMm = 15, kMaxExtentMm = 2000;
 
-void check_or_convert_units(KeypointTrack& t, const KeypointReadOptions& o) {
-  double scale = 1;
+}  // namespace
+
+namespace detail {
+double units_scale(const std::string& path, const KeypointReadOptions& o, const std::function<double()>& median_extent,
+                   std::string& units) {
   switch (o.units) {
     case Units::automatic: {
-      const double e = median_body_extent(t);
+      const double e = median_extent();
       char buf[64];
       std::snprintf(buf, sizeof buf, "%.4g", e);
       if (std::isnan(e))
-        fail(t.source_path, "", "cannot check the units: no frame has two observed points (state the units, e.g. --units mm)");
+        fail(path, "", "cannot check the units: no frame has two observed points (state the units, e.g. --units mm)");
       if (e == 0)
-        fail(t.source_path, "", "cannot check the units: in most frames every observed point is at the same place (median body "
+        fail(path, "", "cannot check the units: in most frames every observed point is at the same place (median body "
                                 "extent 0); the keypoints are degenerate");
       if (e < 1.5)
-        fail(t.source_path, "", std::string("looks like metres, not millimetres: the median body extent is ") + buf +
+        fail(path, "", std::string("looks like metres, not millimetres: the median body extent is ") + buf +
                                     " (a rodent in mm is 50-500); convert it or state the units (--units m)");
       if (e < kMinExtentMm)
-        fail(t.source_path, "", std::string("looks like centimetres, not millimetres: the median body extent is ") + buf +
+        fail(path, "", std::string("looks like centimetres, not millimetres: the median body extent is ") + buf +
                                     " (a rodent in mm is 50-500); state the units (--units cm or --units mm)");
       if (e > kMaxExtentMm)
-        fail(t.source_path, "", std::string("does not look like millimetres: the median body extent is ") + buf +
+        fail(path, "", std::string("does not look like millimetres: the median body extent is ") + buf +
                                     " (a rodent in mm is 50-500); state the units (--units mm|cm|m)");
-      t.source_units = "mm";
-      return;
+      units = "mm";
+      return 1;
     }
-    case Units::mm: t.source_units = "mm"; return;
-    case Units::cm: scale = 10; t.source_units = "cm"; break;
-    case Units::m: scale = 1000; t.source_units = "m"; break;
+    case Units::mm: units = "mm"; return 1;
+    case Units::cm: units = "cm"; return 10;
+    case Units::m: units = "m"; return 1000;
   }
-  for (float& v : t.xyz) v = static_cast<float>(v * scale);
+  return 1;
 }
+}  // namespace detail
+
+namespace {
 
 // Farther than this from the origin (10 km) a point is no position of a rat in a lab: missing, as NaN is. It also
 // keeps the model's float arithmetic finite (squared distances of such points stay below float's range).
@@ -301,6 +317,13 @@ void rotate_up(KeypointTrack& t, UpAxis up) {
 }
 
 }  // namespace
+
+void detail::finish_points(KeypointTrack& t, double scale, UpAxis up) {
+  if (scale != 1)
+    for (float& v : t.xyz) v = static_cast<float>(v * scale);
+  drop_far_points(t);
+  if (up != UpAxis::automatic) rotate_up(t, up);
+}
 
 namespace {
 
@@ -342,11 +365,11 @@ void symmetric_eigen3(double A[3][3], double w[3], double V[3][3]) {
 // The paws stand on the floor: over all frames their positions spread along the floor and hardly across it,
 // so the direction of least spread is the floor normal; it is oriented towards the head. +z must be within
 // 45° of it.
-void check_up_axis(const KeypointTrack& t) {
-  const size_t K = t.num_keypoints();
+void detail::check_up_axis_over(const std::string& path, const std::vector<std::string>& names, const TrackPasses& each) {
+  const size_t K = names.size();
   auto find = [&](const char* n) {
-    const auto it = std::find(t.keypoint_names.begin(), t.keypoint_names.end(), n);
-    return it == t.keypoint_names.end() ? -1 : static_cast<int>(it - t.keypoint_names.begin());
+    const auto it = std::find(names.begin(), names.end(), n);
+    return it == names.end() ? -1 : static_cast<int>(it - names.begin());
   };
   std::vector<int> head, paws;
   for (const char* n : {"nose", "eye_left", "eye_right", "ear_left", "ear_right"})
@@ -355,20 +378,24 @@ void check_up_axis(const KeypointTrack& t) {
     if (find(n) >= 0) paws.push_back(find(n));
   double mean[3] = {0, 0, 0};
   size_t n = 0;
-  for (size_t f = 0; f < t.num_frames(); ++f)
-    for (int k : paws)
-      if (t.observed[f * K + k]) {
-        for (int c = 0; c < 3; ++c) mean[c] += t.point(f, k)[c];
-        ++n;
-      }
+  each([&](const KeypointTrack& t) {
+    for (size_t f = 0; f < t.num_frames(); ++f)
+      for (int k : paws)
+        if (t.observed[f * K + k]) {
+          for (int c = 0; c < 3; ++c) mean[c] += t.point(f, k)[c];
+          ++n;
+        }
+  });
   if (n < 3) return;  // nothing to tell the floor by
   for (double& m : mean) m /= static_cast<double>(n);
   double C[3][3] = {};
-  for (size_t f = 0; f < t.num_frames(); ++f)
-    for (int k : paws)
-      if (t.observed[f * K + k])
-        for (int a = 0; a < 3; ++a)
-          for (int b = 0; b < 3; ++b) C[a][b] += (t.point(f, k)[a] - mean[a]) * (t.point(f, k)[b] - mean[b]);
+  each([&](const KeypointTrack& t) {
+    for (size_t f = 0; f < t.num_frames(); ++f)
+      for (int k : paws)
+        if (t.observed[f * K + k])
+          for (int a = 0; a < 3; ++a)
+            for (int b = 0; b < 3; ++b) C[a][b] += (t.point(f, k)[a] - mean[a]) * (t.point(f, k)[b] - mean[b]);
+  });
   double w[3], V[3][3];
   symmetric_eigen3(C, w, V);
   int lo = 0;
@@ -379,16 +406,18 @@ void check_up_axis(const KeypointTrack& t) {
   double normal[3] = {V[0][lo], V[1][lo], V[2][lo]};
   // Orient towards the head: median over frames of (mean head − paw centroid) · normal.
   std::vector<double> side;
-  for (size_t f = 0; f < t.num_frames(); ++f) {
-    double h[3] = {0, 0, 0};
-    int nh = 0;
-    for (int k : head)
-      if (t.observed[f * K + k]) {
-        for (int c = 0; c < 3; ++c) h[c] += t.point(f, k)[c];
-        ++nh;
-      }
-    if (nh > 0) side.push_back((h[0] / nh - mean[0]) * normal[0] + (h[1] / nh - mean[1]) * normal[1] + (h[2] / nh - mean[2]) * normal[2]);
-  }
+  each([&](const KeypointTrack& t) {
+    for (size_t f = 0; f < t.num_frames(); ++f) {
+      double h[3] = {0, 0, 0};
+      int nh = 0;
+      for (int k : head)
+        if (t.observed[f * K + k]) {
+          for (int c = 0; c < 3; ++c) h[c] += t.point(f, k)[c];
+          ++nh;
+        }
+      if (nh > 0) side.push_back((h[0] / nh - mean[0]) * normal[0] + (h[1] / nh - mean[1]) * normal[1] + (h[2] / nh - mean[2]) * normal[2]);
+    }
+  });
   if (side.empty()) return;
   std::nth_element(side.begin(), side.begin() + side.size() / 2, side.end());
   if (side[side.size() / 2] < 0)
@@ -411,7 +440,11 @@ void check_up_axis(const KeypointTrack& t) {
                   "file; rotate the keypoints into a +z-up frame first. If the file is +z up after all (a rat rearing "
                   "in most frames tilts the paws' plane), say so: --up +z",
                   normal[0], normal[1], normal[2]);
-  fail(t.source_path, "", buf);
+  fail(path, "", buf);
+}
+
+void check_up_axis(const KeypointTrack& t) {
+  detail::check_up_axis_over(t.source_path, t.keypoint_names, [&](const std::function<void(const KeypointTrack&)>& f) { f(t); });
 }
 
 KeypointTrack read_source_points(const std::string& path, KeypointFormat format, const KeypointMap* map,
@@ -445,9 +478,8 @@ KeypointTrack read_source_points(const std::string& path, KeypointFormat format,
     got = join(t.keypoint_names);
     fail(path, "", "its points (" + got + ") are not the map's source_keypoints, in the same order");
   }
-  check_or_convert_units(t, o);
-  drop_far_points(t);
-  if (o.up != UpAxis::automatic) rotate_up(t, o.up);
+  const double scale = detail::units_scale(path, o, [&] { return median_body_extent(t); }, t.source_units);
+  detail::finish_points(t, scale, o.up);
   static const char* up_names[] = {"+z", "+z", "-z", "+y", "-y", "+x", "-x"};
   t.source_up = up_names[static_cast<int>(o.up)];
   return t;

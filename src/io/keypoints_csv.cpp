@@ -46,14 +46,13 @@ void check_fields(const std::string& path, const std::vector<std::string>& field
 
 // Anipose's triangulate writes, per body part, {bp}_x, _y, _z, _error, _ncams, _score; then M_00..M_22 and
 // center_0..2 (the axes alignment it applied) and fnum. Points it could not triangulate are empty (NaN).
-KeypointTrack read_anipose_csv(const std::string& path, const KeypointReadOptions& o) {
-  const auto lines = read_lines(path);
-  if (lines.empty() || lines[0].empty()) fail(path, "line 1", "empty file, expected the Anipose header (*_x, *_y, *_z, ..., fnum)");
-  const auto header = split_commas(lines[0]);
-  static const char* suffixes[] = {"_x", "_y", "_z", "_error", "_ncams", "_score"};
-  std::vector<std::string> parts;                              // in order of first column
-  std::map<std::string, std::array<int, 6>> cols;              // part -> column per suffix
-  int fnum = -1;
+namespace {
+class AniposeRows final : public CsvKeypointRows {
+ public:
+  AniposeRows(const std::string& path, const KeypointReadOptions& o) : path(path), o(o), lines(path) {
+  std::string first;
+  if (!lines.next(first) || first.empty()) fail(path, "line 1", "empty file, expected the Anipose header (*_x, *_y, *_z, ..., fnum)");
+  header = split_commas(first);
   for (size_t c = 0; c < header.size(); ++c) {
     const std::string& h = header[c];
     if (h == "fnum") {
@@ -88,17 +87,19 @@ KeypointTrack read_anipose_csv(const std::string& path, const KeypointReadOption
   for (const auto& bp : parts)
     for (int s = 0; s < 3; ++s)
       if (cols[bp][s] < 0) fail(path, "line 1", "body part '" + bp + "' has no " + suffixes[s] + " column");
+  names_ = parts;
+  }
 
-  KeypointTrack t;
-  t.keypoint_names = parts;
-  const size_t K = parts.size();
-  for (size_t i = 1; i < lines.size(); ++i) {
-    const size_t ln = i + 1;
-    if (lines[i].empty()) {
-      if (i + 1 == lines.size()) break;  // the final line break
+  bool next(KeypointTrack& t) override {
+    const size_t K = parts.size();
+    std::string line;
+    if (!lines.next(line)) return false;
+    const size_t ln = lines.line_number();
+    if (line.empty()) {
+      if (!lines.next(line)) return false;  // the final line break
       fail(path, where_csv(ln, 0), "empty line");
     }
-    const auto fields = split_commas(lines[i]);
+    const auto fields = split_commas(line);
     check_fields(path, fields, header.size(), ln);
     t.frames.push_back(frame_number(path, fields[fnum], ln, fnum + 1, "fnum"));
     for (size_t k = 0; k < K; ++k) {
@@ -119,6 +120,30 @@ KeypointTrack read_anipose_csv(const std::string& path, const KeypointReadOption
       for (int a = 0; a < 3; ++a) t.xyz.push_back(ok ? p[a] : kNaN);
       t.observed.push_back(ok ? 1 : 0);
     }
+    return true;
+  }
+
+ private:
+  static constexpr const char* suffixes[] = {"_x", "_y", "_z", "_error", "_ncams", "_score"};
+  std::string path;
+  KeypointReadOptions o;
+  LineReader lines;
+  std::vector<std::string> header;
+  std::vector<std::string> parts;                  // in order of first column
+  std::map<std::string, std::array<int, 6>> cols;  // part -> column per suffix
+  int fnum = -1;
+};
+}  // namespace
+
+std::unique_ptr<CsvKeypointRows> open_anipose_csv(const std::string& path, const KeypointReadOptions& o) {
+  return std::make_unique<AniposeRows>(path, o);
+}
+
+KeypointTrack read_anipose_csv(const std::string& path, const KeypointReadOptions& o) {
+  const auto rows = open_anipose_csv(path, o);
+  KeypointTrack t;
+  t.keypoint_names = rows->names();
+  while (rows->next(t)) {
   }
   return t;
 }
@@ -126,15 +151,22 @@ KeypointTrack read_anipose_csv(const std::string& path, const KeypointReadOption
 // DeepLabCut writes its pandas frame with a column MultiIndex: a row per level (scorer, [individuals,]
 // bodyparts, coords), the level name in the first field; then one row per frame, the index first.
 // 3D (triangulate) coords are x, y, z; a likelihood column, where present, is the score.
-KeypointTrack read_dlc_csv(const std::string& path, const KeypointReadOptions& o) {
-  const auto lines = read_lines(path);
-  if (lines.empty() || lines[0].empty()) fail(path, "line 1", "empty file, expected DeepLabCut's header rows (scorer, bodyparts, coords)");
+namespace {
+class DlcRows final : public CsvKeypointRows {
+ public:
+  DlcRows(const std::string& path, const KeypointReadOptions& o) : path(path), lines(path) {
+  std::string text;
+  if (!lines.next(text) || text.empty()) fail(path, "line 1", "empty file, expected DeepLabCut's header rows (scorer, bodyparts, coords)");
+  lines.back();
   size_t row = 0;
   auto header_row = [&](const char* name, bool optional) -> std::vector<std::string> {
-    if (row >= lines.size()) fail(path, where_csv(row + 1, 0), std::string("file ends before the '") + name + "' header row");
-    auto f = split_commas(lines[row]);
+    if (!lines.next(text)) fail(path, where_csv(row + 1, 0), std::string("file ends before the '") + name + "' header row");
+    auto f = split_commas(text);
     if (f[0] != name) {
-      if (optional) return {};
+      if (optional) {
+        lines.back();
+        return {};
+      }
       fail(path, where_csv(row + 1, 1), std::string("expected the '") + name + "' header row, got '" + f[0] + "'");
     }
     ++row;
@@ -146,7 +178,7 @@ KeypointTrack read_dlc_csv(const std::string& path, const KeypointReadOptions& o
   const auto bodyparts = header_row("bodyparts", false);
   const size_t coords_line = row + 1;
   const auto coords = header_row("coords", false);
-  const size_t n = scorer.size();
+  n = scorer.size();
   if (n < 2) fail(path, "line 1", "no data columns");
   if (!individuals.empty() && individuals.size() != n)
     fail(path, "line 2", "header row has " + std::to_string(individuals.size()) + " fields, the scorer row " + std::to_string(n));
@@ -166,8 +198,6 @@ KeypointTrack read_dlc_csv(const std::string& path, const KeypointReadOptions& o
     }
     who = *all.begin();
   }
-  std::vector<std::string> parts;
-  std::map<std::string, std::array<int, 4>> cols;  // x, y, z, likelihood
   for (size_t c = 1; c < n; ++c) {
     if (!individuals.empty() && individuals[c] != who) continue;
     const std::string& bp = bodyparts[c];
@@ -190,16 +220,19 @@ KeypointTrack read_dlc_csv(const std::string& path, const KeypointReadOptions& o
       fail(path, where_csv(coords_line, 0), "body part '" + bp + "' has no z column: a 2D DeepLabCut file? (expected 3D x, y, z)");
     else if (cols[bp][0] < 0 || cols[bp][1] < 0)
       fail(path, where_csv(coords_line, 0), "body part '" + bp + "' lacks an x or y column");
+  names_ = parts;
+  min_score = o.min_score;
+  }
 
-  KeypointTrack t;
-  t.keypoint_names = parts;
-  for (size_t i = row; i < lines.size(); ++i) {
-    const size_t ln = i + 1;
-    if (lines[i].empty()) {
-      if (i + 1 == lines.size()) break;
+  bool next(KeypointTrack& t) override {
+    std::string line;
+    if (!lines.next(line)) return false;
+    const size_t ln = lines.line_number();
+    if (line.empty()) {
+      if (!lines.next(line)) return false;
       fail(path, where_csv(ln, 0), "empty line");
     }
-    const auto fields = split_commas(lines[i]);
+    const auto fields = split_commas(line);
     check_fields(path, fields, n, ln);
     t.frames.push_back(frame_number(path, fields[0], ln, 1, "index"));
     for (const auto& bp : parts) {
@@ -213,11 +246,33 @@ KeypointTrack read_dlc_csv(const std::string& path, const KeypointReadOptions& o
       }
       if (c[3] >= 0) {
         const double l = number_or_nan(path, fields[c[3]], ln, c[3] + 1, bp + " likelihood");
-        if (o.min_score > 0 && (std::isnan(l) || l < o.min_score)) ok = false;
+        if (min_score > 0 && (std::isnan(l) || l < min_score)) ok = false;
       }
       for (int a = 0; a < 3; ++a) t.xyz.push_back(ok ? p[a] : kNaN);
       t.observed.push_back(ok ? 1 : 0);
     }
+    return true;
+  }
+
+ private:
+  std::string path;
+  LineReader lines;
+  size_t n = 0;  // fields per line
+  double min_score = 0;
+  std::vector<std::string> parts;
+  std::map<std::string, std::array<int, 4>> cols;  // x, y, z, likelihood
+};
+}  // namespace
+
+std::unique_ptr<CsvKeypointRows> open_dlc_csv(const std::string& path, const KeypointReadOptions& o) {
+  return std::make_unique<DlcRows>(path, o);
+}
+
+KeypointTrack read_dlc_csv(const std::string& path, const KeypointReadOptions& o) {
+  const auto rows = open_dlc_csv(path, o);
+  KeypointTrack t;
+  t.keypoint_names = rows->names();
+  while (rows->next(t)) {
   }
   return t;
 }

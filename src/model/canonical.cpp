@@ -116,28 +116,34 @@ int CanonicalModel::rat_index(const std::string& individual) const {
   return -1;
 }
 
-RatParams CanonicalModel::keypoint_length_params(const std::string& individual, const std::vector<Frame>& frames) const {
+double CanonicalModel::keypoint_length_ratio(const std::string& individual, const Frame& f) const {
   // The size is read off the head (nose, eyes, ears) where a frame has two of them: the skull is rigid, so its
   // keypoints' distances do not change with the pose. The whole set's spread shrinks when a rat curls or crouches
   // (on the paper preset it reads 4-6 % below the C fitted to the training rats' markers; the head, 0-2 %).
   // Frames with fewer head keypoints fall back to the spread of all observed keypoints.
-  std::vector<double> ratios;
-  const Eigen::MatrixXd canonical = p_tilde * unit_mm;
-  for (const auto& f : frames) {
-    if (f.individual != individual || f.observed_count() < 3) continue;
-    std::vector<bool> head(K(), false);
-    int heads = 0;
-    for (int i : roles.head)
-      if (f.observed[i]) head[i] = true, ++heads;
-    // Compare like with like: the spread of the same subset of keypoints.
-    const std::vector<bool>& subset = heads >= 2 ? head : f.observed;
-    const double a = keypoint_spread(f.keypoints, subset), b = keypoint_spread(canonical, subset);
-    if (a > 0 && b > 0) ratios.push_back(a / b);
-  }
+  if (f.individual != individual || f.observed_count() < 3) return std::numeric_limits<double>::quiet_NaN();
+  std::vector<bool> head(K(), false);
+  int heads = 0;
+  for (int i : roles.head)
+    if (f.observed[i]) head[i] = true, ++heads;
+  // Compare like with like: the spread of the same subset of keypoints.
+  const std::vector<bool>& subset = heads >= 2 ? head : f.observed;
+  const double a = keypoint_spread(f.keypoints, subset), b = keypoint_spread(p_tilde * unit_mm, subset);
+  return a > 0 && b > 0 ? a / b : std::numeric_limits<double>::quiet_NaN();
+}
+
+double CanonicalModel::keypoint_length_size(const std::string& individual, std::vector<double> ratios) const {
+  ratios.erase(std::remove_if(ratios.begin(), ratios.end(), [](double r) { return std::isnan(r); }), ratios.end());
   if (ratios.empty())
     throw InputError("model: no frame of " + individual + " with three observed keypoints to measure its size");
   std::nth_element(ratios.begin(), ratios.begin() + ratios.size() / 2, ratios.end());
-  return RatParams::uniform(individual, K(), N(), ratios[ratios.size() / 2]);
+  return ratios[ratios.size() / 2];
+}
+
+RatParams CanonicalModel::keypoint_length_params(const std::string& individual, const std::vector<Frame>& frames) const {
+  std::vector<double> ratios;
+  for (const auto& f : frames) ratios.push_back(keypoint_length_ratio(individual, f));
+  return RatParams::uniform(individual, K(), N(), keypoint_length_size(individual, std::move(ratios)));
 }
 
 RatParams CanonicalModel::new_rat_params(const std::string& individual, const std::vector<Frame>& frames,

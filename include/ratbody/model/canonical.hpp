@@ -50,6 +50,11 @@ struct CanonicalModel {
   // head's) to the canonical ones', the median over frames; T = 0. A rat's size (RatParams::size), and what
   // new_rat_params scales the met rats' C by.
   RatParams keypoint_length_params(const std::string& individual, const std::vector<Frame>& frames) const;
+  // One frame's part of it: the ratio keypoint_length_params takes the median of, or NaN where the frame does not
+  // count (another individual, fewer than 3 observed keypoints, a zero spread). For a session read a chunk at a time
+  // (model/predict_sequence.hpp); keypoint_length_size gives the median of the ratios, as keypoint_length_params does.
+  double keypoint_length_ratio(const std::string& individual, const Frame& frame) const;
+  double keypoint_length_size(const std::string& individual, std::vector<double> ratios) const;
   // The start for a rat the model has not met (eval, predict), from the met rats (`met`: the checkpoint's rats):
   // T their mean (T is in S̃'s units: it does not depend on size), and C their mean C relative to their size,
   // times this rat's size (keypoint_length_params), per keypoint and per point. Where a met rat's size is not

@@ -13,7 +13,9 @@
 // frame's result does not depend on the chunk size or on the frames around it (except through the smoothing and
 // the new rat's size, which read the whole session): tests/test_model_predict_sequence.cpp.
 //
-// Only the keypoints are held whole (F × K × 3); points and meshes are handed to the sink a chunk at a time.
+// Points and meshes are handed to the sink a chunk at a time. The KeypointSequence form holds the keypoints whole
+// (F × K × 3); the KeypointChunks form reads them a chunk at a time (a file too large to hold: `ratbody predict`
+// through io::KeypointStream), one pass for a new rat's size and one for the prediction, and gives the same bytes.
 #pragma once
 #include <cstddef>
 #include <cstdint>
@@ -84,6 +86,16 @@ struct SequenceSummary {
   size_t frames_through_floor = 0, vertices_through_floor = 0, frames_without_floor = 0;
 };
 
+// A session's keypoints read a chunk at a time.
+struct KeypointChunks {
+  std::vector<int> frames;                  // every frame number of the session, in order (distinct)
+  std::vector<std::string> landmark_names;  // as KeypointSequence's
+  std::function<void()> rewind;             // back to the first frame
+  // Replaces `chunk`'s frames, xyz and landmark_xyz with the next up to n frames (exactly n but at the end, so the
+  // chunks fall where the whole sequence's would); false, with nothing given, after the last.
+  std::function<bool(size_t n, KeypointSequence& chunk)> next;
+};
+
 // Predicts `keypoints` with `models` (one, or an ensemble's members: the same keypoint and point names, in the same
 // order) and hands every chunk to `sink` in order. InputError on keypoints of the wrong size, infinite coordinates,
 // repeated frame numbers, no frames, landmarks of the wrong size or unknown names, one model object given twice, a smoothing σ out of range, chunk_frames 0, members with other keypoints or
@@ -92,5 +104,11 @@ struct SequenceSummary {
 // after the call as before (a new rat's parameters and the solver choice are not kept), also when it throws.
 SequenceSummary predict_sequence(const std::vector<RatBodyFormer*>& models, const KeypointSequence& keypoints,
                                  const SequenceOptions& options, const std::function<void(const SequenceChunk&)>& sink);
+// The same, the keypoints read a chunk at a time: memory bounded by the chunk (plus 4 bytes a frame for the frame
+// numbers and, for a new rat, 8 for its size's ratios), except with smoothing, which gathers the whole session first.
+// The same results as the KeypointSequence form of the same keypoints; also InputError when the chunks' frames are
+// not `frames`.
+SequenceSummary predict_sequence(const std::vector<RatBodyFormer*>& models, KeypointChunks& keypoints, const SequenceOptions& options,
+                                 const std::function<void(const SequenceChunk&)>& sink);
 
 }  // namespace ratbody::model
