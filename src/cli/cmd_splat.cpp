@@ -170,7 +170,7 @@ void add_training_options(Args& a) {
       .option("seed", "1", "seed of the initialisation, the view order and densification")
       .option("scale", "1", "image resolution as a fraction of the calibrated one (intrinsics scaled to match)")
       .option("crop-margin", "24", "train on each view's rat box (mask box grown by this many pixels); -1: whole frames")
-      .option("checkpoint-every", "500", "write --out every this many iterations (0: only at the end)")
+      .option("checkpoint-every", "500", "write the checkpoint OUT.checkpoint every this many iterations (0: none; OUT itself is written when the run ends)")
       .option("densify-every", "100", "densification interval (0: none)")
       .option("opacity-reset-every", "0", "3DGS's opacity reset: every this many iterations while densifying, opacities down to 0.01 (0: never)")
       .option("sh-degree", "0", "colour: 0 view-independent RGB, 1 degree-1 spherical harmonics (view-dependent, 3DGS's)")
@@ -205,8 +205,8 @@ int run_train(const std::vector<std::string>& argv) {
       .required_option("session", "the session")
       .required_option("frames", "frames A:B (inclusive) to train on")
       .option("train-cameras", "all", "cameras to train on: all, or names / indices, comma-separated")
-      .required_option("out", "output file: the Gaussians (safetensors; also the checkpoint)")
-      .flag("resume", "continue from --out if it exists (the same bytes as an uninterrupted run)")
+      .required_option("out", "output file: the Gaussians (safetensors, with the optimiser state: --resume continues from it), written when the run ends; an earlier OUT is removed when a run starts")
+      .flag("resume", "continue from OUT.checkpoint (a killed run's) if it exists, else from OUT (the same bytes as an uninterrupted run)")
       .flag("baseline", "train free Gaussians on the first frame of --frames (the one-scene baseline)");
   add_training_options(a);
   add_backend_options(a);
@@ -245,15 +245,20 @@ int run_train(const std::vector<std::string>& argv) {
               margin < 0 ? "" : ", cropped to the rat", o.render.background[0], o.render.background[1], o.render.background[2]);
   const Eigen::MatrixXi& F = cm.surface.F;
   const int nverts = cm.surface.num_vertices();
-  remove_stale_temporaries(out);  // a run killed inside the write of OUT left OUT.tmp-PID.safetensors
+  // The run's checkpoints go beside OUT, and OUT is written once, at the end: a killed run leaves no OUT that looks
+  // like a finished one (OUT.checkpoint is removed when the run ends).
+  const std::string checkpoint = out + ".checkpoint";
+  remove_stale_temporaries(out);  // a run killed inside a write left OUT.tmp-PID.safetensors or OUT.checkpoint.tmp-PID.checkpoint
+  remove_stale_temporaries(checkpoint);
+  const std::string from = !a.on("resume") ? "" : fs::exists(checkpoint) ? checkpoint : fs::exists(out) ? out : "";
   std::unique_ptr<SplatTrainer> t;
-  if (a.on("resume") && fs::exists(out)) {
-    t = std::make_unique<SplatTrainer>(SplatTrainer::resume(*be, out, F, o));
-    if (t->bound() == baseline) throw BadInput(out + ": --resume on a file of the other kind (--baseline or not)");
+  if (!from.empty()) {
+    t = std::make_unique<SplatTrainer>(SplatTrainer::resume(*be, from, F, o));
+    if (t->bound() == baseline) throw BadInput(from + ": --resume on a file of the other kind (--baseline or not)");
     if (t->sh_degree() != sh_degree)
-      throw BadInput(out + ": --resume on a file of SH degree " + std::to_string(t->sh_degree()) + ", --sh-degree is " +
+      throw BadInput(from + ": --resume on a file of SH degree " + std::to_string(t->sh_degree()) + ", --sh-degree is " +
                      std::to_string(sh_degree));
-    std::printf("splat train: resumed %s at iteration %d\n", out.c_str(), t->iteration());
+    std::printf("splat train: resumed %s at iteration %d\n", from.c_str(), t->iteration());
   } else {
     BindingInit init;
     init.per_face = static_cast<int>(a.integer_in("per-face", 1, 1000));
@@ -265,6 +270,7 @@ int run_train(const std::vector<std::string>& argv) {
     else
       t = std::make_unique<SplatTrainer>(*be, F, nverts, g, o);
   }
+  if (from != out) fs::remove(out);  // an earlier run's OUT is not this run's result
   const auto t0 = std::chrono::steady_clock::now();
   double loss_sum = 0, psnr_sum = 0;
   int window = 0;
@@ -279,9 +285,10 @@ int run_train(const std::vector<std::string>& argv) {
       std::fflush(stdout);
       loss_sum = psnr_sum = 0, window = 0;
     }
-    if (checkpoint_every > 0 && s.iteration % checkpoint_every == 0 && s.iteration < o.iterations) t->save(out);
+    if (checkpoint_every > 0 && s.iteration % checkpoint_every == 0 && s.iteration < o.iterations) t->save(checkpoint);
   }
   t->save(out);
+  fs::remove(checkpoint);  // killed between the two, a resumed run redoes the last iterations from it: the same bytes
   std::printf("splat train: wrote %s (%d Gaussians, %d iterations)\n", out.c_str(), t->size(), t->iteration());
   return kExitOk;
 }
