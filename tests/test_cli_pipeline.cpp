@@ -136,6 +136,22 @@ void expect_predicts(const std::string& keypoints, const std::string& extra, con
   ASSERT_EQ(csv.num_frames(), valid_frames);
   for (size_t j = 0; j < 3 * h5.num_points(); ++j) EXPECT_EQ(csv.xyz[j], h5.xyz[j]) << j;
   if (meshes) expect_meshes_fit_the_points(out, h5);
+  // Every predicted frame's pose novelty against the model's training poses (a rat's), flagged beyond its limit:
+  // a mouse is far from every pose of the simulated rat the model was trained on.
+  std::istringstream nov(test::read_file(out + "/novelty.csv"));
+  std::string line;
+  std::getline(nov, line);
+  EXPECT_EQ(line, "frame,novelty_mm,novel");
+  size_t rows = 0, novel = 0;
+  for (; std::getline(nov, line); ++rows) {
+    const auto f = fields_of(line);
+    ASSERT_GE(f.size(), 1u) << line;
+    if (f.size() == 3) novel += f[2] == "1";
+  }
+  EXPECT_EQ(rows, valid_frames);
+  EXPECT_GT(novel, valid_frames / 2) << "a mouse's poses are not a simulated rat's";
+  EXPECT_NE(r.out.find(std::to_string(novel) + " of " + std::to_string(valid_frames) + " frames are novel"), std::string::npos) << r.out;
+  EXPECT_NE(test::read_file(out + "/surface.json").find("\"novel_frames\": " + std::to_string(novel)), std::string::npos);
 }
 
 TEST(CliPipeline, predict_reads_the_dannce_fixture_with_its_map_and_writes_meshes) {

@@ -349,7 +349,7 @@ TEST(CliPredict, a_folder_with_outputs_is_refused_and_replaced_whole_with_overwr
   // Again without --overwrite: refused before any work (no frame read), nothing changed.
   r = run_cli(predict("--keypoints " + kDannce + " --out " + out));
   EXPECT_EQ(r.code, 2) << r.out;
-  EXPECT_NE(r.out.find("--out " + out + ": already holds predict outputs (surface.json, surface.csv, surface.h5, points, meshes)"),
+  EXPECT_NE(r.out.find("--out " + out + ": already holds predict outputs (surface.json, surface.csv, surface.h5, novelty.csv, points, meshes)"),
             std::string::npos) << r.out;
   EXPECT_NE(r.out.find("--overwrite"), std::string::npos) << r.out;
   EXPECT_EQ(r.out.find("frames"), std::string::npos) << r.out;

@@ -15,35 +15,14 @@
 #include "ratbody/model/train.hpp"
 #include "ratbody/sim/simulate.hpp"
 #include "support/files.hpp"
+#include "support/small_dataset.hpp"
 #include "support/vk_fixture.hpp"
 
 namespace ratbody {
 namespace {
 
-struct Data {
-  std::string dir;
-  data::Dataset d;
-  std::vector<model::Frame> all, train, val, test;
-};
-
-// One dataset per test binary: the small preset (240 frames per session, 60 labelled).
-const Data& data() {
-  static const Data out = [] {
-    Data x;
-    x.dir = test::temp_path("model_small");
-    sim::SimulateOptions o;
-    o.out = x.dir;
-    sim::simulate(o);
-    x.d = data::read_dataset(x.dir);
-    x.all = model::dataset_frames(x.d);
-    const auto& s = x.d.splits.at("D1-a");
-    x.train = model::frames_in(x.all, s.train, true);
-    x.val = model::frames_in(x.all, s.val, true);
-    x.test = model::frames_in(x.all, s.test, true);
-    return x;
-  }();
-  return out;
-}
+using Data = test::SmallDataset;
+const Data& data() { return test::small_dataset(); }
 
 // Built once (the alignments take seconds); each test gets its own copy.
 model::CanonicalModel canonical() {

@@ -20,12 +20,14 @@
 #include "cli/new_rat_options.hpp"
 #include "cli/smoothing_choice.hpp"
 #include "ratbody/atomic_file.hpp"
+#include "ratbody/error.hpp"
 #include "ratbody/eval/report.hpp"
 #include "ratbody/geom/umeyama.hpp"
 #include "ratbody/model/checkpoint.hpp"
 #include "ratbody/model/fit_rat.hpp"
 #include "ratbody/model/new_rat.hpp"
 #include "ratbody/model/observed_keypoints.hpp"
+#include "ratbody/model/pose_novelty.hpp"
 #include "ratbody/model/keypoint_dropout.hpp"
 #include "ratbody/model/keypoint_noise.hpp"
 #include "ratbody/model/ridge_baseline.hpp"
@@ -95,7 +97,8 @@ int run(const std::vector<std::string>& argv) {
       .option("noisy-copies-sigma", "4", "per-axis sigma (mm) of --noisy-copies' keypoint noise")
       .alias("tta-sigma", "noisy-copies-sigma")
       .option("train-frames", "400", "at most this many of the split's training frames (evenly spaced) are scored for the train / validation gap (0: none)")
-      .flag("no-template-fit", "leave out the template-fit (MAMMAL-style) baseline");
+      .flag("no-template-fit", "leave out the template-fit (MAMMAL-style) baseline")
+      .boolean("novelty-gate", false, "fade the network's correction of a ridge guess out on frames beyond the poses the model was validated on (docs/model.md); a model from before it kept its training poses gets those `train` would keep, from the split's frames; the model with and without it are both reported");
   add_smoothing_option(a);
   add_backend_options(a);
   if (!a.parse(argv)) return kExitOk;
@@ -133,6 +136,20 @@ int run(const std::vector<std::string>& argv) {
   if (d.keypoint_names != m->canonical().keypoint_names)
     throw BadInput(dir + "/dataset.json: keypoints differ from the model's (" + model_path + ")");
   const auto all = model::dataset_frames(d);
+  // The novelty gate: the model's own, or (a model from before it was kept) the one train would have made.
+  std::string gate_origin = "kept in the model";
+  const bool gated = a.on("novelty-gate");
+  m->apply_novelty_gate(gated);
+  if (!m->novelty_gate()) {
+    try {
+      m->set_novelty_gate(model::NoveltyGate::fit(d.keypoint_names, model::frames_in(all, split.train, true),
+                                                  model::frames_in(all, split.val, true)));
+      gate_origin = "fitted by eval from the split's frames, as train would (the model predates the gate)";
+    } catch (const InputError& e) {
+      gate_origin.clear();
+      std::printf("eval: no novelty gate: %s\n", e.what());
+    }
+  }
   // Every frame of the test ranges, labelled or not: the noise and the smoothing act on whole tracks, as on a
   // lab's file, and a new rat's test-time optimisation reads them all.
   const std::vector<model::Frame> test_clean = model::frames_in(all, split.test, false);
@@ -271,6 +288,14 @@ int run(const std::vector<std::string>& argv) {
   const int truth_frames = add_truth_targets(truth, m->canonical(), test);
   auto pred = m->predict_world(test);
   for (const auto& [rat, gs] : guises) model::predict_in_guises(*m, rat, gs, test_raw, test, pred);
+  // The other side of the novelty gate (with it when it is off, without when on), where it can change predictions.
+  std::vector<Eigen::MatrixXd> pred_other;
+  if (m->can_gate()) {
+    m->apply_novelty_gate(!gated);
+    pred_other = m->predict_world(test);
+    for (const auto& [rat, gs] : guises) model::predict_in_guises(*m, rat, gs, test_raw, test, pred_other);
+    m->apply_novelty_gate(gated);
+  }
   // An ensemble (several --model): every model predicts the same frames with its own C, T (and ridge); the mean is
   // the prediction, the RMS distance of the members from it each point's spread.
   std::vector<Eigen::MatrixXd> pred_first, spread;
@@ -296,6 +321,8 @@ int run(const std::vector<std::string>& argv) {
     }
     for (size_t i = 1; i < model_paths.size(); ++i) {
       auto other = model::load_checkpoint(model_paths[i], *be);
+      if (!other->novelty_gate()) other->set_novelty_gate(m->novelty_gate());
+      other->apply_novelty_gate(gated);
       if (other->canonical().point_names != m->canonical().point_names || other->canonical().keypoint_names != m->canonical().keypoint_names)
         throw BadInput("eval: " + model_paths[i] + " has other points or keypoints than " + model_path + " (an ensemble's models share a split)");
       const auto prepared = other->prepare(test_raw);
@@ -373,7 +400,9 @@ int run(const std::vector<std::string>& argv) {
   const char* kRidge = "ridge (body frame)";
   const char* kPosedClean = "clean-keypoint prediction, posed by the noisy keypoints";
   const char* kFirst = "RatBodyFormer, the first model alone";
+  const char* kOther = gated ? "RatBodyFormer without the novelty gate" : "RatBodyFormer with the novelty gate";
   ev.add_method(kModel);
+  if (!pred_other.empty()) ev.add_method(kOther);
   if (!spread.empty()) ev.add_method(kFirst);
   ev.add_method(kArap);
   ev.add_method(kRidge);
@@ -416,6 +445,7 @@ int run(const std::vector<std::string>& argv) {
       if (!p.target_mask[j]) continue;
       ev.add(kModel, p.individual, cm.point_names[j], p.frame, (pred[k].row(j) - truth.row(j)).norm());
       ev.add(kArap, p.individual, cm.point_names[j], p.frame, (initial.row(j) - truth.row(j)).norm());
+      if (!pred_other.empty()) ev.add(kOther, p.individual, cm.point_names[j], p.frame, (pred_other[k].row(j) - truth.row(j)).norm());
       if (!spread.empty()) {
         ev.add(kFirst, p.individual, cm.point_names[j], p.frame, (pred_first[k].row(j) - truth.row(j)).norm());
         spread_samples.push_back({spread[k](j), (pred[k].row(j) - truth.row(j)).norm()});
@@ -432,6 +462,19 @@ int run(const std::vector<std::string>& argv) {
                   "take the ARAP guess (no body frame or no training frame for the point)", ridge->lambda(),
                   ridge->chosen_on_validation() ? "validation frames" : "training frames' folds", train_lab.size(), ridge_fallbacks);
     ev.details.push_back({"ridge (body frame)", b});
+  }
+  if (const auto& g = m->novelty_gate()) {
+    long full = 0, faded = 0, none = 0;
+    for (const auto& p : test) {
+      const double w = g->weight(p.novelty_mm);
+      (w >= 1 ? full : w > 0 ? faded : none) += 1;
+    }
+    char b[512];
+    std::snprintf(b, sizeof b, "%s (%s); limit %.2f mm (0.9 quantile of the %s' pose novelty, %d training poses); of the %zu test "
+                  "frames %ld within %.0f %% of it, %ld between, %ld beyond or not judged", gated ? "applied" : "not applied",
+                  gate_origin.c_str(), g->limit_mm, g->limit_from.c_str(), g->novelty.reference_frames(), test.size(), full,
+                  100 * g->full_fraction, faded, none);
+    ev.details.push_back({m->can_gate() ? "novelty gate" : "pose novelty (no ridge guess: nothing to gate)", b});
   }
   // The train / validation gap: the model and the baselines on (up to --train-frames of) the training frames and on
   // the validation frames of the rats it has met.

@@ -46,7 +46,7 @@ int run(const std::vector<std::string>& argv) {
       .option("sessions", "", "a text file listing keypoint files, one per line (# comments; relative to the list's folder); each is a session")
       .option("shard", "", "I/N: of the sessions (in list order), do those with index % N == I (for N jobs of a Slurm array, I = 0..N-1)");
   add_keypoint_reading_options(a);
-  a.required_option("out", "output folder (created): surface.csv, surface.h5, surface.json, points/*.ply (and meshes/*.ply); "
+  a.required_option("out", "output folder (created): surface.csv, surface.h5, surface.json, novelty.csv, points/*.ply (and meshes/*.ply); "
                            "with several sessions, one folder per session inside it")
       .flag("overwrite", "replace the outputs a folder already holds (without it such a folder is refused, and complete sessions are skipped)")
       .flag("meshes", "also write a whole surface per frame (S̃'s faces, ARAP-fitted to the predicted points; the map's surface "

@@ -10,6 +10,7 @@
 #include "cli/backend_choice.hpp"
 #include "cli/command.hpp"
 #include "cli/dataset_options.hpp"
+#include "ratbody/error.hpp"
 #include "ratbody/geom/mesh_io.hpp"
 #include "ratbody/model/augment.hpp"
 #include "ratbody/model/keypoint_dropout.hpp"
@@ -186,6 +187,20 @@ int run(const std::vector<std::string>& argv) {
     if (m.canonical().rat_index(f.individual) >= 0) val_known.push_back(f);
   const auto val_frames = m.prepare(val_known, &skipped_val);
   if (skipped + skipped_val) std::printf("train: %d frames skipped (fewer than 3 keypoints or no heading)\n", skipped + skipped_val);
+  // The training poses and the novelty limit, kept in the model (RatBodyFormer::NoveltyGate): predict flags frames
+  // beyond it, and `--novelty-gate` there and in eval fades the correction of a ridge guess out.
+  std::optional<model::NoveltyGate> gate;
+  try {
+    gate = model::NoveltyGate::fit(d.keypoint_names, train_raw, val_raw);
+  } catch (const InputError& e) {  // keypoints without a body frame (no tail base or head): a model without it
+    std::printf("train: no pose novelty kept: %s\n", e.what());
+  }
+  if (gate) {
+    m.set_novelty_gate(std::move(gate));
+    const auto& g = *m.novelty_gate();
+    std::printf("train: pose novelty: %d training poses kept; a frame is novel beyond %.2f mm (0.9 quantile of the %s' novelty)\n",
+                g.novelty.reference_frames(), g.limit_mm, g.limit_from.c_str());
+  }
   o.dataset_dir = dir;
   o.calibration = d.calibration ? &*d.calibration : nullptr;
   const auto init = model::evaluate_frames(m, val_frames);

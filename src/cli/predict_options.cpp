@@ -22,6 +22,9 @@ void add_keypoint_reading_options(Args& a) {
 void add_prediction_options(Args& a) {
   a.option("floor", "paws", "with meshes, the floor the surface may not go more than 2 mm through: paws (the lowest observed "
                             "paw of each frame) | none | a height Z in mm (+z up)");
+  a.boolean("novelty-gate", false, "on frames whose pose is further from the model's training poses than its validation frames were "
+                                    "(flagged in novelty.csv either way), fade the network's correction of a ridge initial guess out "
+                                    "and give the ridge's points (models trained with --initial-guess ridge; docs/model.md)");
   add_new_rat_option(a);
   add_smoothing_option(a);
 }
@@ -32,6 +35,7 @@ PredictSettings predict_settings_from(const Args& a, const ModelChoice& models, 
   st.meshes = meshes;
   st.smoothing = smoothing_request(a, a.command());
   st.guises = a.on("new-rat-per-point");
+  st.novelty_gate = a.on("novelty-gate");
   st.floor = parse_floor(a.str("floor"), a.command());
   if (a.given("frames")) st.frames = parse_frame_range(a.str("frames"));
   st.format = io::parse_keypoint_format(a.str("format"));

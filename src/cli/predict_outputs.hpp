@@ -1,6 +1,6 @@
 // Where `ratbody predict` writes, and how it never leaves something that looks complete and is not.
 //
-// A session's outputs (surface.csv, surface.h5, points/, meshes/, surface.json) are made in a staging folder and
+// A session's outputs (surface.csv, surface.h5, novelty.csv, points/, meshes/, surface.json) are made in a staging folder and
 // moved into place only when all are written; surface.json, which says what they are, comes last, so a folder
 // with surface.json is complete. One session: --out holds them, staged in --out/.predict.partial. Several
 // sessions (or --shard): --out/<session>/ each, staged in --out/<session>.partial and renamed when complete.
@@ -12,7 +12,7 @@
 namespace ratbody::cli {
 
 // The names predict writes into a session's folder, surface.json first.
-inline constexpr const char* kPredictOutputs[] = {"surface.json", "surface.csv", "surface.h5", "points", "meshes"};
+inline constexpr const char* kPredictOutputs[] = {"surface.json", "surface.csv", "surface.h5", "novelty.csv", "points", "meshes"};
 
 // Any of kPredictOutputs in `dir`: the names found, comma-separated ("" when none).
 std::string predict_outputs_in(const std::filesystem::path& dir);

@@ -95,6 +95,7 @@ SessionResult predict_session(const std::vector<model::RatBodyFormer*>& models, 
                               const fs::path& dir) {
   const auto t0 = std::chrono::steady_clock::now();
   const model::CanonicalModel& cm = models.front()->canonical();
+  for (auto* m : models) m->apply_novelty_gate(st.novelty_gate);
   // The file a chunk at a time (io/keypoint_stream.hpp: the CSV formats; the others are read whole): the model's
   // keypoints and the map's surface landmarks, with read_keypoints' checks, done before any work.
   io::KeypointStream stream(in.path, st.format, st.map, st.read, st.map && st.meshes);
@@ -168,8 +169,12 @@ SessionResult predict_session(const std::vector<model::RatBodyFormer*>& models, 
   Progress progress("predict " + in.name, frames.size());
   size_t advanced = 0;
   o.progress = [&](size_t done, size_t) { progress.advance(done - advanced), advanced = done; };
+  std::vector<std::pair<int, float>> novelty;  // per predicted frame (a model that keeps its training poses)
   const model::SequenceSummary sum = model::predict_sequence(models, seq, o, [&](const model::SequenceChunk& c) {
     const size_t nv = static_cast<size_t>(cm.surface.num_vertices());
+    if (!c.novelty_mm.empty())
+      for (size_t k = 0; k < c.frames.size(); ++k)
+        if (c.predicted[k]) novelty.push_back({c.frames[k], c.novelty_mm[k]});
     surface.add(c.first, c.frames.size(), c.points, c.spread_mm, c.predicted);
     io::SurfaceTrack pt;  // the chunk's point clouds (a frame not predicted: an empty one)
     pt.point_names = cm.point_names, pt.frames = c.frames, pt.xyz = c.points;
@@ -212,6 +217,14 @@ SessionResult predict_session(const std::vector<model::RatBodyFormer*>& models, 
                 sum.frames_without_floor ? (", " + std::to_string(sum.frames_without_floor) + " without a paw to give it").c_str() : "");
   if (!seq.landmark_names.empty())
     std::printf("predict: the meshes are pulled onto the map's surface landmarks (%s)\n", landmark_text(*st.map).c_str());
+  const auto& gate = models.front()->novelty_gate();
+  if (gate)
+    std::printf("predict: %zu of %zu frames are novel (pose further than %.1f mm from every training pose: the model's validation "
+                "frames' 0.9 quantile), %zu not judged (no body frame)%s; per frame in novelty.csv\n",
+                sum.novel_frames, sum.predicted, gate->limit_mm, sum.frames_not_judged,
+                sum.novelty_gate_applied ? "; --novelty-gate: there the ridge's points" : "");
+  else
+    std::printf("predict: the model keeps no training poses (trained before they were kept): frames are not checked for novelty\n");
   if (models.size() > 1) std::printf("predict: an ensemble of %zu models: the mean of their points, each point's spread_mm their RMS distance from it\n", models.size());
   if (r.predicted == 0)
     throw BadInput(in.path + ": no frame has enough keypoints to predict (3, and a head and the tail base or a left/right pair)");
@@ -294,6 +307,7 @@ SessionResult predict_session(const std::vector<model::RatBodyFormer*>& models, 
   j["outputs"] = {{"units", "mm"},
                   {"csv", "surface.csv"},
                   {"hdf5", "surface.h5"},
+                  {"novelty", gate ? json("novelty.csv: each frame's pose novelty (see novelty)") : json(nullptr)},
                   {"points", "points/points_FRAME.ply (" + std::to_string(plys) + " files)"},
                   {"meshes", st.meshes ? json("meshes/mesh_FRAME.ply (" + std::to_string(meshes) + " files)") : json(nullptr)},
                   {"spread_mm", models.size() > 1 ? json("each point's spread over the ensemble's " + std::to_string(models.size()) +
@@ -315,6 +329,28 @@ SessionResult predict_session(const std::vector<model::RatBodyFormer*>& models, 
               "size; along_body the point's place along the axis, 0 at tail_base, 1 at the head; also surface.h5's "
               "point_names attributes location, side and nearest_landmark"},
       {"points", location_list}};
+  if (gate) {
+    j["novelty"] = {{"how", "each frame's pose novelty: the RMS distance (mm), over the keypoints both observe, of its keypoints in the "
+                            "body frame (origin tail_base, x toward the nose along the floor, z up) from those of the nearest of the "
+                            "model's training poses; a frame is novel beyond limit_mm, the 0.9 quantile of the novelty of the model's " +
+                            gate->limit_from + " (docs/model.md)"},
+                    {"limit_mm", gate->limit_mm},
+                    {"training_poses", gate->novelty.reference_frames()},
+                    {"novel_frames", sum.novel_frames},
+                    {"frames_not_judged", sum.frames_not_judged},
+                    {"gate", sum.novelty_gate_applied ? json("applied: on novel frames the ridge initial guess's points, faded in from 0.8 of the limit")
+                                                      : json(nullptr)},
+                    {"file", "novelty.csv"}};
+    write_file_atomically((dir / "novelty.csv").string(), [&](std::ostream& os) {
+      os << "frame,novelty_mm,novel\n";
+      char line[64];
+      for (const auto& [frame, d] : novelty) {
+        if (std::isnan(d)) std::snprintf(line, sizeof line, "%d,,\n", frame);
+        else std::snprintf(line, sizeof line, "%d,%.2f,%d\n", frame, double(d), double(d) > gate->limit_mm ? 1 : 0);
+        os << line;
+      }
+    });
+  }
   j["request"] = st.request;
   write_file_atomically((dir / "surface.json").string(), [&](std::ostream& os) { os << j.dump(2) << "\n"; });
 

@@ -24,6 +24,7 @@ struct PredictSettings {
   io::KeypointReadOptions read;
   std::optional<FrameRange> frames;
   bool meshes = false, guises = true;
+  bool novelty_gate = false;  // --novelty-gate: fade a ridge-guess model's correction out on novel frames
   model::FloorBound floor;  // with meshes: the floor the dense surface may not go through (--floor)
   SmoothingRequest smoothing;
   std::string rat = "rat";  // the individual's name

@@ -132,6 +132,12 @@ void save_checkpoint(const std::string& path, RatBodyFormer& model, const Traini
     f.tensors["ridge.fitted"] = matrix_tensor(fitted);
     f.metadata["initial_guess"] = json{{"kind", "ridge"}, {"lambda", rg->lambda()}}.dump();
   }
+  if (const auto& g = model.novelty_gate()) {  // the novelty gate (RatBodyFormer::set_novelty_gate)
+    const uint64_t M = static_cast<uint64_t>(g->novelty.reference_frames()), K = static_cast<uint64_t>(cm.K());
+    f.tensors["novelty.poses"] = {{M, K, 3}, g->novelty.stored_poses()};
+    f.metadata["novelty_gate"] =
+        json{{"limit_mm", g->limit_mm}, {"full_fraction", g->full_fraction}, {"limit_from", g->limit_from}}.dump();
+  }
   f.metadata["format"] = "ratbody-model";
   f.metadata["version"] = "1";
   f.metadata["config"] = json{{"d", nc.d}, {"heads", nc.heads}, {"hidden", nc.hidden}, {"encoder_layers", nc.encoder_layers},
@@ -244,8 +250,31 @@ std::unique_ptr<RatBodyFormer> load_checkpoint(const io::SafetensorsFile& f, con
       r.fail(std::string("the ridge initial guess: ") + e.what());
     }
   }
+  // The novelty gate, in models trained since it was added (absent: none; eval fits one from the split).
+  std::optional<NoveltyGate> gate;
+  if (f.metadata.count("novelty_gate")) {
+    const json g = r.meta_json("novelty_gate");
+    if (!g.contains("limit_mm") || !g["limit_mm"].is_number() || !g.contains("full_fraction") || !g["full_fraction"].is_number() ||
+        !g.contains("limit_from") || !g["limit_from"].is_string())
+      r.fail("__metadata__ \"novelty_gate\" must be {\"limit_mm\": number, \"full_fraction\": number, \"limit_from\": string}");
+    const auto it = f.tensors.find("novelty.poses");
+    if (it == f.tensors.end() || it->second.shape.size() != 3 || it->second.shape[1] != K || it->second.shape[2] != 3)
+      r.fail("tensor \"novelty.poses\" must have shape [frames," + std::to_string(K) + ",3]");
+    gate.emplace();
+    gate->limit_mm = g["limit_mm"].get<double>();
+    gate->full_fraction = g["full_fraction"].get<double>();
+    gate->limit_from = g["limit_from"].get<std::string>();
+    if (!(gate->limit_mm > 0 && std::isfinite(gate->limit_mm)) || !(gate->full_fraction >= 0 && gate->full_fraction < 1))
+      r.fail("__metadata__ \"novelty_gate\": limit_mm must be positive and full_fraction in [0, 1)");
+    try {
+      gate->novelty = PoseNovelty::from_stored(cm.keypoint_names, it->second.data);
+    } catch (const InputError& e) {
+      r.fail(std::string("the novelty gate: ") + e.what());
+    }
+  }
   auto model = std::make_unique<RatBodyFormer>(be, std::move(cm), mc);
   model->set_ridge(std::move(ridge));
+  model->set_novelty_gate(std::move(gate));
   auto params = model->network().parameters();
   for (const auto& p : params) be.write(*p.value, r.tensor(p.name, {uint64_t(p.value->size())}).data);
   if (state) {

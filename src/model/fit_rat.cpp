@@ -88,7 +88,7 @@ ContourSet contour_set(RatBodyFormer& model, const std::vector<const PreparedFra
   const CanonicalModel& cm = model.canonical();
   std::vector<PreparedFrame> copies;
   for (const auto* f : frames) copies.push_back(*f);
-  const auto world = model.predict_world(copies);
+  const auto world = model.predict_world(copies, 64, Gating::off);  // the network's own correction, as the losses see it
   const auto surfaces = dense_surfaces(cm, copies, world);
   ContourSet c;
   for (size_t k = 0; k < frames.size(); ++k) {

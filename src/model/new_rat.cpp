@@ -37,7 +37,7 @@ std::vector<int> points_in_no_guise(int N, const std::vector<Guise>& guises) {
 }
 
 void predict_in_guises(RatBodyFormer& model, int rat, const std::vector<Guise>& guises, const std::vector<Frame>& raw,
-                       const std::vector<PreparedFrame>& prepared, std::vector<Eigen::MatrixXd>& pred) {
+                       const std::vector<PreparedFrame>& prepared, std::vector<Eigen::MatrixXd>& pred, Gating gating) {
   auto& cm = model.canonical();
   if (rat < 0 || rat >= static_cast<int>(cm.rats.size())) throw std::invalid_argument("predict_in_guises: no rat " + std::to_string(rat));
   if (pred.size() != prepared.size()) throw std::invalid_argument("predict_in_guises: one prediction per prepared frame");
@@ -61,7 +61,7 @@ void predict_in_guises(RatBodyFormer& model, int rat, const std::vector<Guise>& 
     cm.rats[rat] = g.params;
     cm.rats[rat].individual = restore.saved.individual;
     const auto in_guise = model.prepare(frames);
-    const auto x = model.predict_world(in_guise);
+    const auto x = model.predict_world(in_guise, 64, gating);
     size_t matched = 0;
     for (size_t i = 0; i < in_guise.size(); ++i) {
       const auto it = index.find({in_guise[i].session, in_guise[i].frame});

@@ -103,6 +103,8 @@ class Run {
       }
       mb.rat = cm.rat_index(o_.individual);
     }
+    if (const auto& g = members_.front()->m.novelty_gate()) summary.novelty_limit_mm = g->limit_mm;
+    summary.novelty_gate_applied = members_.front()->m.gates();
     summary.new_rat = members_.front()->new_rat;
     summary.size = first_.rats[members_.front()->rat].size;
     summary.guises = static_cast<int>(members_.front()->guises.size());
@@ -140,6 +142,8 @@ class Run {
     out.predicted.assign(C, 0);
     out.points.assign(C * N * 3, std::nanf(""));
     if (M > 1) out.spread_mm.assign(C * N, std::nanf(""));
+    const auto& gate = members_.front()->m.novelty_gate();
+    if (gate) out.novelty_mm.assign(C, std::nanf(""));
     std::vector<PreparedFrame> dense_frames;  // the first member's, of the frames every member predicted
     std::vector<Eigen::MatrixXd> dense_points;
     std::vector<size_t> dense_row;
@@ -150,6 +154,12 @@ class Run {
       if (!all) continue;
       out.predicted[f] = 1;
       ++summary.predicted;
+      if (gate) {  // the first model's novelty of the frame: flagged beyond its limit
+        const auto& d = prepared[0][static_cast<size_t>(of_frame[0][f])].novelty_mm;
+        if (d) out.novelty_mm[f] = static_cast<float>(*d);
+        if (!d) ++summary.frames_not_judged;
+        else if (*d > gate->limit_mm) ++summary.novel_frames;
+      }
       Eigen::MatrixXd mean = points[0][static_cast<size_t>(of_frame[0][f])];
       if (M > 1) {  // the members' mean, and each point's RMS distance from it
         for (size_t i = 1; i < M; ++i) mean += points[i][static_cast<size_t>(of_frame[i][f])];

@@ -66,6 +66,7 @@ std::vector<PreparedFrame> RatBodyFormer::prepare(const std::vector<Frame>& fram
     }
     if (ridge_)
       if (auto r = ridge_->predict(f.keypoints, f.observed)) p.ridge_world = std::move(*r);
+    if (gate_) p.novelty_mm = gate_->novelty.novelty_mm(f.keypoints, f.observed);
     out.push_back(std::move(p));
   }
   if (skipped) *skipped = skip;
@@ -214,16 +215,65 @@ void RatBodyFormer::backward(Batch& b, const std::vector<Eigen::MatrixXd>& dx, I
   }
 }
 
-std::vector<Eigen::MatrixXd> RatBodyFormer::predict_world(const std::vector<PreparedFrame>& frames, int chunk) {
+std::vector<Eigen::MatrixXd> RatBodyFormer::predict_world(const std::vector<PreparedFrame>& frames, int chunk, Gating gating) {
   std::vector<Eigen::MatrixXd> out;
   out.reserve(frames.size());
+  const bool gated = gating == Gating::apply && gates();
   for (size_t i = 0; i < frames.size(); i += chunk) {
     Batch b;
     for (size_t k = i; k < std::min(frames.size(), i + chunk); ++k) b.frames.push_back(&frames[k]);
     const auto x = forward(b);
-    for (size_t k = 0; k < x.size(); ++k) out.push_back(b.frames[k]->transform.to_world(x[k]));
+    for (size_t k = 0; k < x.size(); ++k) {
+      const PreparedFrame& p = *b.frames[k];
+      Eigen::MatrixXd world = p.transform.to_world(x[k]);
+      if (gated && p.ridge_world.rows() == world.rows()) {
+        const double w = gate_->weight(p.novelty_mm);
+        for (Eigen::Index j = 0; j < world.rows(); ++j)
+          if (p.ridge_world.row(j).allFinite()) world.row(j) = p.ridge_world.row(j) + w * (world.row(j) - p.ridge_world.row(j));
+      }
+      out.push_back(std::move(world));
+    }
   }
   return out;
+}
+
+double NoveltyGate::weight(std::optional<double> novelty_mm) const {
+  if (!novelty_mm) return 0;
+  const double full = full_fraction * limit_mm;
+  if (*novelty_mm <= full) return 1;
+  if (*novelty_mm >= limit_mm) return 0;
+  return (limit_mm - *novelty_mm) / (limit_mm - full);
+}
+
+NoveltyGate NoveltyGate::fit(const std::vector<std::string>& keypoint_names, const std::vector<Frame>& train,
+                             const std::vector<Frame>& val) {
+  NoveltyGate g;
+  g.novelty = PoseNovelty::fit(keypoint_names, train);
+  std::vector<std::optional<double>> checked;
+  if (!val.empty()) {
+    checked = g.novelty.novelty_mm(val);
+    g.limit_from = "validation frames";
+  } else {  // five contiguous folds of the training frames, each against the others
+    constexpr size_t kFolds = 5;
+    for (size_t fold = 0; fold < kFolds; ++fold) {
+      const size_t lo = fold * train.size() / kFolds, hi = (fold + 1) * train.size() / kFolds;
+      std::vector<Frame> rest(train.begin(), train.begin() + static_cast<std::ptrdiff_t>(lo));
+      rest.insert(rest.end(), train.begin() + static_cast<std::ptrdiff_t>(hi), train.end());
+      if (rest.empty() || lo == hi) continue;
+      PoseNovelty others;
+      try {
+        others = PoseNovelty::fit(keypoint_names, rest);
+      } catch (const InputError&) {
+        continue;  // no body frame in the other folds: this fold says nothing
+      }
+      for (size_t i = lo; i < hi; ++i) checked.push_back(others.novelty_mm(train[i].keypoints, train[i].observed));
+    }
+    g.limit_from = "training frames' folds";
+  }
+  const auto q = quantile_of(checked, 0.9);
+  if (!q || !(*q > 0)) throw InputError("novelty gate: no " + g.limit_from + " frame's pose novelty could be judged, so no limit can be set");
+  g.limit_mm = *q;
+  return g;
 }
 
 }  // namespace ratbody::model

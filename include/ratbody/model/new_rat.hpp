@@ -34,12 +34,13 @@ std::vector<Guise> new_rat_guises(const CanonicalModel& cm, const std::string& i
 // The points of 0 … N − 1 that no guise predicts (they keep the start's prediction), in order.
 std::vector<int> points_in_no_guise(int N, const std::vector<Guise>& guises);
 
-// `pred` holds model.predict_world(prepared), `prepared` was made from `raw`. For every frame of rat index `rat`,
+// `pred` holds model.predict_world(prepared, 64, gating), `prepared` was made from `raw`. For every frame of rat index `rat`,
 // each guise's points are replaced by their prediction in that guise: the guise's parameters stand in for
 // canonical().rats[rat] while that rat's frames are prepared (its initial guess depends on C_P) and predicted
 // again (a guise that holds the rat's own C, T, as a model that met one rat gives, predicts the same and is skipped).
 // canonical().rats[rat] is the same after as before, also when this throws.
 void predict_in_guises(RatBodyFormer& model, int rat, const std::vector<Guise>& guises, const std::vector<Frame>& raw,
-                       const std::vector<PreparedFrame>& prepared, std::vector<Eigen::MatrixXd>& pred);
+                       const std::vector<PreparedFrame>& prepared, std::vector<Eigen::MatrixXd>& pred,
+                       Gating gating = Gating::apply);
 
 }  // namespace ratbody::model

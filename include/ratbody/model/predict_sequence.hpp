@@ -72,6 +72,9 @@ struct SequenceChunk {
   // With meshes and a floor: per frame, the vertices that lay more than the margin below the floor before the bound
   // held them (0 where not predicted or the frame had no floor); else empty.
   std::vector<int> below_floor;
+  // With a model that keeps its training poses (RatBodyFormer::novelty_gate): per frame, the first model's pose
+  // novelty (mm; NaN where not predicted or not judged); else empty.
+  std::vector<float> novelty_mm;
 };
 
 struct SequenceSummary {
@@ -84,6 +87,11 @@ struct SequenceSummary {
   // With meshes and a floor: frames whose surface went through the floor before the bound, and their vertices
   // (summed over frames); frames with no floor (no paw observed, under lowest_paw).
   size_t frames_through_floor = 0, vertices_through_floor = 0, frames_without_floor = 0;
+  // With a model that keeps its training poses: the limit beyond which a frame is novel (0: no such model), the
+  // predicted frames beyond it or not judged (no body frame), and whether the gate faded the correction out there.
+  double novelty_limit_mm = 0;
+  size_t novel_frames = 0, frames_not_judged = 0;
+  bool novelty_gate_applied = false;
 };
 
 // A session's keypoints read a chunk at a time.

@@ -21,6 +21,7 @@
 #include "ratbody/geom/arap_batch.hpp"
 #include "ratbody/model/canonical.hpp"
 #include "ratbody/model/frames.hpp"
+#include "ratbody/model/pose_novelty.hpp"
 #include "ratbody/model/ridge_baseline.hpp"
 #include "ratbody/nn/network.hpp"
 
@@ -46,8 +47,37 @@ struct PreparedFrame {
   // With a ridge initial guess (RatBodyFormer::set_ridge): the ridge's points in world mm (N×3, NaN rows where it has
   // none); empty otherwise. refresh() puts them into `initial` for the rat's current c_B.
   Eigen::MatrixXd ridge_world;
+  // The frame's pose novelty (model/pose_novelty.hpp) when the model has a novelty gate; nullopt otherwise or when
+  // it cannot be judged.
+  std::optional<double> novelty_mm;
   int targets() const;
 };
+
+// The novelty gate (issue 20; docs/model.md): the training poses a model keeps, and how far from them a frame may
+// be before it is called novel: limit_mm, the 0.9 quantile of the validation frames' novelty against the training
+// frames (or, without validation frames, of each of five contiguous folds of the training frames against the
+// others). Every model trained since session 15 keeps it, and predict flags the frames beyond the limit.
+// Applied (apply_novelty_gate(true), off by default), predict_world fades the network's correction of the ridge
+// guess out with novelty: in full up to `full_fraction · limit_mm`, none beyond `limit_mm` (the prediction is then
+// the ridge's, the model's initial guess), linearly between (no jump in time). Measured (docs/RESULTS.md, session
+// 15): it helps on every paper split, where the correction is wrong beyond the validated poses, and hurts on the
+// DANNCE benchmark, where it is right there; hence off by default. Without a ridge guess nothing is gated.
+struct NoveltyGate {
+  PoseNovelty novelty;
+  double limit_mm = 0;
+  double full_fraction = 0.8;
+  std::string limit_from;  // "validation frames" or "training frames' folds"
+  // The share of the correction applied at this novelty, in [0, 1]; 0 for a frame that cannot be judged.
+  double weight(std::optional<double> novelty_mm) const;
+  // From a model's training and validation frames as described above; InputError as PoseNovelty::fit, or when the
+  // limit cannot be set (no frame whose novelty can be judged).
+  static NoveltyGate fit(const std::vector<std::string>& keypoint_names, const std::vector<Frame>& train,
+                         const std::vector<Frame>& val);
+};
+
+// Whether predict_world applies the novelty gate (set_novelty_gate). The losses and the C, T rounds see the network's
+// own correction (forward), so what they fit against is ungated too.
+enum class Gating { apply, off };
 
 // How prepare solves the initial guess of a set of frames sharing their observed keypoints: by the set's size
 // (16 frames or more batched on the model's backend in float, fewer by CHOLMOD in double: the fastest, but then a
@@ -71,6 +101,15 @@ class RatBodyFormer {
   // (a frame without a body frame, a point without training frames). Kept in the checkpoint. Empty: ARAP only.
   void set_ridge(std::optional<RidgeBaseline> ridge) { ridge_ = std::move(ridge); }
   const std::optional<RidgeBaseline>& ridge() const { return ridge_; }
+
+  void set_novelty_gate(std::optional<NoveltyGate> gate) { gate_ = std::move(gate); }
+  const std::optional<NoveltyGate>& novelty_gate() const { return gate_; }
+  // Whether predict_world applies the gate (not kept in the checkpoint: a choice of the caller; off by default).
+  void apply_novelty_gate(bool on) { gate_applied_ = on; }
+  // Whether the gate changes predictions: applied, and a ridge guess to fall back on.
+  bool gates() const { return gate_applied_ && gate_.has_value() && ridge_.has_value(); }
+  // Whether it could (a gate and a ridge guess), applied or not.
+  bool can_gate() const { return gate_.has_value() && ridge_.has_value(); }
 
   void set_initial_guess_solver(InitialGuessSolver s) { initial_guess_solver_ = s; }
   InitialGuessSolver initial_guess_solver() const { return initial_guess_solver_; }
@@ -97,8 +136,8 @@ class RatBodyFormer {
   // Gradients of the network's parameters for ∂L/∂x per frame (after forward on the same batch); with
   // `inputs`, also the gradients with respect to the network's inputs (nn::Network::backward's df_p, df_b).
   void backward(Batch& batch, const std::vector<Eigen::MatrixXd>& dx, InputGradients* inputs = nullptr);
-  // Predictions in world mm for many frames, in chunks of `chunk` frames.
-  std::vector<Eigen::MatrixXd> predict_world(const std::vector<PreparedFrame>& frames, int chunk = 64);
+  // Predictions in world mm for many frames, in chunks of `chunk` frames, with the novelty gate applied (gates()).
+  std::vector<Eigen::MatrixXd> predict_world(const std::vector<PreparedFrame>& frames, int chunk = 64, Gating gating = Gating::apply);
 
  private:
   // The ARAP of one observed set: its CHOLMOD factorisation and, made when first needed, its batched solver
@@ -122,6 +161,8 @@ class RatBodyFormer {
   std::unique_ptr<nn::Network> network_;
   std::map<std::vector<bool>, ArapSolver> arap_;  // one per observed set
   std::optional<RidgeBaseline> ridge_;
+  std::optional<NoveltyGate> gate_;
+  bool gate_applied_ = false;
   InitialGuessSolver initial_guess_solver_ = InitialGuessSolver::by_frame_count;
 };
 
