@@ -67,12 +67,13 @@ TSAN_BUILD ?= build-tsan
 ASAN_TESTS ?= test_model_train test_cli_import test_reliability_cli test_nn_network test_model_new_rat \
   test_io_keypoints test_io_safetensors test_io_surface test_arap_io test_atomic_file test_geom_mesh \
   test_reliability_numbers test_reliability_fuzz_regressions test_model_losses test_model_ridge \
-  test_model_keypoint_smoothing test_adamw
+  test_model_keypoint_smoothing test_adamw test_io_keypoints_stream test_cli_args test_reliability_gpu_limits
 # What CI runs (.ci/run: make test-asan ASAN_TESTS='$(ASAN_CI_TESTS)'): the binaries run clean under ASan so far
 # (docs/reliability.md); the rest of ASAN_TESTS joins once it has.
 ASAN_CI_TESTS := test_model_train test_cli_import test_nn_network test_model_new_rat test_io_keypoints \
   test_io_safetensors test_io_surface test_arap_io test_atomic_file test_geom_mesh test_reliability_numbers \
-  test_model_losses test_model_ridge test_model_keypoint_smoothing test_adamw
+  test_model_losses test_model_ridge test_model_keypoint_smoothing test_adamw test_io_keypoints_stream test_cli_args \
+  test_reliability_gpu_limits
 TSAN_TESTS ?= test_gemm test_reduce test_elementwise test_gpu_context
 SANITIZER_CMAKE := -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -g" \
   -DCMAKE_C_FLAGS_RELWITHDEBINFO="-O1 -g" -DRATBODY_BUILD_BENCH=OFF
