@@ -4,6 +4,7 @@
 // validation frames' 0.9 quantile; with an ARAP guess nothing is gated; the gate round-trips through a checkpoint and a damaged one names the field.
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <random>
 #include <set>
 
@@ -170,6 +171,9 @@ TEST(NoveltyGate, RoundTripsThroughACheckpointAndADamagedOneNamesTheField) {
     return test::error_of([&] { model::load_checkpoint(p, *be); });
   };
   EXPECT_NE(damaged([](io::SafetensorsFile& g) { g.tensors.erase("novelty.poses"); }, "n1.st").find("novelty.poses"), std::string::npos);
+  EXPECT_NE(damaged([](io::SafetensorsFile& g) { g.tensors.erase("novelty.observed"); }, "n4.st").find("novelty.observed"), std::string::npos);
+  for (const auto& [name, t] : f.tensors)
+    for (float v : t.data) ASSERT_TRUE(std::isfinite(v)) << name << ": every tensor of a checkpoint is finite";
   EXPECT_NE(damaged([](io::SafetensorsFile& g) { g.metadata["novelty_gate"] = R"({"limit_mm": -1, "full_fraction": 0.8, "limit_from": "x"})"; },
                     "n2.st").find("limit_mm must be positive"), std::string::npos);
   EXPECT_NE(damaged([](io::SafetensorsFile& g) { g.metadata["novelty_gate"] = R"({"limit_mm": 3})"; }, "n3.st").find("novelty_gate"),

@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <Eigen/Geometry>
+#include <algorithm>
 #include <cmath>
 #include <random>
 
@@ -91,7 +92,10 @@ TEST(PoseNovelty, StoredFormRoundTripsAndKeepsAtMostMaxReferenceFramesEvenlySpac
   reference[4].observed[2] = false;
   const PoseNovelty n = PoseNovelty::fit(kNames, reference, 10);
   EXPECT_EQ(n.reference_frames(), 10);
-  const PoseNovelty back = PoseNovelty::from_stored(kNames, n.stored_poses());
+  const PoseNovelty::Stored stored = n.stored();
+  for (float v : stored.poses) EXPECT_TRUE(std::isfinite(v)) << "a checkpoint's tensors stay finite";
+  EXPECT_EQ(std::count(stored.observed.begin(), stored.observed.end(), 0.0f), 1 + 10) << "frame 4's eye_right and every tail base";
+  const PoseNovelty back = PoseNovelty::from_stored(kNames, stored);
   EXPECT_EQ(back.reference_frames(), 10);
   for (int i = 0; i < 40; ++i) {
     const auto a = n.novelty_mm(reference[i].keypoints, reference[i].observed);
@@ -114,7 +118,8 @@ TEST(PoseNovelty, BadInputGetsAClearError) {
   }
   const PoseNovelty n = PoseNovelty::fit(kNames, {f});
   EXPECT_THROW(n.novelty_mm(Eigen::MatrixXd::Zero(9, 3), std::vector<bool>(9, true)), InputError);
-  EXPECT_THROW(PoseNovelty::from_stored(kNames, std::vector<float>(29)), InputError);
+  EXPECT_THROW(PoseNovelty::from_stored(kNames, {std::vector<float>(29), std::vector<float>(10, 1.0f)}), InputError);
+  EXPECT_THROW(PoseNovelty::from_stored(kNames, {std::vector<float>(30), std::vector<float>(10, 0.5f)}), InputError);
 }
 
 TEST(PoseNovelty, QuantileInterpolatesOverThePresentValues) {

@@ -134,7 +134,9 @@ void save_checkpoint(const std::string& path, RatBodyFormer& model, const Traini
   }
   if (const auto& g = model.novelty_gate()) {  // the novelty gate (RatBodyFormer::set_novelty_gate)
     const uint64_t M = static_cast<uint64_t>(g->novelty.reference_frames()), K = static_cast<uint64_t>(cm.K());
-    f.tensors["novelty.poses"] = {{M, K, 3}, g->novelty.stored_poses()};
+    PoseNovelty::Stored st = g->novelty.stored();
+    f.tensors["novelty.poses"] = {{M, K, 3}, std::move(st.poses)};
+    f.tensors["novelty.observed"] = {{M, K}, std::move(st.observed)};
     f.metadata["novelty_gate"] =
         json{{"limit_mm", g->limit_mm}, {"full_fraction", g->full_fraction}, {"limit_from", g->limit_from}}.dump();
   }
@@ -260,6 +262,7 @@ std::unique_ptr<RatBodyFormer> load_checkpoint(const io::SafetensorsFile& f, con
     const auto it = f.tensors.find("novelty.poses");
     if (it == f.tensors.end() || it->second.shape.size() != 3 || it->second.shape[1] != K || it->second.shape[2] != 3)
       r.fail("tensor \"novelty.poses\" must have shape [frames," + std::to_string(K) + ",3]");
+    const io::NamedTensor& observed = r.tensor("novelty.observed", {it->second.shape[0], K});
     gate.emplace();
     gate->limit_mm = g["limit_mm"].get<double>();
     gate->full_fraction = g["full_fraction"].get<double>();
@@ -267,7 +270,7 @@ std::unique_ptr<RatBodyFormer> load_checkpoint(const io::SafetensorsFile& f, con
     if (!(gate->limit_mm > 0 && std::isfinite(gate->limit_mm)) || !(gate->full_fraction >= 0 && gate->full_fraction < 1))
       r.fail("__metadata__ \"novelty_gate\": limit_mm must be positive and full_fraction in [0, 1)");
     try {
-      gate->novelty = PoseNovelty::from_stored(cm.keypoint_names, it->second.data);
+      gate->novelty = PoseNovelty::from_stored(cm.keypoint_names, {it->second.data, observed.data});
     } catch (const InputError& e) {
       r.fail(std::string("the novelty gate: ") + e.what());
     }

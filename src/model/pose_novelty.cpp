@@ -72,26 +72,40 @@ std::vector<std::optional<double>> PoseNovelty::novelty_mm(const std::vector<Fra
   return out;
 }
 
-std::vector<float> PoseNovelty::stored_poses() const {
-  std::vector<float> out;
-  out.reserve(poses_.size() * names_.size() * 3);
+PoseNovelty::Stored PoseNovelty::stored() const {
+  Stored out;
+  out.poses.reserve(poses_.size() * names_.size() * 3);
+  out.observed.reserve(poses_.size() * names_.size());
   for (const auto& p : poses_)
-    for (Eigen::Index k = 0; k < p.rows(); ++k)
-      for (int c = 0; c < 3; ++c) out.push_back(p(k, c));
+    for (Eigen::Index k = 0; k < p.rows(); ++k) {
+      const bool seen = !std::isnan(p(k, 0));
+      out.observed.push_back(seen ? 1.0f : 0.0f);
+      for (int c = 0; c < 3; ++c) out.poses.push_back(seen ? p(k, c) : 0.0f);
+    }
   return out;
 }
 
-PoseNovelty PoseNovelty::from_stored(std::vector<std::string> keypoint_names, const std::vector<float>& poses) {
+PoseNovelty PoseNovelty::from_stored(std::vector<std::string> keypoint_names, const Stored& stored) {
   PoseNovelty n;
   n.roles_ = BodyFrameRoles::from_names(keypoint_names);
   const size_t K = keypoint_names.size();
   n.names_ = std::move(keypoint_names);
-  if (K == 0 || poses.empty() || poses.size() % (K * 3) != 0)
-    throw InputError("pose novelty: " + std::to_string(poses.size()) + " stored values are not frames of " + std::to_string(K) + " × 3");
-  for (size_t i = 0; i < poses.size() / (K * 3); ++i) {
+  const size_t M = K == 0 ? 0 : stored.observed.size() / K;
+  if (K == 0 || M == 0 || stored.observed.size() != M * K || stored.poses.size() != M * K * 3)
+    throw InputError("pose novelty: " + std::to_string(stored.poses.size()) + " stored coordinates and " +
+                     std::to_string(stored.observed.size()) + " observed flags are not frames of " + std::to_string(K) +
+                     " keypoints (× 3 and × 1)");
+  for (size_t i = 0; i < M; ++i) {
     Eigen::MatrixXf p(static_cast<Eigen::Index>(K), 3);
-    for (size_t k = 0; k < K; ++k)
-      for (int c = 0; c < 3; ++c) p(static_cast<Eigen::Index>(k), c) = poses[(i * K + k) * 3 + static_cast<size_t>(c)];
+    for (size_t k = 0; k < K; ++k) {
+      const float flag = stored.observed[i * K + k];
+      if (flag != 0.0f && flag != 1.0f) throw InputError("pose novelty: an observed flag is " + std::to_string(flag) + ", not 0 or 1");
+      for (int c = 0; c < 3; ++c) {
+        const float v = stored.poses[(i * K + k) * 3 + static_cast<size_t>(c)];
+        if (flag == 1.0f && !std::isfinite(v)) throw InputError("pose novelty: a stored coordinate is not finite");
+        p(static_cast<Eigen::Index>(k), c) = flag == 1.0f ? v : std::numeric_limits<float>::quiet_NaN();
+      }
+    }
     n.poses_.push_back(std::move(p));
   }
   return n;

@@ -37,9 +37,14 @@ class PoseNovelty {
   bool empty() const { return poses_.empty(); }
   const std::vector<std::string>& keypoint_names() const { return names_; }
 
-  // The stored form (checkpoint): the reference poses, M × K × 3 body-frame mm, NaN where a keypoint is missing.
-  std::vector<float> stored_poses() const;
-  static PoseNovelty from_stored(std::vector<std::string> keypoint_names, const std::vector<float>& poses);
+  // The stored form (checkpoint): the reference poses, M × K × 3 body-frame mm (0 where a keypoint is missing), and
+  // M × K observed flags (1 or 0): every value finite, so a checkpoint's tensors are finite numbers throughout.
+  struct Stored {
+    std::vector<float> poses, observed;
+  };
+  Stored stored() const;
+  // InputError when the sizes are not M × K × 3 and M × K, a flag is not 0 or 1, or an observed value not finite.
+  static PoseNovelty from_stored(std::vector<std::string> keypoint_names, const Stored& stored);
 
  private:
   std::vector<std::string> names_;
