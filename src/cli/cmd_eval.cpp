@@ -136,14 +136,16 @@ int run(const std::vector<std::string>& argv) {
   if (d.keypoint_names != m->canonical().keypoint_names)
     throw BadInput(dir + "/dataset.json: keypoints differ from the model's (" + model_path + ")");
   const auto all = model::dataset_frames(d);
+  // The split's labelled training and validation frames: the ridge baseline's, the novelty gate's, the gap's.
+  const std::vector<model::Frame> train_lab = model::frames_in(all, split.train, true);
+  const std::vector<model::Frame> val_lab = model::frames_in(all, split.val, true);
   // The novelty gate: the model's own, or (a model from before it was kept) the one train would have made.
   std::string gate_origin = "kept in the model";
   const bool gated = a.on("novelty-gate");
   m->apply_novelty_gate(gated);
   if (!m->novelty_gate()) {
     try {
-      m->set_novelty_gate(model::NoveltyGate::fit(d.keypoint_names, model::frames_in(all, split.train, true),
-                                                  model::frames_in(all, split.val, true)));
+      m->set_novelty_gate(model::NoveltyGate::fit(d.keypoint_names, train_lab, val_lab));
       gate_origin = "fitted by eval from the split's frames, as train would (the model predates the gate)";
     } catch (const InputError& e) {
       gate_origin.clear();
@@ -288,9 +290,10 @@ int run(const std::vector<std::string>& argv) {
   const int truth_frames = add_truth_targets(truth, m->canonical(), test);
   auto pred = m->predict_world(test);
   for (const auto& [rat, gs] : guises) model::predict_in_guises(*m, rat, gs, test_raw, test, pred);
-  // The other side of the novelty gate (with it when it is off, without when on), where it can change predictions.
+  // The other side of the novelty gate (with it when it is off, without when on), where it can change predictions;
+  // for one model only (an ensemble's mean would be set against its first member's other side).
   std::vector<Eigen::MatrixXd> pred_other;
-  if (m->can_gate()) {
+  if (m->can_gate() && model_paths.size() == 1 && tta == 0) {
     m->apply_novelty_gate(!gated);
     pred_other = m->predict_world(test);
     for (const auto& [rat, gs] : guises) model::predict_in_guises(*m, rat, gs, test_raw, test, pred_other);
@@ -360,8 +363,6 @@ int run(const std::vector<std::string>& argv) {
   // The ridge baseline in the body frame: fitted on the split's labelled training frames (the rats' own points), λ
   // chosen on its validation frames (or folds of the training frames where it has none).
   const auto& cm0 = m->canonical();
-  const std::vector<model::Frame> train_lab = model::frames_in(all, split.train, true);
-  const std::vector<model::Frame> val_lab = model::frames_in(all, split.val, true);
   std::optional<model::RidgeBaseline> ridge;
   if (!train_lab.empty())
     ridge = model::RidgeBaseline::fit(d.keypoint_names, model::ridge_frames(train_lab, cm0.point_names),
@@ -471,7 +472,7 @@ int run(const std::vector<std::string>& argv) {
     }
     char b[512];
     std::snprintf(b, sizeof b, "%s (%s); limit %.2f mm (0.9 quantile of the %s' pose novelty, %d training poses); of the %zu test "
-                  "frames %ld within %.0f %% of it, %ld between, %ld beyond or not judged", gated ? "applied" : "not applied",
+                  "frames %ld within %.0f %% of it, %ld between, %ld beyond or not judged", m->gates() ? "applied" : "not applied",
                   gate_origin.c_str(), g->limit_mm, g->limit_from.c_str(), g->novelty.reference_frames(), test.size(), full,
                   100 * g->full_fraction, faded, none);
     ev.details.push_back({m->can_gate() ? "novelty gate" : "pose novelty (no ridge guess: nothing to gate)", b});
